@@ -1,0 +1,568 @@
+//! Column roles: which column is which accelerometer or gyro axis, which is
+//! a clock. Recognised by the usual names (AcX/ax/acc_x/accel_x/X, GyX/gx/
+//! gyro_x, Timer, millis, ISO timestamps, time of day) in any case or spacing,
+//! by position in a headerless file, or as given by `--columns role=name`.
+
+use std::path::Path;
+
+use serde::Serialize;
+
+use super::table::{Cell, RawTable};
+use super::IngestError;
+use crate::processing::ProcessingLog;
+
+/// What a clock column measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, PartialOrd, Ord)]
+#[serde(rename_all = "snake_case")]
+pub enum TimeKind {
+    /// The device clock in ms (`millis()`).
+    Millis,
+    /// The device clock in µs (`micros()`).
+    Micros,
+    /// PLX-DAQ's TIMER: seconds since reset, stamped on the PC.
+    Timer,
+    /// A clock in seconds of unknown origin (`t`, `time_s`, a headerless
+    /// monotone column).
+    Seconds,
+    /// ISO-8601 date-times (PC clock).
+    Iso,
+    /// Time of day, 1 s resolution: never a sample clock on its own.
+    TimeOfDay,
+}
+
+/// The role of a column.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, PartialOrd, Ord)]
+#[serde(rename_all = "snake_case")]
+pub enum Role {
+    AccelX,
+    AccelY,
+    AccelZ,
+    GyroX,
+    GyroY,
+    GyroZ,
+    Time(TimeKind),
+    Temperature,
+    /// A numeric column with no known role; kept, not used.
+    Other,
+    /// A text column (status words, dates); not read.
+    Text,
+}
+
+impl Role {
+    pub fn is_accel(self) -> bool {
+        matches!(self, Role::AccelX | Role::AccelY | Role::AccelZ)
+    }
+    pub fn is_gyro(self) -> bool {
+        matches!(self, Role::GyroX | Role::GyroY | Role::GyroZ)
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            Role::AccelX => "accel_x",
+            Role::AccelY => "accel_y",
+            Role::AccelZ => "accel_z",
+            Role::GyroX => "gyro_x",
+            Role::GyroY => "gyro_y",
+            Role::GyroZ => "gyro_z",
+            Role::Time(TimeKind::Millis) => "time_millis",
+            Role::Time(TimeKind::Micros) => "time_micros",
+            Role::Time(TimeKind::Timer) => "time_timer",
+            Role::Time(TimeKind::Seconds) => "time_seconds",
+            Role::Time(TimeKind::Iso) => "time_iso",
+            Role::Time(TimeKind::TimeOfDay) => "time_of_day",
+            Role::Temperature => "temperature",
+            Role::Other => "other",
+            Role::Text => "text",
+        }
+    }
+    /// Parse a role name as used by `--columns` (`ax`, `accel_x`, `gz`,
+    /// `millis`, `timer`, `time`, `iso`, ...).
+    pub fn parse(s: &str) -> Option<Role> {
+        let n = normalize(s);
+        Some(match n.as_str() {
+            "ax" | "accelx" | "accx" | "acx" => Role::AccelX,
+            "ay" | "accely" | "accy" | "acy" => Role::AccelY,
+            "az" | "accelz" | "accz" | "acz" => Role::AccelZ,
+            "gx" | "gyrox" | "gyx" => Role::GyroX,
+            "gy" | "gyroy" | "gyy" => Role::GyroY,
+            "gz" | "gyroz" | "gyz" => Role::GyroZ,
+            "millis" | "ms" | "timemillis" => Role::Time(TimeKind::Millis),
+            "micros" | "us" | "timemicros" => Role::Time(TimeKind::Micros),
+            "timer" | "timetimer" => Role::Time(TimeKind::Timer),
+            "time" | "t" | "seconds" | "s" | "timeseconds" => Role::Time(TimeKind::Seconds),
+            "iso" | "timestamp" | "timeiso" => Role::Time(TimeKind::Iso),
+            "timeofday" | "clock" => Role::Time(TimeKind::TimeOfDay),
+            "temperature" | "temp" => Role::Temperature,
+            "other" => Role::Other,
+            _ => return None,
+        })
+    }
+}
+
+/// Lower case, with spaces, `_`, `-`, `.` and a trailing unit in brackets
+/// removed: ` Acc_X (g)` → `accx`.
+pub fn normalize(name: &str) -> String {
+    let base = name.split(['(', '[']).next().unwrap_or(name);
+    base.chars()
+        .filter(|c| !c.is_whitespace() && !matches!(c, '_' | '-' | '.' | '/'))
+        .flat_map(|c| c.to_lowercase())
+        .collect()
+}
+
+/// The unit written in a header, like `AcX (g)` or `gyro_x[rad/s]`.
+pub fn unit_hint(name: &str) -> Option<String> {
+    let open = name.find(['(', '['])?;
+    let close = name[open..].find([')', ']'])? + open;
+    Some(name[open + 1..close].trim().to_ascii_lowercase())
+}
+
+fn role_from_name(name: &str) -> Option<Role> {
+    let n = normalize(name);
+    let axis = |s: &str| -> Option<char> {
+        let c = s.chars().last()?;
+        matches!(c, 'x' | 'y' | 'z').then_some(c)
+    };
+    let pick = |accel: bool, c: char| match (accel, c) {
+        (true, 'x') => Role::AccelX,
+        (true, 'y') => Role::AccelY,
+        (true, _) => Role::AccelZ,
+        (false, 'x') => Role::GyroX,
+        (false, 'y') => Role::GyroY,
+        (false, _) => Role::GyroZ,
+    };
+    match n.as_str() {
+        "timer" => return Some(Role::Time(TimeKind::Timer)),
+        "millis" | "ms" | "timems" | "millis()" | "tms" | "timemillis" | "milliseconds" => {
+            return Some(Role::Time(TimeKind::Millis))
+        }
+        "micros" | "us" | "timeus" | "microseconds" => return Some(Role::Time(TimeKind::Micros)),
+        "timestamp" | "datetime" | "iso" | "date&time" | "datetimeiso" => {
+            return Some(Role::Time(TimeKind::Iso))
+        }
+        "time" | "clock" | "timeofday" | "hhmmss" => return Some(Role::Time(TimeKind::TimeOfDay)),
+        "t" | "times" | "seconds" | "sec" | "secs" | "elapsed" | "elapseds" => {
+            return Some(Role::Time(TimeKind::Seconds))
+        }
+        "tmp" | "temp" | "temperature" | "tempc" => return Some(Role::Temperature),
+        "x" => return Some(Role::AccelX),
+        "y" => return Some(Role::AccelY),
+        "z" => return Some(Role::AccelZ),
+        _ => {}
+    }
+    let c = axis(&n)?;
+    let stem = &n[..n.len() - 1];
+    const ACCEL: &[&str] = &[
+        "a",
+        "ac",
+        "acc",
+        "accel",
+        "acceleration",
+        "accelerometer",
+        "aa",
+        "acce",
+        "lin",
+        "linacc",
+    ];
+    const GYRO: &[&str] = &[
+        "g",
+        "gy",
+        "gyr",
+        "gyro",
+        "gyroscope",
+        "w",
+        "omega",
+        "rate",
+        "angvel",
+    ];
+    if ACCEL.contains(&stem) {
+        Some(pick(true, c))
+    } else if GYRO.contains(&stem) {
+        Some(pick(false, c))
+    } else {
+        None
+    }
+}
+
+/// One column of the table with its role.
+#[derive(Debug, Clone)]
+pub struct ColumnSpec {
+    /// Field index in the table rows.
+    pub index: usize,
+    pub name: String,
+    pub role: Role,
+    /// How the role was decided.
+    pub source: &'static str,
+}
+
+/// What kind of cells a column holds.
+#[derive(Clone, Copy, PartialEq, Debug)]
+enum Kind {
+    Number,
+    TimeOfDay,
+    DateTime,
+    Text,
+    Empty,
+}
+
+fn column_kind(table: &RawTable, j: usize) -> Kind {
+    let (mut num, mut tod, mut dt, mut text) = (0, 0, 0, 0);
+    for r in &table.rows {
+        match r.cells.get(j) {
+            Some(Cell::Num(_)) => num += 1,
+            Some(Cell::TimeOfDay(_)) => tod += 1,
+            Some(Cell::DateTime(_)) => dt += 1,
+            Some(Cell::Text(_)) => text += 1,
+            _ => {}
+        }
+    }
+    let max = *[num, tod, dt, text].iter().max().unwrap_or(&0);
+    if max == 0 {
+        Kind::Empty
+    } else if max == num {
+        Kind::Number
+    } else if max == tod {
+        Kind::TimeOfDay
+    } else if max == dt {
+        Kind::DateTime
+    } else {
+        Kind::Text
+    }
+}
+
+fn numeric_column(table: &RawTable, j: usize) -> Vec<f64> {
+    table
+        .rows
+        .iter()
+        .map(|r| match r.cells.get(j) {
+            Some(Cell::Num(v)) => *v,
+            _ => f64::NAN,
+        })
+        .collect()
+}
+
+fn monotone_nondecreasing(v: &[f64]) -> bool {
+    v.len() > 2
+        && v.windows(2).filter(|w| w[1] < w[0]).count() * 100 <= v.len()
+        && v.last() > v.first()
+}
+
+/// Give every column a role.
+pub fn assign(
+    path: &Path,
+    table: &RawTable,
+    overrides: &[(Role, String)],
+    log: &mut ProcessingLog,
+) -> Result<Vec<ColumnSpec>, IngestError> {
+    let width = table.rows.iter().map(|r| r.cells.len()).max().unwrap_or(0);
+    let names: Vec<String> = (0..width)
+        .map(|j| {
+            table
+                .header
+                .as_ref()
+                .and_then(|h| h.get(j))
+                .map(|s| s.trim().to_string())
+                .filter(|s| !s.is_empty())
+                .unwrap_or_else(|| format!("col{}", j + 1))
+        })
+        .collect();
+    let mut cols: Vec<ColumnSpec> = Vec::new();
+    for (j, name) in names.iter().enumerate() {
+        let kind = column_kind(table, j);
+        if kind == Kind::Empty {
+            continue;
+        }
+        let (role, source) = match kind {
+            Kind::TimeOfDay => (Role::Time(TimeKind::TimeOfDay), "cell type"),
+            Kind::DateTime => (Role::Time(TimeKind::Iso), "cell type"),
+            Kind::Text => (Role::Text, "cell type"),
+            _ => match table.header.as_ref().and(role_from_name(name)) {
+                Some(Role::Time(TimeKind::TimeOfDay)) => {
+                    // A numeric column named "time": seconds, unless the
+                    // values are fractions of a day.
+                    (Role::Time(TimeKind::Seconds), "name")
+                }
+                Some(Role::Time(TimeKind::Iso)) => (Role::Time(TimeKind::Seconds), "name"),
+                Some(r) => (r, "name"),
+                None => (Role::Other, "name"),
+            },
+        };
+        cols.push(ColumnSpec {
+            index: j,
+            name: name.clone(),
+            role,
+            source,
+        });
+    }
+    // A header that names accelerometer axes by a bare x/y/z only counts
+    // when no other accelerometer name is present: leave as is.
+    if table.header.is_none() {
+        assign_by_position(table, &mut cols);
+        log.warn(
+            "ingest",
+            format!(
+                "the file has no header; roles were assigned by position: {} (override with --columns role=name)",
+                cols.iter()
+                    .map(|c| format!("{}={}", c.name, c.role.name()))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        );
+    }
+    // Duplicate roles: keep the first, demote the rest.
+    let mut seen = std::collections::BTreeSet::new();
+    for c in cols.iter_mut() {
+        if matches!(c.role, Role::Other | Role::Text) {
+            continue;
+        }
+        if !seen.insert(c.role) {
+            log.warn(
+                "ingest",
+                format!(
+                    "column '{}' also looks like {}; it is kept as 'other'",
+                    c.name,
+                    c.role.name()
+                ),
+            );
+            c.role = Role::Other;
+        }
+    }
+    // Overrides.
+    for (role, name) in overrides {
+        let key = normalize(name);
+        let hit = cols
+            .iter()
+            .position(|c| c.name == *name || normalize(&c.name) == key)
+            .or_else(|| {
+                // `col3`, or a 1-based number.
+                name.trim()
+                    .parse::<usize>()
+                    .ok()
+                    .and_then(|k| cols.iter().position(|c| c.index + 1 == k))
+            });
+        let Some(i) = hit else {
+            return Err(IngestError::Column {
+                path: path.to_path_buf(),
+                detail: format!(
+                    "--columns names '{name}' for {}, but the file has no such column; columns: {}",
+                    role.name(),
+                    cols.iter()
+                        .map(|c| c.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            });
+        };
+        for c in cols.iter_mut() {
+            if c.role == *role {
+                c.role = Role::Other;
+            }
+        }
+        cols[i].role = *role;
+        cols[i].source = "--columns";
+    }
+    let described: Vec<String> = cols
+        .iter()
+        .filter(|c| c.role != Role::Text)
+        .map(|c| format!("{}={} ({})", c.name, c.role.name(), c.source))
+        .collect();
+    log.detect("ingest", format!("columns: {}", described.join(", ")));
+    Ok(cols)
+}
+
+/// Headerless: a monotone column is the clock; a near-constant integer
+/// column is a flag. Of the rest, the accelerometer is the run of three
+/// columns whose vector magnitude sits steadiest near a gravity value
+/// (1 g, 9.81 m/s², 16384/8192/4096/2048 counts), else the first three; the
+/// gyro is the three after it.
+fn assign_by_position(table: &RawTable, cols: &mut [ColumnSpec]) {
+    let mut clock_taken = cols.iter().any(|c| matches!(c.role, Role::Time(_)));
+    let mut free = Vec::new();
+    for (ci, c) in cols.iter_mut().enumerate() {
+        if c.role != Role::Other {
+            continue;
+        }
+        let v = numeric_column(table, c.index);
+        let finite: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+        if !clock_taken && monotone_nondecreasing(&finite) {
+            let span = finite.last().copied().unwrap_or(0.0) - finite[0];
+            let step = span / (finite.len().max(2) - 1) as f64;
+            let integer = finite.iter().all(|x| x.fract() == 0.0);
+            c.role = Role::Time(if integer && (1.0..1000.0).contains(&step) {
+                TimeKind::Millis
+            } else if integer && step >= 1000.0 {
+                TimeKind::Micros
+            } else {
+                TimeKind::Seconds
+            });
+            c.source = "position (monotone)";
+            clock_taken = true;
+            continue;
+        }
+        let mut s = finite.clone();
+        s.sort_by(f64::total_cmp);
+        let (mut best, mut run) = (0, 0);
+        for i in 0..s.len() {
+            run = if i > 0 && s[i] == s[i - 1] {
+                run + 1
+            } else {
+                1
+            };
+            best = best.max(run);
+        }
+        if finite.len() > 10
+            && best * 10 >= finite.len() * 9
+            && finite.iter().all(|x| x.fract() == 0.0)
+        {
+            c.source = "position (near-constant flag)";
+            continue;
+        }
+        free.push((ci, v));
+    }
+    if free.is_empty() {
+        return;
+    }
+    let gravity = [1.0, super::units::G, 16384.0, 8192.0, 4096.0, 2048.0];
+    let mut best: Option<(usize, f64)> = None;
+    for start in 0..free.len().saturating_sub(2) {
+        let n = free[start].1.len();
+        let mut mags: Vec<f64> = (0..n)
+            .map(|i| {
+                (0..3)
+                    .map(|j| free[start + j].1[i].powi(2))
+                    .sum::<f64>()
+                    .sqrt()
+            })
+            .filter(|m| m.is_finite())
+            .collect();
+        if mags.len() < 3 {
+            continue;
+        }
+        mags.sort_by(f64::total_cmp);
+        let med = mags[mags.len() / 2];
+        let spread = (mags[mags.len() * 9 / 10] - mags[mags.len() / 10]) / med.max(1e-12);
+        let err = gravity
+            .iter()
+            .map(|g| (med / g).ln().abs())
+            .fold(f64::INFINITY, f64::min);
+        if err < (1.3f64).ln() {
+            let score = err + spread;
+            if best.is_none_or(|(_, b)| score < b) {
+                best = Some((start, score));
+            }
+        }
+    }
+    let accel_start = best.map_or(0, |(s, _)| s);
+    let roles = [
+        Role::AccelX,
+        Role::AccelY,
+        Role::AccelZ,
+        Role::GyroX,
+        Role::GyroY,
+        Role::GyroZ,
+    ];
+    for (j, role) in roles.iter().enumerate() {
+        if let Some((ci, _)) = free.get(accel_start + j) {
+            cols[*ci].role = *role;
+            cols[*ci].source = if best.is_some() && j < 3 {
+                "position (gravity magnitude)"
+            } else {
+                "position"
+            };
+        }
+    }
+}
+
+/// The numeric values of every non-text column, checked: a cell that is not
+/// a finite number in a numeric column is an error that names it.
+pub fn extract(
+    path: &Path,
+    table: &RawTable,
+    cols: &[ColumnSpec],
+) -> Result<Vec<Vec<f64>>, IngestError> {
+    let mut out = Vec::with_capacity(cols.len());
+    for c in cols {
+        let mut v = Vec::with_capacity(table.rows.len());
+        if c.role == Role::Text {
+            out.push(v);
+            continue;
+        }
+        let want_time = matches!(
+            c.role,
+            Role::Time(TimeKind::TimeOfDay) | Role::Time(TimeKind::Iso)
+        );
+        for r in &table.rows {
+            let cell = r.cells.get(c.index).unwrap_or(&Cell::Empty);
+            let x = match (cell, want_time) {
+                // A missing value: filled later from a local model, and reported.
+                (Cell::Empty, _) => {
+                    v.push(f64::NAN);
+                    continue;
+                }
+                (Cell::Num(x), false) => *x,
+                (Cell::TimeOfDay(x), true) | (Cell::DateTime(x), true) => *x,
+                (Cell::Num(x), true)
+                    if c.role == Role::Time(TimeKind::TimeOfDay) && (0.0..1.0).contains(x) =>
+                {
+                    x * 86400.0
+                }
+                _ => {
+                    let expected = if want_time {
+                        if c.role == Role::Time(TimeKind::Iso) {
+                            "an ISO-8601 date-time like 2024-10-31T04:06:18.17"
+                        } else {
+                            "a time of day like 19:28:02"
+                        }
+                    } else {
+                        "a number"
+                    };
+                    return Err(IngestError::BadCell {
+                        path: path.to_path_buf(),
+                        loc: r.loc.at_column(c.index + col0(&r.loc)),
+                        column: c.name.clone(),
+                        found: cell.describe(),
+                        expected: expected.into(),
+                    });
+                }
+            };
+            if !x.is_finite() {
+                return Err(IngestError::BadCell {
+                    path: path.to_path_buf(),
+                    loc: r.loc.at_column(c.index + col0(&r.loc)),
+                    column: c.name.clone(),
+                    found: format!("{x}"),
+                    expected: "a finite number (drop or repair the row)".into(),
+                });
+            }
+            v.push(x);
+        }
+        out.push(v);
+    }
+    Ok(out)
+}
+
+fn col0(loc: &super::table::Location) -> usize {
+    match loc {
+        super::table::Location::Cell { col, .. } => *col as usize,
+        _ => 0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names() {
+        assert_eq!(role_from_name(" AcX"), Some(Role::AccelX));
+        assert_eq!(role_from_name("acc_y"), Some(Role::AccelY));
+        assert_eq!(role_from_name("Accel Z (g)"), Some(Role::AccelZ));
+        assert_eq!(role_from_name("GyZ"), Some(Role::GyroZ));
+        assert_eq!(role_from_name("gyro_x"), Some(Role::GyroX));
+        assert_eq!(role_from_name("gx"), Some(Role::GyroX));
+        assert_eq!(role_from_name("X"), Some(Role::AccelX));
+        assert_eq!(role_from_name("Timer"), Some(Role::Time(TimeKind::Timer)));
+        assert_eq!(role_from_name("millis"), Some(Role::Time(TimeKind::Millis)));
+        assert_eq!(role_from_name("Tmp"), Some(Role::Temperature));
+        assert_eq!(role_from_name("motor_state"), None);
+        assert_eq!(unit_hint("AcX (m/s^2)").as_deref(), Some("m/s^2"));
+    }
+}

@@ -1,0 +1,428 @@
+//! Ingest: sensor logs to a [`Recording`].
+//!
+//! Stage one of the pipeline (ingest → signal → model → compare → report).
+//! A log is read into a [`table::RawTable`] (text sniffing in [`text`], Excel
+//! through calamine in [`excel`]), its columns are given roles and units
+//! ([`columns`], [`units`]), and one uniform time base is built
+//! ([`timebase`], MODEL.md §7.2). Every repair is recorded in the
+//! recording's processing log.
+
+pub mod columns;
+pub mod excel;
+pub mod table;
+pub mod text;
+pub mod timebase;
+pub mod units;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use crate::processing::ProcessingLog;
+pub use columns::{Role, TimeKind};
+pub use table::{Cell, Location};
+pub use units::Unit;
+
+/// Where a value came from in the source file.
+#[derive(Debug, thiserror::Error)]
+pub enum IngestError {
+    #[error("cannot read {path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{path}: the file is empty; expected a sensor log with at least two data rows")]
+    Empty { path: PathBuf },
+    #[error("{path}: {loc}: found only a header ({header}) and no data rows; expected numeric rows below it")]
+    HeaderOnly {
+        path: PathBuf,
+        loc: Location,
+        header: String,
+    },
+    #[error("{path}: no numeric data found: {detail}")]
+    NoNumericData { path: PathBuf, detail: String },
+    #[error("{path}: {loc}, column '{column}': found '{found}', expected {expected}")]
+    BadCell {
+        path: PathBuf,
+        loc: Location,
+        column: String,
+        found: String,
+        expected: String,
+    },
+    #[error(
+        "{path}: only {rows} data row(s) ({loc}); expected at least {min} to form a time base"
+    )]
+    TooFewRows {
+        path: PathBuf,
+        loc: Location,
+        rows: usize,
+        min: usize,
+    },
+    #[error("{path}: no sheet holds numeric data; sheets: {sheets}")]
+    NoNumericSheet { path: PathBuf, sheets: String },
+    #[error("{path}: no sheet named '{sheet}'; sheets: {available}")]
+    SheetNotFound {
+        path: PathBuf,
+        sheet: String,
+        available: String,
+    },
+    #[error("{path}: cannot open as a workbook: {detail}")]
+    Workbook { path: PathBuf, detail: String },
+    #[error("--columns '{spec}': {detail}")]
+    ColumnsSpec { spec: String, detail: String },
+    #[error("{path}: {detail}")]
+    Column { path: PathBuf, detail: String },
+    #[error("{path}: no time base: the log has no time column ({columns}); expected --rate HZ or [sensor] sample_rate_hz in the config")]
+    NoTimeBase { path: PathBuf, columns: String },
+    #[error("{path}: {detail}")]
+    TimeBase { path: PathBuf, detail: String },
+}
+
+/// Options that steer ingest; all optional, detection fills the rest.
+#[derive(Debug, Clone, Default)]
+pub struct IngestOptions {
+    /// Workbook sheet to read; default: the one that holds the data.
+    pub sheet: Option<String>,
+    /// `role=name` overrides, as given to `--columns`.
+    pub columns: Vec<(Role, String)>,
+    /// Sample rate in Hz, used when the log has no usable clock.
+    pub rate_hz: Option<f64>,
+    /// Accelerometer full scale in g (2, 4, 8, 16) for raw counts.
+    pub accel_range_g: Option<f64>,
+    /// Gyro full scale in °/s (250, 500, 1000, 2000) for raw counts.
+    pub gyro_range_dps: Option<f64>,
+    /// Force the accelerometer unit instead of detecting it.
+    pub accel_unit: Option<Unit>,
+    /// Force the gyro unit instead of detecting it.
+    pub gyro_unit: Option<Unit>,
+    /// Frequency (Hz) of the dominant tone, for filling dropped rows with a
+    /// local harmonic model. Default: estimated per channel from the data.
+    pub fill_frequency_hz: Option<f64>,
+}
+
+/// A log's file format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Format {
+    Csv,
+    Xlsx,
+    Xlsm,
+    Xls,
+    Ods,
+}
+
+/// Where the recording came from.
+#[derive(Debug, Clone, Serialize)]
+pub struct Provenance {
+    pub file: PathBuf,
+    pub format: Format,
+    /// Human description: delimiter, decimal mark, encoding, PLX-DAQ traits.
+    pub dialect: String,
+    pub sheet: Option<String>,
+    /// Data rows read from the file (before time-base repairs).
+    pub rows_read: usize,
+    /// Rows skipped, by reason.
+    pub rows_skipped: BTreeMap<String, usize>,
+    pub headerless: bool,
+}
+
+/// One channel: samples on the recording's time base, in `unit`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Channel {
+    /// Column name as in the file (trimmed).
+    pub name: String,
+    pub role: Role,
+    /// Unit of `data` as read. [`Channel::si`] converts.
+    pub unit: Unit,
+    /// How the unit was decided: `configured`, `detected: ...`, `assumed: ...`.
+    pub unit_source: String,
+    #[serde(skip)]
+    pub data: Vec<f64>,
+    /// Samples at the sensor's full scale (int16 limits or the range).
+    pub clipped: usize,
+}
+
+impl Channel {
+    /// The samples in SI (m/s², rad/s, or as read for other roles).
+    pub fn si(&self) -> Vec<f64> {
+        let f = self.unit.to_si_factor();
+        self.data.iter().map(|v| v * f).collect()
+    }
+}
+
+/// Time-base statistics and the repairs that made it.
+#[derive(Debug, Clone, Serialize)]
+pub struct TimeBaseInfo {
+    /// Which column the clock came from, and its kind; `none` with a given rate.
+    pub source: String,
+    /// `None` when the log has no clock and no rate was given.
+    pub sample_rate_hz: Option<f64>,
+    pub duration_s: Option<f64>,
+    /// |raw stamp − fitted time|, p50 and p99, in ms.
+    pub jitter_ms: Option<[f64; 2]>,
+    /// Gaps (dropped rows) found: (time of the gap start in s, missing rows).
+    pub gaps: Vec<(f64, usize)>,
+    pub filled_rows: usize,
+    pub reordered_rows: usize,
+    pub duplicate_rows: usize,
+    pub resets: usize,
+}
+
+/// A sensor log on one uniform time base.
+#[derive(Debug, Clone, Serialize)]
+pub struct Recording {
+    pub provenance: Provenance,
+    /// Sample times in seconds, uniform (`t[0] + k / fs`), starting at the
+    /// log's own clock origin.
+    #[serde(skip)]
+    pub time: Vec<f64>,
+    pub timebase: TimeBaseInfo,
+    pub channels: Vec<Channel>,
+    pub log: ProcessingLog,
+}
+
+impl Recording {
+    pub fn len(&self) -> usize {
+        self.time.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.time.is_empty()
+    }
+    pub fn channel(&self, role: Role) -> Option<&Channel> {
+        self.channels.iter().find(|c| c.role == role)
+    }
+    pub fn channel_by_name(&self, name: &str) -> Option<&Channel> {
+        let key = columns::normalize(name);
+        self.channels
+            .iter()
+            .find(|c| c.name == name || columns::normalize(&c.name) == key)
+    }
+    /// The sample rate, or the error that says how to give one.
+    pub fn require_rate(&self) -> Result<f64, IngestError> {
+        self.timebase
+            .sample_rate_hz
+            .ok_or_else(|| IngestError::NoTimeBase {
+                path: self.provenance.file.clone(),
+                columns: self
+                    .channels
+                    .iter()
+                    .map(|c| c.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            })
+    }
+}
+
+/// Read a log file into a [`Recording`].
+pub fn load(path: &Path, opts: &IngestOptions) -> Result<Recording, IngestError> {
+    let bytes = std::fs::read(path).map_err(|source| IngestError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    load_bytes(path, &bytes, opts)
+}
+
+/// Read a log from memory; `path` names it in messages and picks the reader
+/// by extension (workbooks) or content (text).
+pub fn load_bytes(
+    path: &Path,
+    bytes: &[u8],
+    opts: &IngestOptions,
+) -> Result<Recording, IngestError> {
+    let mut log = ProcessingLog::new();
+    let table = match excel::workbook_format(path, bytes) {
+        Some(fmt) => excel::read_workbook(path, bytes, fmt, opts.sheet.as_deref(), &mut log)?,
+        None => text::read_text(path, bytes, &mut log)?,
+    };
+    build_recording(path, table, opts, log)
+}
+
+fn build_recording(
+    path: &Path,
+    table: table::RawTable,
+    opts: &IngestOptions,
+    mut log: ProcessingLog,
+) -> Result<Recording, IngestError> {
+    let cols = columns::assign(path, &table, &opts.columns, &mut log)?;
+    let numeric = columns::extract(path, &table, &cols)?;
+    let rows_read = table.rows.len();
+    if rows_read < 2 {
+        let loc = table
+            .rows
+            .first()
+            .map(|r| r.loc.clone())
+            .unwrap_or(Location::Line(0));
+        return Err(IngestError::TooFewRows {
+            path: path.to_path_buf(),
+            loc,
+            rows: rows_read,
+            min: 2,
+        });
+    }
+    let (time, channels_data, tb) = timebase::build(path, &cols, numeric, &table, opts, &mut log)?;
+    let channels = units::assign_units(&cols, channels_data, opts, &mut log);
+    for c in &channels {
+        if c.data.len() > 1 {
+            let first = c.data[0];
+            if c.data.iter().all(|&v| v == first) {
+                log.warn(
+                    "ingest",
+                    format!(
+                        "channel '{}' is constant ({}) over all {} samples",
+                        c.name,
+                        first,
+                        c.data.len()
+                    ),
+                );
+            }
+        }
+        if c.clipped > 0 {
+            log.warn(
+                "ingest",
+                format!(
+                    "channel '{}': {} of {} samples at the sensor's full scale (clipped); results from it are unreliable",
+                    c.name,
+                    c.clipped,
+                    c.data.len()
+                ),
+            );
+        }
+    }
+    let provenance = Provenance {
+        file: path.to_path_buf(),
+        format: table.format,
+        dialect: table.dialect.clone(),
+        sheet: table.sheet.clone(),
+        rows_read,
+        rows_skipped: table.skipped.clone(),
+        headerless: table.header.is_none(),
+    };
+    Ok(Recording {
+        provenance,
+        time,
+        timebase: tb,
+        channels,
+        log,
+    })
+}
+
+impl Recording {
+    /// The `inspect` summary as JSON: format, sheet, rows, columns with
+    /// roles and units, the time base, clipping and warnings.
+    pub fn summary_json(&self) -> serde_json::Value {
+        use serde_json::json;
+        let columns: serde_json::Map<String, serde_json::Value> = self
+            .channels
+            .iter()
+            .map(|c| {
+                (
+                    c.name.clone(),
+                    json!({"role": c.role.name(), "unit": c.unit.label(), "unit_source": c.unit_source}),
+                )
+            })
+            .collect();
+        let clipped: serde_json::Map<String, serde_json::Value> = self
+            .channels
+            .iter()
+            .filter(|c| c.role.is_accel() || c.role.is_gyro())
+            .map(|c| (c.name.clone(), json!(c.clipped)))
+            .collect();
+        let tb = &self.timebase;
+        json!({
+            "file": self.provenance.file.display().to_string(),
+            "format": self.provenance.format,
+            "dialect": self.provenance.dialect,
+            "sheet": self.provenance.sheet,
+            "headerless": self.provenance.headerless,
+            "rows_read": self.provenance.rows_read,
+            "rows_skipped": self.provenance.rows_skipped,
+            "columns": columns,
+            "samples": self.len(),
+            "time_source": tb.source,
+            "sample_rate_hz": tb.sample_rate_hz,
+            "duration_s": tb.duration_s,
+            "jitter_ms": tb.jitter_ms.map(|j| json!({"p50": j[0], "p99": j[1]})),
+            "gaps": tb.gaps.iter().map(|(t, n)| json!({"t_s": t, "missing_rows": n})).collect::<Vec<_>>(),
+            "filled_rows": tb.filled_rows,
+            "reordered_rows": tb.reordered_rows,
+            "duplicate_rows": tb.duplicate_rows,
+            "clock_resets": tb.resets,
+            "clipped": clipped,
+            "processing": self.log.steps(),
+            "warnings": self.log.warnings(),
+        })
+    }
+
+    /// The `inspect` summary for people.
+    pub fn summary_text(&self) -> String {
+        use std::fmt::Write;
+        let p = &self.provenance;
+        let tb = &self.timebase;
+        let mut s = String::new();
+        let _ = writeln!(s, "file        {}", p.file.display());
+        let _ = writeln!(s, "format      {:?} ({})", p.format, p.dialect);
+        if let Some(sh) = &p.sheet {
+            let _ = writeln!(s, "sheet       {sh}");
+        }
+        let skipped: usize = p.rows_skipped.values().sum();
+        let _ = writeln!(s, "rows        {} read, {} skipped", p.rows_read, skipped);
+        for (why, n) in &p.rows_skipped {
+            let _ = writeln!(s, "            - {n} {why}");
+        }
+        let _ = writeln!(s, "columns");
+        for c in &self.channels {
+            let clip = if c.clipped > 0 {
+                format!("  CLIPPED: {}", c.clipped)
+            } else {
+                String::new()
+            };
+            let _ = writeln!(
+                s,
+                "  {:<12} {:<12} {}{clip}",
+                c.name,
+                c.role.name(),
+                c.unit.label()
+            );
+        }
+        let _ = writeln!(s, "time        {}", tb.source);
+        match tb.sample_rate_hz {
+            Some(fs) => {
+                let _ = writeln!(
+                    s,
+                    "rate        {fs:.4} Hz, {} samples, {:.3} s",
+                    self.len(),
+                    tb.duration_s.unwrap_or(0.0)
+                );
+            }
+            None => {
+                let _ = writeln!(
+                    s,
+                    "rate        unknown ({} rows); pass --rate HZ",
+                    self.len()
+                );
+            }
+        }
+        if let Some([p50, p99]) = tb.jitter_ms {
+            let _ = writeln!(s, "jitter      p50 {p50:.3} ms, p99 {p99:.3} ms");
+        }
+        let _ = writeln!(
+            s,
+            "repairs     {} gap(s), {} row(s) filled, {} reordered, {} duplicate(s), {} reset(s)",
+            tb.gaps.len(),
+            tb.filled_rows,
+            tb.reordered_rows,
+            tb.duplicate_rows,
+            tb.resets
+        );
+        let w = self.log.warnings();
+        if !w.is_empty() {
+            let _ = writeln!(s, "warnings");
+            for m in w {
+                let _ = writeln!(s, "  ! {m}");
+            }
+        }
+        s
+    }
+}

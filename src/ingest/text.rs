@@ -1,0 +1,495 @@
+//! Text logs: PLX-DAQ CSV exports, headerless numeric CSV and terminal
+//! captures. Bytes are decoded (UTF-8 with or without BOM, UTF-16 "Unicode
+//! text" from Excel, or lossy), PLX-DAQ command words are stripped, the
+//! delimiter and decimal mark are sniffed, and each field becomes a typed
+//! [`Cell`].
+
+use std::path::Path;
+
+use super::table::{shape, Cell, Location, RawRow, RawTable};
+use super::{Format, IngestError};
+use crate::processing::ProcessingLog;
+
+/// Decode bytes to text, noting what was done.
+fn decode(bytes: &[u8], notes: &mut Vec<String>, log: &mut ProcessingLog) -> String {
+    if bytes.starts_with(&[0xFF, 0xFE]) || bytes.starts_with(&[0xFE, 0xFF]) {
+        let le = bytes[0] == 0xFF;
+        let units: Vec<u16> = bytes[2..]
+            .chunks_exact(2)
+            .map(|c| {
+                if le {
+                    u16::from_le_bytes([c[0], c[1]])
+                } else {
+                    u16::from_be_bytes([c[0], c[1]])
+                }
+            })
+            .collect();
+        let s = String::from_utf16_lossy(&units);
+        let enc = if le { "UTF-16LE" } else { "UTF-16BE" };
+        notes.push(enc.into());
+        log.repair(
+            "ingest",
+            format!("decoded {enc} text (an Excel \"Unicode text\" export)"),
+        );
+        return s;
+    }
+    let body = if bytes.starts_with(&[0xEF, 0xBB, 0xBF]) {
+        notes.push("UTF-8 with BOM".into());
+        &bytes[3..]
+    } else {
+        bytes
+    };
+    match std::str::from_utf8(body) {
+        Ok(s) => s.to_string(),
+        Err(e) => {
+            log.warn(
+                "ingest",
+                format!(
+                    "the file is not valid UTF-8 (first bad byte at offset {}); undecodable bytes were replaced",
+                    e.valid_up_to()
+                ),
+            );
+            notes.push("lossy UTF-8".into());
+            String::from_utf8_lossy(body).into_owned()
+        }
+    }
+}
+
+/// PLX-DAQ words that are commands, not data (the sketch's `Serial.println`
+/// lines that the logger would normally consume).
+const PLX_COMMANDS: &[&str] = &[
+    "CLEARDATA",
+    "CLEARSHEET",
+    "CLEARRANGE",
+    "RESETTIMER",
+    "ROW",
+    "CELL",
+    "MSG",
+    "BEEP",
+    "SAVEWORKBOOK",
+    "SAVEWORKBOOKAS",
+    "FORCEEXCELQUIT",
+    "DONE",
+    "PAUSELOGGING",
+    "RESUMELOGGING",
+    "STOPLOGGING",
+    "CUSTOMBOX1",
+    "CUSTOMBOX2",
+    "CUSTOMBOX3",
+    "GET",
+    "CLEARDATA,",
+];
+
+#[derive(Clone, Copy, PartialEq, Debug)]
+enum Delim {
+    Char(char),
+    Whitespace,
+}
+
+impl Delim {
+    fn split<'a>(&self, line: &'a str) -> Vec<&'a str> {
+        match self {
+            Delim::Char(c) => line.split(*c).collect(),
+            Delim::Whitespace => line.split_whitespace().collect(),
+        }
+    }
+    fn name(&self) -> String {
+        match self {
+            Delim::Char('\t') => "tab".into(),
+            Delim::Char(c) => format!("'{c}'"),
+            Delim::Whitespace => "spaces".into(),
+        }
+    }
+}
+
+fn strip_quotes(s: &str) -> &str {
+    let s = s.trim();
+    if s.len() >= 2 && s.starts_with('"') && s.ends_with('"') {
+        &s[1..s.len() - 1]
+    } else {
+        s
+    }
+}
+
+/// Parse a number; with `decimal_comma`, `1,5` is 1.5.
+pub fn parse_number(s: &str, decimal_comma: bool) -> Option<f64> {
+    let s = s.trim();
+    if s.is_empty() {
+        return None;
+    }
+    let first = s.as_bytes()[0];
+    if !(first.is_ascii_digit() || matches!(first, b'-' | b'+' | b'.' | b'n' | b'N' | b'i' | b'I'))
+    {
+        return None;
+    }
+    if decimal_comma && s.contains(',') {
+        return s.replace(',', ".").parse().ok();
+    }
+    match s.parse::<f64>() {
+        Ok(v) => Some(v),
+        Err(_) => {
+            let l = s.to_ascii_lowercase();
+            match l.as_str() {
+                "nan" | "-nan" | "+nan" => Some(f64::NAN),
+                "inf" | "+inf" | "infinity" | "+infinity" => Some(f64::INFINITY),
+                "-inf" | "-infinity" => Some(f64::NEG_INFINITY),
+                _ => None,
+            }
+        }
+    }
+}
+
+/// Days from 1970-01-01 to a civil date (proleptic Gregorian).
+fn days_from_civil(y: i64, m: i64, d: i64) -> i64 {
+    let y = if m <= 2 { y - 1 } else { y };
+    let era = if y >= 0 { y } else { y - 399 } / 400;
+    let yoe = y - era * 400;
+    let mp = (m + 9) % 12;
+    let doy = (153 * mp + 2) / 5 + d - 1;
+    let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
+    era * 146097 + doe - 719468
+}
+
+/// `hh:mm:ss[.fff]` to seconds since midnight.
+pub fn parse_time_of_day(s: &str) -> Option<f64> {
+    let s = s.trim();
+    let mut parts = s.split(':');
+    let h: u32 = parts.next()?.trim().parse().ok()?;
+    let m: u32 = parts.next()?.parse().ok()?;
+    let sec_str = parts.next().unwrap_or("0");
+    if parts.next().is_some() || h > 47 || m > 59 {
+        return None;
+    }
+    // Optional AM/PM suffix.
+    let (sec_str, pm, am) = match sec_str.split_once(' ') {
+        Some((a, b)) => {
+            let b = b.trim().to_ascii_uppercase();
+            (a, b == "PM", b == "AM")
+        }
+        None => (sec_str, false, false),
+    };
+    let sec: f64 = sec_str.replace(',', ".").parse().ok()?;
+    if !(0.0..61.0).contains(&sec) {
+        return None;
+    }
+    let mut h = h;
+    if pm && h < 12 {
+        h += 12;
+    }
+    if am && h == 12 {
+        h = 0;
+    }
+    Some(h as f64 * 3600.0 + m as f64 * 60.0 + sec)
+}
+
+/// ISO-8601 `YYYY-MM-DD[T ]hh:mm:ss[.f][Z|±hh:mm]` to Unix seconds.
+pub fn parse_iso(s: &str) -> Option<f64> {
+    let s = s.trim();
+    let b = s.as_bytes();
+    if b.len() < 19 || b[4] != b'-' || b[7] != b'-' || !(b[10] == b'T' || b[10] == b' ') {
+        return None;
+    }
+    let y: i64 = s.get(0..4)?.parse().ok()?;
+    let mo: i64 = s.get(5..7)?.parse().ok()?;
+    let d: i64 = s.get(8..10)?.parse().ok()?;
+    if !(1..=12).contains(&mo) || !(1..=31).contains(&d) {
+        return None;
+    }
+    let rest = s.get(11..)?;
+    let (clock, offset) = if let Some(r) = rest.strip_suffix('Z') {
+        (r, 0.0)
+    } else if let Some(pos) = rest.rfind(['+', '-']) {
+        let (c, o) = rest.split_at(pos);
+        let sign = if o.starts_with('-') { -1.0 } else { 1.0 };
+        let o = &o[1..];
+        let (oh, om) = o
+            .split_once(':')
+            .unwrap_or((o.get(0..2)?, o.get(2..).unwrap_or("0")));
+        let oh: f64 = oh.parse().ok()?;
+        let om: f64 = if om.is_empty() { 0.0 } else { om.parse().ok()? };
+        (c, sign * (oh * 3600.0 + om * 60.0))
+    } else {
+        (rest, 0.0)
+    };
+    let tod = parse_time_of_day(clock)?;
+    Some(days_from_civil(y, mo, d) as f64 * 86400.0 + tod - offset)
+}
+
+/// Type one text field.
+fn to_cell(field: &str, decimal_comma: bool) -> Cell {
+    let f = strip_quotes(field);
+    if f.is_empty() {
+        return Cell::Empty;
+    }
+    if let Some(v) = parse_number(f, decimal_comma) {
+        return Cell::Num(v);
+    }
+    if f.contains(':') {
+        if let Some(t) = parse_iso(f) {
+            return Cell::DateTime(t);
+        }
+        if let Some(t) = parse_time_of_day(f) {
+            return Cell::TimeOfDay(t);
+        }
+    }
+    Cell::Text(f.to_string())
+}
+
+fn is_number_field(f: &str, decimal_comma: bool) -> bool {
+    let f = strip_quotes(f);
+    !f.is_empty() && parse_number(f, decimal_comma).is_some_and(|v| v.is_finite())
+}
+
+/// Pick the delimiter whose split gives the most consistent, most numeric
+/// rows over a sample of lines; and whether the decimal mark is a comma.
+fn sniff(lines: &[&str]) -> (Delim, bool) {
+    let sample: Vec<&str> = lines
+        .iter()
+        .copied()
+        .filter(|l| !l.trim().is_empty())
+        .take(400)
+        .collect();
+    let mut best = (Delim::Char(','), false, -1.0f64);
+    for delim in [
+        Delim::Char(','),
+        Delim::Char(';'),
+        Delim::Char('\t'),
+        Delim::Whitespace,
+    ] {
+        for decimal_comma in [false, true] {
+            if decimal_comma && delim == Delim::Char(',') {
+                continue;
+            }
+            let mut widths = std::collections::HashMap::new();
+            let mut numeric = 0usize;
+            let mut fields = 0usize;
+            for l in &sample {
+                let parts = delim.split(l);
+                let w = parts
+                    .iter()
+                    .rposition(|p| !p.trim().is_empty())
+                    .map_or(0, |i| i + 1);
+                *widths.entry(w).or_insert(0usize) += 1;
+                numeric += parts
+                    .iter()
+                    .filter(|p| is_number_field(p, decimal_comma))
+                    .count();
+                fields += w;
+            }
+            let (&mode_w, &mode_n) = widths
+                .iter()
+                .max_by_key(|(w, n)| (**n, **w))
+                .unwrap_or((&0, &0));
+            if mode_w < 2 || fields == 0 {
+                continue;
+            }
+            let consistency = mode_n as f64 / sample.len().max(1) as f64;
+            let numeric_frac = numeric as f64 / fields as f64;
+            // Prefer more numeric fields, then more columns.
+            let score = consistency * numeric_frac * (1.0 + 1e-3 * mode_w as f64)
+                - if decimal_comma { 1e-6 } else { 0.0 };
+            if score > best.2 {
+                best = (delim, decimal_comma, score);
+            }
+        }
+    }
+    (best.0, best.1)
+}
+
+/// The character that most likely separates fields in a file drumval could
+/// not split, for the error message.
+fn guess_foreign_delimiter(lines: &[&str]) -> Option<char> {
+    let candidates = ['|', ':', '/', '#', '!', '^', '~', '*', '&', '_'];
+    candidates
+        .iter()
+        .copied()
+        .filter(|c| lines.iter().take(50).all(|l| l.contains(*c)))
+        .max_by_key(|c| lines.first().map_or(0, |l| l.matches(*c).count()))
+}
+
+/// Read a text log into a [`RawTable`].
+pub fn read_text(
+    path: &Path,
+    bytes: &[u8],
+    log: &mut ProcessingLog,
+) -> Result<RawTable, IngestError> {
+    let mut notes = Vec::new();
+    let text = decode(bytes, &mut notes, log);
+    if text.trim().is_empty() {
+        return Err(IngestError::Empty {
+            path: path.to_path_buf(),
+        });
+    }
+    if text.contains("\r\n") {
+        notes.push("CRLF".into());
+    }
+    // Pass 1: strip PLX-DAQ words, remember LABEL.
+    let mut label: Option<(Location, String)> = None;
+    let mut plx_commands = 0usize;
+    let mut data_prefix = 0usize;
+    let mut lines: Vec<(usize, &str)> = Vec::new();
+    for (i, raw) in text.split('\n').enumerate() {
+        let line = raw.trim_end_matches('\r').trim_start_matches('\u{feff}');
+        let t = line.trim();
+        if t.is_empty() {
+            continue;
+        }
+        let head = t
+            .split([',', ';', '\t'])
+            .next()
+            .unwrap_or("")
+            .trim()
+            .to_ascii_uppercase();
+        if head == "LABEL" {
+            let rest = t.split_once([',', ';', '\t']).map_or("", |(_, r)| r);
+            label = Some((Location::Line(i + 1), rest.to_string()));
+            continue;
+        }
+        if head == "DATA" {
+            data_prefix += 1;
+            let rest = t.split_once([',', ';', '\t']).map_or("", |(_, r)| r);
+            lines.push((i + 1, rest));
+            continue;
+        }
+        if PLX_COMMANDS.contains(&head.as_str()) {
+            plx_commands += 1;
+            continue;
+        }
+        lines.push((i + 1, line));
+    }
+    if plx_commands > 0 {
+        log.repair(
+            "ingest",
+            format!("skipped {plx_commands} PLX-DAQ command line(s) (CLEARDATA, RESETTIMER, ROW,SET, ...)"),
+        );
+    }
+    if data_prefix > 0 {
+        log.repair(
+            "ingest",
+            format!("stripped the PLX-DAQ 'DATA,' word from {data_prefix} row(s)"),
+        );
+    }
+    let only: Vec<&str> = lines.iter().map(|(_, l)| *l).collect();
+    let (delim, decimal_comma) = sniff(&only);
+    let rows: Vec<RawRow> = lines
+        .iter()
+        .map(|(n, l)| RawRow {
+            loc: Location::Line(*n),
+            cells: trim_trailing_empty(
+                delim
+                    .split(l)
+                    .into_iter()
+                    .map(|f| to_cell(f, decimal_comma))
+                    .collect(),
+            ),
+        })
+        .collect();
+    let label_cells = label.map(|(loc, l)| {
+        let cells: Vec<String> = delim
+            .split(&l)
+            .iter()
+            .map(|s| strip_quotes(s).to_string())
+            .collect();
+        (loc, cells)
+    });
+    let shaped = shape(rows, label_cells);
+    if shaped.rows.is_empty() {
+        let foreign = guess_foreign_delimiter(&only);
+        if let Some((loc, h)) = shaped.header {
+            if lines.len() == 1 || foreign.is_none() {
+                return Err(IngestError::HeaderOnly {
+                    path: path.to_path_buf(),
+                    loc,
+                    header: h.join(","),
+                });
+            }
+        }
+        let (n, l) = lines.get(1).or(lines.first()).copied().unwrap_or((0, ""));
+        let detail = match foreign {
+            Some(c) => format!(
+                "no line splits into numbers with ',', ';', tab or spaces (line {n}: '{}'); the fields seem to be separated by '{c}', which drumval does not read: expected ',', ';', tab or spaces",
+                truncate(l, 60)
+            ),
+            None => format!(
+                "no line holds numbers (line {n}: '{}'); expected rows of numbers separated by ',', ';', tab or spaces",
+                truncate(l, 60)
+            ),
+        };
+        return Err(IngestError::NoNumericData {
+            path: path.to_path_buf(),
+            detail,
+        });
+    }
+    let mut dialect = format!("delimiter {}", delim.name());
+    if decimal_comma {
+        dialect.push_str(", decimal comma");
+    }
+    for n in &notes {
+        dialect.push_str(", ");
+        dialect.push_str(n);
+    }
+    if data_prefix > 0 || plx_commands > 0 {
+        dialect.push_str(", PLX-DAQ words");
+    }
+    log.detect("ingest", format!("text log: {dialect}"));
+    let header = shaped.header.as_ref().map(|(_, h)| h.clone());
+    let header_loc = shaped.header.as_ref().map(|(l, _)| l.clone());
+    Ok(RawTable {
+        format: Format::Csv,
+        sheet: None,
+        dialect,
+        header,
+        header_loc,
+        rows: shaped.rows,
+        skipped: shaped.skipped,
+    })
+}
+
+fn trim_trailing_empty(mut cells: Vec<Cell>) -> Vec<Cell> {
+    while matches!(cells.last(), Some(Cell::Empty)) {
+        cells.pop();
+    }
+    cells
+}
+
+pub(crate) fn truncate(s: &str, n: usize) -> String {
+    if s.chars().count() <= n {
+        s.to_string()
+    } else {
+        format!("{}...", s.chars().take(n).collect::<String>())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_and_decimal_comma() {
+        assert_eq!(parse_number(" 1.5 ", false), Some(1.5));
+        assert_eq!(parse_number("1,5", true), Some(1.5));
+        assert_eq!(parse_number("1,5", false), None);
+        assert!(parse_number("NaN", false).unwrap().is_nan());
+        assert_eq!(parse_number("abc", false), None);
+    }
+
+    #[test]
+    fn iso_and_time_of_day() {
+        assert_eq!(
+            parse_time_of_day("19:28:02"),
+            Some(19.0 * 3600.0 + 28.0 * 60.0 + 2.0)
+        );
+        let t = parse_iso("2024-10-31T04:06:18.171918").unwrap();
+        assert!((t - 1_730_347_578.171918).abs() < 1e-6, "{t}");
+        let z = parse_iso("1970-01-02T00:00:00+01:00").unwrap();
+        assert_eq!(z, 86400.0 - 3600.0);
+    }
+
+    #[test]
+    fn sniff_semicolon_decimal_comma() {
+        let lines = ["a;b;c", "1,5;2,25;3", "1,0;2,0;-3,5"];
+        assert_eq!(sniff(&lines), (Delim::Char(';'), true));
+        let lines = ["a,b,c", "1.5,2.25,3", "1,2,-3.5"];
+        assert_eq!(sniff(&lines), (Delim::Char(','), false));
+    }
+}

@@ -1,0 +1,717 @@
+//! One uniform time base for a log (MODEL.md §7.2).
+//!
+//! A clock column is chosen (device `millis`/`micros` first, then PLX-DAQ
+//! `TIMER`, then a seconds column, then ISO-8601 stamps; a 1 s time-of-day
+//! column only ever estimates a rate). Its stamps are repaired (a `ROW,SET`
+//! ring buffer is put back in time order, a millis rollover or device reset
+//! is unwrapped, duplicated rows are dropped), each row gets an integer
+//! sample index `k` (a dropped row shows as a double step), and the times are
+//! the least-squares line `t = a + b·k`. Raw stamps are never trusted one by
+//! one: a millis stamp is quantised to 1 ms, which on a 6 g tone at 17.5 Hz
+//! is broadband error that double integration amplifies.
+//!
+//! Where the log has both a device clock and TIMER, the index comes from the
+//! device clock and the scale from TIMER: the PC's clock keeps better time
+//! than the Arduino's resonator, whose rate error is reported in ppm.
+//!
+//! Dropped rows are filled from a local model of each channel: a
+//! least-squares fit of an offset and the 1×–3× harmonics of the channel's
+//! dominant frequency to the neighbouring samples (linear interpolation at
+//! 100 Hz would put an impulse of up to the tone's amplitude into the
+//! acceleration).
+
+use std::path::Path;
+
+use super::columns::{ColumnSpec, Role, TimeKind};
+use super::table::RawTable;
+use super::{IngestError, IngestOptions, TimeBaseInfo};
+use crate::processing::ProcessingLog;
+
+/// 2^32 ms: where an Arduino `millis()` rolls over, in seconds.
+const MILLIS_WRAP_S: f64 = 4_294_967.296;
+
+fn percentile(sorted: &[f64], p: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let i = ((sorted.len() - 1) as f64 * p).round() as usize;
+    sorted[i.min(sorted.len() - 1)]
+}
+
+fn sorted(v: impl IntoIterator<Item = f64>) -> Vec<f64> {
+    let mut s: Vec<f64> = v.into_iter().collect();
+    s.sort_by(f64::total_cmp);
+    s
+}
+
+/// Least-squares line `s = a + b·k`.
+pub fn fit_line(k: &[i64], s: &[f64]) -> (f64, f64) {
+    let n = k.len() as f64;
+    let mk = k.iter().map(|&x| x as f64).sum::<f64>() / n;
+    let ms = s.iter().sum::<f64>() / n;
+    let (mut sxx, mut sxy) = (0.0, 0.0);
+    for (&ki, &si) in k.iter().zip(s) {
+        let dk = ki as f64 - mk;
+        sxx += dk * dk;
+        sxy += dk * (si - ms);
+    }
+    let b = if sxx > 0.0 { sxy / sxx } else { 0.0 };
+    (ms - b * mk, b)
+}
+
+/// Integer sample index of each stamp (non-decreasing stamps), with gaps.
+///
+/// Where the clock resolves single samples, indices come from rounding the
+/// stamps against a line refit three times (robust to jitter below half a
+/// sample). Where the clock is coarser than the sample period (many equal
+/// stamps), the rows are taken as consecutive except across a step larger
+/// than the clock's quantum plus 1.5 periods.
+pub fn sample_index(s: &[f64]) -> Vec<i64> {
+    let n = s.len();
+    if n < 2 {
+        return (0..n as i64).collect();
+    }
+    let diffs: Vec<f64> = s.windows(2).map(|w| w[1] - w[0]).collect();
+    let zero = diffs.iter().filter(|d| **d <= 0.0).count();
+    let span = s[n - 1] - s[0];
+    let pos = sorted(diffs.iter().copied().filter(|d| *d > 0.0));
+    let quantum = percentile(&pos, 0.02);
+    let coarse = zero * 100 > n;
+    let dt0 = if coarse || pos.is_empty() {
+        span / (n - 1) as f64
+    } else {
+        percentile(&sorted(diffs.iter().copied()), 0.5)
+    };
+    if dt0.is_nan() || dt0 <= 0.0 {
+        return (0..n as i64).collect();
+    }
+    let mut k = Vec::with_capacity(n);
+    k.push(0i64);
+    if coarse {
+        for d in &diffs {
+            let prev = *k.last().unwrap_or(&0);
+            let step = if *d > quantum + 1.5 * dt0 {
+                ((d - quantum) / dt0).round().max(1.0) as i64
+            } else {
+                1
+            };
+            k.push(prev + step);
+        }
+        return k;
+    }
+    for d in &diffs {
+        let prev = *k.last().unwrap_or(&0);
+        k.push(prev + ((d / dt0).round() as i64).max(1));
+    }
+    for _ in 0..3 {
+        let (a, b) = fit_line(&k, s);
+        if b.is_nan() || b <= 0.0 {
+            break;
+        }
+        let mut prev = i64::MIN;
+        for (i, si) in s.iter().enumerate() {
+            let ki = ((si - a) / b).round() as i64;
+            let ki = if i == 0 { ki } else { ki.max(prev + 1) };
+            k[i] = ki;
+            prev = ki;
+        }
+        let k0 = k[0];
+        for ki in k.iter_mut() {
+            *ki -= k0;
+        }
+    }
+    k
+}
+
+/// Rows in time order: split at backward steps; segments that chain in time
+/// (a PLX-DAQ ring buffer) are sorted; overlapping ones (a device reset, or
+/// a millis rollover) are unwrapped. Returns (row order, stamps, reordered
+/// rows, resets).
+fn order_rows(
+    s: &[f64],
+    millis: bool,
+    log: &mut ProcessingLog,
+) -> (Vec<usize>, Vec<f64>, usize, usize) {
+    let n = s.len();
+    let mut bounds = vec![0];
+    for i in 1..n {
+        if s[i] < s[i - 1] {
+            bounds.push(i);
+        }
+    }
+    bounds.push(n);
+    let segs: Vec<(usize, usize)> = bounds.windows(2).map(|w| (w[0], w[1])).collect();
+    if segs.len() == 1 {
+        return ((0..n).collect(), s.to_vec(), 0, 0);
+    }
+    let mut by_start = segs.clone();
+    by_start.sort_by(|a, b| s[a.0].total_cmp(&s[b.0]));
+    let chains = by_start.windows(2).all(|w| s[w[1].0] > s[w[0].1 - 1]);
+    if chains {
+        let order: Vec<usize> = by_start.iter().flat_map(|&(a, b)| a..b).collect();
+        let moved = order.iter().enumerate().filter(|(i, r)| i != *r).count();
+        let stamps = order.iter().map(|&i| s[i]).collect();
+        log.repair(
+            "ingest",
+            format!(
+                "reordered {moved} rows by time: the log is a PLX-DAQ ROW,SET ring buffer ({} segments in file order)",
+                segs.len()
+            ),
+        );
+        return (order, stamps, moved, 0);
+    }
+    // Unwrap: each later segment continues after the previous one.
+    let mut stamps = s.to_vec();
+    let mut resets = 0;
+    for w in segs.windows(2) {
+        let (prev, cur) = (w[0], w[1]);
+        let last = stamps[prev.1 - 1];
+        let first_raw = s[cur.0];
+        let shift = if millis && last > MILLIS_WRAP_S * 0.99 && first_raw < MILLIS_WRAP_S * 0.01 {
+            log.repair(
+                "ingest",
+                format!("unwrapped a millis() rollover at row {}", cur.0 + 1),
+            );
+            MILLIS_WRAP_S
+        } else {
+            let seg = &s[prev.0..prev.1];
+            let dt = if seg.len() > 1 {
+                (seg[seg.len() - 1] - seg[0]) / (seg.len() - 1) as f64
+            } else {
+                0.0
+            };
+            resets += 1;
+            log.warn(
+                "ingest",
+                format!(
+                    "the clock stepped back from {last:.3} s to {first_raw:.3} s at data row {}: taken as a device reset, and the later rows are appended one sample period after the earlier",
+                    cur.0 + 1
+                ),
+            );
+            last + dt - first_raw
+        };
+        for v in &mut stamps[cur.0..cur.1] {
+            *v += shift;
+        }
+    }
+    ((0..n).collect(), stamps, 0, resets)
+}
+
+/// Fill missing samples `k` of `x` (known at `known_k`) on the grid 0..len.
+fn fill_gaps(
+    known_k: &[i64],
+    x: &[f64],
+    len: usize,
+    f1_cycles_per_sample: Option<f64>,
+) -> Vec<f64> {
+    let mut out = vec![f64::NAN; len];
+    for (&k, &v) in known_k.iter().zip(x) {
+        out[k as usize] = v;
+    }
+    let mut i = 0;
+    let mut pos = 0usize; // index into known_k of the first known sample after the gap
+    while i < len {
+        if !out[i].is_nan() {
+            i += 1;
+            continue;
+        }
+        let start = i;
+        while i < len && out[i].is_nan() {
+            i += 1;
+        }
+        let end = i; // [start, end) missing
+        while pos < known_k.len() && (known_k[pos] as usize) < end {
+            pos += 1;
+        }
+        let after = pos; // first known at or after end
+        let before = after.saturating_sub(1); // last known before start
+        let filled = f1_cycles_per_sample
+            .and_then(|f| harmonic_fill(known_k, x, before, after, start, end, f));
+        match filled {
+            Some(vals) => out[start..end].copy_from_slice(&vals),
+            None => {
+                let (k0, v0) = (known_k[before] as f64, x[before]);
+                let (k1, v1) = if after < known_k.len() {
+                    (known_k[after] as f64, x[after])
+                } else {
+                    (k0 + 1.0, v0)
+                };
+                for (j, o) in out[start..end].iter_mut().enumerate() {
+                    let kk = (start + j) as f64;
+                    *o = v0 + (v1 - v0) * (kk - k0) / (k1 - k0);
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Least-squares fit of an offset and harmonics 1..=3 of `f` (cycles per
+/// sample) to the known samples around a gap; `None` when under-determined.
+fn harmonic_fill(
+    known_k: &[i64],
+    x: &[f64],
+    before: usize,
+    after: usize,
+    start: usize,
+    end: usize,
+    f: f64,
+) -> Option<Vec<f64>> {
+    let harmonics: Vec<f64> = (1..=3)
+        .map(|h| h as f64 * f)
+        .filter(|&hf| hf < 0.45)
+        .collect();
+    if harmonics.is_empty() {
+        return None;
+    }
+    let p = 1 + 2 * harmonics.len();
+    // Two periods of the fundamental each side, at least 3 unknowns' worth.
+    let side = ((2.0 / f).ceil() as usize).max(2 * p).min(400);
+    let lo = (before + 1).saturating_sub(side);
+    let hi = (after + side).min(known_k.len());
+    if hi - lo < 2 * p || after == 0 {
+        return None;
+    }
+    let centre = start as f64;
+    let row = |k: f64, out: &mut [f64]| {
+        out[0] = 1.0;
+        for (j, &hf) in harmonics.iter().enumerate() {
+            let ph = 2.0 * std::f64::consts::PI * hf * (k - centre);
+            out[1 + 2 * j] = ph.cos();
+            out[2 + 2 * j] = ph.sin();
+        }
+    };
+    let mut ata = nalgebra::DMatrix::<f64>::zeros(p, p);
+    let mut atb = nalgebra::DVector::<f64>::zeros(p);
+    let mut r = vec![0.0; p];
+    for idx in lo..hi {
+        row(known_k[idx] as f64, &mut r);
+        for a in 0..p {
+            atb[a] += r[a] * x[idx];
+            for b in 0..p {
+                ata[(a, b)] += r[a] * r[b];
+            }
+        }
+    }
+    let coef = ata.cholesky()?.solve(&atb);
+    Some(
+        (start..end)
+            .map(|k| {
+                row(k as f64, &mut r);
+                r.iter().zip(coef.iter()).map(|(a, b)| a * b).sum()
+            })
+            .collect(),
+    )
+}
+
+/// The time base, every column on it, and the time-base statistics.
+pub type OnGrid = (Vec<f64>, Vec<Vec<f64>>, TimeBaseInfo);
+
+/// Build the time base and put every column on it.
+pub fn build(
+    path: &Path,
+    cols: &[ColumnSpec],
+    mut data: Vec<Vec<f64>>,
+    table: &RawTable,
+    opts: &IngestOptions,
+    log: &mut ProcessingLog,
+) -> Result<OnGrid, IngestError> {
+    let n = table.rows.len();
+    let find = |kind: TimeKind| cols.iter().position(|c| c.role == Role::Time(kind));
+    let clock = [
+        TimeKind::Millis,
+        TimeKind::Micros,
+        TimeKind::Timer,
+        TimeKind::Seconds,
+        TimeKind::Iso,
+    ]
+    .into_iter()
+    .find_map(|k| find(k).map(|i| (k, i)));
+    let timer = find(TimeKind::Timer);
+    let tod = find(TimeKind::TimeOfDay);
+    let mut info = TimeBaseInfo {
+        source: "none".into(),
+        sample_rate_hz: None,
+        duration_s: None,
+        jitter_ms: None,
+        gaps: Vec::new(),
+        filled_rows: 0,
+        reordered_rows: 0,
+        duplicate_rows: 0,
+        resets: 0,
+    };
+    let Some((kind, ci)) = clock else {
+        // No sample clock.
+        let rate = match (opts.rate_hz, tod) {
+            (Some(r), _) => {
+                info.source = "none (rate given)".into();
+                log.detect(
+                    "ingest",
+                    format!("no clock column; sample rate {r} Hz as given"),
+                );
+                Some(r)
+            }
+            (None, Some(ti)) => {
+                let est = rate_from_time_of_day(&data[ti]);
+                if let Some(r) = est {
+                    info.source =
+                        format!("estimated from the time-of-day column '{}'", cols[ti].name);
+                    log.estimate(
+                        "ingest",
+                        format!("sample rate {r:.3} Hz, estimated from rows per second of the 1 s time-of-day column"),
+                    );
+                    log.warn(
+                        "ingest",
+                        format!(
+                            "NO SAMPLE CLOCK: the rate {r:.3} Hz is an estimate from a 1 s time-of-day column and may be off by a few percent; pass --rate HZ for exact times"
+                        ),
+                    );
+                }
+                est
+            }
+            (None, None) => {
+                log.warn(
+                    "ingest",
+                    "no time column and no --rate: the sample rate is unknown; pass --rate HZ (or [sensor] sample_rate_hz in the config)",
+                );
+                None
+            }
+        };
+        let fs = rate.filter(|r| *r > 0.0 && r.is_finite());
+        if let Some(r) = rate {
+            if !(r > 0.0 && r.is_finite()) {
+                return Err(IngestError::TimeBase {
+                    path: path.to_path_buf(),
+                    detail: format!("sample rate {r} Hz: expected a positive finite rate"),
+                });
+            }
+        }
+        let time: Vec<f64> = (0..n)
+            .map(|i| fs.map_or(i as f64, |r| i as f64 / r))
+            .collect();
+        info.sample_rate_hz = fs;
+        info.duration_s = fs.map(|r| (n - 1) as f64 / r);
+        let k: Vec<i64> = (0..n as i64).collect();
+        fill_columns(
+            cols,
+            &mut data,
+            &k,
+            n,
+            fs.unwrap_or(1.0),
+            opts,
+            &mut info,
+            log,
+        );
+        return Ok((time, data, info));
+    };
+    let scale = match kind {
+        TimeKind::Millis => 1e-3,
+        TimeKind::Micros => 1e-6,
+        _ => 1.0,
+    };
+    // Rows without a stamp cannot be placed in time.
+    let unstamped = data[ci].iter().filter(|v| v.is_nan()).count();
+    if unstamped > 0 {
+        let keep: Vec<bool> = data[ci].iter().map(|v| !v.is_nan()).collect();
+        for col in data.iter_mut() {
+            if col.len() == n {
+                let mut j = 0;
+                col.retain(|_| {
+                    j += 1;
+                    keep[j - 1]
+                });
+            }
+        }
+        log.repair(
+            "ingest",
+            format!(
+                "dropped {unstamped} row(s) with an empty '{}' stamp",
+                cols[ci].name
+            ),
+        );
+    }
+    let n = n - unstamped;
+    if n < 2 {
+        return Err(IngestError::TimeBase {
+            path: path.to_path_buf(),
+            detail: format!(
+                "the clock column '{}' has fewer than two stamps",
+                cols[ci].name
+            ),
+        });
+    }
+    let origin = if kind == TimeKind::Iso {
+        data[ci][0]
+    } else {
+        0.0
+    };
+    let raw: Vec<f64> = data[ci].iter().map(|v| (v - origin) * scale).collect();
+    let (order, stamps, reordered, resets) = order_rows(&raw, kind == TimeKind::Millis, log);
+    info.reordered_rows = reordered;
+    info.resets = resets;
+    if reordered > 0 {
+        for col in data.iter_mut() {
+            if col.len() == n {
+                *col = order.iter().map(|&i| col[i]).collect();
+            }
+        }
+    }
+    // Duplicated rows: the same stamp and the same values as the row before.
+    let mut keep = vec![true; n];
+    let mut dup_stamps = 0;
+    for i in 1..n {
+        if stamps[i] == stamps[i - 1] {
+            dup_stamps += 1;
+            if data.iter().all(|c| c.len() != n || c[i] == c[i - 1]) {
+                keep[i] = false;
+            }
+        }
+    }
+    let dups = keep.iter().filter(|k| !**k).count();
+    if dups > 0 {
+        info.duplicate_rows = dups;
+        log.repair(
+            "ingest",
+            format!("dropped {dups} duplicated row(s) (same stamp and values as the row before)"),
+        );
+        for col in data.iter_mut() {
+            if col.len() == n {
+                let mut j = 0;
+                col.retain(|_| {
+                    j += 1;
+                    keep[j - 1]
+                });
+            }
+        }
+    }
+    let stamps: Vec<f64> = stamps
+        .iter()
+        .zip(&keep)
+        .filter(|(_, k)| **k)
+        .map(|(s, _)| *s)
+        .collect();
+    let m = stamps.len();
+    if m < 2 || stamps[m - 1] <= stamps[0] {
+        return Err(IngestError::TimeBase {
+            path: path.to_path_buf(),
+            detail: format!(
+                "the clock column '{}' does not advance (first {}, last {}); expected increasing times",
+                cols[ci].name, stamps[0], stamps[m - 1]
+            ),
+        });
+    }
+    if dup_stamps - dups > 0 {
+        log.repair(
+            "ingest",
+            format!(
+                "{} repeated stamp(s) in '{}' (a clock coarser than the sample period); times refit from the sample index",
+                dup_stamps - dups,
+                cols[ci].name
+            ),
+        );
+    }
+    let k = sample_index(&stamps);
+    let (mut a, mut b) = fit_line(&k, &stamps);
+    let resid = sorted(
+        stamps
+            .iter()
+            .zip(&k)
+            .map(|(s, &kk)| ((s - (a + b * kk as f64)) * 1e3).abs()),
+    );
+    let jit = [percentile(&resid, 0.5), percentile(&resid, 0.99)];
+    let mut source = format!("{} ('{}')", kind_name(kind), cols[ci].name);
+    // Scale from TIMER where the index comes from a device clock.
+    if let (Some(ti), TimeKind::Millis | TimeKind::Micros) = (timer, kind) {
+        // `data` is already in time order with duplicates dropped.
+        let tstamps = &data[ti];
+        let monotone = tstamps.windows(2).all(|w| w[1] >= w[0]);
+        if monotone && tstamps.len() == m {
+            let (ta, tb) = fit_line(&k, tstamps);
+            if tb > 0.0 {
+                let ppm = (b / tb - 1.0) * 1e6;
+                log.estimate(
+                    "ingest",
+                    format!(
+                        "device clock rate error {ppm:+.0} ppm against the PC TIMER; times are on the TIMER clock (sample index from '{}', scale from '{}')",
+                        cols[ci].name, cols[ti].name
+                    ),
+                );
+                a = ta;
+                b = tb;
+                source = format!(
+                    "{} ('{}'), scale from TIMER ('{}')",
+                    kind_name(kind),
+                    cols[ci].name,
+                    cols[ti].name
+                );
+            }
+        }
+    }
+    let fs = 1.0 / b;
+    let len = (k[m - 1] + 1) as usize;
+    for w in k.windows(2) {
+        let miss = (w[1] - w[0] - 1) as usize;
+        if miss > 0 {
+            info.gaps.push((a + b * (w[0] + 1) as f64, miss));
+            info.filled_rows += miss;
+        }
+    }
+    fill_columns(cols, &mut data, &k, len, fs, opts, &mut info, log);
+    let time: Vec<f64> = (0..len).map(|i| a + b * i as f64).collect();
+    log.estimate(
+        "ingest",
+        format!(
+            "time base from {source}: {fs:.4} Hz, {len} samples, stamp jitter p50 {:.3} ms, p99 {:.3} ms",
+            jit[0], jit[1]
+        ),
+    );
+    if jit[1] > 0.5e3 * b && kind != TimeKind::Seconds {
+        log.warn(
+            "ingest",
+            format!(
+                "stamps scatter beyond half a sample period (p99 {:.2} ms at {:.2} ms per sample); the fit assumes a steady sample clock",
+                jit[1],
+                b * 1e3
+            ),
+        );
+    }
+    info.source = source;
+    info.sample_rate_hz = Some(fs);
+    info.duration_s = Some(b * (len - 1) as f64);
+    info.jitter_ms = Some(jit);
+    Ok((time, data, info))
+}
+
+/// Put every data column on the grid `0..len` (row `i` at `k[i]`), filling
+/// dropped rows and empty cells from the local harmonic model.
+#[allow(clippy::too_many_arguments)]
+fn fill_columns(
+    cols: &[ColumnSpec],
+    data: &mut [Vec<f64>],
+    k: &[i64],
+    len: usize,
+    fs: f64,
+    opts: &IngestOptions,
+    info: &mut TimeBaseInfo,
+    log: &mut ProcessingLog,
+) {
+    let dropped = info.filled_rows;
+    let mut freqs = Vec::new();
+    let mut empty_cells = Vec::new();
+    for (col, spec) in data.iter_mut().zip(cols) {
+        if col.len() != k.len() || matches!(spec.role, Role::Time(_) | Role::Text) {
+            continue;
+        }
+        let empties = col.iter().filter(|v| v.is_nan()).count();
+        if dropped == 0 && empties == 0 {
+            continue;
+        }
+        let (kk, vv): (Vec<i64>, Vec<f64>) = k
+            .iter()
+            .zip(col.iter())
+            .filter(|(_, v)| !v.is_nan())
+            .map(|(a, b)| (*a, *b))
+            .unzip();
+        if vv.is_empty() {
+            continue;
+        }
+        let f1 = opts
+            .fill_frequency_hz
+            .or_else(|| crate::signal::spectrum::dominant_frequency(&vv, fs, 0.5));
+        if let Some(f) = f1 {
+            freqs.push(format!("{}: {:.3} Hz", spec.name, f));
+        }
+        if empties > 0 {
+            empty_cells.push(format!("{} in '{}'", empties, spec.name));
+        }
+        *col = fill_gaps(&kk, &vv, len, f1.map(|f| f / fs));
+    }
+    let how = if freqs.is_empty() {
+        "by linear interpolation (no dominant tone found)".to_string()
+    } else {
+        format!(
+            "by a local least-squares fit of an offset and the 1x-3x harmonics of each channel's dominant frequency ({})",
+            freqs.join(", ")
+        )
+    };
+    if dropped > 0 {
+        log.repair(
+            "ingest",
+            format!(
+                "filled {dropped} dropped row(s) in {} gap(s) {how}",
+                info.gaps.len()
+            ),
+        );
+    }
+    if !empty_cells.is_empty() {
+        log.repair(
+            "ingest",
+            format!("filled empty cells ({}) {how}", empty_cells.join(", ")),
+        );
+    }
+}
+
+fn kind_name(k: TimeKind) -> &'static str {
+    match k {
+        TimeKind::Millis => "device millis",
+        TimeKind::Micros => "device micros",
+        TimeKind::Timer => "PLX-DAQ TIMER",
+        TimeKind::Seconds => "seconds column",
+        TimeKind::Iso => "ISO-8601 stamps",
+        TimeKind::TimeOfDay => "time of day",
+    }
+}
+
+/// Rows per second between the first and the last change of a 1 s clock.
+fn rate_from_time_of_day(tod: &[f64]) -> Option<f64> {
+    let changes: Vec<usize> = (1..tod.len()).filter(|&i| tod[i] != tod[i - 1]).collect();
+    let (&first, &last) = (changes.first()?, changes.last()?);
+    let secs = tod[last] - tod[first];
+    (secs > 0.0 && last > first).then(|| (last - first) as f64 / secs)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn index_with_gap_and_jitter() {
+        let mut s = Vec::new();
+        for k in 0..1000i64 {
+            if k == 500 {
+                continue;
+            }
+            let jitter = ((k * 7919) % 11) as f64 * 1e-4 - 5e-4;
+            s.push(0.005 * k as f64 + jitter);
+        }
+        let k = sample_index(&s);
+        assert_eq!(k[499], 499);
+        assert_eq!(k[500], 501);
+        assert_eq!(*k.last().unwrap(), 999);
+    }
+
+    #[test]
+    fn index_coarse_clock() {
+        // 217 Hz sampled, stamped at 0.01 s resolution.
+        let s: Vec<f64> = (0..2000)
+            .map(|k| ((k as f64 / 217.0) * 100.0).floor() / 100.0)
+            .collect();
+        let k = sample_index(&s);
+        assert_eq!(k, (0..2000).collect::<Vec<i64>>());
+        let (_, b) = fit_line(&k, &s);
+        assert!((1.0 / b - 217.0).abs() < 0.5, "{}", 1.0 / b);
+    }
+
+    #[test]
+    fn harmonic_fill_recovers_a_tone() {
+        let f = 17.55 / 100.0;
+        let full: Vec<f64> = (0..400)
+            .map(|k| 0.3 + (2.0 * std::f64::consts::PI * f * k as f64).sin())
+            .collect();
+        let known_k: Vec<i64> = (0..400).filter(|k| *k != 200 && *k != 201).collect();
+        let x: Vec<f64> = known_k.iter().map(|&k| full[k as usize]).collect();
+        let out = fill_gaps(&known_k, &x, 400, Some(f));
+        assert!((out[200] - full[200]).abs() < 1e-9);
+        assert!((out[201] - full[201]).abs() < 1e-9);
+    }
+}

@@ -1,0 +1,422 @@
+//! Units of the accelerometer and gyro channels, and clipping.
+//!
+//! Raw MPU6050 counts scale by the range (MODEL.md §6): ±2/4/8/16 g →
+//! 16384/8192/4096/2048 LSB/g; ±250/500/1000/2000 °/s → 131/65.5/32.8/16.4
+//! LSB/(°/s). Where the unit is not configured it is detected from the
+//! gravity magnitude at rest (1 g in g, 9.81 in m/s², 16384/… in counts)
+//! and reported as detected.
+
+use serde::Serialize;
+
+use super::columns::{unit_hint, ColumnSpec, Role, TimeKind};
+use super::{Channel, IngestOptions};
+use crate::processing::ProcessingLog;
+
+/// Standard gravity, m/s² (MODEL.md §3 uses g = 9.81).
+pub const G: f64 = 9.81;
+
+/// A channel's unit.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Unit {
+    /// Raw accelerometer counts at a range of ±`range_g` g.
+    AccelCounts {
+        range_g: f64,
+    },
+    G,
+    MPerS2,
+    /// Raw gyro counts at a range of ±`range_dps` °/s.
+    GyroCounts {
+        range_dps: f64,
+    },
+    DegPerS,
+    RadPerS,
+    Seconds,
+    Millis,
+    Micros,
+    Celsius,
+    Unknown,
+}
+
+/// LSB per g for an accelerometer range in g.
+pub fn accel_lsb_per_g(range_g: f64) -> f64 {
+    32768.0 / range_g
+}
+
+/// LSB per °/s for a gyro range in °/s, as in the MPU6050 datasheet.
+pub fn gyro_lsb_per_dps(range_dps: f64) -> f64 {
+    match range_dps as i64 {
+        250 => 131.0,
+        500 => 65.5,
+        1000 => 32.8,
+        2000 => 16.4,
+        _ => 32768.0 / range_dps,
+    }
+}
+
+impl Unit {
+    /// Multiply by this to get SI (m/s², rad/s, s).
+    pub fn to_si_factor(self) -> f64 {
+        match self {
+            Unit::AccelCounts { range_g } => G / accel_lsb_per_g(range_g),
+            Unit::G => G,
+            Unit::MPerS2 => 1.0,
+            Unit::GyroCounts { range_dps } => (1.0f64).to_radians() / gyro_lsb_per_dps(range_dps),
+            Unit::DegPerS => (1.0f64).to_radians(),
+            Unit::RadPerS => 1.0,
+            Unit::Seconds => 1.0,
+            Unit::Millis => 1e-3,
+            Unit::Micros => 1e-6,
+            Unit::Celsius | Unit::Unknown => 1.0,
+        }
+    }
+    /// Full scale in this unit, where the sensor saturates.
+    pub fn full_scale(self, accel_range_g: f64, gyro_range_dps: f64) -> Option<f64> {
+        match self {
+            Unit::AccelCounts { .. } | Unit::GyroCounts { .. } => Some(32767.0),
+            Unit::G => Some(accel_range_g),
+            Unit::MPerS2 => Some(accel_range_g * G),
+            Unit::DegPerS => Some(gyro_range_dps),
+            Unit::RadPerS => Some(gyro_range_dps.to_radians()),
+            _ => None,
+        }
+    }
+    pub fn label(self) -> String {
+        match self {
+            Unit::AccelCounts { range_g } => {
+                format!("counts (±{range_g} g, {} LSB/g)", accel_lsb_per_g(range_g))
+            }
+            Unit::G => "g".into(),
+            Unit::MPerS2 => "m/s^2".into(),
+            Unit::GyroCounts { range_dps } => {
+                format!(
+                    "counts (±{range_dps} °/s, {} LSB/(°/s))",
+                    gyro_lsb_per_dps(range_dps)
+                )
+            }
+            Unit::DegPerS => "deg/s".into(),
+            Unit::RadPerS => "rad/s".into(),
+            Unit::Seconds => "s".into(),
+            Unit::Millis => "ms".into(),
+            Unit::Micros => "us".into(),
+            Unit::Celsius => "degC".into(),
+            Unit::Unknown => "unknown".into(),
+        }
+    }
+    /// Parse a unit name as used in the config or a header hint.
+    pub fn parse_accel(s: &str, range_g: f64) -> Option<Unit> {
+        Some(
+            match s.trim().to_ascii_lowercase().replace(' ', "").as_str() {
+                "g" => Unit::G,
+                "m/s^2" | "m/s2" | "m/s²" | "ms^-2" | "mps2" | "si" => Unit::MPerS2,
+                "counts" | "raw" | "lsb" => Unit::AccelCounts { range_g },
+                _ => return None,
+            },
+        )
+    }
+    pub fn parse_gyro(s: &str, range_dps: f64) -> Option<Unit> {
+        Some(
+            match s.trim().to_ascii_lowercase().replace(' ', "").as_str() {
+                "deg/s" | "dps" | "°/s" | "degps" => Unit::DegPerS,
+                "rad/s" | "rads" | "radps" | "si" => Unit::RadPerS,
+                "counts" | "raw" | "lsb" => Unit::GyroCounts { range_dps },
+                _ => return None,
+            },
+        )
+    }
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// The accelerometer unit from the gravity magnitude at rest.
+///
+/// Candidates: g (1), m/s² (9.81), counts at ±2/4/8/16 g. The median
+/// magnitude over unclipped rows is compared on a log scale; a match within
+/// 30 % decides. Returns the unit and how it was decided.
+pub fn detect_accel_unit(axes: &[&[f64]], range_g: Option<f64>) -> (Unit, String) {
+    let n = axes.first().map_or(0, |a| a.len());
+    let mags: Vec<f64> = (0..n)
+        .filter(|&i| axes.iter().all(|a| a[i].abs() < 32767.0))
+        .map(|i| axes.iter().map(|a| a[i] * a[i]).sum::<f64>().sqrt())
+        .collect();
+    let m = median(mags);
+    let integer = axes
+        .iter()
+        .all(|a| a.iter().take(2000).all(|x| x.fract() == 0.0));
+    let mut cands: Vec<(Unit, f64)> = vec![(Unit::G, 1.0), (Unit::MPerS2, G)];
+    for r in [2.0, 4.0, 8.0, 16.0] {
+        if range_g.is_none_or(|rg| rg == r) {
+            cands.push((Unit::AccelCounts { range_g: r }, accel_lsb_per_g(r)));
+        }
+    }
+    if axes.len() >= 2 && m.is_finite() && m > 0.0 {
+        let best = cands
+            .iter()
+            .map(|(u, g)| (*u, (m / g).ln().abs()))
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((u, err)) = best {
+            if err < (1.3f64).ln() {
+                return (
+                    u,
+                    format!(
+                        "detected: gravity magnitude at rest {m:.4} in {}",
+                        u.label()
+                    ),
+                );
+            }
+        }
+    }
+    // No gravity to go by (offsets removed, or one axis only).
+    let peak = axes
+        .iter()
+        .flat_map(|a| a.iter())
+        .fold(0.0f64, |p, x| p.max(x.abs()));
+    let r = range_g.unwrap_or(2.0);
+    if peak > 100.0 || (integer && peak > 20.0) {
+        (
+            Unit::AccelCounts { range_g: r },
+            format!(
+                "assumed: values up to {peak:.0} look like raw counts, at ±{r} g{}; {}",
+                if range_g.is_some() {
+                    " (configured)"
+                } else {
+                    " (the MPU6050 default; set the range if it differs)"
+                },
+                if m.is_finite() {
+                    format!("gravity magnitude {m:.3} matches no unit")
+                } else {
+                    "every row is clipped, so gravity cannot be measured".to_string()
+                }
+            ),
+        )
+    } else if peak > 25.0 {
+        (Unit::MPerS2, format!("assumed: values up to {peak:.1} look like m/s^2; gravity magnitude {m:.3} matches no unit"))
+    } else {
+        (Unit::G, format!("assumed: values up to {peak:.2} look like g; gravity magnitude {m:.3} matches no unit"))
+    }
+}
+
+/// The gyro unit: counts when the accelerometer is in counts (or the values
+/// are large integers), rad/s beside m/s² (SI loggers), else °/s.
+pub fn detect_gyro_unit(axes: &[&[f64]], accel: Option<Unit>, range_dps: f64) -> (Unit, String) {
+    let peak = axes
+        .iter()
+        .flat_map(|a| a.iter())
+        .fold(0.0f64, |p, x| p.max(x.abs()));
+    let integer = axes
+        .iter()
+        .all(|a| a.iter().take(2000).all(|x| x.fract() == 0.0));
+    match accel {
+        Some(Unit::AccelCounts { .. }) => (
+            Unit::GyroCounts { range_dps },
+            format!("assumed: raw counts like the accelerometer, at ±{range_dps} °/s"),
+        ),
+        _ if integer && peak > 2000.0 => (
+            Unit::GyroCounts { range_dps },
+            format!(
+                "assumed: integer values up to {peak:.0} look like raw counts, at ±{range_dps} °/s"
+            ),
+        ),
+        Some(Unit::MPerS2) if peak < 35.0 => (
+            Unit::RadPerS,
+            "assumed: rad/s, as beside an accelerometer in m/s^2 (SI)".into(),
+        ),
+        _ => (
+            Unit::DegPerS,
+            "assumed: deg/s, as beside an accelerometer in g".into(),
+        ),
+    }
+}
+
+/// Count samples at full scale: at or beyond 99.9 % of it.
+pub fn count_clipped(data: &[f64], full_scale: f64) -> usize {
+    let lim = full_scale * 0.999;
+    data.iter().filter(|x| x.abs() >= lim).count()
+}
+
+/// For data in g or m/s² with an unknown range: the range at whose full
+/// scale a plateau of repeated extreme values sits, if any.
+fn detect_range_from_plateau(data: &[f64], unit: Unit) -> Option<f64> {
+    let scale = match unit {
+        Unit::G => 1.0,
+        Unit::MPerS2 => G,
+        _ => return None,
+    };
+    let peak = data.iter().fold(0.0f64, |p, x| p.max(x.abs()));
+    for r in [2.0, 4.0, 8.0, 16.0] {
+        let fs = r * scale;
+        if (peak - fs).abs() <= 0.002 * fs && count_clipped(data, fs) >= 3 {
+            return Some(r);
+        }
+    }
+    None
+}
+
+/// Give each column its unit and build the channels.
+pub fn assign_units(
+    cols: &[ColumnSpec],
+    data: Vec<Vec<f64>>,
+    opts: &IngestOptions,
+    log: &mut ProcessingLog,
+) -> Vec<Channel> {
+    let accel_idx: Vec<usize> = (0..cols.len())
+        .filter(|&i| cols[i].role.is_accel())
+        .collect();
+    let gyro_idx: Vec<usize> = (0..cols.len())
+        .filter(|&i| cols[i].role.is_gyro())
+        .collect();
+    let header_unit = |idx: &[usize]| idx.iter().find_map(|&i| unit_hint(&cols[i].name));
+    let accel_unit = if accel_idx.is_empty() {
+        None
+    } else if let Some(u) = opts.accel_unit {
+        Some((u, "configured".to_string()))
+    } else if let Some(u) = header_unit(&accel_idx)
+        .and_then(|h| Unit::parse_accel(&h, opts.accel_range_g.unwrap_or(2.0)))
+    {
+        Some((u, "from the header".to_string()))
+    } else {
+        let axes: Vec<&[f64]> = accel_idx.iter().map(|&i| data[i].as_slice()).collect();
+        Some(detect_accel_unit(&axes, opts.accel_range_g))
+    };
+    let gyro_range = opts.gyro_range_dps.unwrap_or(250.0);
+    let gyro_unit = if gyro_idx.is_empty() {
+        None
+    } else if let Some(u) = opts.gyro_unit {
+        Some((u, "configured".to_string()))
+    } else if let Some(u) = header_unit(&gyro_idx).and_then(|h| Unit::parse_gyro(&h, gyro_range)) {
+        Some((u, "from the header".to_string()))
+    } else {
+        let axes: Vec<&[f64]> = gyro_idx.iter().map(|&i| data[i].as_slice()).collect();
+        Some(detect_gyro_unit(
+            &axes,
+            accel_unit.as_ref().map(|u| u.0),
+            gyro_range,
+        ))
+    };
+    if let Some((u, src)) = &accel_unit {
+        log.detect(
+            "ingest",
+            format!("accelerometer unit {} ({src})", u.label()),
+        );
+    }
+    if let Some((u, src)) = &gyro_unit {
+        log.detect("ingest", format!("gyro unit {} ({src})", u.label()));
+    }
+    // The accelerometer range, for clipping in g or m/s².
+    let accel_range = opts.accel_range_g.or_else(|| match accel_unit {
+        Some((Unit::AccelCounts { range_g }, _)) => Some(range_g),
+        Some((u, _)) => {
+            let r = accel_idx
+                .iter()
+                .find_map(|&i| detect_range_from_plateau(&data[i], u));
+            if let Some(r) = r {
+                log.detect(
+                    "ingest",
+                    format!("accelerometer range ±{r} g (samples sit at that full scale)"),
+                );
+            }
+            r
+        }
+        None => None,
+    });
+    let mut out = Vec::new();
+    for (c, d) in cols.iter().zip(data) {
+        if matches!(c.role, Role::Time(_) | Role::Text) {
+            continue;
+        }
+        let (unit, source) = if c.role.is_accel() {
+            accel_unit.clone().unwrap_or((Unit::Unknown, String::new()))
+        } else if c.role.is_gyro() {
+            gyro_unit.clone().unwrap_or((Unit::Unknown, String::new()))
+        } else if c.role == Role::Temperature {
+            (Unit::Celsius, "assumed".into())
+        } else {
+            (Unit::Unknown, String::new())
+        };
+        let clipped = if c.role.is_accel() {
+            match accel_range.and_then(|r| unit.full_scale(r, gyro_range)) {
+                Some(fs) => count_clipped(&d, fs),
+                None => d
+                    .iter()
+                    .filter(|x| **x >= 32767.0 || **x <= -32768.0)
+                    .count(),
+            }
+        } else if c.role.is_gyro() {
+            match unit {
+                Unit::GyroCounts { .. } => count_clipped(&d, 32767.0),
+                _ if opts.gyro_range_dps.is_some() => unit
+                    .full_scale(2.0, gyro_range)
+                    .map_or(0, |fs| count_clipped(&d, fs)),
+                _ => 0,
+            }
+        } else {
+            0
+        };
+        out.push(Channel {
+            name: c.name.clone(),
+            role: c.role,
+            unit,
+            unit_source: source,
+            data: d,
+            clipped,
+        });
+    }
+    out
+}
+
+/// Unit of a clock column.
+pub fn time_unit(kind: TimeKind) -> Unit {
+    match kind {
+        TimeKind::Millis => Unit::Millis,
+        TimeKind::Micros => Unit::Micros,
+        _ => Unit::Seconds,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gravity_detection() {
+        let x = vec![0.0; 50];
+        let y = vec![16384.0; 50];
+        let z = vec![10.0; 50];
+        assert_eq!(
+            detect_accel_unit(&[&x, &y, &z], None).0,
+            Unit::AccelCounts { range_g: 2.0 }
+        );
+        let y = vec![9.8; 50];
+        assert_eq!(
+            detect_accel_unit(
+                &[&x, &y, &z[..]].map(|a| if a[0] == 10.0 { &x[..] } else { a }),
+                None
+            )
+            .0,
+            Unit::MPerS2
+        );
+        let y = vec![1.01; 50];
+        assert_eq!(detect_accel_unit(&[&x, &y, &x], None).0, Unit::G);
+        let y = vec![4096.0; 50];
+        assert_eq!(
+            detect_accel_unit(&[&x, &y, &x], None).0,
+            Unit::AccelCounts { range_g: 8.0 }
+        );
+    }
+
+    #[test]
+    fn scale_factors() {
+        assert!((Unit::AccelCounts { range_g: 2.0 }.to_si_factor() * 16384.0 - G).abs() < 1e-12);
+        assert!(
+            (Unit::GyroCounts { range_dps: 250.0 }.to_si_factor() * 131.0 - 1f64.to_radians())
+                .abs()
+                < 1e-15
+        );
+    }
+}

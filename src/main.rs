@@ -1,0 +1,182 @@
+//! The drumval command line: a thin clap layer over the library. Parse,
+//! call the library, print, and exit with the documented code (README):
+//! 0 success, 1 internal failure, 2 bad input or usage, 3 some batch runs
+//! failed.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::{Args, Parser, Subcommand};
+use drumval::ingest::{IngestOptions, Role, Unit};
+
+#[derive(Parser)]
+#[command(
+    name = "drumval",
+    version,
+    about = "Validate a 3-DOF suspended-drum vibration model against MPU6050 / PLX-DAQ logs"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Read a log and describe what was found: format, columns, units, time base, repairs.
+    Inspect {
+        file: PathBuf,
+        #[command(flatten)]
+        ingest: IngestArgs,
+        /// Print JSON instead of the human summary.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// How to read a log; every option overrides detection.
+#[derive(Args, Clone, Default)]
+struct IngestArgs {
+    /// Workbook sheet to read (default: the one that holds the data).
+    #[arg(long)]
+    sheet: Option<String>,
+    /// Column roles, e.g. `ax=AcX,gz=GyZ,millis=ms` (roles: ax ay az gx gy gz millis micros timer time iso).
+    #[arg(long)]
+    columns: Option<String>,
+    /// Sample rate in Hz for logs without a clock column.
+    #[arg(long)]
+    rate: Option<f64>,
+    /// Accelerometer range in g for raw counts (2, 4, 8, 16).
+    #[arg(long)]
+    accel_range: Option<f64>,
+    /// Gyro range in deg/s for raw counts (250, 500, 1000, 2000).
+    #[arg(long)]
+    gyro_range: Option<f64>,
+    /// Accelerometer unit: counts, g or m/s^2 (default: detected from gravity).
+    #[arg(long)]
+    accel_unit: Option<String>,
+    /// Gyro unit: counts, deg/s or rad/s (default: detected).
+    #[arg(long)]
+    gyro_unit: Option<String>,
+}
+
+/// A usage error: exit code 2.
+#[derive(Debug)]
+struct Usage(String);
+impl std::fmt::Display for Usage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+impl std::error::Error for Usage {}
+
+fn usage(msg: impl Into<String>) -> anyhow::Error {
+    anyhow::Error::new(Usage(msg.into()))
+}
+
+impl IngestArgs {
+    fn options(&self) -> anyhow::Result<IngestOptions> {
+        let mut o = IngestOptions {
+            sheet: self.sheet.clone(),
+            rate_hz: self.rate,
+            accel_range_g: self.accel_range,
+            gyro_range_dps: self.gyro_range,
+            ..Default::default()
+        };
+        if let Some(r) = self.rate {
+            if !(r > 0.0 && r.is_finite()) {
+                return Err(usage(format!(
+                    "--rate {r}: expected a positive sample rate in Hz"
+                )));
+            }
+        }
+        if let Some(r) = self.accel_range {
+            if ![2.0, 4.0, 8.0, 16.0].contains(&r) {
+                return Err(usage(format!(
+                    "--accel-range {r}: expected 2, 4, 8 or 16 (g)"
+                )));
+            }
+        }
+        if let Some(r) = self.gyro_range {
+            if ![250.0, 500.0, 1000.0, 2000.0].contains(&r) {
+                return Err(usage(format!(
+                    "--gyro-range {r}: expected 250, 500, 1000 or 2000 (deg/s)"
+                )));
+            }
+        }
+        if let Some(u) = &self.accel_unit {
+            o.accel_unit = Some(
+                Unit::parse_accel(u, self.accel_range.unwrap_or(2.0)).ok_or_else(|| {
+                    usage(format!("--accel-unit '{u}': expected counts, g or m/s^2"))
+                })?,
+            );
+        }
+        if let Some(u) = &self.gyro_unit {
+            o.gyro_unit = Some(
+                Unit::parse_gyro(u, self.gyro_range.unwrap_or(250.0)).ok_or_else(|| {
+                    usage(format!(
+                        "--gyro-unit '{u}': expected counts, deg/s or rad/s"
+                    ))
+                })?,
+            );
+        }
+        if let Some(spec) = &self.columns {
+            for part in spec.split(',').filter(|p| !p.trim().is_empty()) {
+                let (role, name) = part.split_once('=').ok_or_else(|| {
+                    usage(format!("--columns '{spec}': '{part}' is not role=name"))
+                })?;
+                let role = Role::parse(role).ok_or_else(|| {
+                    usage(format!(
+                        "--columns '{spec}': unknown role '{role}'; expected ax, ay, az, gx, gy, gz, millis, micros, timer, time or iso"
+                    ))
+                })?;
+                o.columns.push((role, name.trim().to_string()));
+            }
+        }
+        Ok(o)
+    }
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Inspect { file, ingest, json } => {
+            let opts = ingest.options()?;
+            let rec = drumval::ingest::load(&file, &opts)?;
+            if json {
+                let s = serde_json::to_string_pretty(&rec.summary_json())
+                    .context("serialising the summary")?;
+                println!("{s}");
+            } else {
+                print!("{}", rec.summary_text());
+            }
+            Ok(())
+        }
+    }
+}
+
+/// Map an error to the documented exit code.
+fn exit_code(err: &anyhow::Error) -> i32 {
+    if err.downcast_ref::<Usage>().is_some() {
+        return drumval::error::EXIT_BAD_INPUT;
+    }
+    if let Some(e) = err.downcast_ref::<drumval::Error>() {
+        return e.exit_code();
+    }
+    if err.downcast_ref::<drumval::ingest::IngestError>().is_some()
+        || err.downcast_ref::<drumval::signal::SignalError>().is_some()
+    {
+        return drumval::error::EXIT_BAD_INPUT;
+    }
+    drumval::error::EXIT_INTERNAL
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("drumval: error: {e:#}");
+            ExitCode::from(exit_code(&e) as u8)
+        }
+    }
+}

@@ -1,0 +1,84 @@
+//! Shared helpers for the integration tests.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+
+/// `../shared/<sub>` (or `$DRUMVAL_REALDATA` for realdata), or `None` with a
+/// printed notice so that a checkout without `../shared` still passes.
+pub fn shared(sub: &str) -> Option<PathBuf> {
+    let p = if sub == "realdata" {
+        std::env::var_os("DRUMVAL_REALDATA")
+            .map(PathBuf::from)
+            .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/realdata"))
+    } else {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../shared")
+            .join(sub)
+    };
+    if p.is_dir() {
+        Some(p)
+    } else {
+        println!("SKIP: {} is absent; test skipped", p.display());
+        None
+    }
+}
+
+pub fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures")
+        .join(name)
+}
+
+/// Run the drumval binary; (exit code, stdout, stderr).
+pub fn drumval(args: &[&str]) -> (i32, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_drumval"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run drumval");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// Read a CSV with `#` comment lines and a header into named columns.
+pub fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).expect("read csv");
+    let mut lines = text
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.trim().is_empty());
+    let header: Vec<String> = lines
+        .next()
+        .expect("header")
+        .split(',')
+        .map(|s| s.trim().to_string())
+        .collect();
+    let mut cols = vec![Vec::new(); header.len()];
+    for l in lines {
+        for (j, f) in l.split(',').enumerate() {
+            cols[j].push(f.trim().parse::<f64>().expect("number"));
+        }
+    }
+    (header, cols)
+}
+
+pub fn col<'a>(h: &[String], c: &'a [Vec<f64>], name: &str) -> &'a [f64] {
+    let i = h
+        .iter()
+        .position(|x| x == name)
+        .unwrap_or_else(|| panic!("no column {name}"));
+    &c[i]
+}
+
+pub fn peak(x: &[f64]) -> f64 {
+    x.iter().fold(0.0f64, |m, v| m.max(v.abs()))
+}
+
+pub fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len(), "length mismatch");
+    a.iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+}

@@ -1,0 +1,208 @@
+//! The bad-input corpus in tests/fixtures: each case asserts the message a
+//! user sees (and, through the binary, the exit code 2), or, where the file
+//! is loadable, the repair or warning that says what was done.
+
+mod common;
+
+use drumval::ingest::{load, IngestOptions};
+
+fn err(name: &str) -> String {
+    match load(&common::fixture(name), &IngestOptions::default()) {
+        Ok(_) => panic!("{name} loaded, expected an error"),
+        Err(e) => e.to_string(),
+    }
+}
+
+fn assert_contains(msg: &str, parts: &[&str]) {
+    for p in parts {
+        assert!(msg.contains(p), "message lacks '{p}':\n{msg}");
+    }
+}
+
+#[test]
+fn empty_file() {
+    assert_contains(
+        &err("bad/empty.csv"),
+        &[
+            "bad/empty.csv",
+            "the file is empty",
+            "expected a sensor log",
+        ],
+    );
+}
+
+#[test]
+fn header_only() {
+    assert_contains(
+        &err("bad/header_only.csv"),
+        &[
+            "header_only.csv",
+            "line 1",
+            "found only a header (Time,Timer,millis,AcX",
+            "expected numeric rows",
+        ],
+    );
+}
+
+#[test]
+fn text_in_a_numeric_column() {
+    assert_contains(
+        &err("bad/text_in_numeric.csv"),
+        &[
+            "text_in_numeric.csv",
+            "line 4",
+            "column 'AcY'",
+            "found 'abc'",
+            "expected a number",
+        ],
+    );
+}
+
+#[test]
+fn nan_and_inf() {
+    assert_contains(
+        &err("bad/nan_inf.csv"),
+        &[
+            "nan_inf.csv",
+            "line 3",
+            "column 'AcY'",
+            "found 'NaN'",
+            "expected a finite number",
+        ],
+    );
+}
+
+#[test]
+fn single_row() {
+    assert_contains(
+        &err("bad/single_row.csv"),
+        &["single_row.csv", "only 1 data row", "line 2", "at least 2"],
+    );
+}
+
+#[test]
+fn wrong_delimiter() {
+    assert_contains(
+        &err("bad/wrong_delimiter.csv"),
+        &[
+            "wrong_delimiter.csv",
+            "line 2",
+            "'0|0.01|1.00|0.02'",
+            "separated by '|'",
+            "expected ',', ';', tab or spaces",
+        ],
+    );
+}
+
+#[test]
+fn xlsx_without_a_numeric_sheet() {
+    assert_contains(
+        &err("bad/no_numeric_sheet.xlsx"),
+        &[
+            "no_numeric_sheet.xlsx",
+            "no sheet holds numeric data",
+            "'Simple Data' (2x2 cells, no numbers)",
+            "'Settings'",
+        ],
+    );
+}
+
+#[test]
+fn missing_sheet_is_named() {
+    let opts = IngestOptions {
+        sheet: Some("Data".into()),
+        ..Default::default()
+    };
+    let e = load(&common::fixture("bad/no_numeric_sheet.xlsx"), &opts)
+        .unwrap_err()
+        .to_string();
+    assert_contains(&e, &["no sheet named 'Data'", "'Simple Data', 'Settings'"]);
+}
+
+#[test]
+fn constant_signal_loads_with_a_warning() {
+    let rec = load(
+        &common::fixture("bad/constant.csv"),
+        &IngestOptions::default(),
+    )
+    .unwrap();
+    let w = rec.log.warnings();
+    assert!(
+        w.iter()
+            .any(|m| m == "channel 'AcY' is constant (16384) over all 200 samples"),
+        "{w:?}"
+    );
+}
+
+#[test]
+fn truncated_last_line_is_skipped_and_counted() {
+    let rec = load(
+        &common::fixture("bad/truncated_last_line.csv"),
+        &IngestOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(rec.provenance.rows_read, 100);
+    assert_eq!(
+        rec.provenance
+            .rows_skipped
+            .get("truncated last line (2 of 4 fields)"),
+        Some(&1)
+    );
+}
+
+#[test]
+fn utf16_unicode_text_export_is_decoded() {
+    let rec = load(
+        &common::fixture("bad/utf16_unicode_text.txt"),
+        &IngestOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(rec.provenance.rows_read, 100);
+    assert!(rec.provenance.dialect.contains("UTF-16LE"));
+    assert!(rec
+        .log
+        .steps()
+        .iter()
+        .any(|s| s.message == "decoded UTF-16LE text (an Excel \"Unicode text\" export)"));
+    assert!((rec.timebase.sample_rate_hz.unwrap() - 200.0).abs() < 1e-9);
+}
+
+#[test]
+fn the_binary_exits_2_with_the_message_on_every_bad_file() {
+    for (name, part) in [
+        ("bad/empty.csv", "the file is empty"),
+        ("bad/header_only.csv", "found only a header"),
+        ("bad/text_in_numeric.csv", "found 'abc', expected a number"),
+        ("bad/nan_inf.csv", "found 'NaN'"),
+        ("bad/single_row.csv", "only 1 data row"),
+        ("bad/wrong_delimiter.csv", "separated by '|'"),
+        ("bad/no_numeric_sheet.xlsx", "no sheet holds numeric data"),
+        ("bad/does_not_exist.csv", "cannot read"),
+    ] {
+        let p = common::fixture(name);
+        let (code, out, err) = common::drumval(&["inspect", p.to_str().unwrap()]);
+        assert_eq!(code, 2, "{name}: exit code; stderr {err}");
+        assert!(out.is_empty(), "{name}: nothing on stdout on failure");
+        assert!(err.starts_with("drumval: error: "), "{name}: {err}");
+        assert!(err.contains(part), "{name}: {err}");
+    }
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    let p = common::fixture("bad/constant.csv");
+    let (code, _, err) = common::drumval(&["inspect", p.to_str().unwrap(), "--accel-range", "3"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("--accel-range 3: expected 2, 4, 8 or 16"),
+        "{err}"
+    );
+    let (code, _, err) = common::drumval(&["inspect", p.to_str().unwrap(), "--columns", "ax=Nope"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("--columns names 'Nope' for accel_x, but the file has no such column"),
+        "{err}"
+    );
+    let (code, _, _) = common::drumval(&["inspect"]);
+    assert_eq!(code, 2);
+}

@@ -1,0 +1,100 @@
+//! PLX-DAQ traits: separators and decimal comma, BOM and CRLF, command words,
+//! the ROW,SET ring buffer, dropped and duplicated rows.
+
+mod common;
+
+use drumval::ingest::{load, IngestOptions, Role, Unit};
+
+fn load_good(name: &str) -> drumval::Recording {
+    load(
+        &common::fixture(&format!("good/{name}")),
+        &IngestOptions::default(),
+    )
+    .unwrap()
+}
+
+/// The synthetic tone the fixtures were written with, in counts.
+fn acx(i: usize) -> f64 {
+    let t = i as f64 * 0.005;
+    (8000.0 * (2.0 * std::f64::consts::PI * 17.5 * t).sin()).trunc()
+}
+
+#[test]
+fn semicolon_decimal_comma_bom_crlf_preamble_trailing_columns() {
+    let rec = load_good("plxdaq_semicolon_decimal_comma.csv");
+    assert_eq!(
+        rec.provenance.dialect,
+        "delimiter ';', decimal comma, UTF-8 with BOM, CRLF"
+    );
+    assert_eq!(rec.provenance.rows_read, 300);
+    assert_eq!(
+        rec.provenance.rows_skipped.get("preamble before the data"),
+        Some(&2)
+    );
+    assert_eq!(
+        rec.channels
+            .iter()
+            .filter(|c| c.role.is_accel() || c.role.is_gyro())
+            .count(),
+        6
+    );
+    let ax = rec.channel(Role::AccelX).unwrap();
+    assert_eq!(ax.name, "AcX");
+    assert_eq!(ax.unit, Unit::AccelCounts { range_g: 2.0 });
+    assert!((rec.timebase.sample_rate_hz.unwrap() - 200.0).abs() < 1e-9);
+    assert!(rec
+        .timebase
+        .source
+        .starts_with("device millis ('millis'), scale from TIMER ('Timer')"));
+    assert_eq!(ax.data[7], acx(7));
+}
+
+#[test]
+fn command_words_are_stripped() {
+    let rec = load_good("plxdaq_command_words.csv");
+    assert_eq!(rec.provenance.rows_read, 300);
+    let msgs: Vec<&str> = rec.log.steps().iter().map(|s| s.message.as_str()).collect();
+    assert!(
+        msgs.contains(&"stripped the PLX-DAQ 'DATA,' word from 300 row(s)"),
+        "{msgs:?}"
+    );
+    assert!(
+        msgs.iter()
+            .any(|m| m.starts_with("skipped 2 PLX-DAQ command line(s)")),
+        "{msgs:?}"
+    );
+    assert_eq!(rec.channel(Role::AccelY).unwrap().name, "AcY");
+}
+
+#[test]
+fn ring_buffer_is_put_back_in_time_order() {
+    let rec = load_good("plxdaq_ring_buffer.csv");
+    assert_eq!(rec.timebase.reordered_rows, 200);
+    let ax = rec.channel(Role::AccelX).unwrap();
+    for (j, v) in ax.data.iter().enumerate() {
+        assert_eq!(*v, acx(100 + j), "sample {j}");
+    }
+    assert!((rec.time[0] - 0.5).abs() < 1e-12, "{}", rec.time[0]);
+}
+
+#[test]
+fn dropped_row_is_filled_from_the_local_harmonic_model_and_duplicate_dropped() {
+    let rec = load_good("plxdaq_gap_and_duplicate.csv");
+    assert_eq!(rec.timebase.duplicate_rows, 1);
+    assert_eq!(rec.timebase.gaps.len(), 1);
+    assert_eq!(rec.timebase.gaps[0].1, 1);
+    assert!((rec.timebase.gaps[0].0 - 0.75).abs() < 1e-9);
+    assert_eq!(rec.len(), 300);
+    let ax = rec.channel(Role::AccelX).unwrap();
+    // The filled sample is within the counts' truncation of the true tone
+    // (a linear fill would be off by thousands of counts here).
+    assert!(
+        (ax.data[150] - acx(150)).abs() < 20.0,
+        "{} vs {}",
+        ax.data[150],
+        acx(150)
+    );
+    assert!(rec.log.steps().iter().any(|s| s
+        .message
+        .starts_with("filled 1 dropped row(s) in 1 gap(s) by a local least-squares fit")));
+}
