@@ -2,7 +2,17 @@
 //! know the name: [`butterworth::butter`], [`filter::sosfilt`],
 //! [`filter::sosfiltfilt`], [`integrate::cumtrapz`], [`spectrum::welch`].
 
+pub mod butterworth;
+pub mod filter;
+pub mod integrate;
 pub mod spectrum;
+
+pub use butterworth::{butter, Band, Sos};
+pub use filter::{sosfilt, sosfilt_zi, sosfiltfilt, FiltFilt};
+pub use integrate::{
+    cumtrapz, cumtrapz_t, integrate_spectral, trapezoid_gain, Chain, ChainConfig, Method,
+};
+pub use spectrum::{amplitude_spectrum, stft, track_dominant, welch};
 
 /// Errors from the signal stage: impossible filter designs or inputs.
 #[derive(Debug, thiserror::Error, PartialEq)]
