@@ -10,9 +10,11 @@
 // they are built once per failed run, never in a hot loop.
 #![allow(clippy::result_large_err)]
 
+pub mod commands;
 pub mod error;
 pub mod ingest;
 pub mod processing;
+pub mod report;
 pub mod signal;
 
 pub use error::{Error, Result};

@@ -9,6 +9,7 @@ use std::process::ExitCode;
 use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
 use drumval::ingest::{IngestOptions, Role, Unit};
+use drumval::signal::{Band, ChainConfig};
 
 #[derive(Parser)]
 #[command(
@@ -31,6 +32,61 @@ enum Command {
         /// Print JSON instead of the human summary.
         #[arg(long)]
         json: bool,
+    },
+    /// Butterworth-filter one column (zero-phase by default) and write `t,filtered`.
+    Filter {
+        file: PathBuf,
+        /// Column to filter (as named in the file).
+        #[arg(long)]
+        column: String,
+        /// Sample rate in Hz (default: from a `t` column or the log's clock).
+        #[arg(long)]
+        fs: Option<f64>,
+        #[arg(long, group = "band")]
+        highpass: Option<f64>,
+        #[arg(long, group = "band")]
+        lowpass: Option<f64>,
+        /// Band edges `LO,HI` in Hz.
+        #[arg(long, group = "band")]
+        bandpass: Option<String>,
+        /// Filter order, 1 to 10.
+        #[arg(long)]
+        order: usize,
+        /// Causal (`sosfilt` from rest) instead of zero-phase (`sosfiltfilt`).
+        #[arg(long)]
+        causal: bool,
+        #[arg(long)]
+        out: PathBuf,
+        #[command(flatten)]
+        ingest: IngestArgs,
+    },
+    /// Integrate one column by the paper's chain (high-pass, trapezoid, high-pass, trapezoid, high-pass).
+    Integrate {
+        file: PathBuf,
+        #[arg(long)]
+        column: String,
+        #[arg(long)]
+        fs: Option<f64>,
+        /// High-pass cutoff in Hz, before each integration and after the last.
+        #[arg(long)]
+        highpass: f64,
+        #[arg(long)]
+        order: usize,
+        #[arg(long)]
+        causal: bool,
+        /// trapezoid (the paper's) or spectral (FFT, divide by jω).
+        #[arg(long, default_value = "trapezoid")]
+        method: String,
+        /// 1: velocity; 2: velocity and displacement.
+        #[arg(long, default_value_t = 2)]
+        times: u32,
+        /// Tukey taper fraction for the spectral method.
+        #[arg(long, default_value_t = 0.0)]
+        taper: f64,
+        #[arg(long)]
+        out: PathBuf,
+        #[command(flatten)]
+        ingest: IngestArgs,
     },
 }
 
@@ -149,6 +205,92 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             } else {
                 print!("{}", rec.summary_text());
             }
+            Ok(())
+        }
+        Command::Filter {
+            file,
+            column,
+            fs,
+            highpass,
+            lowpass,
+            bandpass,
+            order,
+            causal,
+            out,
+            ingest,
+        } => {
+            let band = match (highpass, lowpass, bandpass) {
+                (Some(f), None, None) => Band::Highpass(f),
+                (None, Some(f), None) => Band::Lowpass(f),
+                (None, None, Some(b)) => {
+                    let parts: Vec<f64> =
+                        b.split(',').filter_map(|p| p.trim().parse().ok()).collect();
+                    match parts[..] {
+                        [lo, hi] => Band::Bandpass(lo, hi),
+                        _ => return Err(usage(format!("--bandpass '{b}': expected LO,HI in Hz"))),
+                    }
+                }
+                _ => {
+                    return Err(usage(
+                        "give one of --highpass HZ, --lowpass HZ or --bandpass LO,HI",
+                    ))
+                }
+            };
+            let job = drumval::commands::FilterJob {
+                input: file,
+                column,
+                fs,
+                band,
+                order,
+                causal,
+                out: out.clone(),
+            };
+            let col = drumval::commands::filter(&job, &ingest.options()?)?;
+            eprintln!(
+                "wrote {} ({} samples at {} Hz)",
+                out.display(),
+                col.data.len(),
+                col.fs
+            );
+            Ok(())
+        }
+        Command::Integrate {
+            file,
+            column,
+            fs,
+            highpass,
+            order,
+            causal,
+            method,
+            times,
+            taper,
+            out,
+            ingest,
+        } => {
+            let method = drumval::commands::parse_method(&method).map_err(usage)?;
+            let chain = ChainConfig {
+                order,
+                cutoff_hz: highpass,
+                zero_phase: !causal,
+                method,
+                taper,
+                padlen: None,
+            };
+            let job = drumval::commands::IntegrateJob {
+                input: file,
+                column,
+                fs,
+                chain,
+                times,
+                out: out.clone(),
+            };
+            let col = drumval::commands::integrate(&job, &ingest.options()?)?;
+            eprintln!(
+                "wrote {} ({} samples at {} Hz)",
+                out.display(),
+                col.data.len(),
+                col.fs
+            );
             Ok(())
         }
     }

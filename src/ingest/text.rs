@@ -327,11 +327,16 @@ pub fn read_text(
     let mut label: Option<(Location, String)> = None;
     let mut plx_commands = 0usize;
     let mut data_prefix = 0usize;
+    let mut comments = 0usize;
     let mut lines: Vec<(usize, &str)> = Vec::new();
     for (i, raw) in text.split('\n').enumerate() {
         let line = raw.trim_end_matches('\r').trim_start_matches('\u{feff}');
         let t = line.trim();
         if t.is_empty() {
+            continue;
+        }
+        if t.starts_with('#') {
+            comments += 1;
             continue;
         }
         let head = t
@@ -362,6 +367,9 @@ pub fn read_text(
             "ingest",
             format!("skipped {plx_commands} PLX-DAQ command line(s) (CLEARDATA, RESETTIMER, ROW,SET, ...)"),
         );
+    }
+    if comments > 0 {
+        log.repair("ingest", format!("skipped {comments} '#' comment line(s)"));
     }
     if data_prefix > 0 {
         log.repair(

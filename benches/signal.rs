@@ -1,0 +1,127 @@
+//! Signal benchmarks (divan), then the same work timed against SciPy on the
+//! same input in the same run, with the ratio printed:
+//! - 6th-order zero-phase high-pass + double integration (the paper's chain)
+//!   over 10^7 samples;
+//! - Welch (Hann, 512/256) over 10^7 samples.
+//!
+//! `cargo bench --bench signal`. SciPy is found as `python3 -c 'import scipy'`
+//! (`pip install scipy`); without it the comparison prints a notice.
+
+use std::time::Instant;
+
+use drumval::signal::integrate::{Chain, ChainConfig, Method};
+use drumval::signal::spectrum::welch;
+
+const N: usize = 10_000_000;
+const FS: f64 = 200.0;
+
+fn input(n: usize) -> Vec<f64> {
+    let mut s: u64 = 0x9E3779B97F4A7C15;
+    (0..n)
+        .map(|i| {
+            let t = i as f64 / FS;
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let noise = ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5;
+            (2.0 * std::f64::consts::PI * 17.55 * t).sin()
+                + 0.3 * (2.0 * std::f64::consts::PI * 2.2 * t).sin()
+                + 0.05
+                + 1e-4 * t
+                + 0.02 * noise
+        })
+        .collect()
+}
+
+fn chain_cfg() -> ChainConfig {
+    ChainConfig {
+        order: 6,
+        cutoff_hz: 0.5,
+        zero_phase: true,
+        method: Method::Trapezoid,
+        taper: 0.0,
+        padlen: None,
+    }
+}
+
+#[divan::bench(sample_count = 3, sample_size = 1)]
+fn chain_1e7(b: divan::Bencher) {
+    let x = input(N);
+    let mut chain = Chain::new(chain_cfg(), FS).unwrap();
+    b.bench_local(|| chain.run(divan::black_box(&x), 2).unwrap());
+}
+
+#[divan::bench(sample_count = 3, sample_size = 1)]
+fn welch_1e7(b: divan::Bencher) {
+    let x = input(N);
+    b.bench_local(|| welch(divan::black_box(&x), FS, 512, 256).unwrap());
+}
+
+fn best_of_3<T>(mut f: impl FnMut() -> T) -> (f64, T) {
+    let mut best = f64::INFINITY;
+    let mut out = None;
+    for _ in 0..3 {
+        let t0 = Instant::now();
+        let o = f();
+        best = best.min(t0.elapsed().as_secs_f64());
+        out = Some(o);
+    }
+    (best, out.unwrap())
+}
+
+fn compare_with_scipy() {
+    let x = input(N);
+    let path = std::env::temp_dir().join(format!("drumval-bench-{}.f64", std::process::id()));
+    let bytes: Vec<u8> = x.iter().flat_map(|v| v.to_le_bytes()).collect();
+    std::fs::write(&path, bytes).unwrap();
+    let mut chain = Chain::new(chain_cfg(), FS).unwrap();
+    let (t_chain, d) = best_of_3(|| chain.run(&x, 2).unwrap().displacement);
+    let (t_welch, (_, p)) = best_of_3(|| welch(&x, FS, 512, 256).unwrap());
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/benches/scipy_signal.py");
+    let out = std::process::Command::new("python3")
+        .arg(script)
+        .arg(&path)
+        .arg(FS.to_string())
+        .output();
+    std::fs::remove_file(&path).ok();
+    println!("\n== drumval vs SciPy, same input, {N} samples at {FS} Hz");
+    println!("drumval: chain {t_chain:.3} s, welch {t_welch:.3} s");
+    match out {
+        Ok(o) if o.status.success() => {
+            let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+            let (sc, sw) = (
+                v["chain_s"].as_f64().unwrap(),
+                v["welch_s"].as_f64().unwrap(),
+            );
+            println!("SciPy:   chain {sc:.3} s, welch {sw:.3} s");
+            println!(
+                "ratio (SciPy time / drumval time): chain {:.2}x, welch {:.2}x",
+                sc / t_chain,
+                sw / t_welch
+            );
+            let (dc, ws) = (
+                v["chain_last"].as_f64().unwrap(),
+                v["welch_sum"].as_f64().unwrap(),
+            );
+            let psum: f64 = p.iter().sum();
+            println!(
+                "agreement: chain mid-sample {:.3e} relative, welch sum {:.3e} relative",
+                ((d[d.len() / 2] - dc) / dc).abs(),
+                ((psum - ws) / ws).abs()
+            );
+        }
+        Ok(o) => println!(
+            "SciPy comparison skipped: {}",
+            String::from_utf8_lossy(&o.stderr)
+                .lines()
+                .last()
+                .unwrap_or("")
+        ),
+        Err(e) => println!("SciPy comparison skipped: python3 not runnable ({e})"),
+    }
+}
+
+fn main() {
+    divan::main();
+    compare_with_scipy();
+}

@@ -1,0 +1,75 @@
+//! Atomic file output: write `name.tmp-<pid>-<n>` beside the target, flush,
+//! then rename over the target (a rename within one directory is atomic on
+//! POSIX file systems). On any error the temporary file is removed.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use crate::error::Error;
+
+static COUNTER: AtomicUsize = AtomicUsize::new(0);
+
+/// A temporary path beside `target`, unique within this process.
+pub fn temp_path(target: &Path) -> PathBuf {
+    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+    let name = target
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "out".into());
+    target.with_file_name(format!(".{name}.tmp-{}-{n}", std::process::id()))
+}
+
+/// Write `target` atomically with the bytes `fill` produces.
+pub fn write_atomic(
+    target: &Path,
+    fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<(), Error> {
+    let tmp = temp_path(target);
+    let res = (|| {
+        let f = std::fs::File::create(&tmp)?;
+        let mut w = std::io::BufWriter::new(f);
+        fill(&mut w)?;
+        let f = w.into_inner().map_err(|e| e.into_error())?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, target)
+    })();
+    res.map_err(|source| {
+        let _ = std::fs::remove_file(&tmp);
+        Error::Output {
+            path: target.to_path_buf(),
+            source,
+        }
+    })
+}
+
+/// Write named columns as CSV (`header` row, then one row per sample, values
+/// in Rust's shortest round-trip form so nothing is lost).
+pub fn write_csv(target: &Path, header: &[&str], columns: &[&[f64]]) -> Result<(), Error> {
+    let n = columns.first().map_or(0, |c| c.len());
+    if columns.iter().any(|c| c.len() != n) || header.len() != columns.len() {
+        return Err(Error::Internal(format!(
+            "write_csv {}: {} names for {} columns of unequal length",
+            target.display(),
+            header.len(),
+            columns.len()
+        )));
+    }
+    write_atomic(target, |w| {
+        writeln!(w, "{}", header.join(","))?;
+        let mut line = String::with_capacity(24 * columns.len());
+        for i in 0..n {
+            line.clear();
+            for (j, c) in columns.iter().enumerate() {
+                if j > 0 {
+                    line.push(',');
+                }
+                use std::fmt::Write as _;
+                let _ = write!(line, "{}", c[i]);
+            }
+            line.push('\n');
+            w.write_all(line.as_bytes())?;
+        }
+        Ok(())
+    })
+}
