@@ -21,6 +21,8 @@ pub enum Error {
     Ingest(#[from] crate::ingest::IngestError),
     #[error(transparent)]
     Signal(#[from] crate::signal::SignalError),
+    #[error(transparent)]
+    Model(#[from] crate::model::ModelError),
     #[error("cannot write {path}: {source}")]
     Output {
         path: PathBuf,
@@ -35,7 +37,7 @@ impl Error {
     /// The process exit code this error maps to.
     pub fn exit_code(&self) -> i32 {
         match self {
-            Error::Ingest(_) | Error::Signal(_) => EXIT_BAD_INPUT,
+            Error::Ingest(_) | Error::Signal(_) | Error::Model(_) => EXIT_BAD_INPUT,
             Error::Output { .. } | Error::Internal(_) => EXIT_INTERNAL,
         }
     }

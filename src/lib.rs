@@ -13,6 +13,7 @@
 pub mod commands;
 pub mod error;
 pub mod ingest;
+pub mod model;
 pub mod processing;
 pub mod report;
 pub mod signal;

@@ -1,0 +1,33 @@
+//! The 3-DOF drum model (MODEL.md §1–§5): parameters ([`params`], Table I),
+//! geometry ([`geometry`], §2), the exact planar dynamics ([`dynamics`],
+//! §3), the paper's trigonometric form as a cross-check ([`paper_form`],
+//! §4), the excitation ([`excitation`], §5), a Dormand–Prince 5(4) solver
+//! with dense output ([`solver`]), runs ([`simulate`]) and linear modes
+//! ([`modes`]).
+
+pub mod dynamics;
+pub mod excitation;
+pub mod geometry;
+pub mod modes;
+pub mod paper_form;
+pub mod params;
+pub mod simulate;
+pub mod solver;
+
+pub use dynamics::Drum;
+pub use excitation::Direction;
+pub use params::Params;
+pub use simulate::{simulate, Trajectory};
+pub use solver::SolverOptions;
+
+/// Errors from the model stage.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum ModelError {
+    /// An unknown key or an impossible value.
+    #[error("model parameter: {0}")]
+    Param(String),
+    #[error("solver: {0}")]
+    Solver(String),
+    #[error("{path}: {detail}")]
+    Config { path: String, detail: String },
+}

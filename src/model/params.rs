@@ -1,0 +1,257 @@
+//! Model parameters with the Table I symbols as field and key names.
+//!
+//! The preset `paper` is Table I with the Eq. 47 torque as printed
+//! (A = 300 N·m, Ω = 14 rad/s, B = −10 N·m) and gravity on (MODEL.md §3).
+//! A `[model]` TOML table or `--set KEY=VALUE` overrides any field; an
+//! unknown key or an impossible value is an error that says what was
+//! expected.
+
+use serde::{Deserialize, Serialize};
+
+use super::ModelError;
+
+/// Standard gravity used throughout (MODEL.md §3).
+pub const GRAVITY: f64 = 9.81;
+
+/// The drum, its suspension and its excitation (Table I, Eqs. 47–48).
+#[allow(non_snake_case)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Params {
+    /// Mass of drum and motor, kg.
+    pub M: f64,
+    /// Moment of inertia of drum and motor about the drum axis, kg·m².
+    pub I: f64,
+    /// Drum radius, m (used by the paper's trigonometric form).
+    pub a: f64,
+    /// Radius of the unbalance mass, m.
+    pub abar: f64,
+    /// Final tub speed, rpm.
+    pub N_rpm: f64,
+    /// Unbalance mass, kg.
+    pub m_u: f64,
+    /// Spring stiffness, N/m.
+    pub k: f64,
+    /// Damper coefficient, N·s/m.
+    pub c: f64,
+    /// Spring vertical and horizontal extent, m.
+    pub V1: f64,
+    pub H1: f64,
+    /// Damper vertical and horizontal extent, m.
+    pub V2: f64,
+    pub H2: f64,
+    /// Horizontal and vertical distance of the upper suspension points from C, m.
+    pub d1: f64,
+    pub d2: f64,
+    /// Vertical and horizontal distance of the lower suspension points from C, m.
+    pub d3: f64,
+    pub d4: f64,
+    /// Run-up time constant of Eq. 48, s.
+    pub tau: f64,
+    /// Time the tub starts, s.
+    pub t0: f64,
+    /// Eq. 47 torque amplitude A, N·m.
+    pub T_amp: f64,
+    /// Eq. 47 torque frequency Ω, rad/s.
+    pub T_omega: f64,
+    /// Eq. 47 bias torque B for counterclockwise rotation, N·m (the run's is s·B).
+    pub T_bias: f64,
+    /// Gravity and the springs' static preload on (MODEL.md §3), or the
+    /// paper's literal model without them.
+    pub gravity: bool,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Self::paper()
+    }
+}
+
+/// The keys, in Table I order, for messages and `config --print-default`.
+pub const KEYS: &[&str] = &[
+    "M", "I", "a", "abar", "N_rpm", "m_u", "k", "c", "V1", "H1", "V2", "H2", "d1", "d2", "d3",
+    "d4", "tau", "t0", "T_amp", "T_omega", "T_bias", "gravity",
+];
+
+impl Params {
+    /// Table I with the paper's Eq. 47 torque and gravity on.
+    pub fn paper() -> Self {
+        Self {
+            M: 23.4,
+            I: 0.1416,
+            a: 0.27,
+            abar: 0.23,
+            N_rpm: 1053.0,
+            m_u: 0.5,
+            k: 3297.3,
+            c: 55.32,
+            V1: 0.2,
+            H1: 0.06,
+            V2: 0.24,
+            H2: 0.05,
+            d1: 0.3018,
+            d2: 0.3202,
+            d3: 0.4348,
+            d4: 0.2468,
+            tau: 1.8,
+            t0: 0.0,
+            T_amp: 300.0,
+            T_omega: 14.0,
+            T_bias: -10.0,
+            gravity: true,
+        }
+    }
+
+    /// A named preset: `paper` (or `table1`, the same).
+    pub fn preset(name: &str) -> Result<Self, ModelError> {
+        match name {
+            "paper" | "table1" | "table-i" => Ok(Self::paper()),
+            _ => Err(ModelError::Param(format!(
+                "unknown preset '{name}': expected paper"
+            ))),
+        }
+    }
+
+    fn field_mut(&mut self, key: &str) -> Option<&mut f64> {
+        Some(match key {
+            "M" => &mut self.M,
+            "I" => &mut self.I,
+            "a" => &mut self.a,
+            "abar" => &mut self.abar,
+            "N_rpm" => &mut self.N_rpm,
+            "m_u" => &mut self.m_u,
+            "k" => &mut self.k,
+            "c" => &mut self.c,
+            "V1" => &mut self.V1,
+            "H1" => &mut self.H1,
+            "V2" => &mut self.V2,
+            "H2" => &mut self.H2,
+            "d1" => &mut self.d1,
+            "d2" => &mut self.d2,
+            "d3" => &mut self.d3,
+            "d4" => &mut self.d4,
+            "tau" => &mut self.tau,
+            "t0" => &mut self.t0,
+            "T_amp" => &mut self.T_amp,
+            "T_omega" => &mut self.T_omega,
+            "T_bias" => &mut self.T_bias,
+            _ => return None,
+        })
+    }
+
+    /// Set one parameter from text, as `--set KEY=VALUE`.
+    pub fn set(&mut self, key: &str, value: &str) -> Result<(), ModelError> {
+        let key = key.trim();
+        let value = value.trim();
+        if key == "gravity" {
+            self.gravity = match value {
+                "true" | "on" | "1" | "yes" => true,
+                "false" | "off" | "0" | "no" => false,
+                _ => {
+                    return Err(ModelError::Param(format!(
+                        "gravity = '{value}': expected true or false"
+                    )))
+                }
+            };
+            return Ok(());
+        }
+        let v: f64 = value
+            .parse()
+            .map_err(|_| ModelError::Param(format!("{key} = '{value}': expected a number")))?;
+        let f = self.field_mut(key).ok_or_else(|| {
+            ModelError::Param(format!(
+                "unknown parameter '{key}'; expected one of: {}",
+                KEYS.join(", ")
+            ))
+        })?;
+        *f = v;
+        Ok(())
+    }
+
+    /// Apply `KEY=VALUE` overrides in order.
+    pub fn apply_overrides<S: AsRef<str>>(&mut self, sets: &[S]) -> Result<(), ModelError> {
+        for s in sets {
+            let s = s.as_ref();
+            let (k, v) = s
+                .split_once('=')
+                .ok_or_else(|| ModelError::Param(format!("--set '{s}': expected KEY=VALUE")))?;
+            self.set(k, v)?;
+        }
+        Ok(())
+    }
+
+    /// Check that the values are physical and the geometry can be built.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        let positive = [
+            ("M", self.M),
+            ("I", self.I),
+            ("a", self.a),
+            ("k", self.k),
+            ("V1", self.V1),
+            ("H1", self.H1),
+            ("V2", self.V2),
+            ("H2", self.H2),
+            ("tau", self.tau),
+        ];
+        for (name, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(ModelError::Param(format!(
+                    "{name} = {v}: expected a positive finite value"
+                )));
+            }
+        }
+        let non_negative = [
+            ("abar", self.abar),
+            ("N_rpm", self.N_rpm),
+            ("m_u", self.m_u),
+            ("c", self.c),
+            ("d1", self.d1),
+            ("d2", self.d2),
+            ("d3", self.d3),
+            ("d4", self.d4),
+            ("T_omega", self.T_omega),
+        ];
+        for (name, v) in non_negative {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(ModelError::Param(format!(
+                    "{name} = {v}: expected a finite value ≥ 0"
+                )));
+            }
+        }
+        for (name, v) in [
+            ("t0", self.t0),
+            ("T_amp", self.T_amp),
+            ("T_bias", self.T_bias),
+        ] {
+            if !v.is_finite() {
+                return Err(ModelError::Param(format!(
+                    "{name} = {v}: expected a finite value"
+                )));
+            }
+        }
+        // The elements must attach to the drum on the suspension points' side
+        // of the centre, and no attachment point may sit at the centre.
+        let g = super::geometry::Geometry::new(self);
+        for (i, r) in g.r.iter().enumerate() {
+            let n = (r[0] * r[0] + r[1] * r[1]).sqrt();
+            if n < 1e-6 {
+                return Err(ModelError::Param(format!(
+                    "element {} attaches at the drum centre (d and H/V cancel); expected an attachment point off the centre",
+                    i + 1
+                )));
+            }
+        }
+        if self.d1 <= self.H1 || self.d2 <= self.V1 || self.d3 <= self.V2 || self.d4 <= self.H2 {
+            return Err(ModelError::Param(format!(
+                "the elements cannot reach: expected d1 > H1, d2 > V1, d3 > V2 and d4 > H2 (got d1 {}, H1 {}, d2 {}, V1 {}, d3 {}, V2 {}, d4 {}, H2 {})",
+                self.d1, self.H1, self.d2, self.V1, self.d3, self.V2, self.d4, self.H2
+            )));
+        }
+        Ok(())
+    }
+
+    /// Tub speed at full speed, rad/s: `W = 2πN/60`.
+    pub fn omega_w(&self) -> f64 {
+        2.0 * std::f64::consts::PI * self.N_rpm / 60.0
+    }
+}

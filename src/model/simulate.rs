@@ -1,0 +1,123 @@
+//! Simulating a run: the drum from rest at its static state, the tub
+//! starting at `t0` (a break for the solver), output at any requested times
+//! (for example the log's own timestamps), with the rates, accelerations and
+//! each element's length, tension and inclination.
+
+use serde::Serialize;
+
+use super::dynamics::{Drum, Elements, State};
+use super::excitation::Direction;
+use super::params::Params;
+use super::solver::{solve_at, SolverOptions, SolverStats};
+use super::ModelError;
+
+/// Model output at each requested time.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Trajectory {
+    pub t: Vec<f64>,
+    /// `(y, z, α, y', z', α')`.
+    #[serde(skip)]
+    pub states: Vec<State>,
+    /// `(y'', z'', α'')`.
+    #[serde(skip)]
+    pub accel: Vec<[f64; 3]>,
+    #[serde(skip)]
+    pub elements: Vec<Elements>,
+    pub stats: SolverStatsOut,
+}
+
+/// Solver counters, serialisable.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct SolverStatsOut {
+    pub steps: usize,
+    pub rejected: usize,
+    pub evaluations: usize,
+}
+
+impl From<SolverStats> for SolverStatsOut {
+    fn from(s: SolverStats) -> Self {
+        Self {
+            steps: s.steps,
+            rejected: s.rejected,
+            evaluations: s.evaluations,
+        }
+    }
+}
+
+impl Trajectory {
+    pub fn column(&self, j: usize) -> Vec<f64> {
+        self.states.iter().map(|s| s[j]).collect()
+    }
+    pub fn y(&self) -> Vec<f64> {
+        self.column(0)
+    }
+    pub fn z(&self) -> Vec<f64> {
+        self.column(1)
+    }
+    pub fn alpha(&self) -> Vec<f64> {
+        self.column(2)
+    }
+}
+
+/// Simulate from rest at `times` (ascending; the run starts at `times[0]`
+/// or at 0, whichever is earlier).
+pub fn simulate(
+    params: &Params,
+    direction: Direction,
+    times: &[f64],
+    opts: &SolverOptions,
+) -> Result<Trajectory, ModelError> {
+    params.validate()?;
+    let drum = Drum::new(*params, direction.sign());
+    simulate_drum(&drum, [0.0; 6], times, opts)
+}
+
+/// Simulate a prepared drum from the state `x0` at `times`.
+pub fn simulate_drum(
+    drum: &Drum,
+    x0: State,
+    times: &[f64],
+    opts: &SolverOptions,
+) -> Result<Trajectory, ModelError> {
+    let n = times.len();
+    let mut tr = Trajectory {
+        t: times.to_vec(),
+        states: vec![[0.0; 6]; n],
+        accel: vec![[0.0; 3]; n],
+        elements: vec![Elements::default(); n],
+        stats: SolverStatsOut::default(),
+    };
+    if n == 0 {
+        return Ok(tr);
+    }
+    let start = times[0].min(0.0);
+    let t0 = drum.params.t0;
+    let stats = solve_at(drum, start, x0, times, &[t0], opts, |i, x| {
+        tr.states[i] = *x
+    })?;
+    tr.stats = stats.into();
+    for i in 0..n {
+        let mut dx = [0.0; 6];
+        drum.rhs(times[i], &tr.states[i], &mut dx);
+        tr.accel[i] = [dx[3], dx[4], dx[5]];
+        tr.elements[i] = drum.suspension(&tr.states[i]).1;
+        if tr.states[i].iter().any(|v| !v.is_finite()) {
+            return Err(ModelError::Solver(format!(
+                "the solution is not finite at t = {} s",
+                times[i]
+            )));
+        }
+    }
+    Ok(tr)
+}
+
+/// Uniform times `0, 1/fs, …` up to `duration`.
+pub fn uniform_times(duration: f64, fs: f64) -> Result<Vec<f64>, ModelError> {
+    if !(duration.is_finite() && duration > 0.0 && fs.is_finite() && fs > 0.0) {
+        return Err(ModelError::Param(format!(
+            "duration {duration} s at {fs} Hz: expected a positive duration and rate"
+        )));
+    }
+    let n = (duration * fs).round() as usize + 1;
+    Ok((0..n).map(|i| i as f64 / fs).collect())
+}
