@@ -20,6 +20,8 @@ pub enum Error {
     #[error(transparent)]
     Ingest(#[from] crate::ingest::IngestError),
     #[error(transparent)]
+    Config(#[from] crate::config::ConfigError),
+    #[error(transparent)]
     Signal(#[from] crate::signal::SignalError),
     #[error(transparent)]
     Model(#[from] crate::model::ModelError),
@@ -37,7 +39,9 @@ impl Error {
     /// The process exit code this error maps to.
     pub fn exit_code(&self) -> i32 {
         match self {
-            Error::Ingest(_) | Error::Signal(_) | Error::Model(_) => EXIT_BAD_INPUT,
+            Error::Ingest(_) | Error::Config(_) | Error::Signal(_) | Error::Model(_) => {
+                EXIT_BAD_INPUT
+            }
             Error::Output { .. } | Error::Internal(_) => EXIT_INTERNAL,
         }
     }

@@ -11,6 +11,7 @@
 #![allow(clippy::result_large_err)]
 
 pub mod commands;
+pub mod config;
 pub mod error;
 pub mod ingest;
 pub mod model;

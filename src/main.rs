@@ -88,6 +88,60 @@ enum Command {
         #[command(flatten)]
         ingest: IngestArgs,
     },
+    /// Simulate a run of the 3-DOF model from rest and write the trajectory.
+    Simulate {
+        #[command(flatten)]
+        model: ModelArgs,
+        /// Tub direction seen from the front.
+        #[arg(long, default_value = "ccw")]
+        direction: String,
+        /// Seconds to simulate.
+        #[arg(long)]
+        duration: f64,
+        /// Output sample rate in Hz.
+        #[arg(long)]
+        fs: f64,
+        /// Relative tolerance of the Dormand-Prince solver.
+        #[arg(long, default_value_t = 1e-9)]
+        rtol: f64,
+        #[arg(long)]
+        out: PathBuf,
+        /// Also write PNG and SVG plots (Figs. 20-23, 27) into this directory.
+        #[arg(long)]
+        plots: Option<PathBuf>,
+    },
+    /// Linear modes about the static state: natural frequencies, damping, shapes.
+    Modes {
+        #[command(flatten)]
+        model: ModelArgs,
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+/// Model parameters: a preset, a config's [model] table, then overrides.
+#[derive(Args, Clone)]
+struct ModelArgs {
+    /// TOML config (default: ./drumval.toml if present).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Parameter preset.
+    #[arg(long, default_value = "paper")]
+    preset: String,
+    /// Override a parameter, e.g. `--set T_amp=0 --set gravity=false` (Table I symbols).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+}
+
+impl ModelArgs {
+    fn params(&self) -> anyhow::Result<drumval::model::Params> {
+        let cfg = drumval::config::Config::discover(self.config.as_deref())?;
+        Ok(drumval::config::resolve_params(
+            &self.preset,
+            &cfg,
+            &self.sets,
+        )?)
+    }
 }
 
 /// How to read a log; every option overrides detection.
@@ -254,6 +308,50 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             );
             Ok(())
         }
+        Command::Simulate {
+            model,
+            direction,
+            duration,
+            fs,
+            rtol,
+            out,
+            plots,
+        } => {
+            let params = model.params()?;
+            let direction = drumval::model::Direction::parse(&direction)
+                .ok_or_else(|| usage(format!("--direction '{direction}': expected ccw or cw")))?;
+            let job = drumval::commands::SimulateJob {
+                params,
+                direction,
+                duration_s: duration,
+                fs,
+                rtol,
+                out: out.clone(),
+                plots,
+            };
+            let tr = drumval::commands::simulate(&job)?;
+            eprintln!(
+                "wrote {} ({} samples; {} steps, {} rejected)",
+                out.display(),
+                tr.t.len(),
+                tr.stats.steps,
+                tr.stats.rejected
+            );
+            Ok(())
+        }
+        Command::Modes { model, json } => {
+            let params = model.params()?;
+            let r = drumval::commands::modes_report(&params);
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&r).context("serialising")?
+                );
+            } else {
+                print_modes(&r);
+            }
+            Ok(())
+        }
         Command::Integrate {
             file,
             column,
@@ -296,6 +394,52 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     }
 }
 
+fn print_modes(r: &serde_json::Value) {
+    let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+    println!(
+        "linear modes about the static state (gravity {})",
+        r["gravity"]
+    );
+    println!(
+        "  {:>4} {:>12} {:>10}   shape (y, z, alpha)",
+        "mode", "f [Hz]", "zeta"
+    );
+    for (i, fr) in r["natural_frequencies_hz"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .enumerate()
+    {
+        let z = &r["damping_ratios"][i];
+        let zs = if z.is_null() {
+            "-".to_string()
+        } else {
+            format!("{:.4}", f(z))
+        };
+        let sh = &r["mode_shapes_y_z_alpha"][i];
+        println!(
+            "  {:>4} {:>12.4} {:>10}   ({:+.3}, {:+.3}, {:+.3})",
+            i + 1,
+            f(fr),
+            zs,
+            f(&sh[0]),
+            f(&sh[1]),
+            f(&sh[2])
+        );
+    }
+    let g = &r["geometry"];
+    println!(
+        "geometry: |r_i| = {} m against a = {} m; closure {} m",
+        g["attachment_radii_m"], g["radius_a_m"], g["closure_m"]
+    );
+    let p = &r["paper_form"];
+    println!(
+        "paper's trigonometric form: frequencies {} Hz; max relative force difference from the exact form {:.3e}",
+        p["natural_frequencies_hz"],
+        f(&p["max_relative_force_difference"])
+    );
+}
+
 /// Map an error to the documented exit code.
 fn exit_code(err: &anyhow::Error) -> i32 {
     if err.downcast_ref::<Usage>().is_some() {
@@ -306,6 +450,8 @@ fn exit_code(err: &anyhow::Error) -> i32 {
     }
     if err.downcast_ref::<drumval::ingest::IngestError>().is_some()
         || err.downcast_ref::<drumval::signal::SignalError>().is_some()
+        || err.downcast_ref::<drumval::config::ConfigError>().is_some()
+        || err.downcast_ref::<drumval::model::ModelError>().is_some()
     {
         return drumval::error::EXIT_BAD_INPUT;
     }

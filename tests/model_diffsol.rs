@@ -32,6 +32,7 @@ fn diffsol_tsit45_agrees_with_dopri5_on_the_drum() {
                     let xs: Vec<f64> = (0..6).map(|i| x[i]).collect();
                     let mut d = [0.0; 6];
                     rhs(&xs, t, &mut d);
+                    #[allow(clippy::manual_memcpy)] // dy is a diffsol vector, not a slice
                     for i in 0..6 {
                         dy[i] = d[i];
                     }

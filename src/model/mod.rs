@@ -5,6 +5,10 @@
 //! with dense output ([`solver`]), runs ([`simulate`]) and linear modes
 //! ([`modes`]).
 
+// The element loops index several parallel per-element arrays (geometry,
+// preload, kind, sign); an index reads more plainly than a zip of five.
+#![allow(clippy::needless_range_loop)]
+
 pub mod dynamics;
 pub mod excitation;
 pub mod geometry;

@@ -189,7 +189,7 @@ fn segment<const N: usize, S: OdeSystem<N>>(
             h = t_end - t;
             last = true;
         }
-        if !(h > 1e-14 * t.abs().max(1.0)) {
+        if h.is_nan() || h <= 1e-14 * t.abs().max(1.0) {
             return Err(ModelError::Solver(format!(
                 "step size underflow at t = {t} s"
             )));

@@ -3,5 +3,6 @@
 //! never leaves a half-written file.
 
 pub mod atomic;
+pub mod plots;
 
 pub use atomic::{write_atomic, write_csv};

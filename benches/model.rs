@@ -1,0 +1,101 @@
+//! Model benchmark (divan): 60 s of run-up and spin of the Table I drum at
+//! rtol 1e-9, output at 200 Hz; then the same run with SciPy's
+//! `solve_ivp(method='DOP853')` at the same rtol in the same run, with the
+//! speed ratio and the agreement (max |diff| / peak) printed.
+//!
+//! `cargo bench --bench model`; SciPy from `pip install scipy`.
+
+use std::time::Instant;
+
+use drumval::model::excitation::Direction;
+use drumval::model::params::Params;
+use drumval::model::simulate::{simulate, uniform_times};
+use drumval::model::solver::SolverOptions;
+
+const DURATION: f64 = 60.0;
+const FS: f64 = 200.0;
+const RTOL: f64 = 1e-9;
+
+fn params() -> Params {
+    let mut p = Params::paper();
+    p.T_amp = 0.0;
+    p.T_bias = 0.0;
+    p
+}
+
+fn opts() -> SolverOptions {
+    SolverOptions {
+        rtol: RTOL,
+        atol: RTOL * 1e-3,
+        ..Default::default()
+    }
+}
+
+#[divan::bench(sample_count = 10)]
+fn simulate_60s_rtol_1e9(b: divan::Bencher) {
+    let times = uniform_times(DURATION, FS).unwrap();
+    let p = params();
+    b.bench_local(|| simulate(&p, Direction::Ccw, divan::black_box(&times), &opts()).unwrap());
+}
+
+fn main() {
+    divan::main();
+    let times = uniform_times(DURATION, FS).unwrap();
+    let p = params();
+    let mut best = f64::INFINITY;
+    let mut tr = None;
+    for _ in 0..5 {
+        let t0 = Instant::now();
+        let r = simulate(&p, Direction::Ccw, &times, &opts()).unwrap();
+        best = best.min(t0.elapsed().as_secs_f64());
+        tr = Some(r);
+    }
+    let tr = tr.unwrap();
+    println!(
+        "\n== drumval vs SciPy solve_ivp(DOP853), {DURATION} s at rtol {RTOL}, output at {FS} Hz"
+    );
+    println!(
+        "drumval DP5(4): {:.4} s ({} steps, {} rejected, {} evaluations)",
+        best, tr.stats.steps, tr.stats.rejected, tr.stats.evaluations
+    );
+    let out = std::env::temp_dir().join(format!("drumval-bench-model-{}.f64", std::process::id()));
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/benches/scipy_model.py");
+    let res = std::process::Command::new("python3")
+        .args([
+            script,
+            &DURATION.to_string(),
+            &FS.to_string(),
+            &RTOL.to_string(),
+            out.to_str().unwrap(),
+        ])
+        .output();
+    match res {
+        Ok(o) if o.status.success() => {
+            let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+            let secs = v["seconds"].as_f64().unwrap();
+            let bytes = std::fs::read(&out).unwrap();
+            let sc: Vec<f64> = bytes
+                .chunks_exact(8)
+                .map(|b| f64::from_le_bytes(b.try_into().unwrap()))
+                .collect();
+            let mut worst = 0.0f64;
+            for j in 0..3 {
+                let ours = tr.column(j);
+                let peak = ours.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+                let d = (0..ours.len()).fold(0.0f64, |m, i| m.max((ours[i] - sc[3 * i + j]).abs()));
+                worst = worst.max(d / peak);
+            }
+            println!("SciPy DOP853:   {secs:.3} s ({} evaluations)", v["nfev"]);
+            println!("ratio (SciPy time / drumval time): {:.0}x; agreement: max |diff| {worst:.2e} of peak", secs / best);
+        }
+        Ok(o) => println!(
+            "SciPy comparison skipped: {}",
+            String::from_utf8_lossy(&o.stderr)
+                .lines()
+                .last()
+                .unwrap_or("")
+        ),
+        Err(e) => println!("SciPy comparison skipped: python3 not runnable ({e})"),
+    }
+    std::fs::remove_file(&out).ok();
+}

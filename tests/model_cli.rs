@@ -1,0 +1,222 @@
+//! `drumval modes` and `drumval simulate` through the binary: the Table I
+//! frequencies, both reference traces with the overrides their files name
+//! (1e-6 of each signal's peak), the plots, and the errors for bad input.
+
+mod common;
+
+fn freqs_json(args: &[&str]) -> Vec<f64> {
+    let mut a = vec!["modes", "--json"];
+    a.extend_from_slice(args);
+    let (code, out, err) = common::drumval(&a);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    v["natural_frequencies_hz"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+fn round4(x: f64) -> f64 {
+    if x == 0.0 {
+        return 0.0;
+    }
+    let m = 10f64.powi(3 - x.abs().log10().floor() as i32);
+    (x * m).round() / m
+}
+
+#[test]
+fn modes_reports_table1_frequencies() {
+    let f = freqs_json(&[]);
+    assert_eq!(
+        f.iter().map(|x| round4(*x)).collect::<Vec<_>>(),
+        [1.278, 2.579, 7.799]
+    );
+    assert!(
+        f.iter()
+            .zip([1.2783, 2.5791, 7.7987])
+            .all(|(a, b)| (a - b).abs() < 5e-5),
+        "{f:?}"
+    );
+    let f0 = freqs_json(&["--set", "gravity=false"]);
+    assert_eq!(f0[0], 0.0);
+    assert!(
+        f0[1..]
+            .iter()
+            .zip([2.5591, 6.8118])
+            .all(|(a, b)| (a - b).abs() < 5e-5),
+        "{f0:?}"
+    );
+    let (code, out, _) = common::drumval(&["modes"]);
+    assert_eq!(code, 0);
+    assert!(
+        out.contains("1.2783") && out.contains("paper's trigonometric form"),
+        "{out}"
+    );
+}
+
+fn check_trace(reference: &str, sets: &[&str], duration: &str) {
+    let Some(dir) = common::shared("reference") else {
+        return;
+    };
+    let out = std::env::temp_dir().join(format!("drumval-sim-{}-{reference}", std::process::id()));
+    let mut args = vec![
+        "simulate",
+        "--duration",
+        duration,
+        "--fs",
+        "200",
+        "--rtol",
+        "1e-10",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    for s in sets {
+        args.push("--set");
+        args.push(s);
+    }
+    let (code, _, err) = common::drumval(&args);
+    assert_eq!(code, 0, "{err}");
+    let (h, c) = common::read_csv(&out);
+    assert_eq!(&h[..4], ["t", "y", "z", "alpha"]);
+    assert_eq!(&h[10..14], ["theta1", "theta2", "theta3", "theta4"]);
+    let (rh, rc) = common::read_csv(&dir.join(reference));
+    for name in ["y", "z", "alpha"] {
+        let want = common::col(&rh, &rc, name);
+        let got = &common::col(&h, &c, name)[..want.len()];
+        let d = common::max_abs_diff(got, want);
+        let pk = common::peak(want);
+        println!("{reference} {name}: {:.3e} of peak", d / pk);
+        assert!(d <= 1e-6 * pk, "{reference} {name}: {d:e} vs peak {pk:e}");
+    }
+    std::fs::remove_file(&out).ok();
+}
+
+#[test]
+fn simulate_reproduces_the_gravity_no_excitation_trace() {
+    check_trace(
+        "sim_table1_gravity_noexc_ccw.csv",
+        &["T_amp=0", "T_bias=0"],
+        "12",
+    );
+}
+
+#[test]
+fn simulate_reproduces_the_paper_excitation_trace() {
+    check_trace("sim_table1_paper_exc_ccw.csv", &[], "5");
+}
+
+#[test]
+fn simulate_writes_the_plots() {
+    let dir = std::env::temp_dir().join(format!("drumval-plots-{}", std::process::id()));
+    let out = dir.join("sim.csv");
+    std::fs::create_dir_all(&dir).unwrap();
+    let (code, _, err) = common::drumval(&[
+        "simulate",
+        "--duration",
+        "3",
+        "--fs",
+        "100",
+        "--direction",
+        "cw",
+        "--out",
+        out.to_str().unwrap(),
+        "--plots",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    for f in [
+        "simulated_displacement",
+        "simulated_orbit",
+        "simulated_theta",
+    ] {
+        for ext in ["png", "svg"] {
+            let p = dir.join(format!("{f}.{ext}"));
+            assert!(
+                std::fs::metadata(&p).unwrap().len() > 1000,
+                "{}",
+                p.display()
+            );
+        }
+    }
+    let svg = std::fs::read_to_string(dir.join("simulated_theta.svg")).unwrap();
+    assert!(
+        svg.contains("theta1 (spring 1)") && svg.contains("theta [deg]"),
+        "labels in the SVG"
+    );
+    // No temporary files left behind.
+    assert!(std::fs::read_dir(&dir).unwrap().all(|e| !e
+        .unwrap()
+        .file_name()
+        .to_string_lossy()
+        .contains(".tmp-")));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn bad_model_input_is_a_clear_error() {
+    let out = std::env::temp_dir().join(format!("drumval-bad-{}.csv", std::process::id()));
+    let o = out.to_str().unwrap();
+    let (code, _, err) = common::drumval(&[
+        "simulate",
+        "--duration",
+        "1",
+        "--fs",
+        "100",
+        "--out",
+        o,
+        "--set",
+        "mass=3",
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("unknown parameter 'mass'; expected one of: M, I, a"),
+        "{err}"
+    );
+    let (code, _, err) = common::drumval(&["modes", "--set", "k=-5"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("k = -5: expected a positive finite value"),
+        "{err}"
+    );
+    let (code, _, err) = common::drumval(&[
+        "simulate",
+        "--duration",
+        "1",
+        "--fs",
+        "100",
+        "--out",
+        o,
+        "--direction",
+        "up",
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("--direction 'up': expected ccw or cw"),
+        "{err}"
+    );
+    let cfg = std::env::temp_dir().join(format!("drumval-cfg-{}.toml", std::process::id()));
+    std::fs::write(&cfg, "[model]\nM = 23.4\nspring = 3\n").unwrap();
+    let (code, _, err) = common::drumval(&["modes", "--config", cfg.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("drumval-cfg") && err.contains("[model] unknown key 'spring'"),
+        "{err}"
+    );
+    std::fs::write(&cfg, "[model]\nM = \"heavy\"\n").unwrap();
+    let (code, _, err) = common::drumval(&["modes", "--config", cfg.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("[model] M = \"heavy\": expected a number"),
+        "{err}"
+    );
+    std::fs::write(&cfg, "[model]\nM = 30.0\ngravity = false\n").unwrap();
+    let (code, out_json, err) =
+        common::drumval(&["modes", "--json", "--config", cfg.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out_json).unwrap();
+    assert_eq!(v["gravity"], false);
+    std::fs::remove_file(&cfg).ok();
+    assert!(!out.exists());
+}
