@@ -2,7 +2,7 @@
 //! geometry ([`geometry`], §2), the exact planar dynamics ([`dynamics`],
 //! §3), the paper's trigonometric form as a cross-check ([`paper_form`],
 //! §4), the excitation ([`excitation`], §5), a Dormand–Prince 5(4) solver
-//! with dense output ([`solver`]), runs ([`simulate`]) and linear modes
+//! with dense output ([`solver`]), runs ([`simulate`](mod@simulate)) and linear modes
 //! ([`modes`]).
 
 // The element loops index several parallel per-element arrays (geometry,
