@@ -98,3 +98,91 @@ fn dropped_row_is_filled_from_the_local_harmonic_model_and_duplicate_dropped() {
         .message
         .starts_with("filled 1 dropped row(s) in 1 gap(s) by a local least-squares fit")));
 }
+
+#[test]
+fn xls_workbook_data_sheet_is_found_behind_a_template_sheet() {
+    let rec = load_good("plxdaq_v1.xls");
+    assert_eq!(rec.provenance.format, drumval::ingest::Format::Xls);
+    assert_eq!(rec.provenance.sheet.as_deref(), Some("Simple Data"));
+    assert_eq!(rec.provenance.rows_read, 200);
+    assert!((rec.timebase.sample_rate_hz.unwrap() - 100.0).abs() < 1e-9);
+    assert_eq!(rec.channel(Role::GyroZ).unwrap().name, "GyZ");
+}
+
+#[test]
+fn ods_workbook_loads() {
+    let rec = load_good("libreoffice.ods");
+    assert_eq!(rec.provenance.format, drumval::ingest::Format::Ods);
+    assert_eq!(rec.provenance.sheet.as_deref(), Some("Messung"));
+    assert_eq!(rec.provenance.rows_read, 200);
+    assert_eq!(
+        rec.channel(Role::AccelX).unwrap().unit,
+        Unit::AccelCounts { range_g: 2.0 }
+    );
+}
+
+#[test]
+fn a_device_reset_is_unwrapped_not_taken_for_a_ring_buffer() {
+    let rec = load_good("millis_reset.csv");
+    assert_eq!(rec.timebase.resets, 1);
+    assert_eq!(rec.timebase.reordered_rows, 0);
+    assert!(rec.timebase.gaps.is_empty());
+    assert_eq!(rec.len(), 200);
+    assert!(rec
+        .log
+        .warnings()
+        .iter()
+        .any(|w| w.starts_with("the clock stepped back from 5.595 s to 0.300 s at data row 121")));
+}
+
+#[test]
+fn sheet_can_be_named() {
+    let opts = IngestOptions {
+        sheet: Some("simple data".into()),
+        ..Default::default()
+    };
+    let rec = load(&common::fixture("good/plxdaq_v1.xls"), &opts).unwrap();
+    assert_eq!(rec.provenance.sheet.as_deref(), Some("Simple Data"));
+    let opts = IngestOptions {
+        sheet: Some("Simple Data with Plots".into()),
+        ..Default::default()
+    };
+    let e = load(&common::fixture("good/plxdaq_v1.xls"), &opts)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains(
+            "sheet 'Simple Data with Plots', cell A1: found only a header (Connect using PLX-DAQ)"
+        ),
+        "{e}"
+    );
+}
+
+#[test]
+fn millis_rollover_is_unwrapped() {
+    // 2^32 ms: the Arduino's millis() wraps after 49.7 days.
+    let wrap = 4_294_967_296u64;
+    let mut text = String::from("millis,AcX,AcY,AcZ\n");
+    for i in 0..100u64 {
+        let ms = (wrap - 250 + i * 5) % wrap;
+        text.push_str(&format!("{ms},{},16384,0\n", i * 10));
+    }
+    let rec = drumval::ingest::load_bytes(
+        std::path::Path::new("rollover.csv"),
+        text.as_bytes(),
+        &IngestOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(rec.len(), 100);
+    assert!(rec.timebase.gaps.is_empty());
+    assert_eq!(rec.timebase.resets, 0);
+    assert!(
+        rec.log
+            .steps()
+            .iter()
+            .any(|s| s.message == "unwrapped a millis() rollover at row 51"),
+        "{:?}",
+        rec.log.steps()
+    );
+    assert!((rec.timebase.sample_rate_hz.unwrap() - 200.0).abs() < 1e-6);
+}

@@ -146,7 +146,17 @@ fn order_rows(
     }
     let mut by_start = segs.clone();
     by_start.sort_by(|a, b| s[a.0].total_cmp(&s[b.0]));
-    let chains = by_start.windows(2).all(|w| s[w[1].0] > s[w[0].1 - 1]);
+    // A ring buffer's segments join seamlessly in time (the next one starts
+    // about one sample period after the previous one ends); after a device
+    // reset they do not.
+    let dt = percentile(
+        &sorted(s.windows(2).map(|w| w[1] - w[0]).filter(|d| *d > 0.0)),
+        0.5,
+    );
+    let chains = by_start.windows(2).all(|w| {
+        let gap = s[w[1].0] - s[w[0].1 - 1];
+        gap > 0.0 && gap <= 10.0 * dt
+    });
     if chains {
         let order: Vec<usize> = by_start.iter().flat_map(|&(a, b)| a..b).collect();
         let moved = order.iter().enumerate().filter(|(i, r)| i != *r).count();
