@@ -17,7 +17,9 @@ pub mod ingest;
 pub mod model;
 pub mod processing;
 pub mod report;
+pub mod sensor;
 pub mod signal;
+pub mod synth;
 
 pub use error::{Error, Result};
 pub use ingest::{load, IngestOptions, Recording};

@@ -110,6 +110,49 @@ enum Command {
         #[arg(long)]
         plots: Option<PathBuf>,
     },
+    /// Make a realistic PLX-DAQ log of a run from the model, with its sidecar and truth.
+    Synth {
+        /// The log to write (`.csv` or `.xlsx`); the sidecar `<stem>.toml` and
+        /// the truth `<stem>.truth.csv`/`.truth.json` go beside it.
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long, default_value = "ccw")]
+        direction: String,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Nominal sample rate, Hz.
+        #[arg(long, default_value_t = 200.0)]
+        fs: f64,
+        /// Length of the log, s, rest included.
+        #[arg(long, default_value_t = 60.0)]
+        duration: f64,
+        /// Rest before the tub starts, s.
+        #[arg(long, default_value_t = 10.0)]
+        rest: f64,
+        #[arg(long, default_value_t = 8.0)]
+        accel_range: f64,
+        #[arg(long, default_value_t = 250.0)]
+        gyro_range: f64,
+        /// Sensor mount position on the drum `Y,Z` in m.
+        #[arg(long, default_value = "0,0", allow_hyphen_values = true)]
+        sensor_position: String,
+        /// Override a model parameter (Table I symbols); synth starts from
+        /// Table I with T_amp = 0.05 N m and T_bias = -1 N m.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        sets: Vec<String>,
+        /// csv, csv-semicolon (decimal comma) or xlsx (default: from the extension).
+        #[arg(long)]
+        format: Option<String>,
+        /// Write the rows in PLX-DAQ's ROW,SET ring-buffer order.
+        #[arg(long)]
+        ring_buffer: bool,
+        /// Turn every error source off (noise, biases, clock error, jitter, drops).
+        #[arg(long)]
+        noiseless: bool,
+        /// Probability of a dropped row.
+        #[arg(long)]
+        drop_rate: Option<f64>,
+    },
     /// Linear modes about the static state: natural frequencies, damping, shapes.
     Modes {
         #[command(flatten)]
@@ -336,6 +379,88 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 tr.t.len(),
                 tr.stats.steps,
                 tr.stats.rejected
+            );
+            Ok(())
+        }
+        Command::Synth {
+            out,
+            direction,
+            seed,
+            fs,
+            duration,
+            rest,
+            accel_range,
+            gyro_range,
+            sensor_position,
+            sets,
+            format,
+            ring_buffer,
+            noiseless,
+            drop_rate,
+        } => {
+            use drumval::synth::{generate, write, LogFormat, SynthConfig};
+            let mut cfg = SynthConfig::new();
+            cfg.params.apply_overrides(&sets)?;
+            cfg.params.validate()?;
+            cfg.direction = drumval::model::Direction::parse(&direction)
+                .ok_or_else(|| usage(format!("--direction '{direction}': expected ccw or cw")))?;
+            cfg.seed = seed;
+            cfg.fs = fs;
+            cfg.duration_s = duration;
+            cfg.rest_s = rest;
+            if ![2.0, 4.0, 8.0, 16.0].contains(&accel_range) {
+                return Err(usage(format!(
+                    "--accel-range {accel_range}: expected 2, 4, 8 or 16 (g)"
+                )));
+            }
+            if ![250.0, 500.0, 1000.0, 2000.0].contains(&gyro_range) {
+                return Err(usage(format!(
+                    "--gyro-range {gyro_range}: expected 250, 500, 1000 or 2000 (deg/s)"
+                )));
+            }
+            cfg.sensor.accel_range_g = accel_range;
+            cfg.sensor.gyro_range_dps = gyro_range;
+            let pos: Vec<f64> = sensor_position
+                .split(',')
+                .filter_map(|v| v.trim().parse().ok())
+                .collect();
+            match pos[..] {
+                [y, z] if y.is_finite() && z.is_finite() => cfg.sensor.position_m = [y, z],
+                _ => {
+                    return Err(usage(format!(
+                        "--sensor-position '{sensor_position}': expected Y,Z in m"
+                    )))
+                }
+            }
+            let ext_xlsx = out
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("xlsx"));
+            cfg.format = match format.as_deref() {
+                Some(f) => LogFormat::parse(f).ok_or_else(|| {
+                    usage(format!(
+                        "--format '{f}': expected csv, csv-semicolon or xlsx"
+                    ))
+                })?,
+                None if ext_xlsx => LogFormat::Xlsx,
+                None => LogFormat::Csv,
+            };
+            cfg.ring_buffer = ring_buffer;
+            if noiseless {
+                cfg = cfg.noiseless();
+            }
+            if let Some(d) = drop_rate {
+                cfg.drop_rate = d;
+            }
+            let run = generate(&cfg)?;
+            let files = write(&run, &out)?;
+            eprintln!(
+                "wrote {} ({} rows, {} dropped), {}, {}, {}",
+                files.log.display(),
+                run.rows.len(),
+                run.dropped,
+                files.sidecar.display(),
+                files.truth_csv.display(),
+                files.truth_json.display()
             );
             Ok(())
         }

@@ -58,14 +58,14 @@ proptest! {
         // zero-phase filter is a symmetric kernel and commutes with reversal.
         let sos = butter(order, Band::Lowpass(fc), 100.0).unwrap();
         let mut ff = FiltFilt::new(sos, None);
-        let n = 2000;
+        let n = 4000;
         let x = signal(seed, n);
         let mut xr = x.clone();
         xr.reverse();
         let y = ff.apply(&x).unwrap();
         let mut yr = ff.apply(&xr).unwrap();
         yr.reverse();
-        for i in 600..1400 {
+        for i in 1500..2500 {
             prop_assert!((y[i] - yr[i]).abs() < 1e-10, "{} vs {}", y[i], yr[i]);
         }
     }

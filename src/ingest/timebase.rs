@@ -522,22 +522,40 @@ pub fn build(
     }
     let k = sample_index(&stamps);
     let (mut a, mut b) = fit_line(&k, &stamps);
-    let resid = sorted(
-        stamps
-            .iter()
-            .zip(&k)
-            .map(|(s, &kk)| ((s - (a + b * kk as f64)) * 1e3).abs()),
-    );
-    let jit = [percentile(&resid, 0.5), percentile(&resid, 0.99)];
+    let jitter_of = |st: &[f64], a: f64, b: f64| {
+        let r = sorted(
+            st.iter()
+                .zip(&k)
+                .map(|(s, &kk)| ((s - (a + b * kk as f64)) * 1e3).abs()),
+        );
+        [percentile(&r, 0.5), percentile(&r, 0.99)]
+    };
+    let mut jit = jitter_of(&stamps, a, b);
     let mut source = format!("{} ('{}')", kind_name(kind), cols[ci].name);
     // Scale from TIMER where the index comes from a device clock.
     if let (Some(ti), TimeKind::Millis | TimeKind::Micros) = (timer, kind) {
         // `data` is already in time order with duplicates dropped.
         let tstamps = &data[ti];
-        let monotone = tstamps.windows(2).all(|w| w[1] >= w[0]);
-        if monotone && tstamps.len() == m {
-            let (ta, tb) = fit_line(&k, tstamps);
-            if tb > 0.0 {
+        // TIMER is taken where it follows the device clock: a line through
+        // it leaves no stamp further off than 20 ms or five samples (a
+        // RESETTIMER mid-log, or a stalled PC, fails this and is reported).
+        let fit = (tstamps.len() == m).then(|| fit_line(&k, tstamps));
+        let worst = fit.map_or(f64::INFINITY, |(ta, tb)| {
+            tstamps.iter().zip(&k).fold(0.0f64, |w, (s, &kk)| {
+                w.max((s - (ta + tb * kk as f64)).abs())
+            })
+        });
+        if worst > (0.02f64).max(5.0 * b) {
+            log.warn(
+                "ingest",
+                format!(
+                    "the TIMER column '{}' does not follow the device clock (a stamp {:.0} ms off the line through it); times are on the device clock",
+                    cols[ti].name,
+                    worst * 1e3
+                ),
+            );
+        } else if let Some((ta, tb)) = fit.filter(|(_, tb)| *tb > 0.0) {
+            {
                 let ppm = (b / tb - 1.0) * 1e6;
                 log.estimate(
                     "ingest",
@@ -548,6 +566,7 @@ pub fn build(
                 );
                 a = ta;
                 b = tb;
+                jit = jitter_of(tstamps, ta, tb);
                 source = format!(
                     "{} ('{}'), scale from TIMER ('{}')",
                     kind_name(kind),

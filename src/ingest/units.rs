@@ -134,6 +134,30 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
+/// The magnitude at rest: the median over the steadiest stretch of the log
+/// (the window, 1/50 of the log or at least 16 samples, whose magnitudes
+/// scatter least), so a long spin at 6 g does not hide the 1 g of the rest.
+fn rest_magnitude(mags: &[f64]) -> f64 {
+    let n = mags.len();
+    let w = (n / 50).max(16);
+    if n <= w {
+        return median(mags.to_vec());
+    }
+    let mut best = (f64::INFINITY, 0usize);
+    let mut start = 0;
+    while start + w <= n {
+        let win = &mags[start..start + w];
+        let mean = win.iter().sum::<f64>() / w as f64;
+        let var = win.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / w as f64;
+        let rel = var.sqrt() / mean.abs().max(1e-300);
+        if rel < best.0 {
+            best = (rel, start);
+        }
+        start += w / 2;
+    }
+    median(mags[best.1..best.1 + w].to_vec())
+}
+
 /// The accelerometer unit from the gravity magnitude at rest.
 ///
 /// Candidates: g (1), m/s² (9.81), counts at ±2/4/8/16 g. The median
@@ -145,7 +169,7 @@ pub fn detect_accel_unit(axes: &[&[f64]], range_g: Option<f64>) -> (Unit, String
         .filter(|&i| axes.iter().all(|a| a[i].abs() < 32767.0))
         .map(|i| axes.iter().map(|a| a[i] * a[i]).sum::<f64>().sqrt())
         .collect();
-    let m = median(mags);
+    let m = rest_magnitude(&mags);
     let integer = axes
         .iter()
         .all(|a| a.iter().take(2000).all(|x| x.fract() == 0.0));

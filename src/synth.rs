@@ -1,0 +1,406 @@
+//! Synthetic PLX-DAQ runs with known truth (`drumval synth`).
+//!
+//! No public log of this drum exists, so drumval makes realistic ones: the
+//! model (MODEL.md §3–§5) is simulated at the true sample instants, the
+//! MPU6050 forward model ([`crate::sensor`]) gives raw counts, and a
+//! PLX-DAQ export is written with what real logging adds: the Arduino's
+//! clock rate error (its `millis` runs fast by `clock_ppm`), PC-side TIMER
+//! stamps with latency jitter, a 1 s time-of-day column, dropped rows, and
+//! optionally the `ROW,SET` ring-buffer order, a semicolon/decimal-comma
+//! export or an .xlsx workbook. Beside the log go the sidecar
+//! `<stem>.toml` (the lab notebook of the run) and the truth
+//! (`<stem>.truth.csv`: `t,y,z,alpha` at every sample instant;
+//! `<stem>.truth.json`: the steady-state alpha bias and RMS values).
+//! Everything is deterministic for a seed.
+
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+use crate::model::simulate::simulate;
+use crate::model::{Direction, Params, SolverOptions};
+use crate::report::write_atomic;
+use crate::sensor::{read, Biases, Rng, SensorModel};
+
+/// Output format of the log.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LogFormat {
+    Csv,
+    CsvSemicolon,
+    Xlsx,
+}
+
+impl LogFormat {
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "csv" => Some(LogFormat::Csv),
+            "csv-semicolon" => Some(LogFormat::CsvSemicolon),
+            "xlsx" => Some(LogFormat::Xlsx),
+            _ => None,
+        }
+    }
+}
+
+/// Everything that defines a synthetic run.
+#[derive(Debug, Clone)]
+pub struct SynthConfig {
+    pub params: Params,
+    pub direction: Direction,
+    pub seed: u64,
+    /// Nominal sample rate (by the device's clock), Hz.
+    pub fs: f64,
+    /// Length of the log, s, rest included.
+    pub duration_s: f64,
+    /// Rest before the tub starts, s (the model's `t0`).
+    pub rest_s: f64,
+    pub sensor: SensorModel,
+    pub format: LogFormat,
+    pub ring_buffer: bool,
+    /// The Arduino clock's rate error, ppm (positive: its millis runs fast).
+    pub clock_ppm: f64,
+    /// Largest PC-side latency of a TIMER stamp, s (uniform 0..jitter).
+    pub timer_jitter_s: f64,
+    /// Probability that a row is lost on the serial link.
+    pub drop_rate: f64,
+}
+
+impl SynthConfig {
+    /// The defaults `drumval synth` starts from: Table I with a realistic
+    /// motor reaction torque (`T_bias = −1 N·m`, `T_amp = 0.05 N·m`), 200 Hz,
+    /// 10 s rest then 50 s of spin, ±8 g, ±250 °/s.
+    pub fn new() -> Self {
+        let mut params = Params::paper();
+        params.T_amp = 0.05;
+        params.T_bias = -1.0;
+        Self {
+            params,
+            direction: Direction::Ccw,
+            seed: 1,
+            fs: 200.0,
+            duration_s: 60.0,
+            rest_s: 10.0,
+            sensor: SensorModel::default(),
+            format: LogFormat::Csv,
+            ring_buffer: false,
+            clock_ppm: 300.0,
+            timer_jitter_s: 0.004,
+            drop_rate: 0.002,
+        }
+    }
+
+    /// Every error source off: exact clock, no jitter, no drops, ideal sensor.
+    pub fn noiseless(mut self) -> Self {
+        self.sensor = self.sensor.ideal();
+        self.clock_ppm = 0.0;
+        self.timer_jitter_s = 0.0;
+        self.drop_rate = 0.0;
+        self
+    }
+}
+
+impl Default for SynthConfig {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// One row of the log as PLX-DAQ writes it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Row {
+    /// True sample index (0-based).
+    pub k: usize,
+    /// PC time of day, whole seconds since midnight.
+    pub time_of_day: u32,
+    /// PLX-DAQ TIMER, s, 3 decimals.
+    pub timer_ms: u64,
+    pub millis: u64,
+    pub raw: [i16; 6],
+}
+
+/// The truth of a run, for checking reconstruction.
+#[derive(Debug, Clone, Serialize)]
+pub struct Truth {
+    pub alpha_bias_rad: f64,
+    pub y_rms_m: f64,
+    pub z_rms_m: f64,
+    pub alpha_rms_rad: f64,
+    pub steady_window_s: [f64; 2],
+    pub rest_window_s: [f64; 2],
+    pub definition: &'static str,
+}
+
+/// A generated run.
+pub struct Run {
+    pub config: SynthConfig,
+    /// True sample instants (on the PC's clock, which is taken as true).
+    pub t: Vec<f64>,
+    pub y: Vec<f64>,
+    pub z: Vec<f64>,
+    pub alpha: Vec<f64>,
+    /// Rows in file order.
+    pub rows: Vec<Row>,
+    pub dropped: usize,
+    pub truth: Truth,
+}
+
+const START_TOD: u32 = 10 * 3600 + 15 * 60; // 10:15:00
+const BOOT_MS: f64 = 1234.0;
+
+/// Generate a run in memory.
+pub fn generate(cfg: &SynthConfig) -> Result<Run> {
+    if !(cfg.fs.is_finite() && cfg.fs > 0.0 && cfg.duration_s > cfg.rest_s && cfg.rest_s >= 0.0) {
+        return Err(Error::Model(crate::model::ModelError::Param(format!(
+            "synth: fs {} Hz, duration {} s, rest {} s: expected fs > 0 and duration > rest ≥ 0",
+            cfg.fs, cfg.duration_s, cfg.rest_s
+        ))));
+    }
+    if !(0.0..0.5).contains(&cfg.drop_rate) {
+        return Err(Error::Model(crate::model::ModelError::Param(format!(
+            "synth: drop rate {}: expected 0 ≤ rate < 0.5",
+            cfg.drop_rate
+        ))));
+    }
+    let mut params = cfg.params;
+    params.t0 = cfg.rest_s;
+    // The device samples every 1/fs by its own clock, which runs fast.
+    let rate = 1.0 + cfg.clock_ppm * 1e-6;
+    let n = (cfg.duration_s * cfg.fs).round() as usize + 1;
+    let t: Vec<f64> = (0..n).map(|k| k as f64 / (cfg.fs * rate)).collect();
+    let opts = SolverOptions {
+        rtol: 1e-10,
+        atol: 1e-13,
+        ..Default::default()
+    };
+    let tr = simulate(&params, cfg.direction, &t, &opts)?;
+    let mut rng = Rng::new(cfg.seed);
+    let biases = Biases::draw(&cfg.sensor, &mut rng);
+    let mut rows = Vec::with_capacity(n);
+    let mut dropped = 0;
+    let mut last_pc = 0.0f64;
+    for (k, &tk) in t.iter().enumerate() {
+        let raw = read(
+            &cfg.sensor,
+            &biases,
+            &tr.states[k],
+            &tr.accel[k],
+            cfg.fs,
+            &mut rng,
+        );
+        let latency = cfg.timer_jitter_s * rng.uniform();
+        let lost = k > 0 && rng.uniform() < cfg.drop_rate;
+        if lost {
+            dropped += 1;
+            continue;
+        }
+        // Lines reach the PC in order: a line that is late holds up the next.
+        let pc = (tk + latency).max(last_pc);
+        last_pc = pc;
+        rows.push(Row {
+            k,
+            time_of_day: START_TOD + pc.floor() as u32,
+            timer_ms: (pc * 1000.0).round() as u64,
+            millis: (BOOT_MS + k as f64 * 1000.0 / cfg.fs).floor() as u64,
+            raw,
+        });
+    }
+    if cfg.ring_buffer {
+        // PLX-DAQ's ROW,SET,2 sends the write position back to the top after
+        // `cap` rows: the oldest 2 s are overwritten, and the sheet holds the
+        // newest rows first, then the older ones.
+        let lost = ((2.0 * cfg.fs).round() as usize).min(rows.len() / 4);
+        let cap = rows.len() - lost;
+        let newest = rows[cap..].to_vec();
+        let older = rows[lost..cap].to_vec();
+        rows = newest.into_iter().chain(older).collect();
+    }
+    let (y, z, alpha) = (tr.y(), tr.z(), tr.alpha());
+    let truth = truth_of(&t, &y, &z, &alpha, &params);
+    Ok(Run {
+        config: cfg.clone(),
+        t,
+        y,
+        z,
+        alpha,
+        rows,
+        dropped,
+        truth,
+    })
+}
+
+/// The truth's steady-state numbers: over the window from the time the tub
+/// speed is within 2 % of its final value (`t0 + τ·ln 50`) to the end, the
+/// mean of alpha minus its rest mean (the bias), and the RMS of each signal
+/// about its window mean (the oscillation, as a high-passed measurement
+/// shows it).
+fn truth_of(t: &[f64], y: &[f64], z: &[f64], a: &[f64], p: &Params) -> Truth {
+    let t_end = *t.last().unwrap_or(&0.0);
+    let w0 = p.t0 + p.tau * 50f64.ln();
+    let idx: Vec<usize> = (0..t.len()).filter(|&i| t[i] >= w0).collect();
+    let rest: Vec<usize> = (0..t.len()).filter(|&i| t[i] < p.t0).collect();
+    let mean = |v: &[f64], ix: &[usize]| {
+        if ix.is_empty() {
+            0.0
+        } else {
+            ix.iter().map(|&i| v[i]).sum::<f64>() / ix.len() as f64
+        }
+    };
+    let rms = |v: &[f64]| {
+        let m = mean(v, &idx);
+        (idx.iter().map(|&i| (v[i] - m).powi(2)).sum::<f64>() / idx.len().max(1) as f64).sqrt()
+    };
+    Truth {
+        alpha_bias_rad: mean(a, &idx) - mean(a, &rest),
+        y_rms_m: rms(y),
+        z_rms_m: rms(z),
+        alpha_rms_rad: rms(a),
+        steady_window_s: [w0, t_end],
+        rest_window_s: [0.0, p.t0],
+        definition: "steady window from t0 + tau*ln(50) (tub speed within 2 % of final) to the end; bias = mean(alpha) there minus at rest; RMS about the window mean",
+    }
+}
+
+const HEADER: [&str; 9] = [
+    "Time", "Timer", "millis", "AcX", "AcY", "AcZ", "GyX", "GyY", "GyZ",
+];
+
+fn tod(s: u32) -> String {
+    format!("{:02}:{:02}:{:02}", (s / 3600) % 24, (s / 60) % 60, s % 60)
+}
+
+fn timer_text(ms: u64, comma: bool) -> String {
+    let s = format!("{}.{:03}", ms / 1000, ms % 1000);
+    if comma {
+        s.replace('.', ",")
+    } else {
+        s
+    }
+}
+
+/// The files a run is written to.
+pub struct RunFiles {
+    pub log: PathBuf,
+    pub sidecar: PathBuf,
+    pub truth_csv: PathBuf,
+    pub truth_json: PathBuf,
+}
+
+impl RunFiles {
+    pub fn for_log(log: &Path) -> Self {
+        let stem = log
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "run".into());
+        let dir = log.parent().unwrap_or(Path::new(""));
+        Self {
+            log: log.to_path_buf(),
+            sidecar: dir.join(format!("{stem}.toml")),
+            truth_csv: dir.join(format!("{stem}.truth.csv")),
+            truth_json: dir.join(format!("{stem}.truth.json")),
+        }
+    }
+}
+
+/// Write the log, sidecar and truth of a run (each file atomically).
+pub fn write(run: &Run, log: &Path) -> Result<RunFiles> {
+    let files = RunFiles::for_log(log);
+    let cfg = &run.config;
+    match cfg.format {
+        LogFormat::Csv | LogFormat::CsvSemicolon => {
+            let semi = cfg.format == LogFormat::CsvSemicolon;
+            let sep = if semi { ";" } else { "," };
+            write_atomic(&files.log, |w| {
+                writeln!(w, "{}", HEADER.join(sep))?;
+                for r in &run.rows {
+                    write!(
+                        w,
+                        "{}{sep}{}{sep}{}",
+                        tod(r.time_of_day),
+                        timer_text(r.timer_ms, semi),
+                        r.millis
+                    )?;
+                    for v in r.raw {
+                        write!(w, "{sep}{v}")?;
+                    }
+                    writeln!(w)?;
+                }
+                Ok(())
+            })?;
+        }
+        LogFormat::Xlsx => {
+            let bytes = xlsx_bytes(run)
+                .map_err(|e| Error::Internal(format!("writing {}: {e}", files.log.display())))?;
+            write_atomic(&files.log, |w| w.write_all(&bytes))?;
+        }
+    }
+    let p = &cfg.params;
+    let sidecar = format!(
+        "# Lab notebook of a synthetic run, written by drumval synth (seed {seed}).\n\
+         # spin_start_s is on the TIMER column's clock.\n\
+         direction = \"{dir}\"\n\
+         rpm = {rpm}\n\
+         unbalance_mass_kg = {mu}\n\
+         spin_start_s = {t0}\n\
+         accel_range_g = {ar}\n\
+         gyro_range_dps = {gr}\n\
+         sensor_position_m = [{sy}, {sz}]\n\
+         # The excitation torque (Eq. 47) this run was made with; a real lab log\n\
+         # usually lacks these. torque_bias_nm is B for ccw: the run's bias is s*B.\n\
+         torque_amp_nm = {ta}\n\
+         torque_omega_rad_s = {tw}\n\
+         torque_bias_nm = {tb}\n",
+        seed = cfg.seed,
+        dir = cfg.direction.name(),
+        rpm = p.N_rpm,
+        mu = p.m_u,
+        t0 = cfg.rest_s,
+        ar = cfg.sensor.accel_range_g,
+        gr = cfg.sensor.gyro_range_dps,
+        sy = cfg.sensor.position_m[0],
+        sz = cfg.sensor.position_m[1],
+        ta = p.T_amp,
+        tw = p.T_omega,
+        tb = p.T_bias,
+    );
+    write_atomic(&files.sidecar, |w| w.write_all(sidecar.as_bytes()))?;
+    crate::report::write_csv(
+        &files.truth_csv,
+        &["t", "y", "z", "alpha"],
+        &[&run.t, &run.y, &run.z, &run.alpha],
+    )?;
+    let json =
+        serde_json::to_string_pretty(&run.truth).map_err(|e| Error::Internal(e.to_string()))?;
+    write_atomic(&files.truth_json, |w| writeln!(w, "{json}"))?;
+    Ok(files)
+}
+
+fn xlsx_bytes(run: &Run) -> std::result::Result<Vec<u8>, rust_xlsxwriter::XlsxError> {
+    use rust_xlsxwriter::{DocProperties, ExcelDateTime, Workbook};
+    let mut wb = Workbook::new();
+    // A fixed creation time keeps the file byte-for-byte reproducible.
+    let created = ExcelDateTime::from_ymd(2024, 1, 1)?;
+    wb.set_properties(
+        &DocProperties::new()
+            .set_creation_datetime(&created)
+            .set_author("drumval synth"),
+    );
+    let ws = wb.add_worksheet().set_name("Simple Data")?;
+    for (j, h) in HEADER.iter().enumerate() {
+        ws.write_string(0, j as u16, *h)?;
+    }
+    for (i, r) in run.rows.iter().enumerate() {
+        let row = (i + 1) as u32;
+        ws.write_string(row, 0, tod(r.time_of_day))?;
+        ws.write_number(row, 1, r.timer_ms as f64 / 1000.0)?;
+        ws.write_number(row, 2, r.millis as f64)?;
+        for (j, v) in r.raw.iter().enumerate() {
+            ws.write_number(row, 3 + j as u16, *v as f64)?;
+        }
+    }
+    let st = wb.add_worksheet().set_name("PLXDAQ_Settings")?;
+    st.write_string(0, 0, "Previous Port:")?;
+    st.write_number(0, 1, 5.0)?;
+    st.write_string(1, 0, "Previous Baud:")?;
+    st.write_number(1, 1, 115200.0)?;
+    wb.save_to_buffer()
+}
