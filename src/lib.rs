@@ -16,6 +16,7 @@ pub mod error;
 pub mod ingest;
 pub mod model;
 pub mod processing;
+pub mod reconstruct;
 pub mod report;
 pub mod sensor;
 pub mod signal;

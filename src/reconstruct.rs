@@ -1,0 +1,446 @@
+//! Reconstruction (MODEL.md §7): a [`Recording`] to the measured drum
+//! motion `y, z, α` and the alpha bias.
+//!
+//! 1. Counts to SI by range; the axis map takes drum y, z from accelerometer
+//!    axes and α' from a gyro axis (default AcX → y, AcY → z, GyZ → α', §6).
+//! 2. α oscillation: the gyro rate by the chain's first stage (high-pass,
+//!    trapezoid, high-pass), which keeps the oscillation and loses the mean.
+//! 3. World frame: `f = R(α_osc)·f_s`; the lever arm
+//!    `R(α)(α''·J − α'²)·r_s` and gravity removed; the drum centre's
+//!    acceleration `C''` remains.
+//! 4. Displacement: the paper's chain (high-pass, trapezoid, high-pass,
+//!    trapezoid, high-pass) or the spectral integrator; with the gain
+//!    correction, each frequency bin is divided by the two trapezoids'
+//!    response `((x/2)/tan(x/2))²` (§7.4: one factor per frequency, not one
+//!    for the whole signal).
+//! 5. Bias (§7.5): the tilt `atan2(mean f_y, mean f_z)` of the de-rotated,
+//!    lever-arm-free specific force, means Hann-weighted, over the steady
+//!    window minus the same at rest; its 95 % interval from the scatter of
+//!    1 s blocks in both windows.
+
+use rustfft::{num_complex::Complex64, FftPlanner};
+use serde::Serialize;
+
+use crate::ingest::units::G;
+use crate::ingest::{Recording, Role};
+use crate::processing::ProcessingLog;
+use crate::signal::integrate::{trapezoid_gain, Chain, ChainConfig, Method};
+use crate::signal::SignalError;
+
+/// How alpha and its bias are measured.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AlphaMethod {
+    /// Gyro only: the oscillation, no bias in the series.
+    Gyro,
+    /// Gyro oscillation plus the tilt bias over the steady window.
+    Tilt,
+    /// Gyro above the cutoff, accelerometer tilt below it.
+    Complementary,
+}
+
+impl AlphaMethod {
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "gyro" => Some(Self::Gyro),
+            "tilt" => Some(Self::Tilt),
+            "complementary" => Some(Self::Complementary),
+            _ => None,
+        }
+    }
+}
+
+/// Which sensor axis feeds a drum axis, with its sign.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct AxisMap {
+    pub y: (Role, f64),
+    pub z: (Role, f64),
+    pub alpha_rate: (Role, f64),
+}
+
+impl Default for AxisMap {
+    fn default() -> Self {
+        Self {
+            y: (Role::AccelX, 1.0),
+            z: (Role::AccelY, 1.0),
+            alpha_rate: (Role::GyroZ, 1.0),
+        }
+    }
+}
+
+impl AxisMap {
+    /// Parse `"+x,+y,+z"`: drum y, drum z from accelerometer axes, α' from a
+    /// gyro axis, each with a sign.
+    pub fn parse(s: &str) -> Option<Self> {
+        let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+        if parts.len() != 3 {
+            return None;
+        }
+        let one = |p: &str, accel: bool| -> Option<(Role, f64)> {
+            let (sign, axis) = match p.as_bytes().first()? {
+                b'-' => (-1.0, &p[1..]),
+                b'+' => (1.0, &p[1..]),
+                _ => (1.0, p),
+            };
+            let role = match (axis.to_ascii_lowercase().as_str(), accel) {
+                ("x", true) => Role::AccelX,
+                ("y", true) => Role::AccelY,
+                ("z", true) => Role::AccelZ,
+                ("x", false) => Role::GyroX,
+                ("y", false) => Role::GyroY,
+                ("z", false) => Role::GyroZ,
+                _ => return None,
+            };
+            Some((role, sign))
+        };
+        Some(Self {
+            y: one(parts[0], true)?,
+            z: one(parts[1], true)?,
+            alpha_rate: one(parts[2], false)?,
+        })
+    }
+}
+
+/// Reconstruction settings.
+#[derive(Debug, Clone)]
+pub struct ReconConfig {
+    pub chain: ChainConfig,
+    pub correct_gain: bool,
+    /// Sensor mount position on the drum `[y, z]`, m.
+    pub sensor_position_m: [f64; 2],
+    pub axes: AxisMap,
+    pub alpha_method: AlphaMethod,
+}
+
+impl Default for ReconConfig {
+    fn default() -> Self {
+        Self {
+            chain: ChainConfig {
+                order: 4,
+                cutoff_hz: 1.0,
+                ..Default::default()
+            },
+            correct_gain: true,
+            sensor_position_m: [0.0, 0.0],
+            axes: AxisMap::default(),
+            alpha_method: AlphaMethod::Complementary,
+        }
+    }
+}
+
+/// The alpha bias with its 95 % interval.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Bias {
+    pub value_rad: f64,
+    pub ci95_rad: [f64; 2],
+    pub steady_tilt_rad: f64,
+    pub rest_tilt_rad: f64,
+}
+
+/// Measured motion on the recording's time base.
+#[derive(Debug, Clone)]
+pub struct Measured {
+    pub t: Vec<f64>,
+    pub y: Vec<f64>,
+    pub z: Vec<f64>,
+    pub alpha: Vec<f64>,
+    /// The gyro-derived oscillation alone.
+    pub alpha_osc: Vec<f64>,
+    /// Drum-centre acceleration in the world frame, gravity removed (m/s²).
+    pub ay: Vec<f64>,
+    pub az: Vec<f64>,
+    pub bias: Option<Bias>,
+    pub fs: f64,
+}
+
+/// Errors of reconstruction.
+#[derive(Debug, thiserror::Error)]
+pub enum ReconError {
+    #[error("{file}: no {role} channel for the axis map; channels: {have}")]
+    MissingAxis {
+        file: String,
+        role: &'static str,
+        have: String,
+    },
+    #[error(transparent)]
+    Signal(#[from] SignalError),
+    #[error(transparent)]
+    Ingest(#[from] crate::ingest::IngestError),
+    #[error("{0}")]
+    Window(String),
+}
+
+fn channel(rec: &Recording, (role, sign): (Role, f64)) -> Result<Vec<f64>, ReconError> {
+    let ch = rec.channel(role).ok_or_else(|| ReconError::MissingAxis {
+        file: rec.provenance.file.display().to_string(),
+        role: role.name(),
+        have: rec
+            .channels
+            .iter()
+            .map(|c| format!("{} ({})", c.name, c.role.name()))
+            .collect::<Vec<_>>()
+            .join(", "),
+    })?;
+    Ok(ch.si().into_iter().map(|v| v * sign).collect())
+}
+
+/// Divide each frequency bin by the response of `integrations` trapezoids,
+/// `((x/2)/tan(x/2))^integrations`, up to 0.4·fs (beyond, left alone).
+pub fn correct_trapezoid_gain(x: &[f64], fs: f64, integrations: i32) -> Vec<f64> {
+    let n = x.len();
+    if n < 2 {
+        return x.to_vec();
+    }
+    let mut buf: Vec<Complex64> = x.iter().map(|&v| Complex64::new(v, 0.0)).collect();
+    let mut planner = FftPlanner::new();
+    planner.plan_fft_forward(n).process(&mut buf);
+    for (k, c) in buf.iter_mut().enumerate() {
+        let kk = if k <= n / 2 {
+            k as f64
+        } else {
+            n as f64 - k as f64
+        };
+        let f = kk * fs / n as f64;
+        if f > 0.0 && f <= 0.4 * fs {
+            *c /= trapezoid_gain(f, fs).powi(integrations);
+        }
+    }
+    planner.plan_fft_inverse(n).process(&mut buf);
+    buf.iter().map(|c| c.re / n as f64).collect()
+}
+
+/// Hann-weighted mean of `x` over the index range.
+pub fn hann_mean(x: &[f64], lo: usize, hi: usize) -> f64 {
+    let n = hi.saturating_sub(lo);
+    if n == 0 {
+        return f64::NAN;
+    }
+    let (mut s, mut w) = (0.0, 0.0);
+    for (j, v) in x[lo..hi].iter().enumerate() {
+        let wj = 0.5 - 0.5 * (2.0 * std::f64::consts::PI * (j as f64 + 0.5) / n as f64).cos();
+        s += wj * v;
+        w += wj;
+    }
+    s / w
+}
+
+/// Index range `[lo, hi)` of times within `[a, b)`.
+pub fn index_range(t: &[f64], a: f64, b: f64) -> (usize, usize) {
+    let lo = t.partition_point(|&x| x < a);
+    let hi = t.partition_point(|&x| x < b);
+    (lo, hi.max(lo))
+}
+
+/// Tilt of the mean specific force, and its standard error from blocks of
+/// `block` samples.
+fn tilt(fx: &[f64], fy: &[f64], lo: usize, hi: usize, block: usize) -> (f64, f64) {
+    let value = hann_mean(fx, lo, hi).atan2(hann_mean(fy, lo, hi));
+    let mut blocks = Vec::new();
+    let mut s = lo;
+    while s + block <= hi {
+        blocks.push(hann_mean(fx, s, s + block).atan2(hann_mean(fy, s, s + block)));
+        s += block;
+    }
+    let se = if blocks.len() >= 2 {
+        let m = blocks.iter().sum::<f64>() / blocks.len() as f64;
+        let var = blocks.iter().map(|b| (b - m).powi(2)).sum::<f64>() / (blocks.len() - 1) as f64;
+        (var / blocks.len() as f64).sqrt()
+    } else {
+        f64::NAN
+    };
+    (value, se)
+}
+
+/// Reconstruct `y, z, α` (and the bias, given the rest and steady windows
+/// in seconds) from a recording.
+pub fn reconstruct(
+    rec: &Recording,
+    cfg: &ReconConfig,
+    rest_s: Option<(f64, f64)>,
+    steady_s: Option<(f64, f64)>,
+    log: &mut ProcessingLog,
+) -> Result<Measured, ReconError> {
+    let fs = rec.require_rate()?;
+    let t = rec.time.clone();
+    let fsx = channel(rec, cfg.axes.y)?;
+    let fsy = channel(rec, cfg.axes.z)?;
+    let wz = channel(rec, cfg.axes.alpha_rate)?;
+    let n = t.len();
+    let dt = 1.0 / fs;
+    log.detect(
+        "reconstruct",
+        format!(
+            "axis map: drum y <- {}{}, drum z <- {}{}, alpha rate <- {}{} (SI)",
+            if cfg.axes.y.1 < 0.0 { "-" } else { "+" },
+            cfg.axes.y.0.name(),
+            if cfg.axes.z.1 < 0.0 { "-" } else { "+" },
+            cfg.axes.z.0.name(),
+            if cfg.axes.alpha_rate.1 < 0.0 {
+                "-"
+            } else {
+                "+"
+            },
+            cfg.axes.alpha_rate.0.name()
+        ),
+    );
+    // α oscillation from the gyro: high-pass, trapezoid, high-pass.
+    let mut one = Chain::new(
+        ChainConfig {
+            method: Method::Trapezoid,
+            ..cfg.chain.clone()
+        },
+        fs,
+    )?;
+    let alpha_osc = one.run(&wz, 1)?.velocity;
+    let alpha_osc = if cfg.correct_gain {
+        correct_trapezoid_gain(&alpha_osc, fs, 1)
+    } else {
+        alpha_osc
+    };
+    log.filter(
+        "reconstruct",
+        format!(
+            "alpha oscillation: gyro rate through high-pass (Butterworth order {}, {} Hz, {}), trapezoid, high-pass",
+            cfg.chain.order,
+            cfg.chain.cutoff_hz,
+            if cfg.chain.zero_phase { "zero-phase" } else { "causal" }
+        ),
+    );
+    // α'' by central differences of the gyro rate.
+    let mut wdot = vec![0.0; n];
+    for i in 1..n.saturating_sub(1) {
+        wdot[i] = (wz[i + 1] - wz[i - 1]) / (2.0 * dt);
+    }
+    // World frame, lever arm and gravity removed.
+    let [rx, rz] = cfg.sensor_position_m;
+    let (mut fwx, mut fwy, mut ay, mut az) =
+        (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    for i in 0..n {
+        let (s, c) = alpha_osc[i].sin_cos();
+        let f = [c * fsx[i] - s * fsy[i], s * fsx[i] + c * fsy[i]];
+        let b = [
+            -wdot[i] * rz - wz[i] * wz[i] * rx,
+            wdot[i] * rx - wz[i] * wz[i] * rz,
+        ];
+        let lever = [c * b[0] - s * b[1], s * b[0] + c * b[1]];
+        ay[i] = f[0] - lever[0];
+        az[i] = f[1] - lever[1] - G;
+        // The de-rotated specific force for the tilt: lever arm off, gravity on.
+        fwx[i] = f[0] - lever[0];
+        fwy[i] = f[1] - lever[1];
+    }
+    if rx != 0.0 || rz != 0.0 {
+        log.repair(
+            "reconstruct",
+            format!("removed the lever-arm terms for the sensor at ({rx}, {rz}) m on the drum"),
+        );
+    }
+    log.repair("reconstruct", "rotated the specific force to the world frame by the gyro-derived alpha and removed gravity");
+    // Displacement.
+    let mut chain = Chain::new(cfg.chain.clone(), fs)?;
+    let mut y = chain.run(&ay, 2)?.displacement;
+    let mut z = chain.run(&az, 2)?.displacement;
+    match cfg.chain.method {
+        Method::Trapezoid => log.filter(
+            "reconstruct",
+            format!(
+                "displacement by the paper's chain: high-pass (Butterworth order {}, {} Hz, {}), trapezoid, high-pass, trapezoid, high-pass",
+                cfg.chain.order,
+                cfg.chain.cutoff_hz,
+                if cfg.chain.zero_phase { "zero-phase" } else { "causal" }
+            ),
+        ),
+        Method::Spectral => log.filter(
+            "reconstruct",
+            format!("displacement by the spectral integrator (bins below {} Hz zeroed)", cfg.chain.cutoff_hz),
+        ),
+    }
+    if cfg.correct_gain && cfg.chain.method == Method::Trapezoid {
+        y = correct_trapezoid_gain(&y, fs, 2);
+        z = correct_trapezoid_gain(&z, fs, 2);
+        log.filter(
+            "reconstruct",
+            "gain correction: each frequency bin of y and z divided by the two trapezoids' response ((x/2)/tan(x/2))^2, x = 2 pi f / fs",
+        );
+    }
+    // Bias.
+    let bias = match (rest_s, steady_s) {
+        (Some((r0, r1)), Some((s0, s1))) => {
+            let (rl, rh) = index_range(&t, r0, r1);
+            let (sl, sh) = index_range(&t, s0, s1);
+            if rh - rl < 16 || sh - sl < 16 {
+                log.warn(
+                    "reconstruct",
+                    "the rest or steady window is too short to measure the alpha bias",
+                );
+                None
+            } else {
+                let block = (fs.round() as usize).max(8);
+                let (rt, rse) = tilt(&fwx, &fwy, rl, rh, block);
+                let (st, sse) = tilt(&fwx, &fwy, sl, sh, block);
+                let v = st - rt;
+                let se = (rse.powi(2) + sse.powi(2)).sqrt();
+                log.estimate(
+                    "reconstruct",
+                    format!(
+                        "alpha bias {v:.4e} rad (95 % interval ±{:.2e}): tilt of the Hann-weighted mean de-rotated specific force over {s0:.2}-{s1:.2} s minus at rest {r0:.2}-{r1:.2} s",
+                        1.96 * se
+                    ),
+                );
+                Some(Bias {
+                    value_rad: v,
+                    ci95_rad: [v - 1.96 * se, v + 1.96 * se],
+                    steady_tilt_rad: st,
+                    rest_tilt_rad: rt,
+                })
+            }
+        }
+        _ => None,
+    };
+    let alpha = match (cfg.alpha_method, bias, steady_s) {
+        (AlphaMethod::Gyro, _, _) | (_, None, _) | (_, _, None) => alpha_osc.clone(),
+        (AlphaMethod::Tilt, Some(b), Some((s0, _))) => t
+            .iter()
+            .zip(&alpha_osc)
+            .map(|(&ti, &a)| if ti >= s0 { a + b.value_rad } else { a })
+            .collect(),
+        (AlphaMethod::Complementary, Some(b), _) => {
+            // Below the cutoff, the accelerometer's small-angle tilt relative
+            // to rest: (1 − HP)·(f_x/f_y − rest); above it, the gyro.
+            let tilt_lin: Vec<f64> = fwx
+                .iter()
+                .zip(&fwy)
+                .map(|(x, y)| x / y.abs().max(1e-9) - b.rest_tilt_rad.tan())
+                .collect();
+            let mut hp = crate::signal::FiltFilt::new(
+                crate::signal::butter(
+                    cfg.chain.order,
+                    crate::signal::Band::Highpass(cfg.chain.cutoff_hz),
+                    fs,
+                )?,
+                None,
+            );
+            let high = hp.apply(&tilt_lin)?;
+            let low: Vec<f64> = tilt_lin.iter().zip(&high).map(|(a, h)| a - h).collect();
+            log.filter(
+                "reconstruct",
+                format!(
+                    "alpha by complementary fusion: gyro above {} Hz, accelerometer tilt below",
+                    cfg.chain.cutoff_hz
+                ),
+            );
+            alpha_osc.iter().zip(&low).map(|(a, l)| a + l).collect()
+        }
+    };
+    Ok(Measured {
+        t,
+        y,
+        z,
+        alpha,
+        alpha_osc,
+        ay,
+        az,
+        bias,
+        fs,
+    })
+}
