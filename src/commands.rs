@@ -320,3 +320,76 @@ pub fn modes_report(params: &crate::model::Params) -> serde_json::Value {
         },
     })
 }
+
+/// `reports/<stem>` for a log.
+pub fn default_report_dir(log: &Path) -> PathBuf {
+    let stem = log
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "run".into());
+    PathBuf::from("reports").join(stem)
+}
+
+/// Analyze a log and write its report directory atomically.
+pub fn analyze_to_dir(
+    log: &Path,
+    opts: &crate::analyze::AnalyzeOptions,
+    out: &Path,
+) -> Result<(crate::analyze::Analysis, Vec<PathBuf>)> {
+    let a = crate::analyze::analyze(log, opts)?;
+    let files = crate::report::analysis::write_report(&a, out)?;
+    Ok((a, files))
+}
+
+/// The terminal summary of an analysis.
+pub fn analysis_summary(a: &crate::analyze::Analysis) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{}: {} samples at {:.3} Hz",
+        a.input.display(),
+        a.t.len(),
+        a.recording.timebase.sample_rate_hz.unwrap_or(0.0)
+    );
+    let _ = writeln!(
+        s,
+        "tub {} ({}), orbit {}; {:.1} rpm ({}); steady window {:.2}-{:.2} s",
+        a.direction.value.name(),
+        a.direction.source,
+        a.orbit.0.name(),
+        a.speed_rpm.value,
+        a.speed_rpm.source,
+        a.steady.0,
+        a.steady.1
+    );
+    let _ = writeln!(
+        s,
+        "{:<6} {:>12} {:>12} {:>7} {:>7} {:>7}",
+        "", "RMS meas", "RMS sim", "ratio", "NRMSE", "corr"
+    );
+    for (j, n) in ["y", "z", "alpha"].iter().enumerate() {
+        let c = &a.comparison[j];
+        let _ = writeln!(
+            s,
+            "{n:<6} {:>12.4e} {:>12.4e} {:>7.3} {:>7.3} {:>7.3}",
+            c.rms_measured, c.rms_simulated, c.rms_ratio, c.nrmse, c.correlation
+        );
+    }
+    match a.bias {
+        Some(b) => {
+            let _ = writeln!(
+                s,
+                "alpha bias: measured {:.4e} rad [{:.4e}, {:.4e}], simulated {:.4e} rad",
+                b.value_rad, b.ci95_rad[0], b.ci95_rad[1], a.bias_simulated
+            );
+        }
+        None => {
+            let _ = writeln!(s, "alpha bias: not measured");
+        }
+    }
+    for w in a.log.warnings() {
+        let _ = writeln!(s, "  ! {w}");
+    }
+    s
+}

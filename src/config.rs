@@ -135,3 +135,257 @@ pub fn resolve_params(
     p.validate()?;
     Ok(p)
 }
+
+/// The `[sensor]`, `[filter]` and `[analysis]` tables, as typed settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AnalysisSettings {
+    pub sensor_position_m: Option<[f64; 2]>,
+    pub axis_map: Option<String>,
+    pub accel_range_g: Option<f64>,
+    pub gyro_range_dps: Option<f64>,
+    pub sample_rate_hz: Option<f64>,
+    pub filter_order: usize,
+    pub cutoff_hz: f64,
+    pub zero_phase: bool,
+    pub method: String,
+    pub correct_gain: bool,
+    pub alpha_method: String,
+    pub fit_torque: bool,
+    pub rtol: f64,
+}
+
+impl Default for AnalysisSettings {
+    fn default() -> Self {
+        Self {
+            sensor_position_m: None,
+            axis_map: None,
+            accel_range_g: None,
+            gyro_range_dps: None,
+            sample_rate_hz: None,
+            filter_order: 4,
+            cutoff_hz: 1.0,
+            zero_phase: true,
+            method: "trapezoid".into(),
+            correct_gain: true,
+            alpha_method: "complementary".into(),
+            fit_torque: false,
+            rtol: 1e-8,
+        }
+    }
+}
+
+fn table<'a>(doc: &'a toml::Table, name: &str) -> Option<&'a toml::Table> {
+    doc.get(name).and_then(|v| v.as_table())
+}
+
+fn check_keys(t: &toml::Table, name: &str, keys: &[&str]) -> Result<(), String> {
+    for k in t.keys() {
+        if !keys.contains(&k.as_str()) {
+            return Err(format!(
+                "[{name}] unknown key '{k}'; expected one of: {}",
+                keys.join(", ")
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn num(t: &toml::Table, table: &str, k: &str) -> Result<Option<f64>, String> {
+    match t.get(k) {
+        None => Ok(None),
+        Some(toml::Value::Float(f)) => Ok(Some(*f)),
+        Some(toml::Value::Integer(i)) => Ok(Some(*i as f64)),
+        Some(v) => Err(format!("[{table}] {k} = {v}: expected a number")),
+    }
+}
+
+fn boolean(t: &toml::Table, table: &str, k: &str) -> Result<Option<bool>, String> {
+    match t.get(k) {
+        None => Ok(None),
+        Some(toml::Value::Boolean(b)) => Ok(Some(*b)),
+        Some(v) => Err(format!("[{table}] {k} = {v}: expected true or false")),
+    }
+}
+
+fn string(
+    t: &toml::Table,
+    table: &str,
+    k: &str,
+    allowed: &[&str],
+) -> Result<Option<String>, String> {
+    match t.get(k) {
+        None => Ok(None),
+        Some(toml::Value::String(s)) if allowed.is_empty() || allowed.contains(&s.as_str()) => {
+            Ok(Some(s.clone()))
+        }
+        Some(v) => Err(format!(
+            "[{table}] {k} = {v}: expected {}",
+            if allowed.is_empty() {
+                "a string".to_string()
+            } else {
+                allowed.join(" or ")
+            }
+        )),
+    }
+}
+
+impl Config {
+    /// The analysis settings, checked: unknown keys and impossible values
+    /// are errors naming the table and key.
+    pub fn analysis(&self) -> Result<AnalysisSettings, ConfigError> {
+        self.analysis_inner().map_err(|detail| ConfigError {
+            path: self.path.clone().unwrap_or_else(|| PathBuf::from("config")),
+            detail,
+        })
+    }
+
+    fn analysis_inner(&self) -> Result<AnalysisSettings, String> {
+        let mut s = AnalysisSettings::default();
+        if let Some(t) = table(&self.doc, "sensor") {
+            check_keys(
+                t,
+                "sensor",
+                &[
+                    "position_m",
+                    "axis_map",
+                    "accel_range_g",
+                    "gyro_range_dps",
+                    "sample_rate_hz",
+                ],
+            )?;
+            if let Some(v) = t.get("position_m") {
+                let a = v
+                    .as_array()
+                    .filter(|a| a.len() == 2)
+                    .ok_or_else(|| format!("[sensor] position_m = {v}: expected [y, z] in m"))?;
+                let f = |x: &toml::Value| x.as_float().or_else(|| x.as_integer().map(|i| i as f64));
+                s.sensor_position_m = Some([
+                    f(&a[0]).ok_or("[sensor] position_m: expected numbers")?,
+                    f(&a[1]).ok_or("[sensor] position_m: expected numbers")?,
+                ]);
+            }
+            s.axis_map = string(t, "sensor", "axis_map", &[])?;
+            if let Some(m) = &s.axis_map {
+                if crate::reconstruct::AxisMap::parse(m).is_none() {
+                    return Err(format!("[sensor] axis_map = \"{m}\": expected three signed axes like \"+x,+y,+z\" (drum y, drum z from accelerometer axes; alpha rate from a gyro axis)"));
+                }
+            }
+            s.accel_range_g = num(t, "sensor", "accel_range_g")?;
+            if let Some(r) = s.accel_range_g {
+                if ![2.0, 4.0, 8.0, 16.0].contains(&r) {
+                    return Err(format!(
+                        "[sensor] accel_range_g = {r}: expected 2, 4, 8 or 16"
+                    ));
+                }
+            }
+            s.gyro_range_dps = num(t, "sensor", "gyro_range_dps")?;
+            if let Some(r) = s.gyro_range_dps {
+                if ![250.0, 500.0, 1000.0, 2000.0].contains(&r) {
+                    return Err(format!(
+                        "[sensor] gyro_range_dps = {r}: expected 250, 500, 1000 or 2000"
+                    ));
+                }
+            }
+            s.sample_rate_hz = num(t, "sensor", "sample_rate_hz")?;
+            if let Some(r) = s.sample_rate_hz {
+                if !(r > 0.0 && r.is_finite()) {
+                    return Err(format!(
+                        "[sensor] sample_rate_hz = {r}: expected a positive rate"
+                    ));
+                }
+            }
+        }
+        if let Some(t) = table(&self.doc, "filter") {
+            check_keys(
+                t,
+                "filter",
+                &["order", "cutoff_hz", "zero_phase", "method", "correct_gain"],
+            )?;
+            if let Some(o) = num(t, "filter", "order")? {
+                if !(1.0..=10.0).contains(&o) || o.fract() != 0.0 {
+                    return Err(format!(
+                        "[filter] order = {o}: expected a whole number from 1 to 10"
+                    ));
+                }
+                s.filter_order = o as usize;
+            }
+            if let Some(c) = num(t, "filter", "cutoff_hz")? {
+                if !(c > 0.0 && c.is_finite()) {
+                    return Err(format!(
+                        "[filter] cutoff_hz = {c}: expected a positive frequency"
+                    ));
+                }
+                s.cutoff_hz = c;
+            }
+            s.zero_phase = boolean(t, "filter", "zero_phase")?.unwrap_or(s.zero_phase);
+            s.method =
+                string(t, "filter", "method", &["trapezoid", "spectral"])?.unwrap_or(s.method);
+            s.correct_gain = boolean(t, "filter", "correct_gain")?.unwrap_or(s.correct_gain);
+        }
+        if let Some(t) = table(&self.doc, "analysis") {
+            check_keys(t, "analysis", &["alpha_method", "fit_torque", "rtol"])?;
+            s.alpha_method = string(
+                t,
+                "analysis",
+                "alpha_method",
+                &["gyro", "tilt", "complementary"],
+            )?
+            .unwrap_or(s.alpha_method);
+            s.fit_torque = boolean(t, "analysis", "fit_torque")?.unwrap_or(s.fit_torque);
+            if let Some(r) = num(t, "analysis", "rtol")? {
+                if !(r > 0.0 && r < 1.0) {
+                    return Err(format!("[analysis] rtol = {r}: expected 0 < rtol < 1"));
+                }
+                s.rtol = r;
+            }
+        }
+        Ok(s)
+    }
+}
+
+/// The commented default configuration (`drumval config --print-default`).
+pub fn default_toml() -> String {
+    let p = Params::paper();
+    let mut s = String::from(
+        "# drumval configuration. Every key is optional; a missing key keeps the default shown.\n\
+         # Found as --config FILE, or drumval.toml in the working directory.\n\n\
+         [sensor]\n\
+         # Mount position of the MPU6050 on the drum, [y, z] in m from the drum centre\n\
+         # (the lever arm is removed for it). A sidecar's sensor_position_m is used when this is absent.\n\
+         # position_m = [0.0, 0.0]\n\
+         # Drum y, drum z from accelerometer axes and the alpha rate from a gyro axis, with signs (MODEL.md §6).\n\
+         # axis_map = \"+x,+y,+z\"\n\
+         # Full scales for raw counts; default: the sidecar's, else detected from gravity at rest.\n\
+         # accel_range_g = 8\n\
+         # gyro_range_dps = 250\n\
+         # Sample rate for logs without a clock column.\n\
+         # sample_rate_hz = 100.0\n\n\
+         [filter]\n\
+         # The paper's chain: high-pass, trapezoid, high-pass, trapezoid, high-pass (Butterworth).\n\
+         order = 4\n\
+         cutoff_hz = 1.0\n\
+         zero_phase = true\n\
+         # trapezoid (the paper's) or spectral (FFT, divide by j omega)\n\
+         method = \"trapezoid\"\n\
+         # Divide each frequency bin by the trapezoids' response ((x/2)/tan(x/2))^2: without it,\n\
+         # displacement at 100 Hz reads 20 % low at the 17.55 Hz rotation (MODEL.md §7.4).\n\
+         correct_gain = true\n\n\
+         [analysis]\n\
+         # gyro, tilt or complementary (MODEL.md §7.5)\n\
+         alpha_method = \"complementary\"\n\
+         # Estimate the Eq. 47 torque from the log (then the bias comparison is not independent).\n\
+         fit_torque = false\n\
+         # Solver tolerance of the simulation.\n\
+         rtol = 1e-8\n\n\
+         [model]\n\
+         # Table I and the paper's Eq. 47 torque; a sidecar's torque_* keys take precedence for a run.\n",
+    );
+    for k in KEYS {
+        let v = match p.get(k) {
+            Some(f) => format!("{f:?}"),
+            None => p.gravity.to_string(),
+        };
+        s.push_str(&format!("{k} = {v}\n"));
+    }
+    s
+}

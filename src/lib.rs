@@ -10,7 +10,9 @@
 // they are built once per failed run, never in a hot loop.
 #![allow(clippy::result_large_err)]
 
+pub mod analyze;
 pub mod commands;
+pub mod compare;
 pub mod config;
 pub mod error;
 pub mod ingest;
@@ -19,6 +21,7 @@ pub mod processing;
 pub mod reconstruct;
 pub mod report;
 pub mod sensor;
+pub mod sidecar;
 pub mod signal;
 pub mod synth;
 

@@ -24,6 +24,71 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// The main job: reconstruct y, z, alpha from a log, simulate the matching run, compare, report.
+    Analyze {
+        file: PathBuf,
+        #[command(flatten)]
+        model: ModelArgs,
+        #[command(flatten)]
+        ingest: IngestArgs,
+        /// Report directory (default: reports/<stem>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Tub direction (default: the sidecar's, else the orbit's sense).
+        #[arg(long)]
+        direction: Option<String>,
+        /// Tub speed in rpm (default: the sidecar's, else tracked).
+        #[arg(long)]
+        rpm: Option<f64>,
+        /// Spin start in s on the log's clock (default: the sidecar's, else the onset of vibration).
+        #[arg(long)]
+        spin_start: Option<f64>,
+        /// Unbalance mass in kg (default: the sidecar's, else the config's m_u).
+        #[arg(long)]
+        unbalance: Option<f64>,
+        /// Eq. 47 torque amplitude A, N m.
+        #[arg(long, allow_hyphen_values = true)]
+        torque_amp: Option<f64>,
+        /// Eq. 47 torque frequency Omega, rad/s.
+        #[arg(long)]
+        torque_omega: Option<f64>,
+        /// Eq. 47 bias B for ccw, N m (the run's bias is s*B).
+        #[arg(long, allow_hyphen_values = true)]
+        torque_bias: Option<f64>,
+        /// Estimate A, Omega and B from the log (the bias comparison is then not independent).
+        #[arg(long)]
+        fit_torque: bool,
+        /// Correct the trapezoid's gain loss per frequency bin (the default).
+        #[arg(long, overrides_with = "no_correct_gain")]
+        correct_gain: bool,
+        /// The paper's uncorrected chain.
+        #[arg(long)]
+        no_correct_gain: bool,
+        /// trapezoid (the paper's chain) or spectral.
+        #[arg(long)]
+        method: Option<String>,
+        /// gyro, tilt or complementary (default).
+        #[arg(long)]
+        alpha_method: Option<String>,
+        /// High-pass cutoff, Hz (default 1.0).
+        #[arg(long)]
+        highpass: Option<f64>,
+        /// High-pass order (default 4).
+        #[arg(long)]
+        order: Option<usize>,
+        /// Causal filters instead of zero-phase.
+        #[arg(long)]
+        causal: bool,
+        /// Sensor position on the drum `Y,Z`, m (default: the config's, else the sidecar's, else 0,0).
+        #[arg(long, allow_hyphen_values = true)]
+        sensor_position: Option<String>,
+    },
+    /// Configuration helpers.
+    Config {
+        /// Print the commented default drumval.toml.
+        #[arg(long)]
+        print_default: bool,
+    },
     /// Read a log and describe what was found: format, columns, units, time base, repairs.
     Inspect {
         file: PathBuf,
@@ -292,6 +357,115 @@ impl IngestArgs {
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Config { print_default } => {
+            if !print_default {
+                return Err(usage("config: give --print-default"));
+            }
+            print!("{}", drumval::config::default_toml());
+            Ok(())
+        }
+        Command::Analyze {
+            file,
+            model,
+            ingest,
+            out,
+            direction,
+            rpm,
+            spin_start,
+            unbalance,
+            torque_amp,
+            torque_omega,
+            torque_bias,
+            fit_torque,
+            correct_gain,
+            no_correct_gain,
+            method,
+            alpha_method,
+            highpass,
+            order,
+            causal,
+            sensor_position,
+        } => {
+            use drumval::analyze::{AnalyzeOptions, Overrides};
+            use drumval::reconstruct::{AlphaMethod, AxisMap};
+            let cfg = drumval::config::Config::discover(model.config.as_deref())?;
+            let settings = cfg.analysis()?;
+            let params = drumval::config::resolve_params(&model.preset, &cfg, &model.sets)?;
+            let mut iopts = ingest.options()?;
+            iopts.accel_range_g = iopts.accel_range_g.or(settings.accel_range_g);
+            iopts.gyro_range_dps = iopts.gyro_range_dps.or(settings.gyro_range_dps);
+            iopts.rate_hz = iopts.rate_hz.or(settings.sample_rate_hz);
+            let mut opts = AnalyzeOptions {
+                ingest: iopts,
+                params,
+                rtol: settings.rtol,
+                ..Default::default()
+            };
+            let r = &mut opts.recon;
+            r.chain.order = order.unwrap_or(settings.filter_order);
+            r.chain.cutoff_hz = highpass.unwrap_or(settings.cutoff_hz);
+            r.chain.zero_phase = settings.zero_phase && !causal;
+            r.chain.method =
+                drumval::commands::parse_method(method.as_deref().unwrap_or(&settings.method))
+                    .map_err(usage)?;
+            r.correct_gain = if no_correct_gain {
+                false
+            } else {
+                correct_gain || settings.correct_gain
+            };
+            let am = alpha_method.as_deref().unwrap_or(&settings.alpha_method);
+            r.alpha_method = AlphaMethod::parse(am).ok_or_else(|| {
+                usage(format!(
+                    "--alpha-method '{am}': expected gyro, tilt or complementary"
+                ))
+            })?;
+            if let Some(m) = &settings.axis_map {
+                r.axes = AxisMap::parse(m).ok_or_else(|| usage(format!("axis map '{m}'")))?;
+            }
+            if let Some(sp) = &sensor_position {
+                let v: Vec<f64> = sp
+                    .split(',')
+                    .filter_map(|x| x.trim().parse().ok())
+                    .collect();
+                match v[..] {
+                    [y, z] => r.sensor_position_m = [y, z],
+                    _ => {
+                        return Err(usage(format!(
+                            "--sensor-position '{sp}': expected Y,Z in m"
+                        )))
+                    }
+                }
+                opts.sensor_position_given = true;
+            } else if let Some(p) = settings.sensor_position_m {
+                r.sensor_position_m = p;
+                opts.sensor_position_given = true;
+            }
+            if order.is_some_and(|o| !(1..=10).contains(&o)) {
+                return Err(usage("--order: expected 1 to 10"));
+            }
+            let direction = match direction {
+                Some(d) => Some(
+                    drumval::model::Direction::parse(&d)
+                        .ok_or_else(|| usage(format!("--direction '{d}': expected ccw or cw")))?,
+                ),
+                None => None,
+            };
+            opts.overrides = Overrides {
+                direction,
+                speed_rpm: rpm,
+                spin_start_s: spin_start,
+                unbalance_kg: unbalance,
+                torque_amp_nm: torque_amp,
+                torque_omega_rad_s: torque_omega,
+                torque_bias_nm: torque_bias,
+            };
+            opts.fit_torque = fit_torque || settings.fit_torque;
+            let out = out.unwrap_or_else(|| drumval::commands::default_report_dir(&file));
+            let (a, files) = drumval::commands::analyze_to_dir(&file, &opts, &out)?;
+            print!("{}", drumval::commands::analysis_summary(&a));
+            eprintln!("wrote {} ({} files)", out.display(), files.len());
+            Ok(())
+        }
         Command::Inspect { file, ingest, json } => {
             let opts = ingest.options()?;
             let rec = drumval::ingest::load(&file, &opts)?;

@@ -27,6 +27,9 @@ use crate::processing::ProcessingLog;
 use crate::signal::integrate::{trapezoid_gain, Chain, ChainConfig, Method};
 use crate::signal::SignalError;
 
+/// Crossover of the complementary alpha: the accelerometer's tilt below it.
+pub const COMPLEMENTARY_HZ: f64 = 0.05;
+
 /// How alpha and its bias are measured.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -149,6 +152,9 @@ pub struct Measured {
     /// Drum-centre acceleration in the world frame, gravity removed (m/s²).
     pub ay: Vec<f64>,
     pub az: Vec<f64>,
+    /// De-rotated, lever-arm-free specific force (gravity kept), for the tilt.
+    pub fwx: Vec<f64>,
+    pub fwy: Vec<f64>,
     pub bias: Option<Bias>,
     pub fs: f64,
 }
@@ -251,13 +257,39 @@ fn tilt(fx: &[f64], fy: &[f64], lo: usize, hi: usize, block: usize) -> (f64, f64
     (value, se)
 }
 
-/// Reconstruct `y, z, α` (and the bias, given the rest and steady windows
-/// in seconds) from a recording.
+/// Tilt of the plain mean specific force (for the rest window), and its
+/// standard error from the per-sample scatter.
+fn tilt_plain(fx: &[f64], fy: &[f64], lo: usize, hi: usize, block: usize) -> (f64, f64) {
+    let n = (hi - lo) as f64;
+    let mx = fx[lo..hi].iter().sum::<f64>() / n;
+    let my = fy[lo..hi].iter().sum::<f64>() / n;
+    let value = mx.atan2(my);
+    // Block means, so that slow drifts count as error too.
+    let mut blocks = Vec::new();
+    let mut s = lo;
+    while s + block <= hi {
+        let bx = fx[s..s + block].iter().sum::<f64>() / block as f64;
+        let by = fy[s..s + block].iter().sum::<f64>() / block as f64;
+        blocks.push(bx.atan2(by));
+        s += block;
+    }
+    let se = if blocks.len() >= 2 {
+        let m = blocks.iter().sum::<f64>() / blocks.len() as f64;
+        (blocks.iter().map(|b| (b - m).powi(2)).sum::<f64>()
+            / ((blocks.len() - 1) * blocks.len()) as f64)
+            .sqrt()
+    } else {
+        f64::NAN
+    };
+    (value, se)
+}
+
+/// Reconstruct `y, z` and the gyro's α oscillation from a recording; the
+/// bias and the fused α series follow from [`measure_bias`] and
+/// [`alpha_series`] once the windows are known.
 pub fn reconstruct(
     rec: &Recording,
     cfg: &ReconConfig,
-    rest_s: Option<(f64, f64)>,
-    steady_s: Option<(f64, f64)>,
     log: &mut ProcessingLog,
 ) -> Result<Measured, ReconError> {
     let fs = rec.require_rate()?;
@@ -363,84 +395,99 @@ pub fn reconstruct(
             "gain correction: each frequency bin of y and z divided by the two trapezoids' response ((x/2)/tan(x/2))^2, x = 2 pi f / fs",
         );
     }
-    // Bias.
-    let bias = match (rest_s, steady_s) {
-        (Some((r0, r1)), Some((s0, s1))) => {
-            let (rl, rh) = index_range(&t, r0, r1);
-            let (sl, sh) = index_range(&t, s0, s1);
-            if rh - rl < 16 || sh - sl < 16 {
-                log.warn(
-                    "reconstruct",
-                    "the rest or steady window is too short to measure the alpha bias",
-                );
-                None
-            } else {
-                let block = (fs.round() as usize).max(8);
-                let (rt, rse) = tilt(&fwx, &fwy, rl, rh, block);
-                let (st, sse) = tilt(&fwx, &fwy, sl, sh, block);
-                let v = st - rt;
-                let se = (rse.powi(2) + sse.powi(2)).sqrt();
-                log.estimate(
-                    "reconstruct",
-                    format!(
-                        "alpha bias {v:.4e} rad (95 % interval ±{:.2e}): tilt of the Hann-weighted mean de-rotated specific force over {s0:.2}-{s1:.2} s minus at rest {r0:.2}-{r1:.2} s",
-                        1.96 * se
-                    ),
-                );
-                Some(Bias {
-                    value_rad: v,
-                    ci95_rad: [v - 1.96 * se, v + 1.96 * se],
-                    steady_tilt_rad: st,
-                    rest_tilt_rad: rt,
-                })
-            }
-        }
-        _ => None,
-    };
-    let alpha = match (cfg.alpha_method, bias, steady_s) {
+    Ok(Measured {
+        t,
+        y,
+        z,
+        alpha: alpha_osc.clone(),
+        alpha_osc,
+        ay,
+        az,
+        fwx,
+        fwy,
+        bias: None,
+        fs,
+    })
+}
+
+/// The alpha bias (MODEL.md §7.5) over the rest and steady windows (s).
+pub fn measure_bias(
+    m: &Measured,
+    rest_s: (f64, f64),
+    steady_s: (f64, f64),
+    log: &mut ProcessingLog,
+) -> Option<Bias> {
+    let (t, fs, fwx, fwy) = (&m.t, m.fs, &m.fwx, &m.fwy);
+    let (r0, r1) = rest_s;
+    let (s0, s1) = steady_s;
+    let (rl, rh) = index_range(t, r0, r1);
+    let (sl, sh) = index_range(t, s0, s1);
+    if rh - rl < 16 || sh - sl < 16 {
+        log.warn(
+            "reconstruct",
+            "the rest or steady window is too short to measure the alpha bias",
+        );
+        return None;
+    }
+    let block = (fs.round() as usize).max(8);
+    // At rest there is no tone to leak: a plain mean uses every sample fully.
+    let (rt, rse) = tilt_plain(fwx, fwy, rl, rh, block);
+    let (st, sse) = tilt(fwx, fwy, sl, sh, block);
+    let v = st - rt;
+    let se = (rse.powi(2) + sse.powi(2)).sqrt();
+    log.estimate(
+        "reconstruct",
+        format!(
+            "alpha bias {v:.4e} rad (95 % interval ±{:.2e}): tilt of the Hann-weighted mean de-rotated specific force over {s0:.2}-{s1:.2} s minus at rest {r0:.2}-{r1:.2} s",
+            1.96 * se
+        ),
+    );
+    Some(Bias {
+        value_rad: v,
+        ci95_rad: [v - 1.96 * se, v + 1.96 * se],
+        steady_tilt_rad: st,
+        rest_tilt_rad: rt,
+    })
+}
+
+/// The α series by the configured method: the gyro oscillation, plus the
+/// tilt bias over the steady window (`tilt`), or plus the accelerometer's
+/// small-angle tilt below the cutoff (`complementary`).
+pub fn alpha_series(
+    m: &Measured,
+    cfg: &ReconConfig,
+    bias: Option<Bias>,
+    steady_s: Option<(f64, f64)>,
+    log: &mut ProcessingLog,
+) -> Result<Vec<f64>, ReconError> {
+    let (t, fs, fwx, fwy, alpha_osc) = (&m.t, m.fs, &m.fwx, &m.fwy, &m.alpha_osc);
+    Ok(match (cfg.alpha_method, bias, steady_s) {
         (AlphaMethod::Gyro, _, _) | (_, None, _) | (_, _, None) => alpha_osc.clone(),
         (AlphaMethod::Tilt, Some(b), Some((s0, _))) => t
             .iter()
-            .zip(&alpha_osc)
+            .zip(alpha_osc)
             .map(|(&ti, &a)| if ti >= s0 { a + b.value_rad } else { a })
             .collect(),
         (AlphaMethod::Complementary, Some(b), _) => {
-            // Below the cutoff, the accelerometer's small-angle tilt relative
-            // to rest: (1 − HP)·(f_x/f_y − rest); above it, the gyro.
-            let tilt_lin: Vec<f64> = fwx
-                .iter()
-                .zip(&fwy)
-                .map(|(x, y)| x / y.abs().max(1e-9) - b.rest_tilt_rad.tan())
-                .collect();
-            let mut hp = crate::signal::FiltFilt::new(
-                crate::signal::butter(
-                    cfg.chain.order,
-                    crate::signal::Band::Highpass(cfg.chain.cutoff_hz),
-                    fs,
-                )?,
-                None,
-            );
-            let high = hp.apply(&tilt_lin)?;
-            let low: Vec<f64> = tilt_lin.iter().zip(&high).map(|(a, h)| a - h).collect();
+            // The gyro above the chain's cutoff; the accelerometer's
+            // small-angle tilt relative to rest, f_x/g − sin(rest tilt)
+            // (linear, so the 6 g tone averages out), low-passed at 0.05 Hz
+            // (zero-phase): the slow tilt without the accelerometer's noise
+            // (400 µg/√Hz is 4e-4 rad/√Hz of tilt). Between the two lies
+            // nothing of the drum's steady motion (2.2 Hz torque, 17.5 Hz 1×).
+            let _ = fwy;
+            let tilt_lin: Vec<f64> = fwx.iter().map(|x| x / G - b.rest_tilt_rad.sin()).collect();
+            let lp_hz = COMPLEMENTARY_HZ.min(0.4 * cfg.chain.cutoff_hz);
+            let sos = crate::signal::butter(2, crate::signal::Band::Lowpass(lp_hz), fs)?;
+            let low = crate::signal::FiltFilt::new(sos, None).apply(&tilt_lin)?;
             log.filter(
                 "reconstruct",
                 format!(
-                    "alpha by complementary fusion: gyro above {} Hz, accelerometer tilt below",
+                    "alpha by complementary fusion: the gyro above {} Hz, the accelerometer tilt below {lp_hz} Hz (Butterworth low-pass, order 2, zero-phase)",
                     cfg.chain.cutoff_hz
                 ),
             );
             alpha_osc.iter().zip(&low).map(|(a, l)| a + l).collect()
         }
-    };
-    Ok(Measured {
-        t,
-        y,
-        z,
-        alpha,
-        alpha_osc,
-        ay,
-        az,
-        bias,
-        fs,
     })
 }

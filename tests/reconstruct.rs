@@ -4,7 +4,7 @@
 //! sensor models agree, the lever arm included.
 
 use drumval::processing::ProcessingLog;
-use drumval::reconstruct::{index_range, reconstruct, ReconConfig};
+use drumval::reconstruct::{index_range, measure_bias, reconstruct, ReconConfig};
 use drumval::synth::{generate, write, SynthConfig};
 
 fn rms_about_mean(x: &[f64]) -> f64 {
@@ -51,7 +51,7 @@ fn check(position: [f64; 2], name: &str) {
         run.truth.steady_window_s[1] - 5.0,
     );
     let mut log = ProcessingLog::new();
-    let m = reconstruct(&rec, &rc, Some((1.0, 7.0)), Some(steady), &mut log).unwrap();
+    let m = reconstruct(&rec, &rc, &mut log).unwrap();
     let (lo, hi) = index_range(&m.t, steady.0, steady.1);
     for (label, got, truth, tol) in [
         ("y", &m.y, &run.y, 0.01),
@@ -66,7 +66,7 @@ fn check(position: [f64; 2], name: &str) {
         );
         assert!((g / w - 1.0).abs() < tol, "{name} {label}: {g} vs {w}");
     }
-    let b = m.bias.unwrap();
+    let b = measure_bias(&m, (1.0, 7.0), steady, &mut log).unwrap();
     println!(
         "{name} bias {:.4e} (CI {:?}) vs truth {:.4e}",
         b.value_rad, b.ci95_rad, run.truth.alpha_bias_rad

@@ -139,6 +139,12 @@ impl Params {
         })
     }
 
+    /// A numeric parameter by its Table I key (`gravity` is not numeric).
+    pub fn get(&self, key: &str) -> Option<f64> {
+        let mut q = *self;
+        q.field_mut(key).map(|f| *f)
+    }
+
     /// Set one parameter from text, as `--set KEY=VALUE`.
     pub fn set(&mut self, key: &str, value: &str) -> Result<(), ModelError> {
         let key = key.trim();

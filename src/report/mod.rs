@@ -2,6 +2,7 @@
 //! temporary path beside the target and renames it into place, so a failure
 //! never leaves a half-written file.
 
+pub mod analysis;
 pub mod atomic;
 pub mod plots;
 

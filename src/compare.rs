@@ -1,0 +1,283 @@
+//! Compare (MODEL.md §8): the steady window, the tub speed and direction
+//! from the data, alignment, and the error metrics between measurement and
+//! simulation.
+//!
+//! - Tub speed: the dominant frequency of the drum's acceleration, tracked
+//!   in 2 s frames (parabolic peak interpolation).
+//! - Steady window: from the time the tracked speed stays within 2 % of its
+//!   final value to the end, kept `max(3 s, 5/f_c)` clear of the log's ends
+//!   (the zero-phase chain rings there).
+//! - Direction: the sense of the (y, z) orbit, `sign Σ(y·z' − z·y')`; ccw is
+//!   positive (MODEL.md §1).
+//! - Alignment: the unbalance's initial angle is unknown, so the simulation
+//!   is shifted by the lag of the largest cross-correlation within one
+//!   revolution before the metrics: RMS of each, their ratio, RMS of the
+//!   difference, NRMSE = RMS(diff)/RMS(measured), correlation, and the
+//!   amplitude and phase at 1×.
+
+use serde::Serialize;
+
+use crate::reconstruct::index_range;
+use crate::signal::spectrum::track_dominant;
+
+/// Tub speed against time: `(t, Hz)`.
+pub fn track_speed(accel: &[f64], fs: f64) -> Vec<(f64, f64)> {
+    track_dominant(accel, fs, 2.0, 0.5, 2.0, (0.45 * fs).min(80.0))
+}
+
+/// The onset of vibration: the first 0.5 s block whose RMS exceeds ten times
+/// the median of the first blocks and stays above it; `None` if none does.
+pub fn vibration_onset(t: &[f64], accel: &[f64], fs: f64) -> Option<f64> {
+    let block = ((0.5 * fs) as usize).max(4);
+    let rms: Vec<f64> = accel
+        .chunks(block)
+        .map(|c| {
+            let m = c.iter().sum::<f64>() / c.len() as f64;
+            (c.iter().map(|v| (v - m).powi(2)).sum::<f64>() / c.len() as f64).sqrt()
+        })
+        .collect();
+    if rms.len() < 6 {
+        return None;
+    }
+    let mut head: Vec<f64> = rms[..4].to_vec();
+    head.sort_by(f64::total_cmp);
+    let rest = head[1].max(1e-9);
+    let i = (0..rms.len()).find(|&i| {
+        rms[i..(i + 4).min(rms.len())]
+            .iter()
+            .all(|r| *r > 10.0 * rest)
+    })?;
+    Some(t[(i * block).min(t.len() - 1)])
+}
+
+/// The steady window in seconds, and the final speed in Hz.
+pub fn steady_window(
+    track: &[(f64, f64)],
+    t_first: f64,
+    t_last: f64,
+    margin: f64,
+) -> Option<((f64, f64), f64)> {
+    if track.len() < 4 {
+        return None;
+    }
+    let tail = &track[track.len() * 4 / 5..];
+    let mut fs: Vec<f64> = tail.iter().map(|x| x.1).collect();
+    fs.sort_by(f64::total_cmp);
+    let f_final = fs[fs.len() / 2];
+    let last_off = track
+        .iter()
+        .rposition(|&(_, f)| (f - f_final).abs() > 0.02 * f_final);
+    let start = match last_off {
+        Some(i) if i + 1 < track.len() => track[i + 1].0,
+        Some(_) => return None,
+        None => track[0].0,
+    };
+    let a = start.max(t_first + margin);
+    let b = t_last - margin;
+    (b > a).then_some(((a, b), f_final))
+}
+
+/// The orbit's sense over a window: +1 ccw, −1 cw, with the normalised
+/// strength `Σ(y z' − z y') / Σ(|y||z'| + |z||y'|)`.
+pub fn orbit_direction(y: &[f64], z: &[f64], lo: usize, hi: usize) -> (f64, f64) {
+    let (mut s, mut norm) = (0.0, 0.0);
+    for i in lo.max(1)..hi.min(y.len() - 1) {
+        let yd = y[i + 1] - y[i - 1];
+        let zd = z[i + 1] - z[i - 1];
+        s += y[i] * zd - z[i] * yd;
+        norm += (y[i] * zd).abs() + (z[i] * yd).abs();
+    }
+    (s.signum(), s / norm.max(1e-300))
+}
+
+/// Metrics of one signal.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Metrics {
+    pub rms_measured: f64,
+    pub rms_simulated: f64,
+    pub rms_ratio: f64,
+    pub rms_error: f64,
+    pub nrmse: f64,
+    pub correlation: f64,
+    pub lag_s: f64,
+    pub amp_1x_measured: f64,
+    pub amp_1x_simulated: f64,
+    pub phase_1x_measured_rad: f64,
+    pub phase_1x_simulated_rad: f64,
+}
+
+fn demean(x: &[f64]) -> Vec<f64> {
+    let m = x.iter().sum::<f64>() / x.len().max(1) as f64;
+    x.iter().map(|v| v - m).collect()
+}
+
+fn rms(x: &[f64]) -> f64 {
+    (x.iter().map(|v| v * v).sum::<f64>() / x.len().max(1) as f64).sqrt()
+}
+
+/// Amplitude and phase of the `f` Hz component (least squares on cos, sin).
+pub fn component(t: &[f64], x: &[f64], f: f64) -> (f64, f64) {
+    let w = 2.0 * std::f64::consts::PI * f;
+    let (mut cc, mut ss, mut cs, mut xc, mut xs) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    let t0 = t.first().copied().unwrap_or(0.0);
+    for (ti, xi) in t.iter().zip(x) {
+        let (s, c) = (w * (ti - t0)).sin_cos();
+        cc += c * c;
+        ss += s * s;
+        cs += c * s;
+        xc += xi * c;
+        xs += xi * s;
+    }
+    let det = cc * ss - cs * cs;
+    if det.abs() < 1e-300 {
+        return (0.0, 0.0);
+    }
+    let a = (xc * ss - xs * cs) / det;
+    let b = (xs * cc - xc * cs) / det;
+    ((a * a + b * b).sqrt(), (-b).atan2(a))
+}
+
+/// Best integer lag (samples) of `sim` against `meas` within ±`max_lag`.
+pub fn best_lag(meas: &[f64], sim: &[f64], lo: usize, hi: usize, max_lag: usize) -> isize {
+    let mut best = (f64::NEG_INFINITY, 0isize);
+    let ml = max_lag as isize;
+    for lag in -ml..=ml {
+        let mut s = 0.0;
+        for (i, m) in meas.iter().enumerate().take(hi).skip(lo) {
+            let j = i as isize + lag;
+            if j >= 0 && (j as usize) < sim.len() {
+                s += m * sim[j as usize];
+            }
+        }
+        if s > best.0 {
+            best = (s, lag);
+        }
+    }
+    best.1
+}
+
+/// The lag (s, fractional) by which the simulation must be shifted to match
+/// the measurement, `sim(t + lag) ≈ meas(t)`: the largest joint
+/// cross-correlation of the pairs within half a revolution either way,
+/// refined by a parabola through the peak and its neighbours.
+pub fn align(t: &[f64], pairs: &[(&[f64], &[f64])], window: (f64, f64), f1: f64, fs: f64) -> f64 {
+    let (lo, hi) = index_range(t, window.0, window.1);
+    let max_lag = ((0.5 * fs / f1.max(1e-3)).round() as isize).max(1);
+    let demeaned: Vec<(Vec<f64>, Vec<f64>)> = pairs
+        .iter()
+        .map(|(m, s)| {
+            let mm = m[lo..hi].iter().sum::<f64>() / (hi - lo).max(1) as f64;
+            let sm = s[lo..hi].iter().sum::<f64>() / (hi - lo).max(1) as f64;
+            (
+                m.iter().map(|v| v - mm).collect(),
+                s.iter().map(|v| v - sm).collect(),
+            )
+        })
+        .collect();
+    let corr = |lag: isize| -> f64 {
+        let mut acc = 0.0;
+        for (m, s) in &demeaned {
+            let scale = 1.0 / m[lo..hi].iter().map(|v| v * v).sum::<f64>().max(1e-300);
+            let mut c = 0.0;
+            for (i, mv) in m.iter().enumerate().take(hi).skip(lo) {
+                let j = i as isize + lag;
+                if j >= 0 && (j as usize) < s.len() {
+                    c += mv * s[j as usize];
+                }
+            }
+            acc += c * scale;
+        }
+        acc
+    };
+    let (mut best, mut best_lag) = (f64::NEG_INFINITY, 0isize);
+    for lag in -max_lag..=max_lag {
+        let c = corr(lag);
+        if c > best {
+            best = c;
+            best_lag = lag;
+        }
+    }
+    let (a, b, c) = (corr(best_lag - 1), best, corr(best_lag + 1));
+    let denom = a - 2.0 * b + c;
+    let frac = if denom.abs() > 0.0 {
+        (0.5 * (a - c) / denom).clamp(-0.5, 0.5)
+    } else {
+        0.0
+    };
+    (best_lag as f64 + frac) / fs
+}
+
+/// Metrics of `meas` against an already aligned `sim` (same time base `t`)
+/// over `[a, b)` s; `lag_s` is the alignment applied, for the record.
+pub fn compare(
+    t: &[f64],
+    meas: &[f64],
+    sim: &[f64],
+    window: (f64, f64),
+    f1: f64,
+    lag_s: f64,
+) -> Metrics {
+    let (lo, hi) = index_range(t, window.0, window.1);
+    let m = demean(&meas[lo..hi]);
+    let s = demean(&sim[lo..hi]);
+    let diff: Vec<f64> = m.iter().zip(&s).map(|(a, b)| a - b).collect();
+    let (rm, rs) = (rms(&m), rms(&s));
+    let corr =
+        m.iter().zip(&s).map(|(a, b)| a * b).sum::<f64>() / (rm * rs * m.len() as f64).max(1e-300);
+    let tw = &t[lo..hi];
+    let (am, pm) = component(tw, &m, f1);
+    let (as_, ps) = component(tw, &s, f1);
+    Metrics {
+        rms_measured: rm,
+        rms_simulated: rs,
+        rms_ratio: rs / rm.max(1e-300),
+        rms_error: rms(&diff),
+        nrmse: rms(&diff) / rm.max(1e-300),
+        correlation: corr,
+        lag_s,
+        amp_1x_measured: am,
+        amp_1x_simulated: as_,
+        phase_1x_measured_rad: pm,
+        phase_1x_simulated_rad: ps,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn metrics_of_a_shifted_copy() {
+        let fs = 200.0;
+        let t: Vec<f64> = (0..4000).map(|i| i as f64 / fs).collect();
+        let f1 = 17.5;
+        let x: Vec<f64> = t
+            .iter()
+            .map(|t| (2.0 * std::f64::consts::PI * f1 * t).sin())
+            .collect();
+        let y: Vec<f64> = t
+            .iter()
+            .map(|t| 0.5 * (2.0 * std::f64::consts::PI * f1 * (t - 0.01)).sin())
+            .collect();
+        let lag = align(&t, &[(&x, &y)], (2.0, 18.0), f1, fs);
+        assert!((lag - 0.01).abs() < 2e-4, "{lag}");
+        let shifted: Vec<f64> = t
+            .iter()
+            .map(|t| 0.5 * (2.0 * std::f64::consts::PI * f1 * (t + lag - 0.01)).sin())
+            .collect();
+        let m = compare(&t, &x, &shifted, (2.0, 18.0), f1, lag);
+        assert!((m.rms_ratio - 0.5).abs() < 1e-3);
+        assert!((m.correlation - 1.0).abs() < 1e-6);
+        assert!((m.nrmse - 0.5).abs() < 1e-3);
+        assert!((m.amp_1x_measured - 1.0).abs() < 1e-3);
+    }
+
+    #[test]
+    fn orbit_sense() {
+        let t: Vec<f64> = (0..1000).map(|i| i as f64 * 0.01).collect();
+        let y: Vec<f64> = t.iter().map(|t| t.cos()).collect();
+        let z: Vec<f64> = t.iter().map(|t| t.sin()).collect();
+        assert_eq!(orbit_direction(&y, &z, 0, 1000).0, 1.0);
+        assert_eq!(orbit_direction(&z, &y, 0, 1000).0, -1.0);
+    }
+}

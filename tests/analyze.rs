@@ -1,0 +1,219 @@
+//! `drumval analyze` on the shipped data/ runs, whose truth is known:
+//! y and z RMS within 3 % (≥ 200 Hz) and 5 % (100 Hz) with the default gain
+//! correction; the alpha bias within 10 % or 2e-4 rad; its 95 % interval
+//! holds the truth on nearly every run; the orbit direction is right on
+//! every run; the clipped run warns and is marked unreliable; the report,
+//! plots and HTML exist.
+
+mod common;
+
+use std::path::PathBuf;
+
+fn data(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("data")
+        .join(name)
+}
+
+fn truth(stem: &str) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(data(&format!("{stem}.truth.json"))).unwrap())
+        .unwrap()
+}
+
+fn analyze(file: &str, out: &std::path::Path) -> serde_json::Value {
+    let (code, stdout, err) = common::drumval(&[
+        "analyze",
+        data(file).to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{file}: {err}");
+    assert!(stdout.contains("alpha bias"), "{stdout}");
+    serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap()
+}
+
+const RUNS: &[(&str, &str, f64, &str)] = &[
+    ("run1.csv", "run1", 200.0, "ccw"),
+    ("run2.csv", "run2", 200.0, "cw"),
+    ("run3.csv", "run3", 100.0, "ccw"),
+    ("run4.csv", "run4", 100.0, "cw"),
+    ("run5.csv", "run5", 500.0, "ccw"),
+    ("run6.csv", "run6", 250.0, "cw"),
+    ("run7.csv", "run7", 300.0, "ccw"),
+    ("run9.xlsx", "run9", 400.0, "ccw"),
+    ("run10.csv", "run10", 400.0, "cw"),
+];
+
+#[test]
+fn analyze_recovers_the_truth_of_the_shipped_runs() {
+    let tmp = std::env::temp_dir().join(format!("drumval-an-{}", std::process::id()));
+    let mut ci_misses = 0;
+    for (file, stem, fs, dir) in RUNS {
+        let out = tmp.join(stem);
+        let m = analyze(file, &out);
+        let tr = truth(stem);
+        let tol = if *fs >= 200.0 { 0.03 } else { 0.05 };
+        for (k, tk) in [("y_rms_m", "y_rms_m"), ("z_rms_m", "z_rms_m")] {
+            let got = m["measured"][k].as_f64().unwrap();
+            let want = tr[tk].as_f64().unwrap();
+            println!(
+                "{stem} {k}: {got:.5e} vs truth {want:.5e} ({:+.2} %)",
+                100.0 * (got / want - 1.0)
+            );
+            assert!(
+                (got / want - 1.0).abs() < tol,
+                "{stem} {k}: {got} vs {want}"
+            );
+        }
+        let b = m["measured"]["alpha_bias_rad"].as_f64().unwrap();
+        let bt = tr["alpha_bias_rad"].as_f64().unwrap();
+        let btol = (0.1 * bt.abs()).max(2e-4);
+        println!(
+            "{stem} bias {b:.4e} vs truth {bt:.4e} (error {:.2e}, tolerance {btol:.2e})",
+            b - bt
+        );
+        assert!((b - bt).abs() <= btol, "{stem}: bias {b} vs {bt}");
+        let ci = m["measured"]["alpha_bias_ci95_rad"].as_array().unwrap();
+        let (lo, hi) = (ci[0].as_f64().unwrap(), ci[1].as_f64().unwrap());
+        if !(lo <= bt && bt <= hi) {
+            ci_misses += 1;
+        }
+        assert_eq!(m["tub"]["orbit_direction"], *dir, "{stem}: orbit direction");
+        assert_eq!(m["tub"]["direction"], *dir);
+        assert_eq!(m["reliable"], true);
+        for key in [
+            "input",
+            "samples",
+            "sample_rate_hz",
+            "tub",
+            "measured",
+            "simulated",
+            "comparison",
+            "processing",
+            "warnings",
+        ] {
+            assert!(m.get(key).is_some(), "{stem}: {key}");
+        }
+        for s in ["y", "z", "alpha"] {
+            for k in ["rms_error", "nrmse", "correlation", "rms_ratio", "lag_s"] {
+                assert!(
+                    m["comparison"][s][k].is_number(),
+                    "{stem}: comparison.{s}.{k}"
+                );
+            }
+        }
+        // The model of the same run agrees with the measurement.
+        assert!(
+            m["comparison"]["y"]["correlation"].as_f64().unwrap() > 0.98,
+            "{stem}"
+        );
+        assert!(
+            m["comparison"]["z"]["correlation"].as_f64().unwrap() > 0.98,
+            "{stem}"
+        );
+    }
+    // "Nearly every run": at most one of nine 95 % intervals may miss.
+    assert!(ci_misses <= 1, "{ci_misses} intervals miss the truth");
+    std::fs::remove_dir_all(&tmp).ok();
+}
+
+#[test]
+fn the_clipped_run_warns_and_is_unreliable() {
+    let out = std::env::temp_dir().join(format!("drumval-an8-{}", std::process::id()));
+    let m = analyze("run8.csv", &out);
+    assert_eq!(m["reliable"], false);
+    let w: Vec<String> = m["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_str().unwrap().to_string())
+        .collect();
+    assert!(
+        w.iter()
+            .any(|x| x.starts_with("RESULTS UNRELIABLE: the sensor clipped on AcX")),
+        "{w:?}"
+    );
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.contains("RESULTS UNRELIABLE"));
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn the_report_has_every_file_and_the_html_is_self_contained() {
+    let out = std::env::temp_dir().join(format!("drumval-an1-{}", std::process::id()));
+    analyze("run1.csv", &out);
+    for f in [
+        "metrics.json",
+        "measured.csv",
+        "simulated.csv",
+        "report.html",
+    ] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    for p in ["comparison", "orbit", "spectrum", "tub_speed", "theta"] {
+        for ext in ["png", "svg"] {
+            assert!(
+                std::fs::metadata(out.join(format!("{p}.{ext}")))
+                    .unwrap()
+                    .len()
+                    > 2000,
+                "{p}.{ext}"
+            );
+        }
+    }
+    let (h, c) = common::read_csv(&out.join("measured.csv"));
+    let (hs, cs) = common::read_csv(&out.join("simulated.csv"));
+    assert_eq!(h, ["t", "y", "z", "alpha"]);
+    assert_eq!(hs, ["t", "y", "z", "alpha"]);
+    assert_eq!(c[0], cs[0], "same times");
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert_eq!(html.matches("<svg").count(), 5, "five inline plots");
+    assert!(
+        !html.contains("src=\"http") && !html.contains("<script src"),
+        "works offline"
+    );
+    assert!(html.contains("Processing log") && html.contains("steady window"));
+    let svg = std::fs::read_to_string(out.join("comparison.svg")).unwrap();
+    assert!(
+        svg.contains("y measured") && svg.contains("t [s]") && svg.contains("steady window"),
+        "legend, labels, shading"
+    );
+    // Rerunning replaces the report whole, leaving no temporary directory.
+    analyze("run1.csv", &out);
+    let parent = out.parent().unwrap();
+    let name = out.file_name().unwrap().to_string_lossy().into_owned();
+    assert!(std::fs::read_dir(parent).unwrap().all(|e| !e
+        .unwrap()
+        .file_name()
+        .to_string_lossy()
+        .starts_with(&format!(".{name}."))));
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn a_bad_log_fails_cleanly_and_writes_nothing() {
+    let out = std::env::temp_dir().join(format!("drumval-anbad-{}", std::process::id()));
+    let bad = common::fixture("bad/text_in_numeric.csv");
+    let (code, _, err) = common::drumval(&[
+        "analyze",
+        bad.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("found 'abc', expected a number"), "{err}");
+    assert!(!out.exists());
+}
+
+#[test]
+fn config_print_default_parses_back() {
+    let (code, out, _) = common::drumval(&["config", "--print-default"]);
+    assert_eq!(code, 0);
+    let cfg = drumval::config::Config::parse(&out).unwrap();
+    let s = cfg.analysis().unwrap();
+    assert_eq!(s, drumval::config::AnalysisSettings::default());
+    assert_eq!(
+        cfg.params(drumval::model::Params::paper()).unwrap(),
+        drumval::model::Params::paper()
+    );
+}
