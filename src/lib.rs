@@ -11,6 +11,7 @@
 #![allow(clippy::result_large_err)]
 
 pub mod analyze;
+pub mod batch;
 pub mod commands;
 pub mod compare;
 pub mod config;

@@ -83,6 +83,22 @@ enum Command {
         #[arg(long, allow_hyphen_values = true)]
         sensor_position: Option<String>,
     },
+    /// Analyze many runs in parallel, summarise them, and test the claim that the alpha bias follows the tub direction.
+    Batch {
+        /// Log files, directories (every log inside) or globs.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        #[command(flatten)]
+        model: ModelArgs,
+        #[arg(long)]
+        out: PathBuf,
+        /// Parallel runs (default: the number of cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Configuration helpers.
     Config {
         /// Print the commented default drumval.toml.
@@ -288,6 +304,16 @@ impl std::fmt::Display for Usage {
 }
 impl std::error::Error for Usage {}
 
+/// Some batch runs failed: exit code 3.
+#[derive(Debug)]
+struct SomeFailed(usize);
+impl std::fmt::Display for SomeFailed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} run(s) failed; see summary.csv", self.0)
+    }
+}
+impl std::error::Error for SomeFailed {}
+
 fn usage(msg: impl Into<String>) -> anyhow::Error {
     anyhow::Error::new(Usage(msg.into()))
 }
@@ -357,6 +383,74 @@ impl IngestArgs {
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
+        Command::Batch {
+            inputs,
+            model,
+            out,
+            jobs,
+            quiet,
+        } => {
+            use std::io::IsTerminal;
+            let cfg = drumval::config::Config::discover(model.config.as_deref())?;
+            let settings = cfg.analysis()?;
+            let params = drumval::config::resolve_params(&model.preset, &cfg, &model.sets)?;
+            let files = drumval::batch::expand_inputs(&inputs).map_err(|e| usage(e.to_string()))?;
+            if files.is_empty() {
+                return Err(usage("batch: no log files in the inputs"));
+            }
+            let mut opts = drumval::analyze::AnalyzeOptions {
+                params,
+                rtol: settings.rtol,
+                ..Default::default()
+            };
+            opts.ingest.accel_range_g = settings.accel_range_g;
+            opts.ingest.gyro_range_dps = settings.gyro_range_dps;
+            opts.ingest.rate_hz = settings.sample_rate_hz;
+            let r = &mut opts.recon;
+            r.chain.order = settings.filter_order;
+            r.chain.cutoff_hz = settings.cutoff_hz;
+            r.chain.zero_phase = settings.zero_phase;
+            r.chain.method = drumval::commands::parse_method(&settings.method).map_err(usage)?;
+            r.correct_gain = settings.correct_gain;
+            r.alpha_method = drumval::reconstruct::AlphaMethod::parse(&settings.alpha_method)
+                .unwrap_or(drumval::reconstruct::AlphaMethod::Complementary);
+            if let Some(p) = settings.sensor_position_m {
+                r.sensor_position_m = p;
+                opts.sensor_position_given = true;
+            }
+            opts.fit_torque = settings.fit_torque;
+            let bar = indicatif::ProgressBar::new(files.len() as u64);
+            if quiet || !std::io::stderr().is_terminal() {
+                bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+            }
+            let jobs =
+                jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+            let rows = drumval::batch::run_all(&files, &opts, &out, jobs, &|| bar.inc(1))?;
+            bar.finish_and_clear();
+            let claim = drumval::batch::claim(&rows);
+            drumval::batch::write_summary(&rows, &out.join("summary.csv"))?;
+            let text = serde_json::to_string_pretty(&claim).context("serialising the claim")?;
+            drumval::report::write_atomic(&out.join("claim.json"), |w| writeln!(w, "{text}"))?;
+            drumval::report::batch::write_index(&out, &rows, &claim)?;
+            let failed = rows.iter().filter(|r| r.status != "ok").count();
+            println!(
+                "{} runs, {} ok, {} failed; {}",
+                rows.len(),
+                rows.len() - failed,
+                failed,
+                drumval::batch::verdict(&claim)
+            );
+            for r in rows.iter().filter(|r| r.status != "ok") {
+                eprintln!("drumval: {}: {}", r.run, r.error);
+            }
+            if failed == rows.len() {
+                return Err(usage("batch: every run failed"));
+            }
+            if failed > 0 {
+                return Err(anyhow::Error::new(SomeFailed(failed)));
+            }
+            Ok(())
+        }
         Command::Config { print_default } => {
             if !print_default {
                 return Err(usage("config: give --print-default"));
@@ -743,6 +837,9 @@ fn print_modes(r: &serde_json::Value) {
 fn exit_code(err: &anyhow::Error) -> i32 {
     if err.downcast_ref::<Usage>().is_some() {
         return drumval::error::EXIT_BAD_INPUT;
+    }
+    if err.downcast_ref::<SomeFailed>().is_some() {
+        return drumval::error::EXIT_SOME_FAILED;
     }
     if let Some(e) = err.downcast_ref::<drumval::Error>() {
         return e.exit_code();

@@ -4,6 +4,7 @@
 
 pub mod analysis;
 pub mod atomic;
+pub mod batch;
 pub mod plots;
 
 pub use atomic::{write_atomic, write_csv};

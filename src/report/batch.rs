@@ -1,0 +1,178 @@
+//! The batch report: `index.html` with the summary table (each run linked
+//! to its report), the claim's verdict in words, and a plot of the alpha
+//! bias per run, coloured by direction, with the 95 % intervals.
+
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use crate::batch::RunRow;
+use crate::error::{Error, Result};
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// The bias-per-run plot as SVG text.
+pub fn bias_plot_svg(rows: &[RunRow]) -> Result<String> {
+    super::plots::register_fonts();
+    let pts: Vec<(usize, &RunRow)> = rows
+        .iter()
+        .filter(|r| r.alpha_bias_measured_rad.is_some())
+        .enumerate()
+        .collect();
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (1000, 420)).into_drawing_area();
+        let e =
+            |e: DrawingAreaErrorKind<std::io::Error>| Error::Internal(format!("bias plot: {e}"));
+        root.fill(&WHITE).map_err(e)?;
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for (_, r) in &pts {
+            let b = r.alpha_bias_measured_rad.unwrap_or(0.0);
+            let [a, c] = r.alpha_bias_ci95_rad.unwrap_or([b, b]);
+            lo = lo.min(a).min(b);
+            hi = hi.max(c).max(b);
+            if let Some(s) = r.alpha_bias_simulated_rad {
+                lo = lo.min(s);
+                hi = hi.max(s);
+            }
+        }
+        if !lo.is_finite() {
+            lo = -1e-3;
+            hi = 1e-3;
+        }
+        let pad = 0.1 * (hi - lo).max(1e-6);
+        let n = pts.len().max(1);
+        let mut chart = ChartBuilder::on(&root)
+            .caption("alpha bias per run (95 % intervals)", ("sans-serif", 18))
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(80)
+            .build_cartesian_2d(-0.5f64..(n as f64 - 0.5), (lo - pad)..(hi + pad))
+            .map_err(e)?;
+        chart
+            .configure_mesh()
+            .x_desc("run")
+            .y_desc("alpha bias [rad]")
+            .x_labels(n.min(30))
+            .x_label_formatter(&|x| {
+                let i = x.round() as usize;
+                pts.get(i).map(|(_, r)| r.run.clone()).unwrap_or_default()
+            })
+            .y_label_formatter(&|v| format!("{v:.1e}"))
+            .label_style(("sans-serif", 12))
+            .draw()
+            .map_err(e)?;
+        chart
+            .draw_series(LineSeries::new(
+                vec![(-0.5, 0.0), (n as f64 - 0.5, 0.0)],
+                BLACK.mix(0.5),
+            ))
+            .map_err(e)?;
+        for (dir, color) in [
+            ("ccw", RGBColor(31, 119, 180)),
+            ("cw", RGBColor(214, 39, 40)),
+        ] {
+            let mine: Vec<&(usize, &RunRow)> = pts
+                .iter()
+                .filter(|(_, r)| r.direction == Some(dir))
+                .collect();
+            for (i, r) in &mine {
+                if let Some([a, c]) = r.alpha_bias_ci95_rad {
+                    let x = *i as f64;
+                    chart
+                        .draw_series(LineSeries::new(vec![(x, a), (x, c)], color.stroke_width(2)))
+                        .map_err(e)?;
+                }
+            }
+            chart
+                .draw_series(mine.iter().map(|(i, r)| {
+                    Circle::new(
+                        (*i as f64, r.alpha_bias_measured_rad.unwrap_or(0.0)),
+                        5,
+                        color.filled(),
+                    )
+                }))
+                .map_err(e)?
+                .label(format!("{dir} measured"))
+                .legend(move |(x, y)| Circle::new((x + 8, y), 5, color.filled()));
+            chart
+                .draw_series(mine.iter().filter_map(|(i, r)| {
+                    r.alpha_bias_simulated_rad
+                        .map(|s| Cross::new((*i as f64, s), 5, color.stroke_width(2)))
+                }))
+                .map_err(e)?
+                .label(format!("{dir} simulated"))
+                .legend(move |(x, y)| Cross::new((x + 8, y), 5, color.stroke_width(2)));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 13))
+            .draw()
+            .map_err(e)?;
+        root.present().map_err(e)?;
+    }
+    Ok(svg)
+}
+
+/// Write `index.html` (and `bias.svg`) into `dir`, atomically.
+pub fn write_index(dir: &Path, rows: &[RunRow], claim: &serde_json::Value) -> Result<()> {
+    let svg = bias_plot_svg(rows)?;
+    super::write_atomic(&dir.join("bias.svg"), |w| w.write_all(svg.as_bytes()))?;
+    let mut h = String::from("<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>drumval batch</title><style>body{font-family:DejaVu Sans,Arial,sans-serif;max-width:1200px;margin:2em auto}table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:3px 7px;text-align:right}th{background:#eee}.err{color:#a00;text-align:left}svg{max-width:100%;height:auto}</style></head><body>");
+    h.push_str("<h1>drumval batch</h1><h2>Does the alpha bias follow the tub direction?</h2>");
+    h.push_str(&format!(
+        "<p><b>{}</b></p>",
+        esc(&crate::batch::verdict(claim))
+    ));
+    h.push_str("<ul>");
+    for n in claim["notes"].as_array().into_iter().flatten() {
+        h.push_str(&format!("<li>{}</li>", esc(n.as_str().unwrap_or(""))));
+    }
+    h.push_str("</ul>");
+    h.push_str(&format!(
+        "<div>{}</div>",
+        svg.trim_start_matches(|c| c != '<')
+    ));
+    h.push_str("<h2>Runs</h2><table><tr><th>run</th><th>status</th><th>direction</th><th>source</th><th>orbit</th><th>rpm</th><th>bias measured</th><th>95 % interval</th><th>bias simulated</th><th>y RMS</th><th>z RMS</th><th>y NRMSE</th><th>z NRMSE</th><th>alpha NRMSE</th></tr>");
+    let f = |v: Option<f64>| v.map(|x| format!("{x:.4e}")).unwrap_or_default();
+    for r in rows {
+        let name = if r.status == "ok" {
+            format!("<a href=\"{0}/report.html\">{0}</a>", esc(&r.run))
+        } else {
+            esc(&r.run)
+        };
+        if r.status != "ok" {
+            h.push_str(&format!(
+                "<tr><td>{name}</td><td>error</td><td class=\"err\" colspan=\"12\">{}</td></tr>",
+                esc(&r.error)
+            ));
+            continue;
+        }
+        h.push_str(&format!(
+            "<tr><td>{name}</td><td>{}{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.1}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.3}</td><td>{:.3}</td><td>{:.3}</td></tr>",
+            r.status,
+            if r.reliable { "" } else { " (unreliable)" },
+            r.direction.unwrap_or(""),
+            esc(&r.direction_source),
+            r.orbit_direction.unwrap_or(""),
+            r.speed_rpm.unwrap_or(f64::NAN),
+            f(r.alpha_bias_measured_rad),
+            r.alpha_bias_ci95_rad.map(|[a, b]| format!("[{a:.3e}, {b:.3e}]")).unwrap_or_default(),
+            f(r.alpha_bias_simulated_rad),
+            f(r.y_rms_m),
+            f(r.z_rms_m),
+            r.y_nrmse.unwrap_or(f64::NAN),
+            r.z_nrmse.unwrap_or(f64::NAN),
+            r.alpha_nrmse.unwrap_or(f64::NAN)
+        ));
+    }
+    h.push_str("</table><p>Written by drumval batch; the claim's numbers are in claim.json, the rows in summary.csv.</p></body></html>\n");
+    super::write_atomic(&dir.join("index.html"), |w| w.write_all(h.as_bytes()))
+}
