@@ -64,8 +64,8 @@ fn to_cell(d: &Data) -> Cell {
         Data::DateTimeIso(s) => parse_iso(s)
             .map(Cell::DateTime)
             .or_else(|| parse_time_of_day(s).map(Cell::TimeOfDay))
-            .unwrap_or_else(|| Cell::Text(s.clone())),
-        Data::DurationIso(s) => Cell::Text(s.clone()),
+            .unwrap_or_else(|| Cell::Text(s.as_str().into())),
+        Data::DurationIso(s) => Cell::Text(s.as_str().into()),
         Data::String(s) => {
             let t = s.trim();
             if t.is_empty() {
@@ -77,10 +77,10 @@ fn to_cell(d: &Data) -> Cell {
             } else if let Some(v) = parse_time_of_day(t) {
                 Cell::TimeOfDay(v)
             } else {
-                Cell::Text(t.to_string())
+                Cell::Text(t.into())
             }
         }
-        Data::Error(e) => Cell::Text(format!("#{e:?}")),
+        Data::Error(e) => Cell::Text(format!("#{e:?}").into()),
     }
 }
 

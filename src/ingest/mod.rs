@@ -78,6 +78,8 @@ pub enum IngestError {
     NoTimeBase { path: PathBuf, columns: String },
     #[error("{path}: {detail}")]
     TimeBase { path: PathBuf, detail: String },
+    #[error("{path}: refused, too large: {detail}")]
+    TooLarge { path: PathBuf, detail: String },
 }
 
 /// Options that steer ingest; all optional, detection fills the rest.
@@ -217,11 +219,57 @@ impl Recording {
 
 /// Read a log file into a [`Recording`].
 pub fn load(path: &Path, opts: &IngestOptions) -> Result<Recording, IngestError> {
+    let meta = std::fs::metadata(path).map_err(|source| IngestError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(IngestError::TooLarge {
+            path: path.to_path_buf(),
+            detail: format!(
+                "{} MB; drumval reads logs of up to {} MB in memory (about {} million rows): split the log",
+                meta.len() / 1_000_000,
+                MAX_FILE_BYTES / 1_000_000,
+                MAX_ROWS / 1_000_000
+            ),
+        });
+    }
     let bytes = std::fs::read(path).map_err(|source| IngestError::Io {
         path: path.to_path_buf(),
         source,
     })?;
-    load_bytes(path, &bytes, opts)
+    let mut log = ProcessingLog::new();
+    let table = read_table(path, &bytes, opts, &mut log)?;
+    drop(bytes);
+    build_recording(path, table, opts, log)
+}
+
+/// The largest log file read (bytes): above it, ingest refuses with a
+/// clear message rather than exhausting memory.
+pub const MAX_FILE_BYTES: u64 = 1_000_000_000;
+/// The most data rows read from one log.
+pub const MAX_ROWS: usize = 20_000_000;
+
+fn read_table(
+    path: &Path,
+    bytes: &[u8],
+    opts: &IngestOptions,
+    log: &mut ProcessingLog,
+) -> Result<table::RawTable, IngestError> {
+    let table = match excel::workbook_format(path, bytes) {
+        Some(fmt) => excel::read_workbook(path, bytes, fmt, opts.sheet.as_deref(), log)?,
+        None => text::read_text(path, bytes, log)?,
+    };
+    if table.rows.len() > MAX_ROWS {
+        return Err(IngestError::TooLarge {
+            path: path.to_path_buf(),
+            detail: format!(
+                "{} data rows; drumval reads up to {MAX_ROWS} rows from one log: split the log",
+                table.rows.len()
+            ),
+        });
+    }
+    Ok(table)
 }
 
 /// Read a log from memory; `path` names it in messages and picks the reader
@@ -232,10 +280,7 @@ pub fn load_bytes(
     opts: &IngestOptions,
 ) -> Result<Recording, IngestError> {
     let mut log = ProcessingLog::new();
-    let table = match excel::workbook_format(path, bytes) {
-        Some(fmt) => excel::read_workbook(path, bytes, fmt, opts.sheet.as_deref(), &mut log)?,
-        None => text::read_text(path, bytes, &mut log)?,
-    };
+    let table = read_table(path, bytes, opts, &mut log)?;
     build_recording(path, table, opts, log)
 }
 
@@ -261,7 +306,11 @@ fn build_recording(
             min: 2,
         });
     }
-    let (time, channels_data, tb) = timebase::build(path, &cols, numeric, &table, opts, &mut log)?;
+    // The cells are no longer needed: free them before the time base is built.
+    let mut table = table;
+    table.rows = Vec::new();
+    let (time, channels_data, tb) =
+        timebase::build(path, &cols, numeric, rows_read, opts, &mut log)?;
     let channels = units::assign_units(&cols, channels_data, opts, &mut log);
     for c in &channels {
         if c.data.len() > 1 {

@@ -67,7 +67,8 @@ impl fmt::Display for Location {
 pub enum Cell {
     Empty,
     Num(f64),
-    Text(String),
+    /// Boxed so a cell stays 24 bytes: a million-row log holds millions.
+    Text(Box<str>),
     /// Seconds since midnight (an Excel fraction-of-a-day cell or `hh:mm:ss`).
     TimeOfDay(f64),
     /// Seconds since the Unix epoch (ISO-8601 text or an Excel date-time).
@@ -86,7 +87,7 @@ impl Cell {
         match self {
             Cell::Empty => "an empty cell".into(),
             Cell::Num(v) => format!("{v}"),
-            Cell::Text(s) => s.clone(),
+            Cell::Text(s) => s.to_string(),
             Cell::TimeOfDay(s) => format!("time of day {s} s"),
             Cell::DateTime(s) => format!("date-time {s} s"),
         }

@@ -11,7 +11,11 @@ use super::{Format, IngestError};
 use crate::processing::ProcessingLog;
 
 /// Decode bytes to text, noting what was done.
-fn decode(bytes: &[u8], notes: &mut Vec<String>, log: &mut ProcessingLog) -> String {
+fn decode<'a>(
+    bytes: &'a [u8],
+    notes: &mut Vec<String>,
+    log: &mut ProcessingLog,
+) -> std::borrow::Cow<'a, str> {
     if bytes.starts_with(&[0xFF, 0xFE]) || bytes.starts_with(&[0xFE, 0xFF]) {
         let le = bytes[0] == 0xFF;
         let units: Vec<u16> = bytes[2..]
@@ -31,7 +35,7 @@ fn decode(bytes: &[u8], notes: &mut Vec<String>, log: &mut ProcessingLog) -> Str
             "ingest",
             format!("decoded {enc} text (an Excel \"Unicode text\" export)"),
         );
-        return s;
+        return std::borrow::Cow::Owned(s);
     }
     let body = if bytes.starts_with(&[0xEF, 0xBB, 0xBF]) {
         notes.push("UTF-8 with BOM".into());
@@ -40,7 +44,7 @@ fn decode(bytes: &[u8], notes: &mut Vec<String>, log: &mut ProcessingLog) -> Str
         bytes
     };
     match std::str::from_utf8(body) {
-        Ok(s) => s.to_string(),
+        Ok(s) => std::borrow::Cow::Borrowed(s),
         Err(e) => {
             log.warn(
                 "ingest",
@@ -50,7 +54,7 @@ fn decode(bytes: &[u8], notes: &mut Vec<String>, log: &mut ProcessingLog) -> Str
                 ),
             );
             notes.push("lossy UTF-8".into());
-            String::from_utf8_lossy(body).into_owned()
+            String::from_utf8_lossy(body)
         }
     }
 }
@@ -232,7 +236,7 @@ fn to_cell(field: &str, decimal_comma: bool) -> Cell {
             return Cell::TimeOfDay(t);
         }
     }
-    Cell::Text(f.to_string())
+    Cell::Text(f.into())
 }
 
 fn is_number_field(f: &str, decimal_comma: bool) -> bool {

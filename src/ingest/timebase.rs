@@ -23,7 +23,6 @@
 use std::path::Path;
 
 use super::columns::{ColumnSpec, Role, TimeKind};
-use super::table::RawTable;
 use super::{IngestError, IngestOptions, TimeBaseInfo};
 use crate::processing::ProcessingLog;
 
@@ -322,11 +321,11 @@ pub fn build(
     path: &Path,
     cols: &[ColumnSpec],
     mut data: Vec<Vec<f64>>,
-    table: &RawTable,
+    rows: usize,
     opts: &IngestOptions,
     log: &mut ProcessingLog,
 ) -> Result<OnGrid, IngestError> {
-    let n = table.rows.len();
+    let n = rows;
     let find = |kind: TimeKind| cols.iter().position(|c| c.role == Role::Time(kind));
     let clock = [
         TimeKind::Millis,

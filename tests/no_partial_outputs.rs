@@ -1,0 +1,136 @@
+//! No partial outputs: a batch killed halfway leaves only whole files under
+//! their real names (a report directory appears only complete, by rename;
+//! summary.csv only whole); temporaries are hidden dot-names.
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+fn check_complete(out: &Path) {
+    for e in std::fs::read_dir(out).unwrap() {
+        let e = e.unwrap();
+        let name = e.file_name().to_string_lossy().into_owned();
+        if name.starts_with('.') {
+            continue; // a temporary: never a real output name
+        }
+        let p = e.path();
+        if p.is_dir() {
+            let metrics: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(p.join("metrics.json")).unwrap())
+                    .unwrap();
+            assert!(metrics["comparison"]["y"]["nrmse"].is_number(), "{name}");
+            let html = std::fs::read_to_string(p.join("report.html")).unwrap();
+            assert!(
+                html.trim_end().ends_with("</html>"),
+                "{name}: report.html is whole"
+            );
+            for f in ["measured.csv", "simulated.csv"] {
+                let text = std::fs::read_to_string(p.join(f)).unwrap();
+                assert!(text.ends_with('\n'));
+                let n = text.lines().next().unwrap().split(',').count();
+                assert!(
+                    text.lines().all(|l| l.split(',').count() == n),
+                    "{name}/{f} has a torn row"
+                );
+            }
+            for f in std::fs::read_dir(&p).unwrap() {
+                assert!(
+                    !f.unwrap().file_name().to_string_lossy().starts_with('.'),
+                    "{name}: a temporary inside a finished report"
+                );
+            }
+        } else if name == "summary.csv" {
+            let text = std::fs::read_to_string(&p).unwrap();
+            assert!(text.ends_with('\n') && text.lines().count() >= 2);
+        }
+    }
+}
+
+#[test]
+fn a_batch_killed_halfway_leaves_no_truncated_file() {
+    let out = std::env::temp_dir().join(format!("drumval-kill-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("data");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_drumval"))
+        .args([
+            "batch",
+            data.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--jobs",
+            "1",
+            "--quiet",
+        ])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Kill it once the first report is in place, while the others are being written.
+    let t0 = Instant::now();
+    while !out.join("run1/report.html").exists() && t0.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    std::thread::sleep(Duration::from_millis(60));
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(
+        !out.join("summary.csv").exists()
+            || std::fs::read_to_string(out.join("summary.csv"))
+                .unwrap()
+                .lines()
+                .count()
+                == 11
+    );
+    check_complete(&out);
+    // A rerun into the same directory completes and replaces everything.
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_drumval"))
+        .args([
+            "batch",
+            data.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ])
+        .stdout(std::process::Stdio::null())
+        .status()
+        .unwrap();
+    assert_eq!(status.code(), Some(0));
+    check_complete(&out);
+    assert_eq!(
+        std::fs::read_to_string(out.join("summary.csv"))
+            .unwrap()
+            .lines()
+            .count(),
+        11
+    );
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn a_failing_writer_leaves_nothing_behind() {
+    // The target's directory does not exist: the CSV writer fails, and
+    // neither the target nor a temporary appears.
+    let dir = std::env::temp_dir().join(format!("drumval-nowrite-{}", std::process::id()));
+    let target = dir.join("missing").join("x.csv");
+    let e = drumval::report::write_csv(&target, &["t"], &[&[1.0, 2.0]]).unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with(&format!("cannot write {}", target.display())),
+        "{e}"
+    );
+    assert!(!target.exists());
+    // A writer that fails halfway removes its temporary file.
+    std::fs::create_dir_all(&dir).unwrap();
+    let t2 = dir.join("y.txt");
+    let r = drumval::report::write_atomic(&t2, |w| {
+        w.write_all(b"half")?;
+        Err(std::io::Error::other("injected failure"))
+    });
+    assert!(r.is_err());
+    assert!(!t2.exists());
+    assert_eq!(
+        std::fs::read_dir(&dir).unwrap().count(),
+        0,
+        "no temporary left"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
