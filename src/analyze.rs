@@ -64,6 +64,47 @@ impl Default for AnalyzeOptions {
     }
 }
 
+impl AnalyzeOptions {
+    /// Options from the config's `[sensor]`, `[filter]` and `[analysis]`
+    /// tables and the resolved model parameters; flags then override fields.
+    pub fn from_settings(
+        settings: &crate::config::AnalysisSettings,
+        params: Params,
+    ) -> std::result::Result<Self, String> {
+        let mut o = AnalyzeOptions {
+            params,
+            rtol: settings.rtol,
+            fit_torque: settings.fit_torque,
+            ..Default::default()
+        };
+        o.ingest.accel_range_g = settings.accel_range_g;
+        o.ingest.gyro_range_dps = settings.gyro_range_dps;
+        o.ingest.rate_hz = settings.sample_rate_hz;
+        let r = &mut o.recon;
+        r.chain.order = settings.filter_order;
+        r.chain.cutoff_hz = settings.cutoff_hz;
+        r.chain.zero_phase = settings.zero_phase;
+        r.chain.method = crate::commands::parse_method(&settings.method)?;
+        r.correct_gain = settings.correct_gain;
+        r.alpha_method = crate::reconstruct::AlphaMethod::parse(&settings.alpha_method)
+            .ok_or_else(|| {
+                format!(
+                    "alpha method '{}': expected gyro, tilt or complementary",
+                    settings.alpha_method
+                )
+            })?;
+        if let Some(m) = &settings.axis_map {
+            r.axes = crate::reconstruct::AxisMap::parse(m)
+                .ok_or_else(|| format!("axis map '{m}': expected like +x,+y,+z"))?;
+        }
+        if let Some(p) = settings.sensor_position_m {
+            r.sensor_position_m = p;
+            o.sensor_position_given = true;
+        }
+        Ok(o)
+    }
+}
+
 /// A value and where it came from.
 #[derive(Debug, Clone, Serialize)]
 pub struct Sourced<T> {

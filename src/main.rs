@@ -398,27 +398,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             if files.is_empty() {
                 return Err(usage("batch: no log files in the inputs"));
             }
-            let mut opts = drumval::analyze::AnalyzeOptions {
-                params,
-                rtol: settings.rtol,
-                ..Default::default()
-            };
-            opts.ingest.accel_range_g = settings.accel_range_g;
-            opts.ingest.gyro_range_dps = settings.gyro_range_dps;
-            opts.ingest.rate_hz = settings.sample_rate_hz;
-            let r = &mut opts.recon;
-            r.chain.order = settings.filter_order;
-            r.chain.cutoff_hz = settings.cutoff_hz;
-            r.chain.zero_phase = settings.zero_phase;
-            r.chain.method = drumval::commands::parse_method(&settings.method).map_err(usage)?;
-            r.correct_gain = settings.correct_gain;
-            r.alpha_method = drumval::reconstruct::AlphaMethod::parse(&settings.alpha_method)
-                .unwrap_or(drumval::reconstruct::AlphaMethod::Complementary);
-            if let Some(p) = settings.sensor_position_m {
-                r.sensor_position_m = p;
-                opts.sensor_position_given = true;
-            }
-            opts.fit_torque = settings.fit_torque;
+            let opts = drumval::analyze::AnalyzeOptions::from_settings(&settings, params)
+                .map_err(usage)?;
             let bar = indicatif::ProgressBar::new(files.len() as u64);
             if quiet || !std::io::stderr().is_terminal() {
                 bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
@@ -481,40 +462,33 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             sensor_position,
         } => {
             use drumval::analyze::{AnalyzeOptions, Overrides};
-            use drumval::reconstruct::{AlphaMethod, AxisMap};
+            use drumval::reconstruct::AlphaMethod;
             let cfg = drumval::config::Config::discover(model.config.as_deref())?;
             let settings = cfg.analysis()?;
             let params = drumval::config::resolve_params(&model.preset, &cfg, &model.sets)?;
-            let mut iopts = ingest.options()?;
-            iopts.accel_range_g = iopts.accel_range_g.or(settings.accel_range_g);
-            iopts.gyro_range_dps = iopts.gyro_range_dps.or(settings.gyro_range_dps);
-            iopts.rate_hz = iopts.rate_hz.or(settings.sample_rate_hz);
-            let mut opts = AnalyzeOptions {
-                ingest: iopts,
-                params,
-                rtol: settings.rtol,
-                ..Default::default()
+            let mut opts = AnalyzeOptions::from_settings(&settings, params).map_err(usage)?;
+            // Flags win over the config.
+            let flags = ingest.options()?;
+            opts.ingest = IngestOptions {
+                accel_range_g: flags.accel_range_g.or(opts.ingest.accel_range_g),
+                gyro_range_dps: flags.gyro_range_dps.or(opts.ingest.gyro_range_dps),
+                rate_hz: flags.rate_hz.or(opts.ingest.rate_hz),
+                ..flags
             };
             let r = &mut opts.recon;
-            r.chain.order = order.unwrap_or(settings.filter_order);
-            r.chain.cutoff_hz = highpass.unwrap_or(settings.cutoff_hz);
-            r.chain.zero_phase = settings.zero_phase && !causal;
-            r.chain.method =
-                drumval::commands::parse_method(method.as_deref().unwrap_or(&settings.method))
-                    .map_err(usage)?;
-            r.correct_gain = if no_correct_gain {
-                false
-            } else {
-                correct_gain || settings.correct_gain
-            };
-            let am = alpha_method.as_deref().unwrap_or(&settings.alpha_method);
-            r.alpha_method = AlphaMethod::parse(am).ok_or_else(|| {
-                usage(format!(
-                    "--alpha-method '{am}': expected gyro, tilt or complementary"
-                ))
-            })?;
-            if let Some(m) = &settings.axis_map {
-                r.axes = AxisMap::parse(m).ok_or_else(|| usage(format!("axis map '{m}'")))?;
+            r.chain.order = order.unwrap_or(r.chain.order);
+            r.chain.cutoff_hz = highpass.unwrap_or(r.chain.cutoff_hz);
+            r.chain.zero_phase = r.chain.zero_phase && !causal;
+            if let Some(m) = &method {
+                r.chain.method = drumval::commands::parse_method(m).map_err(usage)?;
+            }
+            r.correct_gain = !no_correct_gain && (correct_gain || r.correct_gain);
+            if let Some(am) = &alpha_method {
+                r.alpha_method = AlphaMethod::parse(am).ok_or_else(|| {
+                    usage(format!(
+                        "--alpha-method '{am}': expected gyro, tilt or complementary"
+                    ))
+                })?;
             }
             if let Some(sp) = &sensor_position {
                 let v: Vec<f64> = sp
@@ -529,9 +503,6 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                         )))
                     }
                 }
-                opts.sensor_position_given = true;
-            } else if let Some(p) = settings.sensor_position_m {
-                r.sensor_position_m = p;
                 opts.sensor_position_given = true;
             }
             if order.is_some_and(|o| !(1..=10).contains(&o)) {
@@ -553,7 +524,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 torque_omega_rad_s: torque_omega,
                 torque_bias_nm: torque_bias,
             };
-            opts.fit_torque = fit_torque || settings.fit_torque;
+            opts.fit_torque = fit_torque || opts.fit_torque;
             let out = out.unwrap_or_else(|| drumval::commands::default_report_dir(&file));
             let (a, files) = drumval::commands::analyze_to_dir(&file, &opts, &out)?;
             print!("{}", drumval::commands::analysis_summary(&a));

@@ -114,8 +114,52 @@ fn open(
     })
 }
 
+thread_local! {
+    static READER_ACTIVE: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Keep the default panic message for every panic except one inside the
+/// workbook reader on this thread, which becomes an error instead.
+fn quiet_panics_in_reader() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let prev = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if !READER_ACTIVE.with(|a| a.get()) {
+                prev(info);
+            }
+        }));
+    });
+}
+
 /// Read the data sheet of a workbook into a [`RawTable`].
 pub fn read_workbook(
+    path: &Path,
+    bytes: &[u8],
+    fmt: Format,
+    sheet: Option<&str>,
+    log: &mut ProcessingLog,
+) -> Result<RawTable, IngestError> {
+    // calamine has arithmetic that overflows on malformed records (found by
+    // fuzzing: an XLS RK record with col_last < col_first); with overflow
+    // checks on it panics. A panic in the reader is a malformed file, not a
+    // crash of drumval.
+    quiet_panics_in_reader();
+    READER_ACTIVE.with(|a| a.set(true));
+    let res = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        read_workbook_inner(path, bytes, fmt, sheet, log)
+    }));
+    READER_ACTIVE.with(|a| a.set(false));
+    match res {
+        Ok(r) => r,
+        Err(_) => Err(IngestError::Workbook {
+            path: path.to_path_buf(),
+            detail: "the workbook reader failed on malformed content; expected a valid .xlsx, .xlsm, .xls or .ods file".into(),
+        }),
+    }
+}
+
+fn read_workbook_inner(
     path: &Path,
     bytes: &[u8],
     fmt: Format,
