@@ -19,3 +19,50 @@ fn xls_rk_record_with_col_last_before_col_first() {
     let (code, _, err) = common::drumval(&["inspect", p.to_str().unwrap()]);
     assert_eq!(code, 2, "{err}");
 }
+
+#[test]
+fn a_clock_jump_of_a_day_is_closed_not_filled() {
+    // 166 rows whose millis jumps 83,600 s ahead: filling it took 17 million
+    // samples and 20+ s under the fuzzer. Long gaps are an interrupted log.
+    let p = common::fixture("fuzz/millis_jump_17m_samples.csv");
+    let t0 = std::time::Instant::now();
+    let rec = load(&p, &IngestOptions::default()).unwrap();
+    assert!(t0.elapsed().as_secs_f64() < 2.0);
+    assert!(
+        rec.len() < 2 * rec.provenance.rows_read + 1000,
+        "{} samples from {} rows",
+        rec.len(),
+        rec.provenance.rows_read
+    );
+    assert!(
+        rec.log.warnings().iter().any(|w| w.starts_with(
+            "the log was interrupted at data row 60: the clock jumps 83600.005 s ahead"
+        )),
+        "{:?}",
+        rec.log.warnings()
+    );
+}
+
+#[test]
+fn a_short_gap_is_still_filled() {
+    // 0.5 s missing at 200 Hz (100 rows) is below the 1 s limit: filled.
+    let mut s = String::from("millis,AcX,AcY,AcZ\n");
+    for k in 0..1000u64 {
+        if (400..500).contains(&k) {
+            continue;
+        }
+        s.push_str(&format!(
+            "{},{},16384,0\n",
+            5 * k,
+            (k as f64 * 0.55).sin().mul_add(4000.0, 0.0).round()
+        ));
+    }
+    let rec = drumval::ingest::load_bytes(
+        std::path::Path::new("g.csv"),
+        s.as_bytes(),
+        &IngestOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(rec.len(), 1000);
+    assert_eq!(rec.timebase.filled_rows, 100);
+}

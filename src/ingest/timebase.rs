@@ -206,6 +206,49 @@ fn order_rows(
     ((0..n).collect(), stamps, 0, resets)
 }
 
+/// The longest gap filled from the local model: longer ones are an
+/// interrupted log, closed up to one sample period and reported.
+pub const MAX_FILL_S: f64 = 1.0;
+
+/// Close forward jumps of more than `max(MAX_FILL_S, 100 periods)`: the
+/// later stamps are moved back to one sample period after the earlier ones.
+/// A logger that stopped for minutes did not drop millions of rows, and
+/// filling them would invent data (and memory). Returns how many were closed.
+fn close_long_gaps(stamps: &mut [f64], log: &mut ProcessingLog) -> usize {
+    let n = stamps.len();
+    if n < 3 {
+        return 0;
+    }
+    let dt = percentile(
+        &sorted(stamps.windows(2).map(|w| w[1] - w[0]).filter(|d| *d > 0.0)),
+        0.5,
+    );
+    if dt.is_nan() || dt <= 0.0 {
+        return 0;
+    }
+    let limit = MAX_FILL_S.max(100.0 * dt);
+    let mut closed = 0;
+    let mut shift = 0.0;
+    for i in 1..n {
+        // stamps[i - 1] is already moved; stamps[i] not yet.
+        let d = stamps[i] - shift - stamps[i - 1];
+        if d > limit {
+            closed += 1;
+            log.warn(
+                "ingest",
+                format!(
+                    "the log was interrupted at data row {}: the clock jumps {d:.3} s ahead ({:.0} sample periods); the gap is closed to one period, not filled",
+                    i + 1,
+                    d / dt
+                ),
+            );
+            shift += d - dt;
+        }
+        stamps[i] -= shift;
+    }
+    closed
+}
+
 /// Fill missing samples `k` of `x` (known at `known_k`) on the grid 0..len.
 fn fill_gaps(
     known_k: &[i64],
@@ -455,9 +498,10 @@ pub fn build(
         0.0
     };
     let raw: Vec<f64> = data[ci].iter().map(|v| (v - origin) * scale).collect();
-    let (order, stamps, reordered, resets) = order_rows(&raw, kind == TimeKind::Millis, log);
+    let (order, mut stamps, reordered, resets) = order_rows(&raw, kind == TimeKind::Millis, log);
+    let interruptions = close_long_gaps(&mut stamps, log);
     info.reordered_rows = reordered;
-    info.resets = resets;
+    info.resets = resets + interruptions;
     if reordered > 0 {
         for col in data.iter_mut() {
             if col.len() == n {
