@@ -22,21 +22,13 @@ fn freqs(p: &Params) -> Vec<f64> {
         .collect()
 }
 
-fn sig4(x: f64) -> f64 {
-    if x == 0.0 {
-        return 0.0;
-    }
-    let mag = 10f64.powi(3 - x.abs().log10().floor() as i32);
-    (x * mag).round() / mag
-}
-
 #[test]
 fn table1_natural_frequencies() {
     let p = Params::paper();
     let f = freqs(&p);
     println!("gravity on: {f:?}");
     assert_eq!(
-        f.iter().map(|&x| sig4(x)).collect::<Vec<_>>(),
+        f.iter().map(|&x| common::sig4(x)).collect::<Vec<_>>(),
         vec![1.278, 2.579, 7.799]
     );
     for (got, want) in f.iter().zip([1.2783, 2.5791, 7.7987]) {

@@ -18,19 +18,11 @@ fn freqs_json(args: &[&str]) -> Vec<f64> {
         .collect()
 }
 
-fn round4(x: f64) -> f64 {
-    if x == 0.0 {
-        return 0.0;
-    }
-    let m = 10f64.powi(3 - x.abs().log10().floor() as i32);
-    (x * m).round() / m
-}
-
 #[test]
 fn modes_reports_table1_frequencies() {
     let f = freqs_json(&[]);
     assert_eq!(
-        f.iter().map(|x| round4(*x)).collect::<Vec<_>>(),
+        f.iter().map(|x| common::sig4(*x)).collect::<Vec<_>>(),
         [1.278, 2.579, 7.799]
     );
     assert!(

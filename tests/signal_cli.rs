@@ -19,29 +19,11 @@ fn header_params(path: &std::path::Path) -> (String, String, String) {
     (get("order"), get("cutoff_hz"), get("fs_hz"))
 }
 
-fn reference_cases() -> Vec<std::path::PathBuf> {
-    let Some(dir) = common::shared("reference") else {
-        return Vec::new();
-    };
-    let mut v: Vec<_> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| {
-            p.file_name()
-                .unwrap()
-                .to_string_lossy()
-                .starts_with("filter_case")
-        })
-        .collect();
-    v.sort();
-    v
-}
-
 #[test]
 fn integrate_reproduces_chain_displacement() {
     let tmp = std::env::temp_dir().join(format!("drumval-int-{}", std::process::id()));
     std::fs::create_dir_all(&tmp).unwrap();
-    for case in reference_cases() {
+    for case in common::reference_filter_cases() {
         let (order, fc, fs) = header_params(&case);
         let out = tmp.join("out.csv");
         let (code, _, err) = common::drumval(&[
@@ -94,7 +76,7 @@ fn integrate_reproduces_chain_displacement() {
 fn filter_reproduces_sosfiltfilt_and_sosfilt() {
     let tmp = std::env::temp_dir().join(format!("drumval-filt-{}", std::process::id()));
     std::fs::create_dir_all(&tmp).unwrap();
-    for case in reference_cases() {
+    for case in common::reference_filter_cases() {
         let (order, fc, fs) = header_params(&case);
         let (rh, rc) = common::read_csv(&case);
         let x = common::col(&rh, &rc, "x");

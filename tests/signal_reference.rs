@@ -43,22 +43,8 @@ fn parse_header(path: &Path) -> (usize, f64, f64, Vec<[f64; 6]>) {
 }
 
 fn cases() -> Vec<Case> {
-    let Some(dir) = common::shared("reference") else {
-        return Vec::new();
-    };
     let mut out = Vec::new();
-    let mut names: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| {
-            p.file_name()
-                .unwrap()
-                .to_string_lossy()
-                .starts_with("filter_case")
-        })
-        .collect();
-    names.sort();
-    assert!(!names.is_empty(), "no filter cases in {}", dir.display());
+    let names = common::reference_filter_cases();
     for p in names {
         let (order, cutoff, fs, sos) = parse_header(&p);
         out.push(Case {

@@ -82,3 +82,31 @@ pub fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
         .zip(b)
         .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
 }
+
+/// The `filter_caseN.csv` files of ../shared/reference, sorted; empty (with
+/// the skip notice) where ../shared is absent.
+pub fn reference_filter_cases() -> Vec<PathBuf> {
+    let Some(dir) = shared("reference") else {
+        return Vec::new();
+    };
+    let mut v: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("read reference dir")
+        .map(|e| e.expect("dir entry").path())
+        .filter(|p| {
+            p.file_name()
+                .is_some_and(|n| n.to_string_lossy().starts_with("filter_case"))
+        })
+        .collect();
+    v.sort();
+    assert!(!v.is_empty(), "no filter cases in {}", dir.display());
+    v
+}
+
+/// `x` rounded to four significant figures.
+pub fn sig4(x: f64) -> f64 {
+    if x == 0.0 {
+        return 0.0;
+    }
+    let mag = 10f64.powi(3 - x.abs().log10().floor() as i32);
+    (x * mag).round() / mag
+}
