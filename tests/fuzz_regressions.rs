@@ -66,3 +66,15 @@ fn a_short_gap_is_still_filled() {
     assert_eq!(rec.len(), 1000);
     assert_eq!(rec.timebase.filled_rows, 100);
 }
+
+#[test]
+fn a_workbook_declaring_a_huge_range_is_refused() {
+    // Two stray cells 19281 rows and 2817 columns apart: converting the
+    // dense range took 4.6 GB. Sheets over 25 million cells are refused.
+    let p = common::fixture("fuzz/xls_huge_declared_range.xls");
+    let e = load(&p, &IngestOptions::default()).unwrap_err().to_string();
+    assert!(
+        e.contains("refused, too large: sheet 'Simple Data' spans 19281 rows x 2817 columns"),
+        "{e}"
+    );
+}

@@ -114,6 +114,11 @@ fn open(
     })
 }
 
+/// The largest sheet read, in cells (rows × columns of its used range): a
+/// million-row PLX-DAQ log of 25 columns. A malformed workbook can declare
+/// a far larger range with two stray cells.
+pub const MAX_SHEET_CELLS: usize = 25_000_000;
+
 thread_local! {
     static READER_ACTIVE: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
 }
@@ -225,6 +230,17 @@ fn read_workbook_inner(
             }
         }
     };
+    let (h, w) = range.get_size();
+    if h.saturating_mul(w) > MAX_SHEET_CELLS {
+        return Err(IngestError::TooLarge {
+            path: path.to_path_buf(),
+            detail: format!(
+                "sheet '{name}' spans {h} rows x {w} columns ({} million cells); drumval reads sheets of up to {} million cells (is a stray cell far outside the data?)",
+                h.saturating_mul(w) / 1_000_000,
+                MAX_SHEET_CELLS / 1_000_000
+            ),
+        });
+    }
     let (r0, c0) = range.start().unwrap_or((0, 0));
     let rows: Vec<RawRow> = range
         .rows()
