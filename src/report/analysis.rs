@@ -124,14 +124,14 @@ fn write_into(a: &Analysis, dir: &Path) -> Result<()> {
     )?;
     let mut sp = Vec::new();
     for (j, label) in [(0usize, "y"), (1, "z")] {
-        let (f, amp) = crate::signal::amplitude_spectrum(
-            &a.measured[j][lo..hi],
-            a.recording.timebase.sample_rate_hz.unwrap_or(1.0),
-        );
-        let (_, amps) = crate::signal::amplitude_spectrum(
-            &a.simulated[j][lo..hi],
-            a.recording.timebase.sample_rate_hz.unwrap_or(1.0),
-        );
+        // Hann-windowed (and rescaled by the window's mean) so the skirts of
+        // the 1x line do not hide the rest of the spectrum.
+        let fs = a.recording.timebase.sample_rate_hz.unwrap_or(1.0);
+        let w = crate::signal::spectrum::hann(hi - lo);
+        let wm = w.iter().sum::<f64>() / w.len().max(1) as f64;
+        let win = |x: &[f64]| -> Vec<f64> { x.iter().zip(&w).map(|(v, w)| v * w / wm).collect() };
+        let (f, amp) = crate::signal::amplitude_spectrum(&win(&a.measured[j][lo..hi]), fs);
+        let (_, amps) = crate::signal::amplitude_spectrum(&win(&a.simulated[j][lo..hi]), fs);
         let keep = f.iter().position(|&x| x > 4.0 * a.f1_hz).unwrap_or(f.len());
         let mut p = Panel::new(
             format!("{label} amplitude spectrum, steady window"),
@@ -145,8 +145,15 @@ fn write_into(a: &Analysis, dir: &Path) -> Result<()> {
         sp.push(p);
     }
     write_figure(dir, "spectrum", &sp)?;
-    let tt: Vec<f64> = a.track.iter().map(|x| x.0).collect();
-    let rpm: Vec<f64> = a.track.iter().map(|x| x.1 * 60.0).collect();
+    // The tracker's frames from the spin start on (before it, its "peak" is noise).
+    let spun: Vec<(f64, f64)> = a
+        .track
+        .iter()
+        .copied()
+        .filter(|x| x.0 >= a.spin_start_s.value)
+        .collect();
+    let tt: Vec<f64> = spun.iter().map(|x| x.0).collect();
+    let rpm: Vec<f64> = spun.iter().map(|x| x.1 * 60.0).collect();
     let model_rpm: Vec<f64> =
         a.t.iter()
             .map(|&t| crate::model::excitation::tub_speed_rpm(&a.params, 1.0, t))

@@ -186,7 +186,7 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
             .filter(|v| *v > 0.0)
             .collect();
         let (lo, hi) = range(pos.iter().copied());
-        (lo.max(hi * 1e-12).max(1e-300), hi * 2.0)
+        (lo.max(hi * 1e-6).max(1e-300), hi * 2.0)
     } else {
         range(ys)
     };
