@@ -201,7 +201,7 @@ pub fn analyze(path: &Path, opts: &AnalyzeOptions) -> Result<Analysis> {
         onset.map(|v| (v, "estimated: onset of vibration".to_string()))
     })
     .ok_or_else(|| {
-        Error::Internal(format!(
+        Error::Analysis(format!(
             "{}: no spin start given and no onset of vibration found; pass --spin-start S",
             path.display()
         ))
@@ -221,7 +221,7 @@ pub fn analyze(path: &Path, opts: &AnalyzeOptions) -> Result<Analysis> {
         .filter(|(tt, _)| *tt > spin_start.value)
         .collect();
     let (steady, f_track) = steady_window(&track_after, t_first, t_last, margin).ok_or_else(|| {
-        Error::Internal(format!(
+        Error::Analysis(format!(
             "{}: no steady spin found (tracked {} frames after the spin start); the log may end during run-up",
             path.display(),
             track_after.len()
@@ -456,10 +456,7 @@ fn recon_err(e: crate::reconstruct::ReconError) -> Error {
     match e {
         crate::reconstruct::ReconError::Signal(s) => Error::Signal(s),
         crate::reconstruct::ReconError::Ingest(i) => Error::Ingest(i),
-        other => Error::Ingest(crate::ingest::IngestError::Column {
-            path: PathBuf::from("log"),
-            detail: other.to_string(),
-        }),
+        other => Error::Analysis(other.to_string()),
     }
 }
 

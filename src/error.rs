@@ -25,6 +25,10 @@ pub enum Error {
     Signal(#[from] crate::signal::SignalError),
     #[error(transparent)]
     Model(#[from] crate::model::ModelError),
+    /// The log cannot be analyzed as asked (no spin, no steady window, a
+    /// missing axis): bad input, not a bug.
+    #[error("{0}")]
+    Analysis(String),
     #[error("cannot write {path}: {source}")]
     Output {
         path: PathBuf,
@@ -39,9 +43,11 @@ impl Error {
     /// The process exit code this error maps to.
     pub fn exit_code(&self) -> i32 {
         match self {
-            Error::Ingest(_) | Error::Config(_) | Error::Signal(_) | Error::Model(_) => {
-                EXIT_BAD_INPUT
-            }
+            Error::Ingest(_)
+            | Error::Config(_)
+            | Error::Signal(_)
+            | Error::Model(_)
+            | Error::Analysis(_) => EXIT_BAD_INPUT,
             Error::Output { .. } | Error::Internal(_) => EXIT_INTERNAL,
         }
     }

@@ -217,3 +217,41 @@ fn config_print_default_parses_back() {
         drumval::model::Params::paper()
     );
 }
+
+#[test]
+fn real_logs_that_cannot_be_analyzed_fail_with_exit_2_and_a_reason() {
+    let Some(dir) = common::shared("realdata") else {
+        return;
+    };
+    let out = std::env::temp_dir().join(format!("drumval-anreal-{}", std::process::id()));
+    for (file, part) in [
+        (
+            "mpu6050_motor_iso_timestamps_clipped.csv",
+            "no steady spin found",
+        ),
+        (
+            "mpu6050_machine_vibration_headerless.txt",
+            "no gyro_z channel for the axis map",
+        ),
+        (
+            "plxdaq1_imu_roll_timeofday.xlsx",
+            "no spin start given and no onset of vibration found; pass --spin-start S",
+        ),
+        (
+            "mpu6050_washing_machine_cabinet_g.csv",
+            "expected --rate HZ",
+        ),
+    ] {
+        let p = dir.join(file);
+        let (code, _, err) = common::drumval(&[
+            "analyze",
+            p.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 2, "{file}: {err}");
+        assert!(err.contains(part) && err.contains(file), "{file}: {err}");
+        assert!(!err.contains("log: "), "{err}");
+        assert!(!out.exists(), "{file}: nothing written on failure");
+    }
+}
