@@ -582,12 +582,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 out: out.clone(),
             };
             let col = drumval::commands::filter(&job, &ingest.options()?)?;
-            eprintln!(
-                "wrote {} ({} samples at {} Hz)",
-                out.display(),
-                col.data.len(),
-                col.fs
-            );
+            report_column_written(&out, &col);
             Ok(())
         }
         Command::Simulate {
@@ -747,12 +742,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 out: out.clone(),
             };
             let col = drumval::commands::integrate(&job, &ingest.options()?)?;
-            eprintln!(
-                "wrote {} ({} samples at {} Hz)",
-                out.display(),
-                col.data.len(),
-                col.fs
-            );
+            report_column_written(&out, &col);
             Ok(())
         }
     }
@@ -801,6 +791,15 @@ fn print_modes(r: &serde_json::Value) {
         "paper's trigonometric form: frequencies {} Hz; max relative force difference from the exact form {:.3e}",
         p["natural_frequencies_hz"],
         f(&p["max_relative_force_difference"])
+    );
+}
+
+fn report_column_written(out: &std::path::Path, col: &drumval::commands::Column) {
+    eprintln!(
+        "wrote {} ({} samples at {} Hz)",
+        out.display(),
+        col.data.len(),
+        col.fs
     );
 }
 

@@ -86,16 +86,8 @@ fn round_trip(cfg: SynthConfig, name: &str) {
     // Every row in the file is in the recording, at its own sample index,
     // with its counts unchanged.
     let k0 = run.rows.iter().map(|r| r.k).min().unwrap();
-    let roles = [
-        Role::AccelX,
-        Role::AccelY,
-        Role::AccelZ,
-        Role::GyroX,
-        Role::GyroY,
-        Role::GyroZ,
-    ];
     for r in &run.rows {
-        for (j, role) in roles.iter().enumerate() {
+        for (j, role) in Role::SENSOR_AXES.iter().enumerate() {
             assert_eq!(
                 rec.channel(*role).unwrap().data[r.k - k0],
                 r.raw[j] as f64,

@@ -49,6 +49,16 @@ pub enum Role {
 }
 
 impl Role {
+    /// The six MPU6050 axes in log order: AcX, AcY, AcZ, GyX, GyY, GyZ.
+    pub const SENSOR_AXES: [Role; 6] = [
+        Role::AccelX,
+        Role::AccelY,
+        Role::AccelZ,
+        Role::GyroX,
+        Role::GyroY,
+        Role::GyroZ,
+    ];
+
     pub fn is_accel(self) -> bool {
         matches!(self, Role::AccelX | Role::AccelY | Role::AccelZ)
     }
@@ -451,15 +461,7 @@ fn assign_by_position(table: &RawTable, cols: &mut [ColumnSpec]) {
         }
     }
     let accel_start = best.map_or(0, |(s, _)| s);
-    let roles = [
-        Role::AccelX,
-        Role::AccelY,
-        Role::AccelZ,
-        Role::GyroX,
-        Role::GyroY,
-        Role::GyroZ,
-    ];
-    for (j, role) in roles.iter().enumerate() {
+    for (j, role) in Role::SENSOR_AXES.iter().enumerate() {
         if let Some((ci, _)) = free.get(accel_start + j) {
             cols[*ci].role = *role;
             cols[*ci].source = if best.is_some() && j < 3 {
