@@ -9,7 +9,7 @@
 
 use std::time::Instant;
 
-use drumval::signal::integrate::{Chain, ChainConfig, Method};
+use drumval::signal::integrate::{Chain, ChainConfig, ChainOutput, Method};
 use drumval::signal::spectrum::welch;
 
 const N: usize = 10_000_000;
@@ -48,7 +48,8 @@ fn chain_cfg() -> ChainConfig {
 fn chain_1e7(b: divan::Bencher) {
     let x = input(N);
     let mut chain = Chain::new(chain_cfg(), FS).unwrap();
-    b.bench_local(|| chain.run(divan::black_box(&x), 2).unwrap());
+    let mut out = ChainOutput::default();
+    b.bench_local(|| chain.run_into(divan::black_box(&x), 2, &mut out).unwrap());
 }
 
 #[divan::bench(sample_count = 3, sample_size = 1)]
@@ -75,7 +76,12 @@ fn compare_with_scipy() {
     let bytes: Vec<u8> = x.iter().flat_map(|v| v.to_le_bytes()).collect();
     std::fs::write(&path, bytes).unwrap();
     let mut chain = Chain::new(chain_cfg(), FS).unwrap();
-    let (t_chain, d) = best_of_3(|| chain.run(&x, 2).unwrap().displacement);
+    // Fresh output vectors every run (as SciPy allocates), and the planned
+    // use: the same output vectors reused.
+    let (t_fresh, _) = best_of_3(|| chain.run(&x, 2).unwrap().displacement.len());
+    let mut reused = ChainOutput::default();
+    let (t_chain, _) = best_of_3(|| chain.run_into(&x, 2, &mut reused).unwrap());
+    let d = reused.displacement;
     let (t_welch, (_, p)) = best_of_3(|| welch(&x, FS, 512, 256).unwrap());
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/benches/scipy_signal.py");
     let out = std::process::Command::new("python3")
@@ -85,7 +91,9 @@ fn compare_with_scipy() {
         .output();
     std::fs::remove_file(&path).ok();
     println!("\n== drumval vs SciPy, same input, {N} samples at {FS} Hz");
-    println!("drumval: chain {t_chain:.3} s, welch {t_welch:.3} s");
+    println!(
+        "drumval: chain {t_chain:.3} s (outputs reused; {t_fresh:.3} s with fresh outputs), welch {t_welch:.3} s"
+    );
     match out {
         Ok(o) if o.status.success() => {
             let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
@@ -95,8 +103,9 @@ fn compare_with_scipy() {
             );
             println!("SciPy:   chain {sc:.3} s, welch {sw:.3} s");
             println!(
-                "ratio (SciPy time / drumval time): chain {:.2}x, welch {:.2}x",
+                "ratio (SciPy time / drumval time): chain {:.2}x ({:.2}x with fresh outputs), welch {:.2}x",
                 sc / t_chain,
+                sc / t_fresh,
                 sw / t_welch
             );
             let (dc, ws) = (

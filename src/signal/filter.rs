@@ -3,60 +3,20 @@
 //!
 //! Each section is the transposed direct form II
 //! `y = b0·x + s0; s0 = b1·x − a1·y + s1; s1 = b2·x − a2·y`, run sample-major
-//! through all sections so that the signal is read once. The hot loop
-//! allocates nothing.
+//! through all sections so that the signal is read once
+//! ([`super::sweep`], which also splits long signals into parallel chunks).
+//! The hot loops allocate nothing.
 
 use super::butterworth::Sos;
+use super::sweep::{sweep, Copied, Dir, InPlace};
 use super::SignalError;
 
 /// Run `sos` over `x` in place from the state `zi` (one `[s0, s1]` per
-/// section), leaving the final state in `zi`.
+/// section), leaving the final state in `zi`. Long signals are swept in
+/// parallel chunks ([`super::sweep`]), equal to the serial recursion to
+/// rounding.
 pub fn sosfilt_inplace(sos: &Sos, x: &mut [f64], zi: &mut [[f64; 2]]) {
-    assert_eq!(zi.len(), sos.sections.len(), "one state per section");
-    // Specialise the common section counts so the state lives in registers.
-    match sos.sections.len() {
-        1 => run::<1>(sos, x, zi),
-        2 => run::<2>(sos, x, zi),
-        3 => run::<3>(sos, x, zi),
-        4 => run::<4>(sos, x, zi),
-        5 => run::<5>(sos, x, zi),
-        _ => run_dyn(sos, x, zi),
-    }
-}
-
-fn run<const N: usize>(sos: &Sos, x: &mut [f64], zi: &mut [[f64; 2]]) {
-    let mut c = [[0.0f64; 5]; N];
-    let mut s = [[0.0f64; 2]; N];
-    for j in 0..N {
-        let q = &sos.sections[j];
-        c[j] = [q[0], q[1], q[2], q[4], q[5]];
-        s[j] = zi[j];
-    }
-    for v in x.iter_mut() {
-        let mut u = *v;
-        for j in 0..N {
-            let [b0, b1, b2, a1, a2] = c[j];
-            let y = b0 * u + s[j][0];
-            s[j][0] = b1 * u - a1 * y + s[j][1];
-            s[j][1] = b2 * u - a2 * y;
-            u = y;
-        }
-        *v = u;
-    }
-    zi.copy_from_slice(&s);
-}
-
-fn run_dyn(sos: &Sos, x: &mut [f64], zi: &mut [[f64; 2]]) {
-    for v in x.iter_mut() {
-        let mut u = *v;
-        for (q, s) in sos.sections.iter().zip(zi.iter_mut()) {
-            let y = q[0] * u + s[0];
-            s[0] = q[1] * u - q[4] * y + s[1];
-            s[1] = q[2] * u - q[5] * y;
-            u = y;
-        }
-        *v = u;
-    }
+    sweep(sos, InPlace(x), zi, Dir::Forward);
 }
 
 /// `scipy.signal.sosfilt(sos, x)`: causal filtering from a zero state.
@@ -153,28 +113,40 @@ impl FiltFilt {
         assert_eq!(out.len(), n);
         let total = n + 2 * pl;
         self.ext.resize(total, 0.0);
-        let ext = &mut self.ext;
+        let ext = &mut self.ext[..];
         let (x0, xn) = (x[0], x[n - 1]);
         for i in 0..pl {
             ext[i] = 2.0 * x0 - x[pl - i];
             ext[pl + n + i] = 2.0 * xn - x[n - 2 - i];
         }
-        ext[pl..pl + n].copy_from_slice(x);
+        // Forward over [pad | x | pad] into ext, reading x where it is.
         let e0 = ext[0];
         for (s, z) in self.state.iter_mut().zip(&self.zi) {
             *s = [z[0] * e0, z[1] * e0];
         }
-        sosfilt_inplace(&self.sos, ext, &mut self.state);
-        ext.reverse();
-        let y0 = ext[0];
+        let (pre, rest) = ext.split_at_mut(pl);
+        let (mid, post) = rest.split_at_mut(n);
+        sweep(&self.sos, InPlace(pre), &mut self.state, Dir::Forward);
+        sweep(
+            &self.sos,
+            Copied { src: x, dst: mid },
+            &mut self.state,
+            Dir::Forward,
+        );
+        sweep(&self.sos, InPlace(post), &mut self.state, Dir::Forward);
+        // Backward from the end, writing the middle straight into out; the
+        // leading pad's backward output is never used, so it is not computed.
+        let y0 = post.last().copied().unwrap_or(mid[n - 1]);
         for (s, z) in self.state.iter_mut().zip(&self.zi) {
             *s = [z[0] * y0, z[1] * y0];
         }
-        sosfilt_inplace(&self.sos, ext, &mut self.state);
-        // ext is reversed: out[i] = ext[total - 1 - (pl + i)].
-        for (i, o) in out.iter_mut().enumerate() {
-            *o = ext[total - 1 - pl - i];
-        }
+        sweep(&self.sos, InPlace(post), &mut self.state, Dir::Backward);
+        sweep(
+            &self.sos,
+            Copied { src: mid, dst: out },
+            &mut self.state,
+            Dir::Backward,
+        );
         Ok(())
     }
 

@@ -6,7 +6,8 @@
 use rustfft::{num_complex::Complex64, FftPlanner};
 
 use super::butterworth::{butter, Band, Sos};
-use super::filter::{sosfilt_inplace, FiltFilt};
+use super::filter::FiltFilt;
+use super::sweep::{sweep, Copied, Dir};
 use super::SignalError;
 
 /// Cumulative trapezoid with a uniform step: `y[0] = 0`,
@@ -18,18 +19,52 @@ pub fn cumtrapz(x: &[f64], dx: f64) -> Vec<f64> {
 }
 
 /// [`cumtrapz`] into a caller's buffer (no allocation).
+///
+/// Long inputs are summed in parallel chunks: each chunk's increments are
+/// summed, then each chunk is accumulated from the total of the chunks
+/// before it. The chunk layout depends only on the length, and the result
+/// differs from the serial running sum only by the rounding of those
+/// offsets.
 pub fn cumtrapz_into(x: &[f64], dx: f64, y: &mut [f64]) {
+    use rayon::prelude::*;
+    const CHUNK: usize = 1 << 18;
     assert_eq!(x.len(), y.len());
-    if x.is_empty() {
+    let n = x.len();
+    if n == 0 {
         return;
     }
     let h = 0.5 * dx;
-    let mut acc = 0.0;
-    y[0] = 0.0;
-    for i in 1..x.len() {
-        acc += (x[i] + x[i - 1]) * h;
-        y[i] = acc;
+    // Accumulate increments start..end (each i ≥ 1) onto acc.
+    let run = |start: usize, y: &mut [f64], mut acc: f64| {
+        for (k, yi) in y.iter_mut().enumerate() {
+            let i = start + k;
+            if i > 0 {
+                acc += (x[i] + x[i - 1]) * h;
+            }
+            *yi = acc;
+        }
+    };
+    if n < 2 * CHUNK {
+        run(0, y, 0.0);
+        return;
     }
+    let sums: Vec<f64> = (0..n.div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let (a, b) = ((c * CHUNK).max(1), ((c + 1) * CHUNK).min(n));
+            (a..b).fold(0.0, |acc, i| acc + (x[i] + x[i - 1]) * h)
+        })
+        .collect();
+    let mut offsets = Vec::with_capacity(sums.len());
+    let mut total = 0.0;
+    for s in &sums {
+        offsets.push(total);
+        total += s;
+    }
+    y.par_chunks_mut(CHUNK)
+        .zip(offsets)
+        .enumerate()
+        .for_each(|(c, (yc, off))| run(c * CHUNK, yc, off));
 }
 
 /// Cumulative trapezoid over non-uniform times `t`.
@@ -153,7 +188,7 @@ impl Default for ChainConfig {
 
 /// Velocity and displacement from the chain; each is the chain's output
 /// after that stage's filter.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct ChainOutput {
     pub velocity: Vec<f64>,
     pub displacement: Vec<f64>,
@@ -166,6 +201,9 @@ pub struct Chain {
     fs: f64,
     hp: Option<FiltFilt>,
     sos: Option<Sos>,
+    /// The running integral between stages, kept so that repeated runs do
+    /// not fault in fresh pages for it.
+    scratch: Vec<f64>,
 }
 
 impl Chain {
@@ -189,7 +227,13 @@ impl Chain {
                 (None, None)
             }
         };
-        Ok(Self { cfg, fs, hp, sos })
+        Ok(Self {
+            cfg,
+            fs,
+            hp,
+            sos,
+            scratch: Vec::new(),
+        })
     }
 
     pub fn config(&self) -> &ChainConfig {
@@ -201,61 +245,78 @@ impl Chain {
         self.sos.as_ref()
     }
 
-    fn highpass(&mut self, x: &mut Vec<f64>, scratch: &mut Vec<f64>) -> Result<(), SignalError> {
+    /// One high-pass stage from `x` into `out` (equal lengths).
+    fn highpass_into(&mut self, x: &[f64], out: &mut [f64]) -> Result<(), SignalError> {
         if self.cfg.zero_phase {
             let hp = self
                 .hp
                 .as_mut()
                 .ok_or_else(|| SignalError::Invalid("no filter".into()))?;
-            scratch.resize(x.len(), 0.0);
-            hp.apply_into(x, scratch)?;
-            std::mem::swap(x, scratch);
+            hp.apply_into(x, out)?;
         } else if let Some(sos) = &self.sos {
             let mut zi = vec![[0.0; 2]; sos.n_sections()];
-            sosfilt_inplace(sos, x, &mut zi);
+            sweep(sos, Copied { src: x, dst: out }, &mut zi, Dir::Forward);
         }
         Ok(())
     }
 
     /// Run the chain on an acceleration: `times` = 1 gives velocity only.
     pub fn run(&mut self, accel: &[f64], times: u32) -> Result<ChainOutput, SignalError> {
-        let dt = 1.0 / self.fs;
+        let mut out = ChainOutput {
+            velocity: Vec::new(),
+            displacement: Vec::new(),
+        };
+        self.run_into(accel, times, &mut out)?;
+        Ok(out)
+    }
+
+    /// [`Chain::run`] into the vectors of `out`, reused when a run of the
+    /// same length comes again (planned once, run many times: no fresh
+    /// pages are faulted in for the outputs or the intermediate integral).
+    pub fn run_into(
+        &mut self,
+        accel: &[f64],
+        times: u32,
+        out: &mut ChainOutput,
+    ) -> Result<(), SignalError> {
+        let n = accel.len();
+        let fs = self.fs;
+        let (taper, cutoff) = (self.cfg.taper, self.cfg.cutoff_hz);
         match self.cfg.method {
             Method::Spectral => {
-                let velocity =
-                    integrate_spectral(accel, self.fs, self.cfg.cutoff_hz, 1, self.cfg.taper);
-                let displacement = if times >= 2 {
-                    integrate_spectral(accel, self.fs, self.cfg.cutoff_hz, 2, self.cfg.taper)
+                out.velocity = integrate_spectral(accel, fs, cutoff, 1, taper);
+                out.displacement = if times >= 2 {
+                    integrate_spectral(accel, fs, cutoff, 2, taper)
                 } else {
                     Vec::new()
                 };
-                Ok(ChainOutput {
-                    velocity,
-                    displacement,
-                })
             }
             Method::Trapezoid => {
-                let mut a = accel.to_vec();
-                let mut scratch = Vec::with_capacity(a.len());
-                self.highpass(&mut a, &mut scratch)?;
-                let mut v = vec![0.0; a.len()];
-                cumtrapz_into(&a, dt, &mut v);
-                self.highpass(&mut v, &mut scratch)?;
-                if times < 2 {
-                    return Ok(ChainOutput {
-                        velocity: v,
-                        displacement: Vec::new(),
-                    });
-                }
-                // Reuse `a` as the displacement buffer.
-                cumtrapz_into(&v, dt, &mut a);
-                self.highpass(&mut a, &mut scratch)?;
-                Ok(ChainOutput {
-                    velocity: v,
-                    displacement: a,
-                })
+                let dt = 1.0 / fs;
+                // The running integral lives in the chain's scratch buffer.
+                let mut integral = std::mem::take(&mut self.scratch);
+                integral.resize(n, 0.0);
+                out.velocity.resize(n, 0.0);
+                let stages = (|| {
+                    // The filtered acceleration goes through the velocity
+                    // buffer, which the second filter then overwrites.
+                    self.highpass_into(accel, &mut out.velocity)?;
+                    cumtrapz_into(&out.velocity, dt, &mut integral);
+                    self.highpass_into(&integral, &mut out.velocity)?;
+                    if times >= 2 {
+                        out.displacement.resize(n, 0.0);
+                        cumtrapz_into(&out.velocity, dt, &mut integral);
+                        self.highpass_into(&integral, &mut out.displacement)?;
+                    } else {
+                        out.displacement.clear();
+                    }
+                    Ok(())
+                })();
+                self.scratch = integral;
+                stages?;
             }
         }
+        Ok(())
     }
 
     /// Amplitude gain of the whole chain's displacement at `f` Hz relative to

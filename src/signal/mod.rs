@@ -6,6 +6,7 @@ pub mod butterworth;
 pub mod filter;
 pub mod integrate;
 pub mod spectrum;
+pub mod sweep;
 
 pub use butterworth::{butter, Band, Sos};
 pub use filter::{sosfilt, sosfilt_zi, sosfiltfilt, FiltFilt};

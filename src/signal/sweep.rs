@@ -1,0 +1,376 @@
+//! Block-parallel sweeps of a second-order-section cascade: the `sosfilt`
+//! recursion of [`super::filter`], exact to rounding, over long signals in
+//! chunks that run side by side.
+//!
+//! The cascade of `N` sections is a linear system with a `2·N` state `s`.
+//! By superposition, its output over a chunk that starts in state `T` is
+//! the output from the zero state plus the zero-input response from `T`:
+//!
+//! ```text
+//! y[k] = y₀[k] + zir_T[k],    s_end = s₀_end + zir_T_end
+//! ```
+//!
+//! So the chunks are filtered from the zero state at the same time (four
+//! chunks in the lanes of one loop, groups of four on the rayon pool), and
+//! then, in order, each chunk gets the zero-input response from the true
+//! state at its start, which is the true state at the end of the chunk
+//! before it. For a stable filter the response decays geometrically (by the
+//! largest pole radius per sample), so it is run only until the state has
+//! fallen below 2⁻⁷⁰ of where it started, and for the rest of the chunk it
+//! is below the rounding of the output. A filter whose slowest pole would not
+//! decay well within a chunk is swept serially instead.
+//!
+//! The chunk layout depends only on the signal length (never on the thread
+//! count), so the output is the same on every machine with the same
+//! floating point.
+
+use rayon::prelude::*;
+
+use super::butterworth::Sos;
+
+/// Which way a sweep runs through the signal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Dir {
+    Forward,
+    /// From the last sample to the first (the second pass of `sosfiltfilt`).
+    Backward,
+}
+
+/// Chunks run four to a loop.
+const LANES: usize = 4;
+/// The shortest chunk worth running in parallel.
+const MIN_CHUNK: usize = 1 << 16;
+/// At most this many groups of [`LANES`] chunks; fixed so that the layout
+/// does not depend on the thread count.
+const MAX_GROUPS: usize = 4;
+/// The zero-input response is followed until its state is this fraction of
+/// its start (2⁻⁷⁰ ≈ 8.5e-22).
+const DECAY: f64 = 8.470329472543003e-22;
+
+/// A signal being swept: read sample `i`, write its filtered value. In place
+/// or from a source into a separate output.
+pub trait Stream: Send + Sized {
+    fn len(&self) -> usize;
+    fn read(&self, i: usize) -> f64;
+    fn write(&mut self, i: usize, v: f64);
+    /// The output written so far (for the zero-input correction).
+    fn out(&mut self) -> &mut [f64];
+    fn split_at(self, mid: usize) -> (Self, Self);
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// Filter a buffer in place.
+pub struct InPlace<'a>(pub &'a mut [f64]);
+
+impl Stream for InPlace<'_> {
+    fn len(&self) -> usize {
+        self.0.len()
+    }
+    #[inline(always)]
+    fn read(&self, i: usize) -> f64 {
+        self.0[i]
+    }
+    #[inline(always)]
+    fn write(&mut self, i: usize, v: f64) {
+        self.0[i] = v;
+    }
+    fn out(&mut self) -> &mut [f64] {
+        self.0
+    }
+    fn split_at(self, mid: usize) -> (Self, Self) {
+        let (a, b) = self.0.split_at_mut(mid);
+        (InPlace(a), InPlace(b))
+    }
+}
+
+/// Filter `src` into `dst` (equal lengths), saving the copy a separate
+/// pass would take.
+pub struct Copied<'a> {
+    pub src: &'a [f64],
+    pub dst: &'a mut [f64],
+}
+
+impl Stream for Copied<'_> {
+    fn len(&self) -> usize {
+        self.dst.len()
+    }
+    #[inline(always)]
+    fn read(&self, i: usize) -> f64 {
+        self.src[i]
+    }
+    #[inline(always)]
+    fn write(&mut self, i: usize, v: f64) {
+        self.dst[i] = v;
+    }
+    fn out(&mut self) -> &mut [f64] {
+        self.dst
+    }
+    fn split_at(self, mid: usize) -> (Self, Self) {
+        let (s0, s1) = self.src.split_at(mid);
+        let (d0, d1) = self.dst.split_at_mut(mid);
+        (Copied { src: s0, dst: d0 }, Copied { src: s1, dst: d1 })
+    }
+}
+
+/// Run the cascade over `io` in direction `dir` from the state `zi` (one
+/// `[s0, s1]` per section, sections normalised to `a0 = 1`), leaving the
+/// final state in `zi`. Equal to the serial recursion to rounding.
+pub fn sweep<S: Stream>(sos: &Sos, io: S, zi: &mut [[f64; 2]], dir: Dir) {
+    assert_eq!(zi.len(), sos.sections.len(), "one state per section");
+    match sos.sections.len() {
+        0 => copy_through(io),
+        1 => sweep_n::<1, S>(sos, io, zi, dir),
+        2 => sweep_n::<2, S>(sos, io, zi, dir),
+        3 => sweep_n::<3, S>(sos, io, zi, dir),
+        4 => sweep_n::<4, S>(sos, io, zi, dir),
+        5 => sweep_n::<5, S>(sos, io, zi, dir),
+        _ => serial_dyn(sos, io, zi, dir),
+    }
+}
+
+fn copy_through<S: Stream>(mut io: S) {
+    for i in 0..io.len() {
+        let v = io.read(i);
+        io.write(i, v);
+    }
+}
+
+type Coefs<const N: usize> = [[f64; 5]; N];
+
+fn coefs<const N: usize>(sos: &Sos) -> Coefs<N> {
+    let mut c = [[0.0; 5]; N];
+    for (cj, q) in c.iter_mut().zip(&sos.sections) {
+        *cj = [q[0], q[1], q[2], q[4], q[5]];
+    }
+    c
+}
+
+/// Samples the zero-input response needs to decay by [`DECAY`], from the
+/// largest pole radius (`None` if a pole is on or outside the unit circle).
+fn decay_length(sos: &Sos) -> Option<usize> {
+    let mut r_max: f64 = 0.0;
+    for s in &sos.sections {
+        let (a1, a2) = (s[4], s[5]);
+        let disc = a1 * a1 - 4.0 * a2;
+        let r = if disc < 0.0 {
+            a2.sqrt()
+        } else {
+            let q = disc.sqrt();
+            ((-a1 + q) / 2.0).abs().max(((-a1 - q) / 2.0).abs())
+        };
+        r_max = r_max.max(r);
+    }
+    if r_max.is_nan() || r_max >= 1.0 {
+        return None;
+    }
+    if r_max == 0.0 {
+        return Some(2);
+    }
+    // A double pole's response carries a factor k; allow for it with 2x.
+    let k = 2.0 * DECAY.ln() / r_max.ln();
+    (k.is_finite() && k < 1e15).then(|| k.ceil() as usize + 64)
+}
+
+fn sweep_n<const N: usize, S: Stream>(sos: &Sos, io: S, zi: &mut [[f64; 2]], dir: Dir) {
+    let c = coefs::<N>(sos);
+    let mut state = [[0.0; 2]; N];
+    state.copy_from_slice(zi);
+    let n = io.len();
+    let groups = (n / (LANES * MIN_CHUNK)).min(MAX_GROUPS);
+    let parallel =
+        groups > 0 && decay_length(sos).is_some_and(|d| d.saturating_mul(8) < n / (groups * LANES));
+    if !parallel {
+        serial::<N, S>(&c, io, &mut state, dir);
+        zi.copy_from_slice(&state);
+        return;
+    }
+    let k_chunks = groups * LANES;
+    let m = n / k_chunks;
+    let head = n - k_chunks * m;
+    // Pieces in processing order: the head, then chunk 0, 1, ...
+    let mut pieces: Vec<S> = Vec::with_capacity(k_chunks + 1);
+    let rest = io;
+    match dir {
+        Dir::Forward => {
+            let (h, mut r) = rest.split_at(head);
+            pieces.push(h);
+            for _ in 0..k_chunks - 1 {
+                let (a, b) = r.split_at(m);
+                pieces.push(a);
+                r = b;
+            }
+            pieces.push(r);
+        }
+        Dir::Backward => {
+            let (mut r, h) = rest.split_at(n - head);
+            pieces.push(h);
+            for _ in 0..k_chunks - 1 {
+                let at = r.len() - m;
+                let (a, b) = r.split_at(at);
+                pieces.push(b);
+                r = a;
+            }
+            pieces.push(r);
+        }
+    }
+    let mut it = pieces.into_iter();
+    let head_io = it.next().expect("head piece");
+    let mut chunks: Vec<S> = it.collect();
+    serial::<N, S>(&c, head_io, &mut state, dir);
+
+    // Zero-state sweeps, four chunks per loop; chunk 0 starts from the true
+    // state, so its end state is already exact.
+    let mut ends = vec![[[0.0; 2]; N]; k_chunks];
+    let start0 = state;
+    chunks
+        .par_chunks_mut(LANES)
+        .zip(ends.par_chunks_mut(LANES))
+        .enumerate()
+        .for_each(|(g, (ios, ends))| {
+            let mut st = [[[0.0; LANES]; 2]; N];
+            if g == 0 {
+                for j in 0..N {
+                    st[j][0][0] = start0[j][0];
+                    st[j][1][0] = start0[j][1];
+                }
+            }
+            lanes::<N, S>(&c, ios, &mut st, m, dir);
+            for (l, e) in ends.iter_mut().enumerate() {
+                for j in 0..N {
+                    e[j] = [st[j][0][l], st[j][1][l]];
+                }
+            }
+        });
+
+    // In order: add each chunk's zero-input response from its true start.
+    let mut truth = ends[0];
+    for (chunk, end) in chunks.iter_mut().zip(&ends).skip(1) {
+        let residual = add_zero_input::<N>(&c, chunk.out(), truth, dir);
+        for j in 0..N {
+            truth[j] = [end[j][0] + residual[j][0], end[j][1] + residual[j][1]];
+        }
+    }
+    zi.copy_from_slice(&truth);
+}
+
+/// One section step of the transposed direct form II.
+#[inline(always)]
+fn step(c: &[f64; 5], s: &mut [f64; 2], u: f64) -> f64 {
+    let [b0, b1, b2, a1, a2] = *c;
+    let y = b0 * u + s[0];
+    s[0] = b1 * u - a1 * y + s[1];
+    s[1] = b2 * u - a2 * y;
+    y
+}
+
+/// The serial recursion, sample-major through the sections.
+fn serial<const N: usize, S: Stream>(c: &Coefs<N>, mut io: S, s: &mut [[f64; 2]; N], dir: Dir) {
+    let n = io.len();
+    for k in 0..n {
+        let i = match dir {
+            Dir::Forward => k,
+            Dir::Backward => n - 1 - k,
+        };
+        let mut u = io.read(i);
+        for j in 0..N {
+            u = step(&c[j], &mut s[j], u);
+        }
+        io.write(i, u);
+    }
+}
+
+fn serial_dyn<S: Stream>(sos: &Sos, mut io: S, zi: &mut [[f64; 2]], dir: Dir) {
+    let n = io.len();
+    let c: Vec<[f64; 5]> = sos
+        .sections
+        .iter()
+        .map(|q| [q[0], q[1], q[2], q[4], q[5]])
+        .collect();
+    for k in 0..n {
+        let i = match dir {
+            Dir::Forward => k,
+            Dir::Backward => n - 1 - k,
+        };
+        let mut u = io.read(i);
+        for (cj, s) in c.iter().zip(zi.iter_mut()) {
+            u = step(cj, s, u);
+        }
+        io.write(i, u);
+    }
+}
+
+/// Four equal chunks of length `m` in the lanes of one loop; the state is
+/// laid out lane-minor so that each step is one vector operation.
+fn lanes<const N: usize, S: Stream>(
+    c: &Coefs<N>,
+    ios: &mut [S],
+    s: &mut [[[f64; LANES]; 2]; N],
+    m: usize,
+    dir: Dir,
+) {
+    let ios: &mut [S; LANES] = ios.try_into().expect("a full group of chunks");
+    for k in 0..m {
+        let i = match dir {
+            Dir::Forward => k,
+            Dir::Backward => m - 1 - k,
+        };
+        let mut u = [0.0; LANES];
+        for (ul, io) in u.iter_mut().zip(ios.iter()) {
+            *ul = io.read(i);
+        }
+        for j in 0..N {
+            let [b0, b1, b2, a1, a2] = c[j];
+            let sj = &mut s[j];
+            let mut y = [0.0; LANES];
+            for l in 0..LANES {
+                y[l] = b0 * u[l] + sj[0][l];
+                sj[0][l] = b1 * u[l] - a1 * y[l] + sj[1][l];
+                sj[1][l] = b2 * u[l] - a2 * y[l];
+            }
+            u = y;
+        }
+        for (ul, io) in u.iter().zip(ios.iter_mut()) {
+            io.write(i, *ul);
+        }
+    }
+}
+
+/// Add the zero-input response from state `t` to `out` (swept in `dir`)
+/// until it has decayed; returns the response's state at the end of `out`
+/// (zero when it decayed before).
+fn add_zero_input<const N: usize>(
+    c: &Coefs<N>,
+    out: &mut [f64],
+    t: [[f64; 2]; N],
+    dir: Dir,
+) -> [[f64; 2]; N] {
+    let scale = t.iter().flatten().fold(0.0f64, |a, v| a.max(v.abs()));
+    let mut s = t;
+    if scale == 0.0 {
+        return [[0.0; 2]; N];
+    }
+    let n = out.len();
+    let tol = scale * DECAY;
+    let mut k = 0;
+    while k < n {
+        let stop = (k + 64).min(n);
+        for kk in k..stop {
+            let i = match dir {
+                Dir::Forward => kk,
+                Dir::Backward => n - 1 - kk,
+            };
+            let mut u = 0.0;
+            for j in 0..N {
+                u = step(&c[j], &mut s[j], u);
+            }
+            out[i] += u;
+        }
+        k = stop;
+        if s.iter().flatten().all(|v| v.abs() <= tol) {
+            return [[0.0; 2]; N];
+        }
+    }
+    s
+}

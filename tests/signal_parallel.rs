@@ -1,0 +1,164 @@
+//! The block-parallel sweeps (src/signal/sweep.rs) and the chunked cumtrapz
+//! against the plain serial recursions written out here, on signals long
+//! enough to take the parallel path (more than 4·2^16 samples).
+//!
+//! Tolerance: 1e-12 of the output's peak. The two differ only by the
+//! rounding of the superposed zero-input responses (measured ~1e-15).
+
+use drumval::signal::butterworth::{butter, Band, Sos};
+use drumval::signal::filter::{sosfilt_inplace, sosfilt_zi, FiltFilt};
+use drumval::signal::integrate::cumtrapz_into;
+use drumval::signal::sweep::{sweep, Copied, Dir, InPlace};
+
+fn signal(n: usize, seed: u64) -> Vec<f64> {
+    let mut s = seed;
+    (0..n)
+        .map(|i| {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let noise = ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5;
+            let t = i as f64 / 200.0;
+            (2.0 * std::f64::consts::PI * 17.55 * t).sin() + 0.4 + 3e-5 * t + noise
+        })
+        .collect()
+}
+
+/// The textbook recursion, one sample at a time, in either direction.
+fn serial(sos: &Sos, x: &[f64], zi: &mut [[f64; 2]], backward: bool) -> Vec<f64> {
+    let n = x.len();
+    let mut y = vec![0.0; n];
+    for k in 0..n {
+        let i = if backward { n - 1 - k } else { k };
+        let mut u = x[i];
+        for (q, s) in sos.sections.iter().zip(zi.iter_mut()) {
+            let v = q[0] * u + s[0];
+            s[0] = q[1] * u - q[4] * v + s[1];
+            s[1] = q[2] * u - q[5] * v;
+            u = v;
+        }
+        y[i] = u;
+    }
+    y
+}
+
+fn max_rel(a: &[f64], b: &[f64]) -> f64 {
+    let peak = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    a.iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+        / peak
+}
+
+fn designs() -> Vec<(String, Sos)> {
+    let mut v = Vec::new();
+    for order in 1..=10 {
+        v.push((
+            format!("hp{order}"),
+            butter(order, Band::Highpass(0.5), 200.0).unwrap(),
+        ));
+    }
+    v.push(("lp3".into(), butter(3, Band::Lowpass(20.0), 200.0).unwrap()));
+    v.push((
+        "bp4".into(),
+        butter(4, Band::Bandpass(2.0, 30.0), 200.0).unwrap(),
+    ));
+    // A pole so slow that its response outlives a chunk: swept serially.
+    v.push((
+        "hp4-slow".into(),
+        butter(4, Band::Highpass(0.0005), 200.0).unwrap(),
+    ));
+    v
+}
+
+#[test]
+fn parallel_sweeps_equal_the_serial_recursion() {
+    let n = (1 << 20) + 12_345;
+    let x = signal(n, 7);
+    for (name, sos) in designs() {
+        let zi0: Vec<[f64; 2]> = sosfilt_zi(&sos)
+            .into_iter()
+            .map(|[a, b]| [a * 0.3, b * 0.3])
+            .collect();
+        for backward in [false, true] {
+            let dir = if backward {
+                Dir::Backward
+            } else {
+                Dir::Forward
+            };
+            let mut z_ref = zi0.clone();
+            let want = serial(&sos, &x, &mut z_ref, backward);
+
+            let mut z = zi0.clone();
+            let mut got = vec![0.0; n];
+            sweep(
+                &sos,
+                Copied {
+                    src: &x,
+                    dst: &mut got,
+                },
+                &mut z,
+                dir,
+            );
+            let e = max_rel(&got, &want);
+            println!("{name} backward={backward}: {e:.1e} of peak");
+            assert!(e < 1e-12, "{name} backward={backward}: {e:e} of peak");
+            let es = z
+                .iter()
+                .flatten()
+                .zip(z_ref.iter().flatten())
+                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            assert!(es < 1e-10, "{name}: final state off by {es:e}");
+
+            let mut inplace = x.clone();
+            let mut z2 = zi0.clone();
+            sweep(&sos, InPlace(&mut inplace), &mut z2, dir);
+            assert_eq!(inplace, got, "{name}: in place and copied differ");
+        }
+    }
+}
+
+#[test]
+fn long_sosfilt_and_filtfilt_match_the_serial_forms() {
+    let n = 3 * (1 << 19) + 1;
+    let x = signal(n, 11);
+    let sos = butter(6, Band::Highpass(0.5), 200.0).unwrap();
+    let mut y = x.clone();
+    let mut zi = vec![[0.0; 2]; 3];
+    sosfilt_inplace(&sos, &mut y, &mut zi);
+    let want = serial(&sos, &x, &mut [[0.0; 2]; 3], false);
+    assert!(max_rel(&y, &want) < 1e-12);
+
+    // sosfiltfilt written out serially: odd pad, zi·x_ext[0], reverse.
+    let pl = sos.default_padlen();
+    let mut ext: Vec<f64> = (0..pl).map(|i| 2.0 * x[0] - x[pl - i]).collect();
+    ext.extend_from_slice(&x);
+    ext.extend((0..pl).map(|i| 2.0 * x[n - 1] - x[n - 2 - i]));
+    let zi = sosfilt_zi(&sos);
+    let scaled = |v: f64| zi.iter().map(|[a, b]| [a * v, b * v]).collect::<Vec<_>>();
+    let f = serial(&sos, &ext, &mut scaled(ext[0]), false);
+    let b = serial(&sos, &f, &mut scaled(f[f.len() - 1]), true);
+    let want = &b[pl..pl + n];
+    let got = FiltFilt::new(sos, None).apply(&x).unwrap();
+    let e = max_rel(&got, want);
+    println!("filtfilt: {e:.1e} of peak");
+    assert!(e < 1e-12, "filtfilt {e:e} of peak");
+}
+
+#[test]
+fn chunked_cumtrapz_equals_the_running_sum() {
+    let n = (1 << 21) + 3;
+    let x = signal(n, 5);
+    let mut got = vec![0.0; n];
+    cumtrapz_into(&x, 0.005, &mut got);
+    let mut acc = 0.0;
+    let mut want = vec![0.0; n];
+    for i in 1..n {
+        acc += (x[i] + x[i - 1]) * 0.0025;
+        want[i] = acc;
+    }
+    assert_eq!(got[0], 0.0);
+    let e = max_rel(&got, &want);
+    println!("cumtrapz: {e:.1e} of peak");
+    assert!(e < 1e-13, "cumtrapz {e:e} of peak");
+}
