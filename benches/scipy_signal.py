@@ -1,7 +1,8 @@
 """Time SciPy on the same input as benches/signal.rs, in the same run.
 
-Usage: python3 scipy_signal.py INPUT.f64 FS
-INPUT.f64 is the raw little-endian float64 signal that the Rust bench wrote.
+Usage: python3 scipy_signal.py INPUT.f64 FS [DISPLACEMENT_OUT.f64]
+INPUT.f64 is the raw little-endian float64 signal that the Rust bench wrote;
+the chain's displacement is written back to DISPLACEMENT_OUT.f64 if given.
 Prints one JSON line: the best-of-3 seconds for each task and a checksum.
 """
 import json
@@ -40,4 +41,6 @@ def best(f):
 
 t_chain, d = best(chain)
 t_welch, (_, p) = best(welch)
+if len(sys.argv) > 3:
+    np.ascontiguousarray(d).astype("<f8").tofile(sys.argv[3])
 print(json.dumps({"chain_s": t_chain, "welch_s": t_welch, "chain_last": float(d[len(d) // 2]), "welch_sum": float(p.sum())}))

@@ -84,10 +84,12 @@ fn compare_with_scipy() {
     let d = reused.displacement;
     let (t_welch, (_, p)) = best_of_3(|| welch(&x, FS, 512, 256).unwrap());
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/benches/scipy_signal.py");
+    let d_path = path.with_extension("scipy-displacement.f64");
     let out = std::process::Command::new("python3")
         .arg(script)
         .arg(&path)
         .arg(FS.to_string())
+        .arg(&d_path)
         .output();
     std::fs::remove_file(&path).ok();
     println!("\n== drumval vs SciPy, same input, {N} samples at {FS} Hz");
@@ -108,14 +110,22 @@ fn compare_with_scipy() {
                 sc / t_fresh,
                 sw / t_welch
             );
-            let (dc, ws) = (
-                v["chain_last"].as_f64().unwrap(),
-                v["welch_sum"].as_f64().unwrap(),
-            );
+            let ws = v["welch_sum"].as_f64().unwrap();
             let psum: f64 = p.iter().sum();
+            let sd: Vec<f64> = std::fs::read(&d_path)
+                .unwrap()
+                .chunks_exact(8)
+                .map(|b| f64::from_le_bytes(b.try_into().unwrap()))
+                .collect();
+            std::fs::remove_file(&d_path).ok();
+            let peak = sd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let worst = d
+                .iter()
+                .zip(&sd)
+                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
             println!(
-                "agreement: chain mid-sample {:.3e} relative, welch sum {:.3e} relative",
-                ((d[d.len() / 2] - dc) / dc).abs(),
+                "agreement: chain displacement max |diff| {:.3e} of its peak, welch sum {:.3e} relative",
+                worst / peak,
                 ((psum - ws) / ws).abs()
             );
         }

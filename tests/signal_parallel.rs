@@ -2,13 +2,14 @@
 //! against the plain serial recursions written out here, on signals long
 //! enough to take the parallel path (more than 4·2^16 samples).
 //!
-//! Tolerance: 1e-12 of the output's peak. The two differ only by the
+//! Tolerance: 1e-12 of the output's peak (1e-11 for the whole chain, whose
+//! integrals are summed in blocks). The two differ only by the
 //! rounding of the superposed zero-input responses (measured ~1e-15).
 
 use drumval::signal::butterworth::{butter, Band, Sos};
 use drumval::signal::filter::{sosfilt_inplace, sosfilt_zi, FiltFilt};
-use drumval::signal::integrate::cumtrapz_into;
-use drumval::signal::sweep::{sweep, Copied, Dir, InPlace};
+use drumval::signal::integrate::{cumtrapz_into, Chain, ChainConfig, ChainOutput};
+use drumval::signal::sweep::{parallel_chunks, sweep, Copied, Dir, InPlace};
 
 fn signal(n: usize, seed: u64) -> Vec<f64> {
     let mut s = seed;
@@ -55,7 +56,7 @@ fn designs() -> Vec<(String, Sos)> {
     for order in 1..=10 {
         v.push((
             format!("hp{order}"),
-            butter(order, Band::Highpass(0.5), 200.0).unwrap(),
+            butter(order, Band::Highpass(4.0), 200.0).unwrap(),
         ));
     }
     v.push(("lp3".into(), butter(3, Band::Lowpass(20.0), 200.0).unwrap()));
@@ -76,6 +77,8 @@ fn parallel_sweeps_equal_the_serial_recursion() {
     let n = (1 << 20) + 12_345;
     let x = signal(n, 7);
     for (name, sos) in designs() {
+        let chunks = parallel_chunks(&sos, n);
+        assert_eq!(chunks == 0, name == "hp4-slow", "{name}: {chunks} chunks");
         let zi0: Vec<[f64; 2]> = sosfilt_zi(&sos)
             .into_iter()
             .map(|[a, b]| [a * 0.3, b * 0.3])
@@ -122,27 +125,79 @@ fn parallel_sweeps_equal_the_serial_recursion() {
 fn long_sosfilt_and_filtfilt_match_the_serial_forms() {
     let n = 3 * (1 << 19) + 1;
     let x = signal(n, 11);
-    let sos = butter(6, Band::Highpass(0.5), 200.0).unwrap();
+    let sos = butter(6, Band::Highpass(2.0), 200.0).unwrap();
+    assert_eq!(parallel_chunks(&sos, n), 16);
     let mut y = x.clone();
     let mut zi = vec![[0.0; 2]; 3];
     sosfilt_inplace(&sos, &mut y, &mut zi);
     let want = serial(&sos, &x, &mut [[0.0; 2]; 3], false);
     assert!(max_rel(&y, &want) < 1e-12);
 
-    // sosfiltfilt written out serially: odd pad, zi·x_ext[0], reverse.
-    let pl = sos.default_padlen();
-    let mut ext: Vec<f64> = (0..pl).map(|i| 2.0 * x[0] - x[pl - i]).collect();
-    ext.extend_from_slice(&x);
-    ext.extend((0..pl).map(|i| 2.0 * x[n - 1] - x[n - 2 - i]));
-    let zi = sosfilt_zi(&sos);
-    let scaled = |v: f64| zi.iter().map(|[a, b]| [a * v, b * v]).collect::<Vec<_>>();
-    let f = serial(&sos, &ext, &mut scaled(ext[0]), false);
-    let b = serial(&sos, &f, &mut scaled(f[f.len() - 1]), true);
-    let want = &b[pl..pl + n];
+    let want = serial_filtfilt(&sos, &x);
     let got = FiltFilt::new(sos, None).apply(&x).unwrap();
-    let e = max_rel(&got, want);
+    let e = max_rel(&got, &want);
     println!("filtfilt: {e:.1e} of peak");
     assert!(e < 1e-12, "filtfilt {e:e} of peak");
+}
+
+/// sosfiltfilt written out serially: odd pad, zi·x_ext[0], reverse.
+fn serial_filtfilt(sos: &Sos, x: &[f64]) -> Vec<f64> {
+    let n = x.len();
+    let pl = sos.default_padlen();
+    let mut ext: Vec<f64> = (0..pl).map(|i| 2.0 * x[0] - x[pl - i]).collect();
+    ext.extend_from_slice(x);
+    ext.extend((0..pl).map(|i| 2.0 * x[n - 1] - x[n - 2 - i]));
+    let zi = sosfilt_zi(sos);
+    let scaled = |v: f64| zi.iter().map(|[a, b]| [a * v, b * v]).collect::<Vec<_>>();
+    let f = serial(sos, &ext, &mut scaled(ext[0]), false);
+    let b = serial(sos, &f, &mut scaled(f[f.len() - 1]), true);
+    b[pl..pl + n].to_vec()
+}
+
+fn running_cumtrapz(x: &[f64], dx: f64) -> Vec<f64> {
+    let mut acc = 0.0;
+    let mut y = vec![0.0; x.len()];
+    for i in 1..x.len() {
+        acc += (x[i] + x[i - 1]) * 0.5 * dx;
+        y[i] = acc;
+    }
+    y
+}
+
+/// The chain filters each integral as it is summed (never written out);
+/// it must equal the chain built from the serial pieces.
+#[test]
+fn long_chain_equals_the_serial_chain() {
+    let n = 5 * (1 << 18) + 77;
+    let fs = 200.0;
+    let x = signal(n, 3);
+    let sos = butter(6, Band::Highpass(2.0), fs).unwrap();
+    assert_eq!(parallel_chunks(&sos, n), 16);
+    let a = serial_filtfilt(&sos, &x);
+    let v = serial_filtfilt(&sos, &running_cumtrapz(&a, 1.0 / fs));
+    let d = serial_filtfilt(&sos, &running_cumtrapz(&v, 1.0 / fs));
+    let cfg = ChainConfig {
+        order: 6,
+        cutoff_hz: 2.0,
+        ..Default::default()
+    };
+    let mut chain = Chain::new(cfg, fs).unwrap();
+    let mut out = ChainOutput::default();
+    chain.run_into(&x, 2, &mut out).unwrap();
+    let (ev, ed) = (max_rel(&out.velocity, &v), max_rel(&out.displacement, &d));
+    println!("chain: velocity {ev:.1e}, displacement {ed:.1e} of peak");
+    assert!(
+        ev < 1e-11 && ed < 1e-11,
+        "velocity {ev:e}, displacement {ed:e}"
+    );
+    // Run again into the same vectors: the same numbers.
+    let first = out.displacement.clone();
+    chain.run_into(&x, 2, &mut out).unwrap();
+    assert_eq!(out.displacement, first);
+    // Velocity only.
+    chain.run_into(&x, 1, &mut out).unwrap();
+    assert!(out.displacement.is_empty());
+    assert!(max_rel(&out.velocity, &v) < 1e-11);
 }
 
 #[test]
@@ -151,12 +206,7 @@ fn chunked_cumtrapz_equals_the_running_sum() {
     let x = signal(n, 5);
     let mut got = vec![0.0; n];
     cumtrapz_into(&x, 0.005, &mut got);
-    let mut acc = 0.0;
-    let mut want = vec![0.0; n];
-    for i in 1..n {
-        acc += (x[i] + x[i - 1]) * 0.0025;
-        want[i] = acc;
-    }
+    let want = running_cumtrapz(&x, 0.005);
     assert_eq!(got[0], 0.0);
     let e = max_rel(&got, &want);
     println!("cumtrapz: {e:.1e} of peak");

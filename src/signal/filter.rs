@@ -65,6 +65,31 @@ pub fn sosfilt_steady(sos: &Sos, x: &[f64]) -> Vec<f64> {
     y
 }
 
+/// A signal that [`FiltFilt`] can filter without it being a slice: its
+/// samples for the padding, and a forward sweep of the whole of it.
+pub trait Source: Sync {
+    fn len(&self) -> usize;
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// Sample `i` (any order; used for the padding only).
+    fn at(&self, i: usize) -> f64;
+    /// Filter the whole signal forward into `dst` from `state`.
+    fn sweep_forward(&self, sos: &Sos, dst: &mut [f64], state: &mut [[f64; 2]]);
+}
+
+impl Source for [f64] {
+    fn len(&self) -> usize {
+        <[f64]>::len(self)
+    }
+    fn at(&self, i: usize) -> f64 {
+        self[i]
+    }
+    fn sweep_forward(&self, sos: &Sos, dst: &mut [f64], state: &mut [[f64; 2]]) {
+        sweep(sos, Copied { src: self, dst }, state, Dir::Forward);
+    }
+}
+
 /// A reusable zero-phase filter: the design, its `sosfilt_zi`, and a
 /// scratch buffer, planned once and run many times without reallocating
 /// (the rustfft way).
@@ -74,7 +99,9 @@ pub struct FiltFilt {
     zi: Vec<[f64; 2]>,
     state: Vec<[f64; 2]>,
     padlen: usize,
+    /// The forward pass over the signal, and over the two pads.
     ext: Vec<f64>,
+    pads: Vec<f64>,
 }
 
 impl FiltFilt {
@@ -89,6 +116,7 @@ impl FiltFilt {
             state: vec![[0.0; 2]; n],
             padlen,
             ext: Vec::new(),
+            pads: Vec::new(),
         }
     }
     pub fn padlen(&self) -> usize {
@@ -105,34 +133,41 @@ impl FiltFilt {
     /// (`2·x[0] − x[padlen..0]`), filtered forward from `zi·x_ext[0]`, then
     /// backward from `zi·y[-1]`, and the extension is cut off.
     pub fn apply_into(&mut self, x: &[f64], out: &mut [f64]) -> Result<(), SignalError> {
+        self.apply_source_into(x, out)
+    }
+
+    /// [`FiltFilt::apply_into`] on any [`Source`], such as a running
+    /// integral that is never written out
+    /// ([`super::integrate::Cumtrapz`]).
+    pub fn apply_source_into<S: Source + ?Sized>(
+        &mut self,
+        x: &S,
+        out: &mut [f64],
+    ) -> Result<(), SignalError> {
         let n = x.len();
         let pl = self.padlen;
         if n <= pl {
             return Err(SignalError::TooShort { len: n, padlen: pl });
         }
         assert_eq!(out.len(), n);
-        let total = n + 2 * pl;
-        self.ext.resize(total, 0.0);
-        let ext = &mut self.ext[..];
-        let (x0, xn) = (x[0], x[n - 1]);
+        // The pads live apart from the middle, so that the long buffer keeps
+        // its allocation's alignment against x and out.
+        self.ext.resize(n, 0.0);
+        self.pads.resize(2 * pl, 0.0);
+        let (pre, post) = self.pads.split_at_mut(pl);
+        let mid = &mut self.ext[..];
+        let (x0, xn) = (x.at(0), x.at(n - 1));
         for i in 0..pl {
-            ext[i] = 2.0 * x0 - x[pl - i];
-            ext[pl + n + i] = 2.0 * xn - x[n - 2 - i];
+            pre[i] = 2.0 * x0 - x.at(pl - i);
+            post[i] = 2.0 * xn - x.at(n - 2 - i);
         }
-        // Forward over [pad | x | pad] into ext, reading x where it is.
-        let e0 = ext[0];
+        // Forward over [pad | x | pad], reading x where it is.
+        let e0 = pre.first().copied().unwrap_or(x0);
         for (s, z) in self.state.iter_mut().zip(&self.zi) {
             *s = [z[0] * e0, z[1] * e0];
         }
-        let (pre, rest) = ext.split_at_mut(pl);
-        let (mid, post) = rest.split_at_mut(n);
         sweep(&self.sos, InPlace(pre), &mut self.state, Dir::Forward);
-        sweep(
-            &self.sos,
-            Copied { src: x, dst: mid },
-            &mut self.state,
-            Dir::Forward,
-        );
+        x.sweep_forward(&self.sos, mid, &mut self.state);
         sweep(&self.sos, InPlace(post), &mut self.state, Dir::Forward);
         // Backward from the end, writing the middle straight into out; the
         // leading pad's backward output is never used, so it is not computed.

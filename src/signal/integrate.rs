@@ -6,8 +6,8 @@
 use rustfft::{num_complex::Complex64, FftPlanner};
 
 use super::butterworth::{butter, Band, Sos};
-use super::filter::FiltFilt;
-use super::sweep::{sweep, Copied, Dir};
+use super::filter::{FiltFilt, Source};
+use super::sweep::{sweep_with, Copied, Dir, Integral, Pre};
 use super::SignalError;
 
 /// Cumulative trapezoid with a uniform step: `y[0] = 0`,
@@ -18,53 +18,134 @@ pub fn cumtrapz(x: &[f64], dx: f64) -> Vec<f64> {
     y
 }
 
-/// [`cumtrapz`] into a caller's buffer (no allocation).
+/// [`cumtrapz`] into a caller's buffer.
 ///
-/// Long inputs are summed in parallel chunks: each chunk's increments are
-/// summed, then each chunk is accumulated from the total of the chunks
-/// before it. The chunk layout depends only on the length, and the result
-/// differs from the serial running sum only by the rounding of those
-/// offsets.
+/// Long inputs are summed in parallel ([`Cumtrapz`]); the result differs
+/// from the serial running sum only by the rounding of the block offsets.
 pub fn cumtrapz_into(x: &[f64], dx: f64, y: &mut [f64]) {
     use rayon::prelude::*;
-    const CHUNK: usize = 1 << 18;
     assert_eq!(x.len(), y.len());
-    let n = x.len();
-    if n == 0 {
-        return;
-    }
-    let h = 0.5 * dx;
-    // Accumulate increments start..end (each i ≥ 1) onto acc.
-    let run = |start: usize, y: &mut [f64], mut acc: f64| {
-        for (k, yi) in y.iter_mut().enumerate() {
-            let i = start + k;
-            if i > 0 {
-                acc += (x[i] + x[i - 1]) * h;
-            }
-            *yi = acc;
-        }
-    };
-    if n < 2 * CHUNK {
-        run(0, y, 0.0);
-        return;
-    }
-    let sums: Vec<f64> = (0..n.div_ceil(CHUNK))
-        .into_par_iter()
-        .map(|c| {
-            let (a, b) = ((c * CHUNK).max(1), ((c + 1) * CHUNK).min(n));
-            (a..b).fold(0.0, |acc, i| acc + (x[i] + x[i - 1]) * h)
-        })
-        .collect();
-    let mut offsets = Vec::with_capacity(sums.len());
-    let mut total = 0.0;
-    for s in &sums {
-        offsets.push(total);
-        total += s;
-    }
-    y.par_chunks_mut(CHUNK)
-        .zip(offsets)
+    let c = Cumtrapz::new(x, dx);
+    let span = Cumtrapz::BLOCK * 16;
+    y.par_chunks_mut(span)
         .enumerate()
-        .for_each(|(c, (yc, off))| run(c * CHUNK, yc, off));
+        .for_each(|(k, yc)| c.fill(k * span, yc));
+}
+
+/// The cumulative trapezoid of `x` (uniform step `dx`, initial 0) as a
+/// signal that need not be written out: the integral at the start of every
+/// block of [`Cumtrapz::BLOCK`] samples is summed once (one parallel read
+/// of `x`); then any sample costs at most a block of additions, and a
+/// forward sweep one addition per sample ([`Integral`]). The chain filters
+/// it directly, which saves writing the integral and reading it back.
+pub struct Cumtrapz<'a> {
+    x: &'a [f64],
+    h: f64,
+    /// `starts[b]` = the integral at sample `b·BLOCK`.
+    starts: Vec<f64>,
+}
+
+impl<'a> Cumtrapz<'a> {
+    pub const BLOCK: usize = 4096;
+
+    pub fn new(x: &'a [f64], dx: f64) -> Self {
+        use rayon::prelude::*;
+        let h = 0.5 * dx;
+        let n = x.len();
+        let blocks = n.div_ceil(Self::BLOCK);
+        // Block b holds the increments i in (b·BLOCK, (b+1)·BLOCK]:
+        // Σ (x[i] + x[i−1]) = 2·Σ_{lo..=hi} x[i] − x[hi] + x[lo−1], the sum in
+        // four accumulators so that it is not one long chain of additions.
+        let sums: Vec<f64> = (0..blocks.saturating_sub(1))
+            .into_par_iter()
+            .with_min_len(64)
+            .map(|b| {
+                let lo = b * Self::BLOCK + 1;
+                let hi = ((b + 1) * Self::BLOCK).min(n - 1);
+                let seg = &x[lo..=hi];
+                let mut acc = [0.0; 4];
+                let mut quads = seg.chunks_exact(4);
+                for q in &mut quads {
+                    for (a, v) in acc.iter_mut().zip(q) {
+                        *a += v;
+                    }
+                }
+                let tail: f64 = quads.remainder().iter().sum();
+                let total = (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail;
+                (2.0 * total - x[hi] + x[lo - 1]) * h
+            })
+            .collect();
+        let mut starts = Vec::with_capacity(blocks.max(1));
+        let mut acc = 0.0;
+        starts.push(0.0);
+        for s in sums {
+            acc += s;
+            starts.push(acc);
+        }
+        Self { x, h, starts }
+    }
+
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// The integral at sample `i`.
+    pub fn value(&self, i: usize) -> f64 {
+        let b = i / Self::BLOCK;
+        let mut acc = self.starts[b];
+        for j in b * Self::BLOCK + 1..=i {
+            acc += (self.x[j] + self.x[j - 1]) * self.h;
+        }
+        acc
+    }
+
+    /// The running-integral state before sample `i`, for a sweep that starts
+    /// there. At 0 it is chosen so that the first step gives exactly 0.
+    pub fn state_at(&self, i: usize) -> Integral {
+        if i == 0 {
+            let x0 = self.x.first().copied().unwrap_or(0.0);
+            Integral {
+                h: self.h,
+                acc: -((x0 + x0) * self.h),
+                prev: x0,
+            }
+        } else {
+            Integral {
+                h: self.h,
+                acc: self.value(i - 1),
+                prev: self.x[i - 1],
+            }
+        }
+    }
+
+    /// The integral at samples `start..start + out.len()`.
+    pub fn fill(&self, start: usize, out: &mut [f64]) {
+        let mut st = self.state_at(start);
+        for (o, &x) in out.iter_mut().zip(&self.x[start..]) {
+            *o = st.apply(x);
+        }
+    }
+}
+
+impl Source for Cumtrapz<'_> {
+    fn len(&self) -> usize {
+        self.x.len()
+    }
+    fn at(&self, i: usize) -> f64 {
+        self.value(i)
+    }
+    fn sweep_forward(&self, sos: &Sos, dst: &mut [f64], state: &mut [[f64; 2]]) {
+        sweep_with(
+            sos,
+            Copied { src: self.x, dst },
+            state,
+            Dir::Forward,
+            &|i| self.state_at(i),
+        );
+    }
 }
 
 /// Cumulative trapezoid over non-uniform times `t`.
@@ -201,9 +282,6 @@ pub struct Chain {
     fs: f64,
     hp: Option<FiltFilt>,
     sos: Option<Sos>,
-    /// The running integral between stages, kept so that repeated runs do
-    /// not fault in fresh pages for it.
-    scratch: Vec<f64>,
 }
 
 impl Chain {
@@ -227,13 +305,7 @@ impl Chain {
                 (None, None)
             }
         };
-        Ok(Self {
-            cfg,
-            fs,
-            hp,
-            sos,
-            scratch: Vec::new(),
-        })
+        Ok(Self { cfg, fs, hp, sos })
     }
 
     pub fn config(&self) -> &ChainConfig {
@@ -246,16 +318,20 @@ impl Chain {
     }
 
     /// One high-pass stage from `x` into `out` (equal lengths).
-    fn highpass_into(&mut self, x: &[f64], out: &mut [f64]) -> Result<(), SignalError> {
+    fn highpass_into<S: Source + ?Sized>(
+        &mut self,
+        x: &S,
+        out: &mut [f64],
+    ) -> Result<(), SignalError> {
         if self.cfg.zero_phase {
             let hp = self
                 .hp
                 .as_mut()
                 .ok_or_else(|| SignalError::Invalid("no filter".into()))?;
-            hp.apply_into(x, out)?;
+            hp.apply_source_into(x, out)?;
         } else if let Some(sos) = &self.sos {
             let mut zi = vec![[0.0; 2]; sos.n_sections()];
-            sweep(sos, Copied { src: x, dst: out }, &mut zi, Dir::Forward);
+            x.sweep_forward(sos, out, &mut zi);
         }
         Ok(())
     }
@@ -293,27 +369,20 @@ impl Chain {
             }
             Method::Trapezoid => {
                 let dt = 1.0 / fs;
-                // The running integral lives in the chain's scratch buffer.
-                let mut integral = std::mem::take(&mut self.scratch);
-                integral.resize(n, 0.0);
+                // The filtered acceleration is held in the displacement's
+                // vector; each integral is filtered as it is summed
+                // ([`Cumtrapz`]), never written out.
+                out.displacement.resize(n, 0.0);
                 out.velocity.resize(n, 0.0);
-                let stages = (|| {
-                    // The filtered acceleration goes through the velocity
-                    // buffer, which the second filter then overwrites.
-                    self.highpass_into(accel, &mut out.velocity)?;
-                    cumtrapz_into(&out.velocity, dt, &mut integral);
-                    self.highpass_into(&integral, &mut out.velocity)?;
-                    if times >= 2 {
-                        out.displacement.resize(n, 0.0);
-                        cumtrapz_into(&out.velocity, dt, &mut integral);
-                        self.highpass_into(&integral, &mut out.displacement)?;
-                    } else {
-                        out.displacement.clear();
-                    }
-                    Ok(())
-                })();
-                self.scratch = integral;
-                stages?;
+                self.highpass_into(accel, &mut out.displacement)?;
+                let integral = Cumtrapz::new(&out.displacement, dt);
+                self.highpass_into(&integral, &mut out.velocity)?;
+                if times >= 2 {
+                    let integral = Cumtrapz::new(&out.velocity, dt);
+                    self.highpass_into(&integral, &mut out.displacement)?;
+                } else {
+                    out.displacement.clear();
+                }
             }
         }
         Ok(())

@@ -114,25 +114,81 @@ impl Stream for Copied<'_> {
     }
 }
 
+/// What the kernel does to each sample it reads before filtering it: kept
+/// per chunk in registers, so that a running integral costs one addition
+/// and no pass of its own.
+pub trait Pre: Copy + Send + Sync {
+    fn apply(&mut self, x: f64) -> f64;
+}
+
+/// Filter the samples as they are.
+#[derive(Debug, Clone, Copy)]
+pub struct Identity;
+
+impl Pre for Identity {
+    #[inline(always)]
+    fn apply(&mut self, x: f64) -> f64 {
+        x
+    }
+}
+
+/// Filter the running trapezoid integral `v[i] = v[i−1] + (x[i] + x[i−1])·h`
+/// of the samples: the state before the next sample.
+#[derive(Debug, Clone, Copy)]
+pub struct Integral {
+    pub h: f64,
+    /// `v[i−1]`.
+    pub acc: f64,
+    /// `x[i−1]`.
+    pub prev: f64,
+}
+
+impl Pre for Integral {
+    #[inline(always)]
+    fn apply(&mut self, x: f64) -> f64 {
+        self.acc += (x + self.prev) * self.h;
+        self.prev = x;
+        self.acc
+    }
+}
+
 /// Run the cascade over `io` in direction `dir` from the state `zi` (one
 /// `[s0, s1]` per section, sections normalised to `a0 = 1`), leaving the
 /// final state in `zi`. Equal to the serial recursion to rounding.
 pub fn sweep<S: Stream>(sos: &Sos, io: S, zi: &mut [[f64; 2]], dir: Dir) {
+    sweep_with(sos, io, zi, dir, &|_| Identity);
+}
+
+/// [`sweep`] of the samples transformed by a [`Pre`]: `pre_at(i)` gives its
+/// state before sample `i` (for any `i` at which a chunk may start). A
+/// stateful `Pre` is only meaningful forward.
+pub fn sweep_with<S: Stream, P: Pre>(
+    sos: &Sos,
+    io: S,
+    zi: &mut [[f64; 2]],
+    dir: Dir,
+    pre_at: &(dyn Fn(usize) -> P + Sync),
+) {
     assert_eq!(zi.len(), sos.sections.len(), "one state per section");
     match sos.sections.len() {
-        0 => copy_through(io),
-        1 => sweep_n::<1, S>(sos, io, zi, dir),
-        2 => sweep_n::<2, S>(sos, io, zi, dir),
-        3 => sweep_n::<3, S>(sos, io, zi, dir),
-        4 => sweep_n::<4, S>(sos, io, zi, dir),
-        5 => sweep_n::<5, S>(sos, io, zi, dir),
-        _ => serial_dyn(sos, io, zi, dir),
+        0 => copy_through(io, pre_at(0), dir),
+        1 => sweep_n::<1, S, P>(sos, io, zi, dir, pre_at),
+        2 => sweep_n::<2, S, P>(sos, io, zi, dir, pre_at),
+        3 => sweep_n::<3, S, P>(sos, io, zi, dir, pre_at),
+        4 => sweep_n::<4, S, P>(sos, io, zi, dir, pre_at),
+        5 => sweep_n::<5, S, P>(sos, io, zi, dir, pre_at),
+        _ => serial_dyn(sos, io, zi, dir, pre_at(0)),
     }
 }
 
-fn copy_through<S: Stream>(mut io: S) {
-    for i in 0..io.len() {
-        let v = io.read(i);
+fn copy_through<S: Stream, P: Pre>(mut io: S, mut pre: P, dir: Dir) {
+    let n = io.len();
+    for k in 0..n {
+        let i = match dir {
+            Dir::Forward => k,
+            Dir::Backward => n - 1 - k,
+        };
+        let v = pre.apply(io.read(i));
         io.write(i, v);
     }
 }
@@ -173,20 +229,42 @@ fn decay_length(sos: &Sos) -> Option<usize> {
     (k.is_finite() && k < 1e15).then(|| k.ceil() as usize + 64)
 }
 
-fn sweep_n<const N: usize, S: Stream>(sos: &Sos, io: S, zi: &mut [[f64; 2]], dir: Dir) {
+/// How many chunks a sweep of `n` samples through `sos` runs in parallel
+/// (0: serially). Chunks come in groups of four, at least 2^16 samples
+/// each, at most 16; a filter whose zero-input response needs more than an
+/// eighth of a chunk to decay (or is not stable) runs serially.
+pub fn parallel_chunks(sos: &Sos, n: usize) -> usize {
+    let groups = (n / (LANES * MIN_CHUNK)).min(MAX_GROUPS);
+    let fits = |d: usize| d.saturating_mul(8) < n / (groups.max(1) * LANES);
+    if groups > 0 && decay_length(sos).is_some_and(fits) {
+        groups * LANES
+    } else {
+        0
+    }
+}
+
+fn sweep_n<const N: usize, S: Stream, P: Pre>(
+    sos: &Sos,
+    io: S,
+    zi: &mut [[f64; 2]],
+    dir: Dir,
+    pre_at: &(dyn Fn(usize) -> P + Sync),
+) {
     let c = coefs::<N>(sos);
     let mut state = [[0.0; 2]; N];
     state.copy_from_slice(zi);
     let n = io.len();
-    let groups = (n / (LANES * MIN_CHUNK)).min(MAX_GROUPS);
-    let parallel =
-        groups > 0 && decay_length(sos).is_some_and(|d| d.saturating_mul(8) < n / (groups * LANES));
-    if !parallel {
-        serial::<N, S>(&c, io, &mut state, dir);
+    let k_chunks = parallel_chunks(sos, n);
+    if k_chunks == 0 {
+        let start = if dir == Dir::Forward {
+            0
+        } else {
+            n.saturating_sub(1)
+        };
+        serial::<N, S, P>(&c, io, &mut state, dir, pre_at(start));
         zi.copy_from_slice(&state);
         return;
     }
-    let k_chunks = groups * LANES;
     let m = n / k_chunks;
     let head = n - k_chunks * m;
     // Pieces in processing order: the head, then chunk 0, 1, ...
@@ -215,10 +293,27 @@ fn sweep_n<const N: usize, S: Stream>(sos: &Sos, io: S, zi: &mut [[f64; 2]], dir
             pieces.push(r);
         }
     }
+    // The first sample (in sweep order) of piece p (0 = the head).
+    let first_index = |p: usize| match dir {
+        Dir::Forward => {
+            if p == 0 {
+                0
+            } else {
+                head + (p - 1) * m
+            }
+        }
+        Dir::Backward => {
+            if p == 0 {
+                n - 1
+            } else {
+                n - head - (p - 1) * m - 1
+            }
+        }
+    };
     let mut it = pieces.into_iter();
     let head_io = it.next().expect("head piece");
     let mut chunks: Vec<S> = it.collect();
-    serial::<N, S>(&c, head_io, &mut state, dir);
+    serial::<N, S, P>(&c, head_io, &mut state, dir, pre_at(first_index(0)));
 
     // Zero-state sweeps, four chunks per loop; chunk 0 starts from the true
     // state, so its end state is already exact.
@@ -236,7 +331,8 @@ fn sweep_n<const N: usize, S: Stream>(sos: &Sos, io: S, zi: &mut [[f64; 2]], dir
                     st[j][1][0] = start0[j][1];
                 }
             }
-            lanes::<N, S>(&c, ios, &mut st, m, dir);
+            let pre: [P; LANES] = std::array::from_fn(|l| pre_at(first_index(1 + g * LANES + l)));
+            lanes::<N, S, P>(&c, ios, &mut st, m, dir, pre);
             for (l, e) in ends.iter_mut().enumerate() {
                 for j in 0..N {
                     e[j] = [st[j][0][l], st[j][1][l]];
@@ -266,14 +362,20 @@ fn step(c: &[f64; 5], s: &mut [f64; 2], u: f64) -> f64 {
 }
 
 /// The serial recursion, sample-major through the sections.
-fn serial<const N: usize, S: Stream>(c: &Coefs<N>, mut io: S, s: &mut [[f64; 2]; N], dir: Dir) {
+fn serial<const N: usize, S: Stream, P: Pre>(
+    c: &Coefs<N>,
+    mut io: S,
+    s: &mut [[f64; 2]; N],
+    dir: Dir,
+    mut pre: P,
+) {
     let n = io.len();
     for k in 0..n {
         let i = match dir {
             Dir::Forward => k,
             Dir::Backward => n - 1 - k,
         };
-        let mut u = io.read(i);
+        let mut u = pre.apply(io.read(i));
         for j in 0..N {
             u = step(&c[j], &mut s[j], u);
         }
@@ -281,7 +383,7 @@ fn serial<const N: usize, S: Stream>(c: &Coefs<N>, mut io: S, s: &mut [[f64; 2];
     }
 }
 
-fn serial_dyn<S: Stream>(sos: &Sos, mut io: S, zi: &mut [[f64; 2]], dir: Dir) {
+fn serial_dyn<S: Stream, P: Pre>(sos: &Sos, mut io: S, zi: &mut [[f64; 2]], dir: Dir, mut pre: P) {
     let n = io.len();
     let c: Vec<[f64; 5]> = sos
         .sections
@@ -293,7 +395,7 @@ fn serial_dyn<S: Stream>(sos: &Sos, mut io: S, zi: &mut [[f64; 2]], dir: Dir) {
             Dir::Forward => k,
             Dir::Backward => n - 1 - k,
         };
-        let mut u = io.read(i);
+        let mut u = pre.apply(io.read(i));
         for (cj, s) in c.iter().zip(zi.iter_mut()) {
             u = step(cj, s, u);
         }
@@ -302,32 +404,85 @@ fn serial_dyn<S: Stream>(sos: &Sos, mut io: S, zi: &mut [[f64; 2]], dir: Dir) {
 }
 
 /// Four equal chunks of length `m` in the lanes of one loop; the state is
-/// laid out lane-minor so that each step is one vector operation.
-fn lanes<const N: usize, S: Stream>(
+/// laid out lane-minor so that each step is one vector operation. On x86-64
+/// with AVX2 and FMA (detected at run time) the loop is compiled for them,
+/// which halves its cost; elsewhere it is the same loop in SSE2.
+fn lanes<const N: usize, S: Stream, P: Pre>(
     c: &Coefs<N>,
     ios: &mut [S],
     s: &mut [[[f64; LANES]; 2]; N],
     m: usize,
     dir: Dir,
+    pre: [P; LANES],
 ) {
     let ios: &mut [S; LANES] = ios.try_into().expect("a full group of chunks");
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        // SAFETY: the CPU has been checked for both features just above.
+        unsafe { lanes_avx2_fma::<N, S, P>(c, ios, s, m, dir, pre) };
+        return;
+    }
+    lanes_body::<N, S, P, false>(c, ios, s, m, dir, pre);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn lanes_avx2_fma<const N: usize, S: Stream, P: Pre>(
+    c: &Coefs<N>,
+    ios: &mut [S; LANES],
+    s: &mut [[[f64; LANES]; 2]; N],
+    m: usize,
+    dir: Dir,
+    pre: [P; LANES],
+) {
+    lanes_body::<N, S, P, true>(c, ios, s, m, dir, pre);
+}
+
+/// `a·b + c`, fused where the loop is compiled for FMA.
+#[inline(always)]
+fn madd<const FMA: bool>(a: f64, b: f64, c: f64) -> f64 {
+    if FMA {
+        a.mul_add(b, c)
+    } else {
+        a * b + c
+    }
+}
+
+#[inline(always)]
+fn lanes_body<const N: usize, S: Stream, P: Pre, const FMA: bool>(
+    c: &Coefs<N>,
+    ios: &mut [S; LANES],
+    s: &mut [[[f64; LANES]; 2]; N],
+    m: usize,
+    dir: Dir,
+    pre: [P; LANES],
+) {
+    let [mut p0, mut p1, mut p2, mut p3] = pre;
     for k in 0..m {
         let i = match dir {
             Dir::Forward => k,
             Dir::Backward => m - 1 - k,
         };
-        let mut u = [0.0; LANES];
-        for (ul, io) in u.iter_mut().zip(ios.iter()) {
-            *ul = io.read(i);
-        }
+        let x = [
+            ios[0].read(i),
+            ios[1].read(i),
+            ios[2].read(i),
+            ios[3].read(i),
+        ];
+        let mut u = [
+            p0.apply(x[0]),
+            p1.apply(x[1]),
+            p2.apply(x[2]),
+            p3.apply(x[3]),
+        ];
         for j in 0..N {
             let [b0, b1, b2, a1, a2] = c[j];
             let sj = &mut s[j];
             let mut y = [0.0; LANES];
             for l in 0..LANES {
-                y[l] = b0 * u[l] + sj[0][l];
-                sj[0][l] = b1 * u[l] - a1 * y[l] + sj[1][l];
-                sj[1][l] = b2 * u[l] - a2 * y[l];
+                y[l] = madd::<FMA>(b0, u[l], sj[0][l]);
+                sj[0][l] = madd::<FMA>(-a1, y[l], madd::<FMA>(b1, u[l], sj[1][l]));
+                sj[1][l] = madd::<FMA>(-a2, y[l], b2 * u[l]);
             }
             u = y;
         }
