@@ -7,7 +7,7 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use super::table::{Cell, RawTable};
+use super::table::{CellRef, RawTable};
 use super::IngestError;
 use crate::processing::ProcessingLog;
 
@@ -215,13 +215,13 @@ enum Kind {
 
 fn column_kind(table: &RawTable, j: usize) -> Kind {
     let (mut num, mut tod, mut dt, mut text) = (0, 0, 0, 0);
-    for r in &table.rows {
-        match r.cells.get(j) {
-            Some(Cell::Num(_)) => num += 1,
-            Some(Cell::TimeOfDay(_)) => tod += 1,
-            Some(Cell::DateTime(_)) => dt += 1,
-            Some(Cell::Text(_)) => text += 1,
-            _ => {}
+    for c in table.rows.column(j).into_iter().flat_map(|c| c.iter()) {
+        match c {
+            CellRef::Num(_) => num += 1,
+            CellRef::TimeOfDay(_) => tod += 1,
+            CellRef::DateTime(_) => dt += 1,
+            CellRef::Text(_) => text += 1,
+            CellRef::Empty => {}
         }
     }
     let max = *[num, tod, dt, text].iter().max().unwrap_or(&0);
@@ -241,9 +241,11 @@ fn column_kind(table: &RawTable, j: usize) -> Kind {
 fn numeric_column(table: &RawTable, j: usize) -> Vec<f64> {
     table
         .rows
-        .iter()
-        .map(|r| match r.cells.get(j) {
-            Some(Cell::Num(v)) => *v,
+        .column(j)
+        .into_iter()
+        .flat_map(|c| c.iter())
+        .map(|c| match c {
+            CellRef::Num(v) => v,
             _ => f64::NAN,
         })
         .collect()
@@ -262,7 +264,7 @@ pub fn assign(
     overrides: &[(Role, String)],
     log: &mut ProcessingLog,
 ) -> Result<Vec<ColumnSpec>, IngestError> {
-    let width = table.rows.iter().map(|r| r.cells.len()).max().unwrap_or(0);
+    let width = table.rows.width();
     let names: Vec<String> = (0..width)
         .map(|j| {
             table
@@ -474,35 +476,34 @@ fn assign_by_position(table: &RawTable, cols: &mut [ColumnSpec]) {
 }
 
 /// The numeric values of every non-text column, checked: a cell that is not
-/// a finite number in a numeric column is an error that names it.
+/// a finite number in a numeric column is an error that names it. The
+/// columns are taken out of the table and converted where they lie, so no
+/// second copy of the data is made.
 pub fn extract(
     path: &Path,
-    table: &RawTable,
+    table: &mut RawTable,
     cols: &[ColumnSpec],
 ) -> Result<Vec<Vec<f64>>, IngestError> {
     let mut out = Vec::with_capacity(cols.len());
     for c in cols {
-        let mut v = Vec::with_capacity(table.rows.len());
         if c.role == Role::Text {
-            out.push(v);
+            out.push(Vec::new());
             continue;
         }
         let want_time = matches!(
             c.role,
             Role::Time(TimeKind::TimeOfDay) | Role::Time(TimeKind::Iso)
         );
-        for r in &table.rows {
-            let cell = r.cells.get(c.index).unwrap_or(&Cell::Empty);
+        let column = table.rows.take_column(c.index);
+        let block = &table.rows;
+        let v = column.into_values(|i, cell| {
             let x = match (cell, want_time) {
                 // A missing value: filled later from a local model, and reported.
-                (Cell::Empty, _) => {
-                    v.push(f64::NAN);
-                    continue;
-                }
-                (Cell::Num(x), false) => *x,
-                (Cell::TimeOfDay(x), true) | (Cell::DateTime(x), true) => *x,
-                (Cell::Num(x), true)
-                    if c.role == Role::Time(TimeKind::TimeOfDay) && (0.0..1.0).contains(x) =>
+                (CellRef::Empty, _) => return Ok(f64::NAN),
+                (CellRef::Num(x), false) => x,
+                (CellRef::TimeOfDay(x), true) | (CellRef::DateTime(x), true) => x,
+                (CellRef::Num(x), true)
+                    if c.role == Role::Time(TimeKind::TimeOfDay) && (0.0..1.0).contains(&x) =>
                 {
                     x * 86400.0
                 }
@@ -518,9 +519,9 @@ pub fn extract(
                     };
                     return Err(IngestError::BadCell {
                         path: path.to_path_buf(),
-                        loc: r.loc.at_column(c.index + col0(&r.loc)),
+                        loc: block.cell_loc(i, c.index),
                         column: c.name.clone(),
-                        found: cell.describe(),
+                        found: cell.to_cell().describe(),
                         expected: expected.into(),
                     });
                 }
@@ -528,24 +529,17 @@ pub fn extract(
             if !x.is_finite() {
                 return Err(IngestError::BadCell {
                     path: path.to_path_buf(),
-                    loc: r.loc.at_column(c.index + col0(&r.loc)),
+                    loc: block.cell_loc(i, c.index),
                     column: c.name.clone(),
                     found: format!("{x}"),
                     expected: "a finite number (drop or repair the row)".into(),
                 });
             }
-            v.push(x);
-        }
+            Ok(x)
+        })?;
         out.push(v);
     }
     Ok(out)
-}
-
-fn col0(loc: &super::table::Location) -> usize {
-    match loc {
-        super::table::Location::Cell { col, .. } => *col as usize,
-        _ => 0,
-    }
 }
 
 #[cfg(test)]

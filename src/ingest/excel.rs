@@ -8,7 +8,7 @@ use std::path::Path;
 
 use calamine::{Data, Range, Reader};
 
-use super::table::{column_letters, shape, Cell, Location, RawRow, RawTable};
+use super::table::{column_letters, shape_rows, Cell, DataBlock, Location, RawRow, RawTable};
 use super::text::{parse_iso, parse_number, parse_time_of_day};
 use super::{Format, IngestError};
 use crate::processing::ProcessingLog;
@@ -260,8 +260,16 @@ fn read_workbook_inner(
             }
         })
         .collect();
-    let shaped = shape(rows, None);
-    if shaped.rows.is_empty() {
+    let (shaped, data) = shape_rows(
+        rows,
+        None,
+        |w, n| DataBlock::sheet(name.clone(), c0, w, n),
+        |loc| match loc {
+            Location::Cell { row, .. } => *row,
+            Location::Line(l) => *l as u32,
+        },
+    );
+    if data.is_empty() {
         if let Some((loc, h)) = shaped.header {
             return Err(IngestError::HeaderOnly {
                 path: path.to_path_buf(),
@@ -292,7 +300,7 @@ fn read_workbook_inner(
         dialect,
         header: shaped.header.as_ref().map(|(_, h)| h.clone()),
         header_loc: shaped.header.as_ref().map(|(l, _)| l.clone()),
-        rows: shaped.rows,
+        rows: data,
         skipped: shaped.skipped,
     })
 }

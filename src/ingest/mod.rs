@@ -290,15 +290,16 @@ fn build_recording(
     opts: &IngestOptions,
     mut log: ProcessingLog,
 ) -> Result<Recording, IngestError> {
+    let mut table = table;
     let cols = columns::assign(path, &table, &opts.columns, &mut log)?;
-    let numeric = columns::extract(path, &table, &cols)?;
+    let numeric = columns::extract(path, &mut table, &cols)?;
     let rows_read = table.rows.len();
     if rows_read < 2 {
-        let loc = table
-            .rows
-            .first()
-            .map(|r| r.loc.clone())
-            .unwrap_or(Location::Line(0));
+        let loc = if table.rows.is_empty() {
+            Location::Line(0)
+        } else {
+            table.rows.loc(0)
+        };
         return Err(IngestError::TooFewRows {
             path: path.to_path_buf(),
             loc,
@@ -306,9 +307,8 @@ fn build_recording(
             min: 2,
         });
     }
-    // The cells are no longer needed: free them before the time base is built.
-    let mut table = table;
-    table.rows = Vec::new();
+    // What is left of the cells (text columns) is no longer needed.
+    table.rows = Default::default();
     let (time, channels_data, tb) =
         timebase::build(path, &cols, numeric, rows_read, opts, &mut log)?;
     let channels = units::assign_units(&cols, channels_data, opts, &mut log);

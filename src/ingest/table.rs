@@ -94,11 +94,272 @@ impl Cell {
     }
 }
 
-/// A data row with its location.
+/// A borrowed view of one cell of a [`DataBlock`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum CellRef<'a> {
+    Empty,
+    Num(f64),
+    Text(&'a str),
+    TimeOfDay(f64),
+    DateTime(f64),
+}
+
+impl CellRef<'_> {
+    pub fn to_cell(self) -> Cell {
+        match self {
+            CellRef::Empty => Cell::Empty,
+            CellRef::Num(v) => Cell::Num(v),
+            CellRef::Text(s) => Cell::Text(s.into()),
+            CellRef::TimeOfDay(v) => Cell::TimeOfDay(v),
+            CellRef::DateTime(v) => Cell::DateTime(v),
+        }
+    }
+}
+
+/// A row of cells as read (text and workbook readers), before [`shape`].
 #[derive(Debug, Clone)]
 pub struct RawRow {
     pub loc: Location,
     pub cells: Vec<Cell>,
+}
+
+/// What [`shape`] needs to know of a row.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RowInfo {
+    /// Up to the last non-empty cell.
+    pub width: u32,
+    /// At least half of the non-empty cells are numbers or times, and one is.
+    pub data_like: bool,
+    /// Text cells only (empties allowed), and at least one.
+    pub text_like: bool,
+}
+
+impl RowInfo {
+    pub fn of(cells: &[Cell]) -> Self {
+        Self {
+            width: width(cells) as u32,
+            data_like: data_like(cells),
+            text_like: text_like(cells),
+        }
+    }
+}
+
+/// Where the rows of a [`DataBlock`] came from, 4 bytes a row.
+#[derive(Debug, Clone)]
+enum RowLocs {
+    /// 1-based lines of a text file.
+    Lines(Vec<u32>),
+    /// 0-based rows of a sheet, the data starting at column `col`.
+    Sheet {
+        sheet: String,
+        col: u32,
+        rows: Vec<u32>,
+    },
+}
+
+/// Empty and text cells are NaN payloads that no parsed number carries
+/// (a parsed NaN is stored as the canonical one).
+const TAG_MASK: u64 = 0xFFFF_0000_0000_0000;
+const EMPTY_BITS: u64 = 0x7FF1_0000_0000_0000;
+const TEXT_TAG: u64 = 0x7FF2_0000_0000_0000;
+/// Per-row kinds of a column that holds time cells.
+const KIND_VALUE: u8 = 0;
+const KIND_TOD: u8 = 1;
+const KIND_DATETIME: u8 = 2;
+
+/// One column of a [`DataBlock`].
+#[derive(Debug, Clone, Default)]
+pub struct DataColumn {
+    /// Numbers as they are; empty and text cells NaN-boxed.
+    values: Vec<f64>,
+    /// Only for a column that holds time-of-day or date-time cells: which
+    /// rows do (their value is in `values`).
+    kinds: Option<Vec<u8>>,
+    texts: Vec<Box<str>>,
+}
+
+impl DataColumn {
+    fn push(&mut self, rows_before: usize, cell: CellRef<'_>) {
+        let (bits, kind) = match cell {
+            CellRef::Empty => (EMPTY_BITS, KIND_VALUE),
+            CellRef::Num(v) if v.is_nan() => (f64::NAN.to_bits(), KIND_VALUE),
+            CellRef::Num(v) => (v.to_bits(), KIND_VALUE),
+            CellRef::Text(t) => {
+                self.texts.push(t.into());
+                (TEXT_TAG | (self.texts.len() as u64 - 1), KIND_VALUE)
+            }
+            CellRef::TimeOfDay(v) => (v.to_bits(), KIND_TOD),
+            CellRef::DateTime(v) => (v.to_bits(), KIND_DATETIME),
+        };
+        if kind != KIND_VALUE && self.kinds.is_none() {
+            let mut k = Vec::with_capacity(self.values.capacity());
+            k.resize(rows_before, KIND_VALUE);
+            self.kinds = Some(k);
+        }
+        if let Some(k) = &mut self.kinds {
+            k.push(kind);
+        }
+        self.values.push(f64::from_bits(bits));
+    }
+
+    pub fn len(&self) -> usize {
+        self.values.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.values.is_empty()
+    }
+
+    pub fn get(&self, i: usize) -> CellRef<'_> {
+        let v = self.values[i];
+        match self.kinds.as_ref().map_or(KIND_VALUE, |k| k[i]) {
+            KIND_TOD => return CellRef::TimeOfDay(v),
+            KIND_DATETIME => return CellRef::DateTime(v),
+            _ => {}
+        }
+        let bits = v.to_bits();
+        match bits & TAG_MASK {
+            EMPTY_BITS => CellRef::Empty,
+            TEXT_TAG => CellRef::Text(&self.texts[(bits & !TAG_MASK) as usize]),
+            _ => CellRef::Num(v),
+        }
+    }
+
+    pub fn iter(&self) -> impl Iterator<Item = CellRef<'_>> + '_ {
+        (0..self.len()).map(move |i| self.get(i))
+    }
+
+    /// The values, with `decode(row, cell)` giving each one (or an error);
+    /// done in place, so the column's memory becomes the result's.
+    pub fn into_values<E>(
+        mut self,
+        mut decode: impl FnMut(usize, CellRef<'_>) -> Result<f64, E>,
+    ) -> Result<Vec<f64>, E> {
+        let mut values = std::mem::take(&mut self.values);
+        let kinds = self.kinds.take();
+        let view = DataColumn {
+            values: Vec::new(),
+            kinds: None,
+            texts: std::mem::take(&mut self.texts),
+        };
+        for (i, v) in values.iter_mut().enumerate() {
+            let cell = match kinds.as_ref().map_or(KIND_VALUE, |k| k[i]) {
+                KIND_TOD => CellRef::TimeOfDay(*v),
+                KIND_DATETIME => CellRef::DateTime(*v),
+                _ => {
+                    let bits = v.to_bits();
+                    match bits & TAG_MASK {
+                        EMPTY_BITS => CellRef::Empty,
+                        TEXT_TAG => CellRef::Text(&view.texts[(bits & !TAG_MASK) as usize]),
+                        _ => CellRef::Num(*v),
+                    }
+                }
+            };
+            *v = decode(i, cell)?;
+        }
+        Ok(values)
+    }
+}
+
+/// The data rows of a log, stored column by column: 8 bytes a cell and 4
+/// a row, so a million-row log costs about what its numbers do (a row of
+/// `Vec<Cell>` cost ~30 bytes a cell).
+#[derive(Debug, Clone)]
+pub struct DataBlock {
+    locs: RowLocs,
+    cols: Vec<DataColumn>,
+}
+
+impl Default for DataBlock {
+    fn default() -> Self {
+        Self::lines(0, 0)
+    }
+}
+
+impl DataBlock {
+    /// An empty block for `rows` rows of a text file, `width` columns wide.
+    pub fn lines(width: usize, rows: usize) -> Self {
+        Self {
+            locs: RowLocs::Lines(Vec::with_capacity(rows)),
+            cols: (0..width)
+                .map(|_| DataColumn {
+                    values: Vec::with_capacity(rows),
+                    ..Default::default()
+                })
+                .collect(),
+        }
+    }
+
+    /// An empty block for rows of sheet `sheet` whose data starts at `col`.
+    pub fn sheet(sheet: String, col: u32, width: usize, rows: usize) -> Self {
+        let mut b = Self::lines(width, rows);
+        b.locs = RowLocs::Sheet {
+            sheet,
+            col,
+            rows: Vec::with_capacity(rows),
+        };
+        b
+    }
+
+    /// Append a row: its line (text) or sheet row, and its cells (fewer than
+    /// the width are padded with empties; more are an error of the caller).
+    pub fn push<'c>(&mut self, at: u32, cells: impl IntoIterator<Item = CellRef<'c>>) {
+        let n = self.len();
+        match &mut self.locs {
+            RowLocs::Lines(v) => v.push(at),
+            RowLocs::Sheet { rows, .. } => rows.push(at),
+        }
+        let mut it = cells.into_iter();
+        for c in &mut self.cols {
+            c.push(n, it.next().unwrap_or(CellRef::Empty));
+        }
+        debug_assert!(it.next().is_none(), "a row wider than the block");
+    }
+
+    pub fn len(&self) -> usize {
+        match &self.locs {
+            RowLocs::Lines(v) => v.len(),
+            RowLocs::Sheet { rows, .. } => rows.len(),
+        }
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    pub fn width(&self) -> usize {
+        self.cols.len()
+    }
+
+    /// Where row `i` is, at its first cell.
+    pub fn loc(&self, i: usize) -> Location {
+        match &self.locs {
+            RowLocs::Lines(v) => Location::Line(v[i] as usize),
+            RowLocs::Sheet { sheet, col, rows } => Location::Cell {
+                sheet: sheet.clone(),
+                row: rows[i],
+                col: *col,
+            },
+        }
+    }
+
+    /// Where cell `(i, j)` is.
+    pub fn cell_loc(&self, i: usize, j: usize) -> Location {
+        match &self.locs {
+            RowLocs::Lines(v) => Location::Line(v[i] as usize),
+            RowLocs::Sheet { sheet, col, rows } => Location::Cell {
+                sheet: sheet.clone(),
+                row: rows[i],
+                col: *col + j as u32,
+            },
+        }
+    }
+
+    pub fn column(&self, j: usize) -> Option<&DataColumn> {
+        self.cols.get(j)
+    }
+
+    /// Take column `j` out (an empty column is left in its place).
+    pub fn take_column(&mut self, j: usize) -> DataColumn {
+        self.cols.get_mut(j).map(std::mem::take).unwrap_or_default()
+    }
 }
 
 /// The table as read, before roles and units.
@@ -111,7 +372,7 @@ pub struct RawTable {
     /// Column names; `None` for a headerless file.
     pub header: Option<Vec<String>>,
     pub header_loc: Option<Location>,
-    pub rows: Vec<RawRow>,
+    pub rows: DataBlock,
     /// Skipped rows, counted by reason.
     pub skipped: BTreeMap<String, usize>,
 }
@@ -139,14 +400,20 @@ fn text_like(cells: &[Cell]) -> bool {
             .all(|c| matches!(c, Cell::Text(_) | Cell::Empty))
 }
 
-/// What [`shape`] found before the data starts.
+/// What [`shape`] found: the header, which rows are data, and why the
+/// others were skipped.
 pub struct Shaped {
     pub header: Option<(Location, Vec<String>)>,
-    pub rows: Vec<RawRow>,
+    /// Indices of the data rows, ascending.
+    pub keep: Vec<u32>,
+    /// The widest data row.
+    pub width: usize,
     pub skipped: BTreeMap<String, usize>,
 }
 
-/// Find the header and the data block among `rows`.
+/// Find the header and the data block among rows described by `info`;
+/// `row(i)` gives the location and cells of row `i` (asked only for the few
+/// text-only rows that may be a header).
 ///
 /// The data width is the most common width among data-like rows. The header
 /// is the last text-only row before the first data row of that width (or a
@@ -154,12 +421,16 @@ pub struct Shaped {
 /// preamble; rows after it that do not have the data's shape are skipped
 /// with a reason (banner or boot noise, a repeated header, a truncated last
 /// line, notes below the data).
-pub fn shape(rows: Vec<RawRow>, label: Option<(Location, Vec<String>)>) -> Shaped {
+pub fn shape(
+    info: &[RowInfo],
+    row: impl Fn(usize) -> (Location, Vec<Cell>),
+    label: Option<(Location, Vec<String>)>,
+) -> Shaped {
     let mut skipped: BTreeMap<String, usize> = BTreeMap::new();
     let mut counts: BTreeMap<usize, usize> = BTreeMap::new();
-    for r in &rows {
-        if data_like(&r.cells) {
-            *counts.entry(width(&r.cells)).or_default() += 1;
+    for r in info {
+        if r.data_like {
+            *counts.entry(r.width as usize).or_default() += 1;
         }
     }
     // Most common width; ties go to the wider one.
@@ -168,39 +439,39 @@ pub fn shape(rows: Vec<RawRow>, label: Option<(Location, Vec<String>)>) -> Shape
         .max_by_key(|(w, n)| (**n, **w))
         .map(|(w, _)| *w)
         .unwrap_or(0);
-    let first_data = rows
-        .iter()
-        .position(|r| data_like(&r.cells) && width(&r.cells) >= data_width);
-    let Some(first_data) = first_data else {
+    let is_data = |r: &RowInfo| r.data_like && r.width as usize >= data_width;
+    let Some(first_data) = info.iter().position(is_data) else {
         // No data rows: report a header if there is one, for a clear message.
         let header = label.or_else(|| {
-            rows.iter()
-                .find(|r| text_like(&r.cells))
-                .map(|r| (r.loc.clone(), cell_texts(&r.cells)))
+            info.iter().position(|r| r.text_like).map(|i| {
+                let (loc, cells) = row(i);
+                (loc, cell_texts(&cells))
+            })
         });
         return Shaped {
             header,
-            rows: Vec::new(),
+            keep: Vec::new(),
+            width: 0,
             skipped,
         };
     };
     let mut header = label;
     let mut header_idx = None;
     if header.is_none() {
-        if let Some(i) = (0..first_data).rev().find(|&i| text_like(&rows[i].cells)) {
-            let named = rows[i].cells.iter().filter(|c| !c.is_empty()).count();
+        if let Some(i) = (0..first_data).rev().find(|&i| info[i].text_like) {
+            let (loc, cells) = row(i);
+            let named = cells.iter().filter(|c| !c.is_empty()).count();
             // A usable header names at least half of the data columns.
-            if 2 * named >= data_width && width(&rows[i].cells) <= data_width + 1 {
-                header = Some((rows[i].loc.clone(), cell_texts(&rows[i].cells)));
-                header_idx = Some(i);
+            if 2 * named >= data_width && info[i].width as usize <= data_width + 1 {
+                header = Some((loc, cell_texts(&cells)));
             } else {
                 *skipped
                     .entry(format!(
                         "banner or unusable header line ({named} of {data_width} columns named)"
                     ))
                     .or_default() += 1;
-                header_idx = Some(i);
             }
+            header_idx = Some(i);
         }
     }
     let preamble = match header_idx {
@@ -215,33 +486,32 @@ pub fn shape(rows: Vec<RawRow>, label: Option<(Location, Vec<String>)>) -> Shape
     let header_norm: Option<Vec<String>> = header
         .as_ref()
         .map(|(_, h)| h.iter().map(|s| s.trim().to_ascii_lowercase()).collect());
-    let n = rows.len();
-    let last_data = rows
-        .iter()
-        .rposition(|r| data_like(&r.cells) && width(&r.cells) >= data_width)
-        .unwrap_or(first_data);
-    let mut data = Vec::with_capacity(n - first_data);
-    for (i, r) in rows.into_iter().enumerate().skip(first_data) {
-        let w = width(&r.cells);
+    let n = info.len();
+    let last_data = info.iter().rposition(is_data).unwrap_or(first_data);
+    let mut keep = Vec::with_capacity(n - first_data);
+    let mut widest = 0;
+    for (i, r) in info.iter().enumerate().skip(first_data) {
+        let w = r.width as usize;
         if w == 0 {
             *skipped.entry("empty row".into()).or_default() += 1;
             continue;
         }
-        if data_like(&r.cells) && w >= data_width {
+        if is_data(r) {
             // Cells past the usual width (a status word on one row) belong to
             // columns that are mostly empty; the columns stage sorts them out.
-            data.push(r);
+            keep.push(i as u32);
+            widest = widest.max(w);
             continue;
         }
         let reason = if i > last_data {
-            if data_like(&r.cells) && i == n - 1 {
+            if r.data_like && i == n - 1 {
                 format!("truncated last line ({w} of {data_width} fields)")
             } else {
                 "notes below the data".into()
             }
-        } else if text_like(&r.cells)
+        } else if r.text_like
             && header_norm.as_ref().is_some_and(|h| {
-                cell_texts(&r.cells)
+                cell_texts(&row(i).1)
                     .iter()
                     .map(|s| s.trim().to_ascii_lowercase())
                     .collect::<Vec<_>>()
@@ -249,7 +519,7 @@ pub fn shape(rows: Vec<RawRow>, label: Option<(Location, Vec<String>)>) -> Shape
             })
         {
             "repeated header".into()
-        } else if data_like(&r.cells) {
+        } else if r.data_like {
             // A short data-like row in the middle is a torn line (a serial
             // overrun); it is not trusted.
             format!("torn row ({w} of {data_width} fields)")
@@ -261,8 +531,49 @@ pub fn shape(rows: Vec<RawRow>, label: Option<(Location, Vec<String>)>) -> Shape
     skipped.retain(|_, n| *n > 0);
     Shaped {
         header,
-        rows: data,
+        keep,
+        width: widest,
         skipped,
+    }
+}
+
+/// [`shape`] over rows held in memory, and the kept rows as a
+/// [`DataBlock`] (the workbook reader's way).
+pub fn shape_rows(
+    rows: Vec<RawRow>,
+    label: Option<(Location, Vec<String>)>,
+    block: impl FnOnce(usize, usize) -> DataBlock,
+    at: impl Fn(&Location) -> u32,
+) -> (Shaped, DataBlock) {
+    let info: Vec<RowInfo> = rows.iter().map(|r| RowInfo::of(&r.cells)).collect();
+    let shaped = shape(
+        &info,
+        |i| (rows[i].loc.clone(), rows[i].cells.clone()),
+        label,
+    );
+    let mut data = block(shaped.width, shaped.keep.len());
+    let mut next = shaped.keep.iter().peekable();
+    for (i, r) in rows.into_iter().enumerate() {
+        if next.peek().is_some_and(|&&k| k as usize == i) {
+            next.next();
+            data.push(
+                at(&r.loc),
+                r.cells.iter().take(shaped.width).map(Cell::as_ref),
+            );
+        }
+    }
+    (shaped, data)
+}
+
+impl Cell {
+    pub fn as_ref(&self) -> CellRef<'_> {
+        match self {
+            Cell::Empty => CellRef::Empty,
+            Cell::Num(v) => CellRef::Num(*v),
+            Cell::Text(s) => CellRef::Text(s),
+            Cell::TimeOfDay(v) => CellRef::TimeOfDay(*v),
+            Cell::DateTime(v) => CellRef::DateTime(*v),
+        }
     }
 }
 

@@ -6,7 +6,7 @@
 
 use std::path::Path;
 
-use super::table::{shape, Cell, Location, RawRow, RawTable};
+use super::table::{shape, Cell, DataBlock, Location, RawTable, RowInfo};
 use super::{Format, IngestError};
 use crate::processing::ProcessingLog;
 
@@ -311,7 +311,69 @@ fn guess_foreign_delimiter(lines: &[&str]) -> Option<char> {
         .max_by_key(|c| lines.first().map_or(0, |l| l.matches(*c).count()))
 }
 
+/// What the line filter met besides data lines.
+#[derive(Default)]
+struct LineStats<'a> {
+    label: Option<(Location, &'a str)>,
+    plx_commands: usize,
+    data_prefix: usize,
+    comments: usize,
+    /// Lines passed on.
+    lines: usize,
+}
+
+/// Is `head` (the first field of a line) the PLX-DAQ word `word`?
+fn is_word(head: &str, word: &str) -> bool {
+    head.trim().eq_ignore_ascii_case(word)
+}
+
+/// Call `f(line_number, line)` for every line that may hold data: blank
+/// and `#` lines are dropped, PLX-DAQ command words dropped, the `DATA,`
+/// word stripped and the `LABEL` line taken aside. Run once per pass, so
+/// that no list of all lines is ever held.
+fn for_each_line<'a>(text: &'a str, mut f: impl FnMut(usize, &'a str)) -> LineStats<'a> {
+    let mut st = LineStats::default();
+    for (i, raw) in text.split('\n').enumerate() {
+        let line = raw.trim_end_matches('\r').trim_start_matches('\u{feff}');
+        let t = line.trim();
+        if t.is_empty() {
+            continue;
+        }
+        if t.starts_with('#') {
+            st.comments += 1;
+            continue;
+        }
+        let head = t.split([',', ';', '\t']).next().unwrap_or("");
+        if head.len() <= 16 {
+            if is_word(head, "LABEL") {
+                let rest = t.split_once([',', ';', '\t']).map_or("", |(_, r)| r);
+                st.label = Some((Location::Line(i + 1), rest));
+                continue;
+            }
+            if is_word(head, "DATA") {
+                st.data_prefix += 1;
+                let rest = t.split_once([',', ';', '\t']).map_or("", |(_, r)| r);
+                st.lines += 1;
+                f(i + 1, rest);
+                continue;
+            }
+            if PLX_COMMANDS.iter().any(|w| is_word(head, w)) {
+                st.plx_commands += 1;
+                continue;
+            }
+        }
+        st.lines += 1;
+        f(i + 1, line);
+    }
+    st
+}
+
 /// Read a text log into a [`RawTable`].
+///
+/// Three passes over the text, none of which keeps a row of cells: the
+/// first takes a sample to sniff the dialect, the second describes every
+/// line for [`shape`], the third parses the data rows straight into a
+/// [`DataBlock`]. So a million-row log costs its bytes plus its numbers.
 pub fn read_text(
     path: &Path,
     bytes: &[u8],
@@ -324,91 +386,92 @@ pub fn read_text(
             path: path.to_path_buf(),
         });
     }
+    let text: &str = &text;
     if text.contains("\r\n") {
         notes.push("CRLF".into());
     }
-    // Pass 1: strip PLX-DAQ words, remember LABEL.
-    let mut label: Option<(Location, String)> = None;
-    let mut plx_commands = 0usize;
-    let mut data_prefix = 0usize;
-    let mut comments = 0usize;
-    let mut lines: Vec<(usize, &str)> = Vec::new();
-    for (i, raw) in text.split('\n').enumerate() {
-        let line = raw.trim_end_matches('\r').trim_start_matches('\u{feff}');
-        let t = line.trim();
-        if t.is_empty() {
-            continue;
+    // Pass 1: the sample for the sniffer (and the error messages).
+    let mut sample: Vec<(usize, &str)> = Vec::new();
+    let stats = for_each_line(text, |n, l| {
+        if sample.len() < 400 {
+            sample.push((n, l));
         }
-        if t.starts_with('#') {
-            comments += 1;
-            continue;
-        }
-        let head = t
-            .split([',', ';', '\t'])
-            .next()
-            .unwrap_or("")
-            .trim()
-            .to_ascii_uppercase();
-        if head == "LABEL" {
-            let rest = t.split_once([',', ';', '\t']).map_or("", |(_, r)| r);
-            label = Some((Location::Line(i + 1), rest.to_string()));
-            continue;
-        }
-        if head == "DATA" {
-            data_prefix += 1;
-            let rest = t.split_once([',', ';', '\t']).map_or("", |(_, r)| r);
-            lines.push((i + 1, rest));
-            continue;
-        }
-        if PLX_COMMANDS.contains(&head.as_str()) {
-            plx_commands += 1;
-            continue;
-        }
-        lines.push((i + 1, line));
-    }
-    if plx_commands > 0 {
+    });
+    if stats.plx_commands > 0 {
         log.repair(
             "ingest",
-            format!("skipped {plx_commands} PLX-DAQ command line(s) (CLEARDATA, RESETTIMER, ROW,SET, ...)"),
-        );
-    }
-    if comments > 0 {
-        log.repair("ingest", format!("skipped {comments} '#' comment line(s)"));
-    }
-    if data_prefix > 0 {
-        log.repair(
-            "ingest",
-            format!("stripped the PLX-DAQ 'DATA,' word from {data_prefix} row(s)"),
-        );
-    }
-    let only: Vec<&str> = lines.iter().map(|(_, l)| *l).collect();
-    let (delim, decimal_comma) = sniff(&only);
-    let rows: Vec<RawRow> = lines
-        .iter()
-        .map(|(n, l)| RawRow {
-            loc: Location::Line(*n),
-            cells: trim_trailing_empty(
-                delim
-                    .split(l)
-                    .into_iter()
-                    .map(|f| to_cell(f, decimal_comma))
-                    .collect(),
+            format!(
+                "skipped {} PLX-DAQ command line(s) (CLEARDATA, RESETTIMER, ROW,SET, ...)",
+                stats.plx_commands
             ),
-        })
-        .collect();
-    let label_cells = label.map(|(loc, l)| {
+        );
+    }
+    if stats.comments > 0 {
+        log.repair(
+            "ingest",
+            format!("skipped {} '#' comment line(s)", stats.comments),
+        );
+    }
+    if stats.data_prefix > 0 {
+        log.repair(
+            "ingest",
+            format!(
+                "stripped the PLX-DAQ 'DATA,' word from {} row(s)",
+                stats.data_prefix
+            ),
+        );
+    }
+    let only: Vec<&str> = sample.iter().map(|(_, l)| *l).collect();
+    let (delim, decimal_comma) = sniff(&only);
+    let parse = |l: &str, cells: &mut Vec<Cell>| {
+        cells.clear();
+        cells.extend(
+            delim
+                .split(l)
+                .into_iter()
+                .map(|f| to_cell(f, decimal_comma)),
+        );
+        while matches!(cells.last(), Some(Cell::Empty)) {
+            cells.pop();
+        }
+    };
+    // Pass 2: what shape needs of every line; the text-only lines (header
+    // candidates) are kept whole, the rest only described.
+    let mut info: Vec<RowInfo> = Vec::with_capacity(stats.lines);
+    let mut texty: std::collections::HashMap<usize, (usize, Vec<Cell>)> = Default::default();
+    let mut cells = Vec::new();
+    for_each_line(text, |n, l| {
+        parse(l, &mut cells);
+        let ri = RowInfo::of(&cells);
+        if ri.text_like {
+            texty.insert(info.len(), (n, std::mem::take(&mut cells)));
+        }
+        info.push(ri);
+    });
+    let label_cells = stats.label.map(|(loc, l)| {
         let cells: Vec<String> = delim
-            .split(&l)
+            .split(l)
             .iter()
             .map(|s| strip_quotes(s).to_string())
             .collect();
         (loc, cells)
     });
-    let shaped = shape(rows, label_cells);
-    if shaped.rows.is_empty() {
+    let shaped = shape(
+        &info,
+        |i| {
+            texty
+                .get(&i)
+                .map(|(n, c)| (Location::Line(*n), c.clone()))
+                .unwrap_or((Location::Line(0), Vec::new()))
+        },
+        label_cells,
+    );
+    drop(info);
+    drop(texty);
+    if shaped.keep.is_empty() {
         let foreign = guess_foreign_delimiter(&only);
         if let Some((loc, h)) = shaped.header {
-            if lines.len() == 1 || foreign.is_none() {
+            if stats.lines == 1 || foreign.is_none() {
                 return Err(IngestError::HeaderOnly {
                     path: path.to_path_buf(),
                     loc,
@@ -416,7 +479,7 @@ pub fn read_text(
                 });
             }
         }
-        let (n, l) = lines.get(1).or(lines.first()).copied().unwrap_or((0, ""));
+        let (n, l) = sample.get(1).or(sample.first()).copied().unwrap_or((0, ""));
         let detail = match foreign {
             Some(c) => format!(
                 "no line splits into numbers with ',', ';', tab or spaces (line {n}: '{}'); the fields seem to be separated by '{c}', which drumval does not read: expected ',', ';', tab or spaces",
@@ -432,6 +495,21 @@ pub fn read_text(
             detail,
         });
     }
+    // Pass 3: the data rows, parsed into columns.
+    let mut rows = DataBlock::lines(shaped.width, shaped.keep.len());
+    let mut next = shaped.keep.iter().copied().peekable();
+    let mut idx = 0u32;
+    for_each_line(text, |n, l| {
+        if next.peek() == Some(&idx) {
+            next.next();
+            parse(l, &mut cells);
+            rows.push(
+                u32::try_from(n).unwrap_or(u32::MAX),
+                cells.iter().map(Cell::as_ref),
+            );
+        }
+        idx += 1;
+    });
     let mut dialect = format!("delimiter {}", delim.name());
     if decimal_comma {
         dialect.push_str(", decimal comma");
@@ -440,7 +518,7 @@ pub fn read_text(
         dialect.push_str(", ");
         dialect.push_str(n);
     }
-    if data_prefix > 0 || plx_commands > 0 {
+    if stats.data_prefix > 0 || stats.plx_commands > 0 {
         dialect.push_str(", PLX-DAQ words");
     }
     log.detect("ingest", format!("text log: {dialect}"));
@@ -452,16 +530,9 @@ pub fn read_text(
         dialect,
         header,
         header_loc,
-        rows: shaped.rows,
+        rows,
         skipped: shaped.skipped,
     })
-}
-
-fn trim_trailing_empty(mut cells: Vec<Cell>) -> Vec<Cell> {
-    while matches!(cells.last(), Some(Cell::Empty)) {
-        cells.pop();
-    }
-    cells
 }
 
 pub(crate) fn truncate(s: &str, n: usize) -> String {

@@ -499,6 +499,7 @@ pub fn build(
     };
     let raw: Vec<f64> = data[ci].iter().map(|v| (v - origin) * scale).collect();
     let (order, mut stamps, reordered, resets) = order_rows(&raw, kind == TimeKind::Millis, log);
+    drop(raw);
     let interruptions = close_long_gaps(&mut stamps, log);
     info.reordered_rows = reordered;
     info.resets = resets + interruptions;
@@ -509,6 +510,7 @@ pub fn build(
             }
         }
     }
+    drop(order);
     // Duplicated rows: the same stamp and the same values as the row before.
     let mut keep = vec![true; n];
     let mut dup_stamps = 0;
