@@ -10,7 +10,7 @@ use std::time::Instant;
 use drumval::model::excitation::Direction;
 use drumval::model::params::Params;
 use drumval::model::simulate::{simulate, uniform_times};
-use drumval::model::solver::SolverOptions;
+use drumval::model::solver::{Method, SolverOptions};
 
 const DURATION: f64 = 60.0;
 const FS: f64 = 200.0;
@@ -23,41 +23,61 @@ fn params() -> Params {
     p
 }
 
-fn opts() -> SolverOptions {
+fn opts(method: Method) -> SolverOptions {
     SolverOptions {
+        method,
         rtol: RTOL,
         atol: RTOL * 1e-3,
         ..Default::default()
     }
 }
 
-#[divan::bench(sample_count = 10)]
-fn simulate_60s_rtol_1e9(b: divan::Bencher) {
+#[divan::bench(sample_count = 10, args = [Method::Dp54, Method::Dop853])]
+fn simulate_60s_rtol_1e9(b: divan::Bencher, method: Method) {
     let times = uniform_times(DURATION, FS).unwrap();
     let p = params();
-    b.bench_local(|| simulate(&p, Direction::Ccw, divan::black_box(&times), &opts()).unwrap());
+    b.bench_local(|| {
+        simulate(&p, Direction::Ccw, divan::black_box(&times), &opts(method)).unwrap()
+    });
 }
 
-fn main() {
-    divan::main();
-    let times = uniform_times(DURATION, FS).unwrap();
+/// Best of five solves with `method`.
+fn timed(method: Method, times: &[f64]) -> (f64, drumval::model::Trajectory) {
     let p = params();
     let mut best = f64::INFINITY;
     let mut tr = None;
     for _ in 0..5 {
         let t0 = Instant::now();
-        let r = simulate(&p, Direction::Ccw, &times, &opts()).unwrap();
+        let r = simulate(&p, Direction::Ccw, times, &opts(method)).unwrap();
         best = best.min(t0.elapsed().as_secs_f64());
         tr = Some(r);
     }
-    let tr = tr.unwrap();
+    (best, tr.unwrap())
+}
+
+fn main() {
+    divan::main();
+    let times = uniform_times(DURATION, FS).unwrap();
+    let runs: Vec<(Method, f64, drumval::model::Trajectory)> = [Method::Dp54, Method::Dop853]
+        .into_iter()
+        .map(|m| {
+            let (t, tr) = timed(m, &times);
+            (m, t, tr)
+        })
+        .collect();
     println!(
         "\n== drumval vs SciPy solve_ivp(DOP853), {DURATION} s at rtol {RTOL}, output at {FS} Hz"
     );
-    println!(
-        "drumval DP5(4): {:.4} s ({} steps, {} rejected, {} evaluations)",
-        best, tr.stats.steps, tr.stats.rejected, tr.stats.evaluations
-    );
+    for (m, best, tr) in &runs {
+        println!(
+            "drumval {:>6}: {:.4} s ({} steps, {} rejected, {} evaluations)",
+            m.name(),
+            best,
+            tr.stats.steps,
+            tr.stats.rejected,
+            tr.stats.evaluations
+        );
+    }
     let out = std::env::temp_dir().join(format!("drumval-bench-model-{}.f64", std::process::id()));
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/benches/scipy_model.py");
     let res = std::process::Command::new("python3")
@@ -78,15 +98,22 @@ fn main() {
                 .chunks_exact(8)
                 .map(|b| f64::from_le_bytes(b.try_into().unwrap()))
                 .collect();
-            let mut worst = 0.0f64;
-            for j in 0..3 {
-                let ours = tr.column(j);
-                let peak = ours.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-                let d = (0..ours.len()).fold(0.0f64, |m, i| m.max((ours[i] - sc[3 * i + j]).abs()));
-                worst = worst.max(d / peak);
-            }
             println!("SciPy DOP853:   {secs:.3} s ({} evaluations)", v["nfev"]);
-            println!("ratio (SciPy time / drumval time): {:.0}x; agreement: max |diff| {worst:.2e} of peak", secs / best);
+            for (m, best, tr) in &runs {
+                let mut worst = 0.0f64;
+                for j in 0..3 {
+                    let ours = tr.column(j);
+                    let peak = ours.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+                    let d =
+                        (0..ours.len()).fold(0.0f64, |m, i| m.max((ours[i] - sc[3 * i + j]).abs()));
+                    worst = worst.max(d / peak);
+                }
+                println!(
+                    "ratio (SciPy time / drumval {} time): {:.0}x; agreement: max |diff| {worst:.2e} of peak",
+                    m.name(),
+                    secs / best
+                );
+            }
         }
         Ok(o) => println!(
             "SciPy comparison skipped: {}",

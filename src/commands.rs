@@ -142,6 +142,7 @@ pub struct SimulateJob {
     pub duration_s: f64,
     pub fs: f64,
     pub rtol: f64,
+    pub method: crate::model::Method,
     pub out: PathBuf,
     pub plots: Option<PathBuf>,
 }
@@ -153,6 +154,7 @@ pub fn simulate(job: &SimulateJob) -> Result<crate::model::Trajectory> {
     use crate::model::simulate::{simulate, uniform_times};
     let times = uniform_times(job.duration_s, job.fs)?;
     let opts = crate::model::SolverOptions {
+        method: job.method,
         rtol: job.rtol,
         atol: job.rtol * 1e-3,
         ..Default::default()

@@ -182,9 +182,13 @@ enum Command {
         /// Output sample rate in Hz.
         #[arg(long)]
         fs: f64,
-        /// Relative tolerance of the Dormand-Prince solver.
+        /// Relative tolerance of the solver (absolute: rtol x 1e-3).
         #[arg(long, default_value_t = 1e-9)]
         rtol: f64,
+        /// Runge-Kutta pair: dp54 (Dormand-Prince 5(4)) or dop853 (order 8,
+        /// fewer steps at tight tolerances).
+        #[arg(long, default_value = "dp54")]
+        method: String,
         #[arg(long)]
         out: PathBuf,
         /// Also write PNG and SVG plots (Figs. 20-23, 27) into this directory.
@@ -591,18 +595,22 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             duration,
             fs,
             rtol,
+            method,
             out,
             plots,
         } => {
             let params = model.params()?;
             let direction = drumval::model::Direction::parse(&direction)
                 .ok_or_else(|| usage(format!("--direction '{direction}': expected ccw or cw")))?;
+            let method = drumval::model::Method::parse(&method)
+                .ok_or_else(|| usage(format!("--method '{method}': expected dp54 or dop853")))?;
             let job = drumval::commands::SimulateJob {
                 params,
                 direction,
                 duration_s: duration,
                 fs,
                 rtol,
+                method,
                 out: out.clone(),
                 plots,
             };

@@ -12,7 +12,7 @@ use drumval::model::modes::modes;
 use drumval::model::paper_form;
 use drumval::model::params::Params;
 use drumval::model::simulate::{simulate, simulate_drum, uniform_times};
-use drumval::model::solver::{solve_at, OdeSystem, SolverOptions};
+use drumval::model::solver::{solve_at, Method, OdeSystem, SolverOptions};
 
 fn freqs(p: &Params) -> Vec<f64> {
     modes(&Drum::new(*p, 1.0))
@@ -69,19 +69,25 @@ fn reference_case(name: &str, params: Params) {
     };
     let (h, c) = common::read_csv(&dir.join(name));
     let t = common::col(&h, &c, "t");
-    let opts = SolverOptions {
-        rtol: 1e-10,
-        atol: 1e-13,
-        ..Default::default()
-    };
-    let tr = simulate(&params, Direction::Ccw, t, &opts).unwrap();
-    for (j, name) in ["y", "z", "alpha"].iter().enumerate() {
-        let want = common::col(&h, &c, name);
-        let got = tr.column(j);
-        let d = common::max_abs_diff(&got, want);
-        let pk = common::peak(want);
-        println!("{name}: max |diff| {d:.3e} = {:.3e} of peak", d / pk);
-        assert!(d <= 1e-6 * pk, "{name}: {d:e} vs peak {pk:e}");
+    for method in [Method::Dp54, Method::Dop853] {
+        let opts = SolverOptions {
+            method,
+            rtol: 1e-10,
+            atol: 1e-13,
+            ..Default::default()
+        };
+        let tr = simulate(&params, Direction::Ccw, t, &opts).unwrap();
+        for (j, name) in ["y", "z", "alpha"].iter().enumerate() {
+            let want = common::col(&h, &c, name);
+            let got = tr.column(j);
+            let d = common::max_abs_diff(&got, want);
+            let pk = common::peak(want);
+            println!(
+                "{method} {name}: max |diff| {d:.3e} = {:.3e} of peak",
+                d / pk
+            );
+            assert!(d <= 1e-6 * pk, "{method} {name}: {d:e} vs peak {pk:e}");
+        }
     }
 }
 
@@ -257,28 +263,65 @@ fn forced_linear_oscillator_matches_its_analytic_solution() {
         wf: 2.0 * std::f64::consts::PI * 2.2,
     };
     let times: Vec<f64> = (0..=2000).map(|i| i as f64 * 0.005).collect();
-    let mut maxe = 0.0f64;
-    let mut peak = 0.0f64;
-    solve_at(
-        &s,
-        0.0,
-        [0.0, 0.0],
-        &times,
-        &[],
-        &SolverOptions {
-            rtol: 1e-10,
-            atol: 1e-13,
-            ..Default::default()
-        },
-        |i, x| {
-            let ex = forced_exact(&s, times[i]);
-            maxe = maxe.max((x[0] - ex).abs());
-            peak = peak.max(ex.abs());
-        },
-    )
-    .unwrap();
-    println!("forced oscillator: max error {maxe:.3e} of peak {peak:.3e}");
-    assert!(maxe < 1e-8 * peak, "{maxe} vs {peak}");
+    for method in [Method::Dp54, Method::Dop853] {
+        let mut maxe = 0.0f64;
+        let mut peak = 0.0f64;
+        // Every output time is served by the dense output of its step.
+        solve_at(
+            &s,
+            0.0,
+            [0.0, 0.0],
+            &times,
+            &[],
+            &SolverOptions {
+                method,
+                rtol: 1e-10,
+                atol: 1e-13,
+                ..Default::default()
+            },
+            |i, x| {
+                let ex = forced_exact(&s, times[i]);
+                maxe = maxe.max((x[0] - ex).abs());
+                peak = peak.max(ex.abs());
+            },
+        )
+        .unwrap();
+        println!("{method} forced oscillator: max error {maxe:.3e} of peak {peak:.3e}");
+        assert!(maxe < 1e-8 * peak, "{method}: {maxe} vs {peak}");
+    }
+}
+
+/// DOP853's dense output between steps: with a loose tolerance the steps
+/// are long, and the 7th-order interpolant must still hold the solution
+/// far better than a cubic would.
+#[test]
+fn dop853_dense_output_is_seventh_order_between_steps() {
+    let s = Forced {
+        w: 3.0,
+        zeta: 0.1,
+        f: 1.0,
+        wf: 5.0,
+    };
+    let times: Vec<f64> = (0..=400).map(|i| i as f64 * 0.005).collect();
+    let err_at = |h: f64| {
+        let opts = SolverOptions {
+            method: Method::Dop853,
+            rtol: 1e3,
+            atol: 1e3,
+            h_max: h,
+            max_steps: 10_000_000,
+        };
+        let mut e = 0.0f64;
+        solve_at(&s, 0.0, [0.0, 0.0], &times, &[], &opts, |i, x| {
+            e = e.max((x[0] - forced_exact(&s, times[i])).abs())
+        })
+        .unwrap();
+        e
+    };
+    let (e1, e2) = (err_at(0.2), err_at(0.1));
+    let order = (e1 / e2).log2();
+    println!("dop853 dense output errors {e1:.3e}, {e2:.3e}: observed order {order:.2}");
+    assert!(order > 6.3, "observed order {order}");
 }
 
 #[test]
@@ -292,8 +335,9 @@ fn solver_converges_at_order_five() {
         f: 1.0,
         wf: 5.0,
     };
-    let err_at = |h: f64| {
+    let err_at = |method: Method, h: f64| {
         let opts = SolverOptions {
+            method,
             rtol: 1e3,
             atol: 1e3,
             h_max: h,
@@ -306,10 +350,15 @@ fn solver_converges_at_order_five() {
         .unwrap();
         e
     };
-    let (e1, e2) = (err_at(0.02), err_at(0.01));
+    let (e1, e2) = (err_at(Method::Dp54, 0.02), err_at(Method::Dp54, 0.01));
     let order = (e1 / e2).log2();
-    println!("errors {e1:.3e}, {e2:.3e}: observed order {order:.2}");
+    println!("dp54 errors {e1:.3e}, {e2:.3e}: observed order {order:.2}");
     assert!((order - 5.0).abs() < 0.35, "observed order {order}");
+    // DOP853 at order 8 (larger steps, so that the error stays above rounding).
+    let (e1, e2) = (err_at(Method::Dop853, 0.2), err_at(Method::Dop853, 0.1));
+    let order = (e1 / e2).log2();
+    println!("dop853 errors {e1:.3e}, {e2:.3e}: observed order {order:.2}");
+    assert!((order - 8.0).abs() < 0.5, "observed order {order}");
 }
 
 #[test]

@@ -64,9 +64,16 @@ fn check_trace(reference: &str, sets: &[&str], duration: &str) {
         "--out",
         out.to_str().unwrap(),
     ];
-    for s in sets {
-        args.push("--set");
-        args.push(s);
+    let mut it = sets.iter();
+    while let Some(s) = it.next() {
+        if s.starts_with("--") {
+            // An option and its value, passed as they are.
+            args.push(s);
+            args.push(it.next().expect("a value for the option"));
+        } else {
+            args.push("--set");
+            args.push(s);
+        }
     }
     let (code, _, err) = common::drumval(&args);
     assert_eq!(code, 0, "{err}");
@@ -97,6 +104,15 @@ fn simulate_reproduces_the_gravity_no_excitation_trace() {
 #[test]
 fn simulate_reproduces_the_paper_excitation_trace() {
     check_trace("sim_table1_paper_exc_ccw.csv", &[], "5");
+}
+
+#[test]
+fn simulate_with_dop853_reproduces_the_traces() {
+    check_trace(
+        "sim_table1_gravity_noexc_ccw.csv",
+        &["T_amp=0", "T_bias=0", "--method", "dop853"],
+        "12",
+    );
 }
 
 #[test]
@@ -186,6 +202,22 @@ fn bad_model_input_is_a_clear_error() {
     assert_eq!(code, 2);
     assert!(
         err.contains("--direction 'up': expected ccw or cw"),
+        "{err}"
+    );
+    let (code, _, err) = common::drumval(&[
+        "simulate",
+        "--duration",
+        "1",
+        "--fs",
+        "100",
+        "--out",
+        o,
+        "--method",
+        "euler",
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("--method 'euler': expected dp54 or dop853"),
         "{err}"
     );
     let cfg = std::env::temp_dir().join(format!("drumval-cfg-{}.toml", std::process::id()));

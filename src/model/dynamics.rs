@@ -95,10 +95,42 @@ impl Drum {
         (f, el)
     }
 
+    /// The generalised suspension force `(F_y, F_z, τ)` alone: the same
+    /// sums as [`Drum::suspension`] without the per-element record (whose
+    /// four `atan2` for the inclinations cost more than the forces), for
+    /// the solver's hot loop.
+    #[inline]
+    pub fn forces(&self, x: &State) -> [f64; 3] {
+        let (y, z, al, yd, zd, ald) = (x[0], x[1], x[2], x[3], x[4], x[5]);
+        let (sa, ca) = al.sin_cos();
+        let g = &self.geometry;
+        let q = &self.params;
+        let mut f = [0.0; 3];
+        for i in 0..4 {
+            let [rx, rz] = g.r[i];
+            let rr = [ca * rx - sa * rz, sa * rx + ca * rz];
+            let e = [y + rr[0] - g.p[i][0], z + rr[1] - g.p[i][1]];
+            let l = (e[0] * e[0] + e[1] * e[1]).sqrt();
+            let t = if IS_SPRING[i] {
+                q.k * (l - g.l0[i]) + self.preload[i]
+            } else {
+                let ad = [yd - ald * rr[1], zd + ald * rr[0]];
+                q.c * (e[0] * ad[0] + e[1] * ad[1]) / l
+            };
+            // F = −T·u = −(T/l)·e.
+            let s = -t / l;
+            let (fy, fz) = (s * e[0], s * e[1]);
+            f[0] += fy;
+            f[1] += fz;
+            f[2] += rr[0] * fz - rr[1] * fy;
+        }
+        f
+    }
+
     /// The right-hand side `x' = f(t, x)`.
     #[inline]
     pub fn rhs(&self, t: f64, x: &State, dx: &mut State) {
-        let (f, _) = self.suspension(x);
+        let f = self.forces(x);
         let q = &self.params;
         let (fy, fz, tq) = if self.forced {
             excitation(q, self.s, t)

@@ -9,6 +9,7 @@
 // preload, kind, sign); an index reads more plainly than a zip of five.
 #![allow(clippy::needless_range_loop)]
 
+pub mod dop853;
 pub mod dynamics;
 pub mod excitation;
 pub mod geometry;
@@ -22,7 +23,7 @@ pub use dynamics::Drum;
 pub use excitation::Direction;
 pub use params::Params;
 pub use simulate::{simulate, Trajectory};
-pub use solver::SolverOptions;
+pub use solver::{Method, SolverOptions};
 
 /// Errors from the model stage.
 #[derive(Debug, thiserror::Error, PartialEq)]

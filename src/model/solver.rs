@@ -18,9 +18,42 @@ pub trait OdeSystem<const N: usize> {
     fn rhs(&self, t: f64, x: &[f64; N], dx: &mut [f64; N]);
 }
 
+/// The Runge–Kutta pair.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Method {
+    /// Dormand–Prince 5(4), this module: the default.
+    #[default]
+    Dp54,
+    /// DOP853 ([`super::dop853`]): fewer steps at tight tolerances.
+    Dop853,
+}
+
+impl Method {
+    pub fn parse(s: &str) -> Option<Self> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "dp54" | "dopri5" | "rk45" => Some(Method::Dp54),
+            "dop853" => Some(Method::Dop853),
+            _ => None,
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Dp54 => "dp54",
+            Method::Dop853 => "dop853",
+        }
+    }
+}
+
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// Tolerances and limits.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SolverOptions {
+    pub method: Method,
     pub rtol: f64,
     pub atol: f64,
     /// Largest step; 0 for none.
@@ -32,6 +65,7 @@ pub struct SolverOptions {
 impl Default for SolverOptions {
     fn default() -> Self {
         Self {
+            method: Method::Dp54,
             rtol: 1e-9,
             atol: 1e-12,
             h_max: 0.0,
@@ -140,9 +174,14 @@ pub fn solve_at<const N: usize, S: OdeSystem<N>>(
     let mut y = y0;
     let mut h = 0.0;
     for &seg_end in &segs {
-        let (ny, nh) = segment(
-            sys, t, y, seg_end, h, times, &mut next, opts, &mut stats, &mut out,
-        )?;
+        let (ny, nh) = match opts.method {
+            Method::Dp54 => segment(
+                sys, t, y, seg_end, h, times, &mut next, opts, &mut stats, &mut out,
+            )?,
+            Method::Dop853 => super::dop853::segment(
+                sys, t, y, seg_end, h, times, &mut next, opts, &mut stats, &mut out,
+            )?,
+        };
         y = ny;
         h = nh;
         t = seg_end;
@@ -171,7 +210,7 @@ fn segment<const N: usize, S: OdeSystem<N>>(
     let mut h = if h_prev > 0.0 {
         h_prev
     } else {
-        initial_step(sys, t, &y, &k1, opts, stats)
+        initial_step(sys, t, &y, &k1, opts, 5, stats)
     };
     h = h.min(h_max).min(span);
     let mut fac_old = 1e-4f64;
@@ -285,13 +324,14 @@ fn segment<const N: usize, S: OdeSystem<N>>(
     }
 }
 
-/// Hairer's initial step guess.
-fn initial_step<const N: usize, S: OdeSystem<N>>(
+/// Hairer's initial step guess for a method of order `order`.
+pub(super) fn initial_step<const N: usize, S: OdeSystem<N>>(
     sys: &S,
     t: f64,
     y: &[f64; N],
     f0: &[f64; N],
     opts: &SolverOptions,
+    order: i32,
     stats: &mut SolverStats,
 ) -> f64 {
     let sc = |i: usize| opts.atol + opts.rtol * y[i].abs();
@@ -321,7 +361,7 @@ fn initial_step<const N: usize, S: OdeSystem<N>>(
     let h1 = if d1.max(d2) <= 1e-15 {
         (h0 * 1e-3).max(1e-6)
     } else {
-        (0.01 / d1.max(d2)).powf(0.2)
+        (0.01 / d1.max(d2)).powf(1.0 / (order as f64 + 1.0))
     };
     (100.0 * h0).min(h1)
 }
