@@ -52,7 +52,16 @@ fn check_trace(reference: &str, sets: &[&str], duration: &str) {
     let Some(dir) = common::shared("reference") else {
         return;
     };
-    let out = std::env::temp_dir().join(format!("drumval-sim-{}-{reference}", std::process::id()));
+    // One file per call: the tests run side by side on the same reference.
+    let tag: String = sets
+        .concat()
+        .chars()
+        .filter(|c| c.is_ascii_alphanumeric())
+        .collect();
+    let out = std::env::temp_dir().join(format!(
+        "drumval-sim-{}-{tag}-{reference}",
+        std::process::id()
+    ));
     let mut args = vec![
         "simulate",
         "--duration",
