@@ -206,3 +206,41 @@ fn usage_errors_exit_2() {
     let (code, _, _) = common::drumval(&["inspect"]);
     assert_eq!(code, 2);
 }
+
+/// A data-like row far wider than the data (run-together lines) is skipped
+/// with its reason: kept, it would give every row a column per field.
+#[test]
+fn an_overlong_row_is_skipped_not_widened_into_columns() {
+    let mut text = String::from("t,ax,ay,az\n");
+    for i in 0..200 {
+        text.push_str(&format!(
+            "{},{},0.01,1.0\n",
+            i as f64 * 0.01,
+            (i % 7) as f64 * 0.1
+        ));
+        if i == 100 {
+            let wide: Vec<String> = (0..3000).map(|k| k.to_string()).collect();
+            text.push_str(&wide.join(","));
+            text.push('\n');
+        }
+    }
+    let rec = drumval::ingest::load_bytes(
+        std::path::Path::new("wide.csv"),
+        text.as_bytes(),
+        &IngestOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(rec.provenance.rows_read, 200);
+    assert_eq!(
+        rec.channels.len(),
+        3,
+        "{:?}",
+        rec.channels.iter().map(|c| &c.name).collect::<Vec<_>>()
+    );
+    assert_eq!(
+        rec.provenance
+            .rows_skipped
+            .get("overlong row (over 16 fields; the data has 4)"),
+        Some(&1)
+    );
+}

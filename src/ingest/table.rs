@@ -496,6 +496,17 @@ pub fn shape(
             *skipped.entry("empty row".into()).or_default() += 1;
             continue;
         }
+        if is_data(r) && w > 2 * data_width + 8 {
+            // Far wider than the data (run-together lines, a dump): kept, it
+            // would add a column for every field to every row.
+            *skipped
+                .entry(format!(
+                    "overlong row (over {} fields; the data has {data_width})",
+                    2 * data_width + 8
+                ))
+                .or_default() += 1;
+            continue;
+        }
         if is_data(r) {
             // Cells past the usual width (a status word on one row) belong to
             // columns that are mostly empty; the columns stage sorts them out.
