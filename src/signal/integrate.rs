@@ -267,6 +267,15 @@ impl Default for ChainConfig {
     }
 }
 
+/// Make `v` hold `n` samples: kept as it is when it already does, else a
+/// fresh zeroed allocation (`calloc`: the pages are faulted in by the
+/// filters' parallel writes, not by a serial fill here).
+fn fit(v: &mut Vec<f64>, n: usize) {
+    if v.len() != n {
+        *v = vec![0.0; n];
+    }
+}
+
 /// Velocity and displacement from the chain; each is the chain's output
 /// after that stage's filter.
 #[derive(Debug, Clone, Default)]
@@ -372,8 +381,8 @@ impl Chain {
                 // The filtered acceleration is held in the displacement's
                 // vector; each integral is filtered as it is summed
                 // ([`Cumtrapz`]), never written out.
-                out.displacement.resize(n, 0.0);
-                out.velocity.resize(n, 0.0);
+                fit(&mut out.displacement, n);
+                fit(&mut out.velocity, n);
                 self.highpass_into(accel, &mut out.displacement)?;
                 let integral = Cumtrapz::new(&out.displacement, dt);
                 self.highpass_into(&integral, &mut out.velocity)?;
