@@ -11,7 +11,9 @@
 //! default; both are checked against the same references. Fixed-size
 //! arrays only: the stepping loop allocates nothing.
 
-use super::solver::{initial_step, OdeSystem, SolverOptions, SolverStats};
+use super::solver::{
+    check_step, initial_step, serve_outputs, OdeSystem, SolverOptions, SolverStats,
+};
 use super::ModelError;
 
 #[rustfmt::skip]
@@ -109,21 +111,11 @@ pub(super) fn segment<const N: usize, S: OdeSystem<N>>(
     h = h.min(h_max).min(span);
     let mut rejected_before = false;
     loop {
-        if stats.steps + stats.rejected >= opts.max_steps {
-            return Err(ModelError::Solver(format!(
-                "gave up after {} steps at t = {t} s (step {h:e} s); the run may be unstable for these parameters",
-                opts.max_steps
-            )));
-        }
         let last = t + h >= t_end;
         if last {
             h = t_end - t;
         }
-        if h.is_nan() || h <= 1e-14 * t.abs().max(1.0) {
-            return Err(ModelError::Solver(format!(
-                "step size underflow at t = {t} s"
-            )));
-        }
+        check_step(stats, opts, t, h)?;
         for s in 1..N_STAGES {
             let ys = stage_state(&y, h, &A[s], &k, s);
             sys.rhs(t + C[s] * h, &ys, &mut k[s]);
@@ -176,15 +168,7 @@ pub(super) fn segment<const N: usize, S: OdeSystem<N>>(
         if *next < times.len() && times[*next] <= tn {
             dense(sys, t, &y, h, &mut k, stats);
             let f = interpolant(&y, &yn, h, &k);
-            while *next < times.len() && times[*next] <= tn {
-                let v = if times[*next] == tn {
-                    yn
-                } else {
-                    evaluate(&f, &y, (times[*next] - t) / h)
-                };
-                out(*next, &v);
-                *next += 1;
-            }
+            serve_outputs(times, next, t, h, tn, &yn, |x| evaluate(&f, &y, x), out);
         }
         k[0] = k[N_STAGES];
         y = yn;

@@ -131,6 +131,53 @@ fn combo<const N: usize>(y: &[f64; N], h: f64, terms: &[(f64, &[f64; N])]) -> [f
     out
 }
 
+/// The checks before every attempted step, shared by both methods: the
+/// step budget, and a step that has shrunk to nothing.
+pub(super) fn check_step(
+    stats: &SolverStats,
+    opts: &SolverOptions,
+    t: f64,
+    h: f64,
+) -> Result<(), ModelError> {
+    if stats.steps + stats.rejected >= opts.max_steps {
+        return Err(ModelError::Solver(format!(
+            "gave up after {} steps at t = {t} s (step {h:e} s); the run may be unstable for these parameters",
+            opts.max_steps
+        )));
+    }
+    if h.is_nan() || h <= 1e-14 * t.abs().max(1.0) {
+        return Err(ModelError::Solver(format!(
+            "step size underflow at t = {t} s"
+        )));
+    }
+    Ok(())
+}
+
+/// Report every output time up to `tn` (the end of an accepted step from
+/// `t` of size `h`): the step's end state exactly at `tn`, else the dense
+/// output `at(θ)` with `θ = (t_out − t)/h`.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn serve_outputs<const N: usize>(
+    times: &[f64],
+    next: &mut usize,
+    t: f64,
+    h: f64,
+    tn: f64,
+    yn: &[f64; N],
+    at: impl Fn(f64) -> [f64; N],
+    out: &mut impl FnMut(usize, &[f64; N]),
+) {
+    while *next < times.len() && times[*next] <= tn {
+        let v = if times[*next] == tn {
+            *yn
+        } else {
+            at((times[*next] - t) / h)
+        };
+        out(*next, &v);
+        *next += 1;
+    }
+}
+
 /// Integrate from `(t_start, y0)` and report the state at each of `times`
 /// (ascending, ≥ `t_start`) through `out(index, state)`. `breaks` are times
 /// where the right-hand side is discontinuous (the tub start): a step never
@@ -218,21 +265,11 @@ fn segment<const N: usize, S: OdeSystem<N>>(
         ([0.0; N], [0.0; N], [0.0; N], [0.0; N], [0.0; N], [0.0; N]);
     let mut last = false;
     loop {
-        if stats.steps + stats.rejected >= opts.max_steps {
-            return Err(ModelError::Solver(format!(
-                "gave up after {} steps at t = {t} s (step {h:e} s); the run may be unstable for these parameters",
-                opts.max_steps
-            )));
-        }
         if t + 1.1 * h >= t_end {
             h = t_end - t;
             last = true;
         }
-        if h.is_nan() || h <= 1e-14 * t.abs().max(1.0) {
-            return Err(ModelError::Solver(format!(
-                "step size underflow at t = {t} s"
-            )));
-        }
+        check_step(stats, opts, t, h)?;
         let y2 = combo(&y, h, &[(A21, &k1)]);
         sys.rhs(t + C2 * h, &y2, &mut k2);
         let y3 = combo(&y, h, &[(A31, &k1), (A32, &k2)]);
@@ -294,20 +331,16 @@ fn segment<const N: usize, S: OdeSystem<N>>(
                             + D6 * k6[i]
                             + D7 * k7[i]);
                 }
-                while *next < times.len() && times[*next] <= tn {
-                    let th = (times[*next] - t) / h;
+                let dense = |th: f64| {
                     let th1 = 1.0 - th;
                     let mut v = [0.0; N];
                     for i in 0..N {
                         v[i] = r[0][i]
                             + th * (r[1][i] + th1 * (r[2][i] + th * (r[3][i] + th1 * r[4][i])));
                     }
-                    if times[*next] == tn {
-                        v = yn;
-                    }
-                    out(*next, &v);
-                    *next += 1;
-                }
+                    v
+                };
+                serve_outputs(times, next, t, h, tn, &yn, dense, out);
             }
             y = yn;
             k1 = k7;
