@@ -435,16 +435,17 @@ pub fn read_text(
             cells.pop();
         }
     };
-    // Pass 2: what shape needs of every line; the text-only lines (header
-    // candidates) are kept whole, the rest only described.
+    // Pass 2: what shape needs of every line. The text-only lines (header
+    // candidates) are remembered by where they are, and parsed again only
+    // if shape asks for their cells.
     let mut info: Vec<RowInfo> = Vec::with_capacity(stats.lines);
-    let mut texty: std::collections::HashMap<usize, (usize, Vec<Cell>)> = Default::default();
+    let mut texty: std::collections::HashMap<usize, (usize, &str)> = Default::default();
     let mut cells = Vec::new();
     for_each_line(text, |n, l| {
         parse(l, &mut cells);
         let ri = RowInfo::of(&cells);
         if ri.text_like {
-            texty.insert(info.len(), (n, std::mem::take(&mut cells)));
+            texty.insert(info.len(), (n, l));
         }
         info.push(ri);
     });
@@ -459,10 +460,14 @@ pub fn read_text(
     let shaped = shape(
         &info,
         |i| {
-            texty
-                .get(&i)
-                .map(|(n, c)| (Location::Line(*n), c.clone()))
-                .unwrap_or((Location::Line(0), Vec::new()))
+            let mut c = Vec::new();
+            match texty.get(&i) {
+                Some(&(n, l)) => {
+                    parse(l, &mut c);
+                    (Location::Line(n), c)
+                }
+                None => (Location::Line(0), c),
+            }
         },
         label_cells,
     );
