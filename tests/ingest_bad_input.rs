@@ -44,6 +44,26 @@ fn header_only() {
     );
 }
 
+/// Many lines, none with a number: the message quotes one, rather than
+/// calling the first a lone header.
+#[test]
+fn an_all_text_file_names_a_line_without_numbers() {
+    let text = "name,place,note\nalpha,drum,spin\nbeta,tub,stop\n";
+    let e = drumval::ingest::load_bytes(
+        std::path::Path::new("words.csv"),
+        text.as_bytes(),
+        &IngestOptions::default(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("words.csv")
+            && e.contains("no line holds numbers (line 2: 'alpha,drum,spin')")
+            && e.contains("expected rows of numbers"),
+        "{e}"
+    );
+}
+
 #[test]
 fn text_in_a_numeric_column() {
     assert_contains(

@@ -475,8 +475,10 @@ pub fn read_text(
     drop(texty);
     if shaped.keep.is_empty() {
         let foreign = guess_foreign_delimiter(&only);
+        // A header and nothing else is "header only"; with more lines that
+        // hold no numbers either, the message shows one of them instead.
         if let Some((loc, h)) = shaped.header {
-            if stats.lines == 1 || foreign.is_none() {
+            if stats.lines == 1 {
                 return Err(IngestError::HeaderOnly {
                     path: path.to_path_buf(),
                     loc,
