@@ -210,18 +210,11 @@ impl DataColumn {
     }
 
     pub fn get(&self, i: usize) -> CellRef<'_> {
-        let v = self.values[i];
-        match self.kinds.as_ref().map_or(KIND_VALUE, |k| k[i]) {
-            KIND_TOD => return CellRef::TimeOfDay(v),
-            KIND_DATETIME => return CellRef::DateTime(v),
-            _ => {}
-        }
-        let bits = v.to_bits();
-        match bits & TAG_MASK {
-            EMPTY_BITS => CellRef::Empty,
-            TEXT_TAG => CellRef::Text(&self.texts[(bits & !TAG_MASK) as usize]),
-            _ => CellRef::Num(v),
-        }
+        decode_cell(self.values[i], self.kind(i), &self.texts)
+    }
+
+    fn kind(&self, i: usize) -> u8 {
+        self.kinds.as_ref().map_or(KIND_VALUE, |k| k[i])
     }
 
     pub fn iter(&self) -> impl Iterator<Item = CellRef<'_>> + '_ {
@@ -235,28 +228,26 @@ impl DataColumn {
         mut decode: impl FnMut(usize, CellRef<'_>) -> Result<f64, E>,
     ) -> Result<Vec<f64>, E> {
         let mut values = std::mem::take(&mut self.values);
-        let kinds = self.kinds.take();
-        let view = DataColumn {
-            values: Vec::new(),
-            kinds: None,
-            texts: std::mem::take(&mut self.texts),
-        };
         for (i, v) in values.iter_mut().enumerate() {
-            let cell = match kinds.as_ref().map_or(KIND_VALUE, |k| k[i]) {
-                KIND_TOD => CellRef::TimeOfDay(*v),
-                KIND_DATETIME => CellRef::DateTime(*v),
-                _ => {
-                    let bits = v.to_bits();
-                    match bits & TAG_MASK {
-                        EMPTY_BITS => CellRef::Empty,
-                        TEXT_TAG => CellRef::Text(&view.texts[(bits & !TAG_MASK) as usize]),
-                        _ => CellRef::Num(*v),
-                    }
-                }
-            };
-            *v = decode(i, cell)?;
+            *v = decode(i, decode_cell(*v, self.kind(i), &self.texts))?;
         }
         Ok(values)
+    }
+}
+
+/// One stored cell as a [`CellRef`]: its per-row kind for time cells, else
+/// its NaN box (empty, text index) or the number itself.
+fn decode_cell(v: f64, kind: u8, texts: &[Box<str>]) -> CellRef<'_> {
+    match kind {
+        KIND_TOD => return CellRef::TimeOfDay(v),
+        KIND_DATETIME => return CellRef::DateTime(v),
+        _ => {}
+    }
+    let bits = v.to_bits();
+    match bits & TAG_MASK {
+        EMPTY_BITS => CellRef::Empty,
+        TEXT_TAG => CellRef::Text(&texts[(bits & !TAG_MASK) as usize]),
+        _ => CellRef::Num(v),
     }
 }
 
