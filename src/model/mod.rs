@@ -2,8 +2,9 @@
 //! geometry ([`geometry`], §2), the exact planar dynamics ([`dynamics`],
 //! §3), the paper's trigonometric form as a cross-check ([`paper_form`],
 //! §4), the excitation ([`excitation`], §5), a Dormand–Prince 5(4) solver
-//! with dense output ([`solver`]), runs ([`simulate`](mod@simulate)) and linear modes
-//! ([`modes`]).
+//! with dense output ([`solver`]) and DOP853 ([`dop853`]), runs
+//! ([`simulate`](mod@simulate)) and linear modes ([`modes`]); [`elementary`]
+//! has the inlined `sin_cos` the right-hand side runs on.
 
 // The element loops index several parallel per-element arrays (geometry,
 // preload, kind, sign); an index reads more plainly than a zip of five.
@@ -11,6 +12,7 @@
 
 pub mod dop853;
 pub mod dynamics;
+pub mod elementary;
 pub mod excitation;
 pub mod geometry;
 pub mod modes;
