@@ -12,7 +12,7 @@ use drumval::model::modes::modes;
 use drumval::model::paper_form;
 use drumval::model::params::Params;
 use drumval::model::simulate::{simulate, simulate_drum, uniform_times};
-use drumval::model::solver::{solve_at, Method, OdeSystem, SolverOptions};
+use drumval::model::solver::{solve_at, Method, Rhs, SolverOptions};
 
 fn freqs(p: &Params) -> Vec<f64> {
     modes(&Drum::new(*p, 1.0))
@@ -232,7 +232,7 @@ struct Forced {
     wf: f64,
 }
 
-impl OdeSystem<2> for Forced {
+impl Rhs<2> for Forced {
     fn rhs(&self, t: f64, x: &[f64; 2], dx: &mut [f64; 2]) {
         dx[0] = x[1];
         dx[1] = -self.w * self.w * x[0] - 2.0 * self.zeta * self.w * x[1]

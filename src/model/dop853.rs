@@ -53,23 +53,42 @@ mod coefficients {
 }
 use coefficients::{A, B, C, D, E3, E5, N_EXT, N_STAGES};
 
+/// `B` as a row of the extended tableau.
+const B_EXT: [f64; N_EXT] = {
+    let mut b = [0.0; N_EXT];
+    let mut j = 0;
+    while j < N_STAGES {
+        b[j] = B[j];
+        j += 1;
+    }
+    b
+};
+
 const SAFETY: f64 = 0.9;
 const MIN_FACTOR: f64 = 0.2;
 const MAX_FACTOR: f64 = 10.0;
-/// −1/(error estimator order + 1).
-const ERROR_EXPONENT: f64 = -1.0 / 8.0;
-
-/// `y + h·Σ_j a[j]·k[j]` over the first `s` stages (zero entries skipped).
+/// `err^(−1/8)`, the step factor's power (−1/(estimator order + 1)), as
+/// three square roots: a tenth of `powf`'s time, on the path from one
+/// step to the next.
 #[inline(always)]
-fn stage_state<const N: usize>(
+fn step_power(err: f64) -> f64 {
+    1.0 / err.sqrt().sqrt().sqrt()
+}
+
+/// `y + h·Σ_j a[j]·k[j]` over the first `S` stages. `S` is a constant and
+/// `a` a row of the constant tableau, so once inlined the sum is unrolled
+/// and its zero terms are gone.
+#[inline(always)]
+fn stage_state<const N: usize, const S: usize>(
     y: &[f64; N],
     h: f64,
     a: &[f64; N_EXT],
     k: &[[f64; N]; N_EXT],
-    s: usize,
 ) -> [f64; N] {
+    // The stages before the last first, so that the newest stage (the one
+    // the others wait for) is one multiply and one add from the result.
     let mut acc = [0.0; N];
-    for j in 0..s {
+    for j in 0..S - 1 {
         let c = a[j];
         if c != 0.0 {
             for i in 0..N {
@@ -77,15 +96,17 @@ fn stage_state<const N: usize>(
             }
         }
     }
-    let mut out = *y;
+    let hl = h * a[S - 1];
+    let mut out = [0.0; N];
     for i in 0..N {
-        out[i] += h * acc[i];
+        out[i] = (y[i] + h * acc[i]) + hl * k[S - 1][i];
     }
     out
 }
 
 /// One segment without a break inside, as [`super::solver::solve_at`]'s.
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 pub(super) fn segment<const N: usize, S: OdeSystem<N>>(
     sys: &S,
     mut t: f64,
@@ -116,27 +137,37 @@ pub(super) fn segment<const N: usize, S: OdeSystem<N>>(
             h = t_end - t;
         }
         check_step(stats, opts, t, h)?;
-        for s in 1..N_STAGES {
-            let ys = stage_state(&y, h, &A[s], &k, s);
-            sys.rhs(t + C[s] * h, &ys, &mut k[s]);
-        }
-        let mut b = [0.0; N_EXT];
-        b[..N_STAGES].copy_from_slice(&B);
-        let yn = stage_state(&y, h, &b, &k, N_STAGES);
         let tn = if last { t_end } else { t + h };
-        sys.rhs(tn, &yn, &mut k[N_STAGES]);
+        let mut dt = [0.0; N_STAGES + 1];
+        for s in 1..N_STAGES {
+            dt[s] = C[s] * h;
+        }
+        dt[N_STAGES] = tn - t;
+        let mut drive = [S::Drive::default(); N_STAGES + 1];
+        sys.drive(t, &dt[1..], &mut drive[1..]);
+        macro_rules! stages {
+            ($($s:literal)*) => {$(
+                let ys = stage_state::<N, $s>(&y, h, &A[$s], &k);
+                sys.rhs_driven(t + dt[$s], &ys, &drive[$s], &mut k[$s]);
+            )*};
+        }
+        stages!(1 2 3 4 5 6 7 8 9 10 11);
+        let yn = stage_state::<N, N_STAGES>(&y, h, &B_EXT, &k);
+        sys.rhs_driven(tn, &yn, &drive[N_STAGES], &mut k[N_STAGES]);
         stats.evaluations += N_STAGES;
         // The error norm of SciPy's DOP853.
+        let (mut e5, mut e3) = ([0.0; N], [0.0; N]);
+        for j in 0..=N_STAGES {
+            for i in 0..N {
+                e5[i] += E5[j] * k[j][i];
+                e3[i] += E3[j] * k[j][i];
+            }
+        }
         let (mut e5n, mut e3n) = (0.0, 0.0);
         for i in 0..N {
-            let (mut e5, mut e3) = (0.0, 0.0);
-            for j in 0..=N_STAGES {
-                e5 += E5[j] * k[j][i];
-                e3 += E3[j] * k[j][i];
-            }
             let sc = opts.atol + opts.rtol * y[i].abs().max(yn[i].abs());
-            e5n += (e5 / sc) * (e5 / sc);
-            e3n += (e3 / sc) * (e3 / sc);
+            e5n += (e5[i] / sc) * (e5[i] / sc);
+            e3n += (e3[i] / sc) * (e3[i] / sc);
         }
         let err = if e5n == 0.0 && e3n == 0.0 {
             0.0
@@ -151,7 +182,7 @@ pub(super) fn segment<const N: usize, S: OdeSystem<N>>(
         }
         if err >= 1.0 {
             stats.rejected += 1;
-            h *= MIN_FACTOR.max(SAFETY * err.powf(ERROR_EXPONENT));
+            h *= MIN_FACTOR.max(SAFETY * step_power(err));
             rejected_before = true;
             continue;
         }
@@ -159,7 +190,7 @@ pub(super) fn segment<const N: usize, S: OdeSystem<N>>(
         let mut factor = if err == 0.0 {
             MAX_FACTOR
         } else {
-            MAX_FACTOR.min(SAFETY * err.powf(ERROR_EXPONENT))
+            MAX_FACTOR.min(SAFETY * step_power(err))
         };
         if rejected_before {
             factor = factor.min(1.0);
@@ -181,6 +212,7 @@ pub(super) fn segment<const N: usize, S: OdeSystem<N>>(
 }
 
 /// The three extra stages of the dense output.
+#[inline(always)]
 fn dense<const N: usize, S: OdeSystem<N>>(
     sys: &S,
     t: f64,
@@ -189,14 +221,24 @@ fn dense<const N: usize, S: OdeSystem<N>>(
     k: &mut [[f64; N]; N_EXT],
     stats: &mut SolverStats,
 ) {
-    for s in N_STAGES + 1..N_EXT {
-        let ys = stage_state(y, h, &A[s], k, s);
-        sys.rhs(t + C[s] * h, &ys, &mut k[s]);
-    }
+    let dt = [
+        C[N_STAGES + 1] * h,
+        C[N_STAGES + 2] * h,
+        C[N_STAGES + 3] * h,
+    ];
+    let mut drive = [S::Drive::default(); 3];
+    sys.drive(t, &dt, &mut drive);
+    let ys = stage_state::<N, 13>(y, h, &A[13], k);
+    sys.rhs_driven(t + dt[0], &ys, &drive[0], &mut k[13]);
+    let ys = stage_state::<N, 14>(y, h, &A[14], k);
+    sys.rhs_driven(t + dt[1], &ys, &drive[1], &mut k[14]);
+    let ys = stage_state::<N, 15>(y, h, &A[15], k);
+    sys.rhs_driven(t + dt[2], &ys, &drive[2], &mut k[15]);
     stats.evaluations += N_EXT - N_STAGES - 1;
 }
 
 /// The seven coefficient vectors `F` of the 7th-order interpolant.
+#[inline(always)]
 fn interpolant<const N: usize>(
     y: &[f64; N],
     yn: &[f64; N],
@@ -209,12 +251,18 @@ fn interpolant<const N: usize>(
         f[0][i] = dy;
         f[1][i] = h * k[0][i] - dy;
         f[2][i] = 2.0 * dy - h * (k[N_STAGES][i] + k[0][i]);
-        for (r, d) in D.iter().enumerate() {
-            let mut acc = 0.0;
-            for j in 0..N_EXT {
-                acc += d[j] * k[j][i];
+    }
+    for (r, d) in D.iter().enumerate() {
+        let mut acc = [0.0; N];
+        for j in 0..N_EXT {
+            if d[j] != 0.0 {
+                for i in 0..N {
+                    acc[i] += d[j] * k[j][i];
+                }
             }
-            f[3 + r][i] = h * acc;
+        }
+        for i in 0..N {
+            f[3 + r][i] = h * acc[i];
         }
     }
     f
@@ -222,6 +270,7 @@ fn interpolant<const N: usize>(
 
 /// The interpolant at `x = (t − t_old)/h`: nested in `x` and `1 − x`
 /// alternately, from the last coefficient (as SciPy's `Dop853DenseOutput`).
+#[inline(always)]
 fn evaluate<const N: usize>(f: &[[f64; N]; 7], y: &[f64; N], x: f64) -> [f64; N] {
     let mut v = [0.0; N];
     for (r, fr) in f.iter().rev().enumerate() {

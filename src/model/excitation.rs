@@ -7,9 +7,16 @@
 //! - `F_ub,y = m_u·ā·(p'²·cos p + p''·sin p)`,
 //!   `F_ub,z = m_u·ā·(p'²·sin p − p''·cos p)`.
 //! - `T_exc = A·sin(Ω(t − t0)) + s·B`. All zero before `t0`.
+//!
+//! [`Excitation`] is the same, planned once for a run, with a form for the
+//! many nearby times of a solver step ([`Excitation::at_offsets`]): one
+//! `exp` and one `sin_cos` of the tub angle at the step's start, and for
+//! each stage `t + δ` the series of `1 − e^{−δ/τ}` and angle addition with
+//! `sin_cos(Δp)`, `|Δp| ≤ π/4`, which needs no argument reduction.
 
 use serde::{Deserialize, Serialize};
 
+use super::elementary;
 use super::params::Params;
 
 /// Tub direction seen from the front: counterclockwise is `s = +1` (MODEL.md §1).
@@ -43,7 +50,6 @@ impl Direction {
 }
 
 /// Tub angle, speed and acceleration at `t`: `(p, p', p'')`.
-#[inline]
 pub fn tub_motion(q: &Params, s: f64, t: f64) -> (f64, f64, f64) {
     if t < q.t0 {
         return (0.0, 0.0, 0.0);
@@ -64,7 +70,8 @@ pub fn tub_speed_rpm(q: &Params, s: f64, t: f64) -> f64 {
 }
 
 /// The excitation at `t`: unbalance force `(F_y, F_z)` and torque `T_exc`.
-#[inline]
+/// The reference form, as the equations read, with the standard library's
+/// functions; the model runs [`Excitation`], which is tested against it.
 pub fn excitation(q: &Params, s: f64, t: f64) -> (f64, f64, f64) {
     if t < q.t0 {
         return (0.0, 0.0, 0.0);
@@ -74,6 +81,282 @@ pub fn excitation(q: &Params, s: f64, t: f64) -> (f64, f64, f64) {
     let mr = q.m_u * q.abar;
     let fy = mr * (pd * pd * cp + pdd * sp);
     let fz = mr * (pd * pd * sp - pdd * cp);
-    let torque = q.T_amp * (q.T_omega * (t - q.t0)).sin() + s * q.T_bias;
+    let swing = if q.T_amp == 0.0 {
+        0.0
+    } else {
+        q.T_amp * (q.T_omega * (t - q.t0)).sin()
+    };
+    let torque = swing + s * q.T_bias;
     (fy, fz, torque)
+}
+
+/// The excitation of one run (parameters and direction), ready to
+/// evaluate; the hot-loop form of [`excitation`].
+#[derive(Debug, Clone, Copy)]
+pub struct Excitation {
+    s: f64,
+    t0: f64,
+    tau: f64,
+    inv_tau: f64,
+    /// `s·W`, rad/s.
+    sw: f64,
+    /// `s·W/τ`, rad/s².
+    sw_tau: f64,
+    /// `m_u·ā`.
+    mr: f64,
+    t_amp: f64,
+    t_omega: f64,
+    /// `s·B`.
+    bias: f64,
+}
+
+/// `1 − e^{−x}` by its series for `0 ≤ x ≤ SERIES_MAX` (a solver step
+/// is well below τ/16): ten terms, the first left out is below 5e-18
+/// relative there.
+const SERIES_MAX: f64 = 0.0625;
+
+/// `(−1)^{n+1}/n!`, `n = 1..=10`.
+const SERIES: [f64; 10] = [
+    1.0,
+    -0.5,
+    1.0 / 6.0,
+    -1.0 / 24.0,
+    1.0 / 120.0,
+    -1.0 / 720.0,
+    1.0 / 5040.0,
+    -1.0 / 40320.0,
+    1.0 / 362880.0,
+    -1.0 / 3628800.0,
+];
+
+#[inline(always)]
+fn one_minus_exp_neg(x: f64) -> f64 {
+    if !(0.0..=SERIES_MAX).contains(&x) {
+        return -(-x).exp_m1();
+    }
+    series_one_minus_exp_neg(x)
+}
+
+/// The series alone, for `0 ≤ x ≤ SERIES_MAX`.
+#[inline(always)]
+fn series_one_minus_exp_neg(x: f64) -> f64 {
+    let mut acc = 0.0;
+    for c in SERIES.iter().rev() {
+        acc = c + x * acc;
+    }
+    x * acc
+}
+
+/// What the stages of one step share: `e^{−(t−t0)/τ}`, `sin p`, `cos p`
+/// and the torque's `sin`, `cos` at the step's start.
+struct Base {
+    e0: f64,
+    s0: f64,
+    c0: f64,
+    ts0: f64,
+    tc0: f64,
+}
+
+impl Excitation {
+    pub fn new(q: &Params, s: f64) -> Self {
+        let w = q.omega_w();
+        Self {
+            s,
+            t0: q.t0,
+            tau: q.tau,
+            inv_tau: 1.0 / q.tau,
+            sw: s * w,
+            sw_tau: s * w / q.tau,
+            mr: q.m_u * q.abar,
+            t_amp: q.T_amp,
+            t_omega: q.T_omega,
+            bias: s * q.T_bias,
+        }
+    }
+
+    /// `(F_ub,y, F_ub,z, T_exc)` at `t`.
+    #[inline(always)]
+    pub fn at(&self, t: f64) -> [f64; 3] {
+        if t < self.t0 {
+            return [0.0; 3];
+        }
+        let dt = t - self.t0;
+        let e = (-dt * self.inv_tau).exp();
+        let p = self.sw * (dt - self.tau * (1.0 - e));
+        let (sp, cp) = elementary::sin_cos(p);
+        let torque = if self.t_amp == 0.0 {
+            self.bias
+        } else {
+            self.t_amp * elementary::sin(self.t_omega * dt) + self.bias
+        };
+        self.forces(e, sp, cp, torque)
+    }
+
+    /// The unbalance force from `e^{−(t−t0)/τ}` and `sin p`, `cos p`.
+    #[inline(always)]
+    fn forces(&self, e: f64, sp: f64, cp: f64, torque: f64) -> [f64; 3] {
+        let pd = self.sw * (1.0 - e);
+        let pdd = self.sw_tau * e;
+        let pd2 = pd * pd;
+        [
+            self.mr * (pd2 * cp + pdd * sp),
+            self.mr * (pd2 * sp - pdd * cp),
+            torque,
+        ]
+    }
+
+    /// `out[j]` = the excitation at `t + dt[j]`, for `dt[j] ≥ 0` (a solver
+    /// step's stages). Equal to [`Excitation::at`] to the rounding of the
+    /// tub angle.
+    #[inline(always)]
+    pub fn at_offsets(&self, t: f64, dt: &[f64], out: &mut [[f64; 3]]) {
+        if t < self.t0 {
+            for (o, &d) in out.iter_mut().zip(dt) {
+                *o = self.at(t + d);
+            }
+            return;
+        }
+        let d0 = t - self.t0;
+        let e0 = (-d0 * self.inv_tau).exp();
+        let (s0, c0) = elementary::sin_cos(self.sw * (d0 - self.tau * (1.0 - e0)));
+        let (ts0, tc0) = if self.t_amp == 0.0 {
+            (0.0, 1.0)
+        } else {
+            elementary::sin_cos(self.t_omega * d0)
+        };
+        let base = Base {
+            e0,
+            s0,
+            c0,
+            ts0,
+            tc0,
+        };
+        // A solver step: every δ ≥ 0 within the series' range and every
+        // angle step (|Δp| ≤ |sW|·δ, |Ω·δ|) within ±π/4, so the stages need
+        // no branch and the loop runs four stages to a vector.
+        let (lo, hi) = dt.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &d| {
+            (lo.min(d), hi.max(d))
+        });
+        let quarter = std::f64::consts::FRAC_PI_4;
+        if lo >= 0.0
+            && hi * self.inv_tau <= SERIES_MAX
+            && hi * self.sw.abs() <= quarter
+            && hi * self.t_omega.abs() <= quarter
+        {
+            if self.t_amp == 0.0 {
+                self.stages::<false>(&base, dt, out);
+            } else {
+                self.stages::<true>(&base, dt, out);
+            }
+            return;
+        }
+        for (o, &d) in out.iter_mut().zip(dt) {
+            // e(t+δ) = e0·e^{−δ/τ}; p(t+δ) − p(t) = sW·(δ − τ·e0·(1 − e^{−δ/τ})).
+            let m = one_minus_exp_neg(d * self.inv_tau);
+            let e = e0 - e0 * m;
+            let (sd, cd) = elementary::sin_cos(self.sw * (d - self.tau * e0 * m));
+            let (sp, cp) = (s0 * cd + c0 * sd, c0 * cd - s0 * sd);
+            let torque = if self.t_amp == 0.0 {
+                self.bias
+            } else {
+                let (sw, cw) = elementary::sin_cos(self.t_omega * d);
+                self.t_amp * (ts0 * cw + tc0 * sw) + self.bias
+            };
+            *o = self.forces(e, sp, cp, torque);
+        }
+    }
+
+    /// The stages of [`Excitation::at_offsets`] when every offset is in
+    /// range (checked there), `SWING` when the torque has its sine: each
+    /// quantity for all the stages in one loop over arrays, which the
+    /// compiler runs several stages to a vector.
+    #[inline(always)]
+    fn stages<const SWING: bool>(&self, b: &Base, dt: &[f64], out: &mut [[f64; 3]]) {
+        const MAX: usize = 16;
+        for (dt, out) in dt.chunks(MAX).zip(out.chunks_mut(MAX)) {
+            let n = dt.len().min(out.len());
+            let (mut e, mut arg, mut swing) = ([0.0; MAX], [0.0; MAX], [0.0; MAX]);
+            for j in 0..n {
+                let m = series_one_minus_exp_neg(dt[j] * self.inv_tau);
+                e[j] = b.e0 - b.e0 * m;
+                arg[j] = self.sw * (dt[j] - self.tau * b.e0 * m);
+                swing[j] = self.t_omega * dt[j];
+            }
+            let (mut sp, mut cp, mut torque) = ([0.0; MAX], [0.0; MAX], [self.bias; MAX]);
+            for j in 0..n {
+                let (sd, cd) = elementary::sin_cos_quarter(arg[j]);
+                sp[j] = b.s0 * cd + b.c0 * sd;
+                cp[j] = b.c0 * cd - b.s0 * sd;
+            }
+            if SWING {
+                for j in 0..n {
+                    let (sw, cw) = elementary::sin_cos_quarter(swing[j]);
+                    torque[j] = self.t_amp * (b.ts0 * cw + b.tc0 * sw) + self.bias;
+                }
+            }
+            for j in 0..n {
+                out[j] = self.forces(e[j], sp[j], cp[j], torque[j]);
+            }
+        }
+    }
+
+    /// Direction sign `s`.
+    pub fn sign(&self) -> f64 {
+        self.s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The planned forms against the reference formula, to 3e-12 of the
+    /// force's size: the tub angle reaches 6600 rad in a minute, where its
+    /// own rounding (an ulp is 9e-13 rad) is what the two forms differ by.
+    #[test]
+    fn planned_excitation_matches_the_formula() {
+        let mut q = Params::paper();
+        q.T_amp = 300.0;
+        for s in [1.0, -1.0] {
+            let ex = Excitation::new(&q, s);
+            let size = q.m_u * q.abar * q.omega_w().powi(2) + q.T_amp.abs() + q.T_bias.abs();
+            let mut worst = (0.0f64, 0.0f64);
+            for i in 0..4000 {
+                let t = i as f64 * 0.0151;
+                let r = excitation(&q, s, t);
+                let a = ex.at(t);
+                for (x, y) in [(r.0, a[0]), (r.1, a[1]), (r.2, a[2])] {
+                    worst.0 = worst.0.max((x - y).abs() / size);
+                }
+                // A solver step's offsets (the branch-free stages), and
+                // offsets past their range (one at a time).
+                let fast: &[f64] = &[0.0, 1e-5, 3e-4, 0.002, 0.004];
+                for dt in [fast, &[0.02, 0.3]] {
+                    let mut out = [[0.0; 3]; 5];
+                    ex.at_offsets(t, dt, &mut out);
+                    for (j, &d) in dt.iter().enumerate() {
+                        let r = excitation(&q, s, t + d);
+                        for (x, y) in [(r.0, out[j][0]), (r.1, out[j][1]), (r.2, out[j][2])] {
+                            worst.1 = worst.1.max((x - y).abs() / size);
+                        }
+                    }
+                }
+            }
+            assert!(worst.0 < 3e-12, "single time: {:e}", worst.0);
+            assert!(worst.1 < 3e-12, "offsets: {:e}", worst.1);
+        }
+    }
+
+    #[test]
+    fn series_of_one_minus_exp() {
+        for i in 0..=1000 {
+            let x = i as f64 * 1e-4;
+            let r = -(-x).exp_m1();
+            let got = one_minus_exp_neg(x);
+            assert!(
+                (got - r).abs() <= 2.0 * f64::EPSILON * r,
+                "{x}: {got} vs {r}"
+            );
+        }
+    }
 }

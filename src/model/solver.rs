@@ -13,9 +13,42 @@
 
 use super::ModelError;
 
-/// A first-order system `x' = f(t, x)` of `N` states.
+/// A first-order system `x' = f(t, x)` of `N` states, whose right-hand
+/// side may take part of its work from `t` alone (a forcing: the
+/// [`Drive`](OdeSystem::Drive)). The solvers work that part out for all
+/// the stage times of a step at once, before the stages, where the system
+/// can share work between them (the drum: one `sin_cos` of the tub angle a
+/// step, and angle addition for the stages), and off the stages' chain of
+/// dependences. A system without a forcing implements [`Rhs`] instead.
 pub trait OdeSystem<const N: usize> {
+    /// The time-only inputs of the right-hand side at one time.
+    type Drive: Copy + Default;
+    /// `out[j]` = the drive at `t + dt[j]`, for every `j`.
+    fn drive(&self, t: f64, dt: &[f64], out: &mut [Self::Drive]);
+    /// `x' = f(t, x)` with the drive at `t` given.
+    fn rhs_driven(&self, t: f64, x: &[f64; N], drive: &Self::Drive, dx: &mut [f64; N]);
+    /// `x' = f(t, x)`.
+    #[inline(always)]
+    fn rhs(&self, t: f64, x: &[f64; N], dx: &mut [f64; N]) {
+        let mut d = [Self::Drive::default()];
+        self.drive(t, &[0.0], &mut d);
+        self.rhs_driven(t, x, &d[0], dx);
+    }
+}
+
+/// A plain system `x' = f(t, x)`, with nothing to share between stages.
+pub trait Rhs<const N: usize> {
     fn rhs(&self, t: f64, x: &[f64; N], dx: &mut [f64; N]);
+}
+
+impl<const N: usize, T: Rhs<N>> OdeSystem<N> for T {
+    type Drive = ();
+    #[inline(always)]
+    fn drive(&self, _t: f64, _dt: &[f64], _out: &mut [()]) {}
+    #[inline(always)]
+    fn rhs_driven(&self, t: f64, x: &[f64; N], _drive: &(), dx: &mut [f64; N]) {
+        Rhs::rhs(self, t, x, dx)
+    }
 }
 
 /// The Runge–Kutta pair.
@@ -202,7 +235,7 @@ pub fn solve_at<const N: usize, S: OdeSystem<N>>(
             "output times must ascend from the start time".into(),
         ));
     }
-    let mut stats = SolverStats::default();
+    let stats = SolverStats::default();
     let Some(&t_end) = times.last() else {
         return Ok(stats);
     };
@@ -217,26 +250,76 @@ pub fn solve_at<const N: usize, S: OdeSystem<N>>(
         .filter(|&b| b > t_start && b < t_end)
         .collect();
     segs.push(t_end);
-    let mut t = t_start;
-    let mut y = y0;
+    let mut run = Run {
+        times,
+        next,
+        stats,
+        opts,
+    };
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has just been checked for AVX2.
+        unsafe { segments_avx2(sys, t_start, y0, &segs, &mut run, &mut out)? };
+        return Ok(run.stats);
+    }
+    segments(sys, t_start, y0, &segs, &mut run, &mut out)?;
+    Ok(run.stats)
+}
+
+/// The output times, the next one due, the counters and the options of a
+/// solve, handed down to its segments.
+struct Run<'a> {
+    times: &'a [f64],
+    next: usize,
+    stats: SolverStats,
+    opts: &'a SolverOptions,
+}
+
+/// The segments between breaks, one after another.
+#[inline(always)]
+fn segments<const N: usize, S: OdeSystem<N>>(
+    sys: &S,
+    mut t: f64,
+    mut y: [f64; N],
+    segs: &[f64],
+    run: &mut Run,
+    out: &mut impl FnMut(usize, &[f64; N]),
+) -> Result<(), ModelError> {
     let mut h = 0.0;
-    for &seg_end in &segs {
+    for &seg_end in segs {
+        let (times, next, opts, stats) = (run.times, &mut run.next, run.opts, &mut run.stats);
         let (ny, nh) = match opts.method {
-            Method::Dp54 => segment(
-                sys, t, y, seg_end, h, times, &mut next, opts, &mut stats, &mut out,
-            )?,
-            Method::Dop853 => super::dop853::segment(
-                sys, t, y, seg_end, h, times, &mut next, opts, &mut stats, &mut out,
-            )?,
+            Method::Dp54 => segment(sys, t, y, seg_end, h, times, next, opts, stats, out)?,
+            Method::Dop853 => {
+                super::dop853::segment(sys, t, y, seg_end, h, times, next, opts, stats, out)?
+            }
         };
         y = ny;
         h = nh;
         t = seg_end;
     }
-    Ok(stats)
+    Ok(())
+}
+
+/// [`segments`] compiled for AVX2: the stage sums of the 6-state drum run
+/// four lanes wide. Only the instruction selection changes: Rust fuses no
+/// multiply–add by itself and the sums keep their order, so the results are
+/// bit for bit those of the baseline build.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn segments_avx2<const N: usize, S: OdeSystem<N>>(
+    sys: &S,
+    t: f64,
+    y: [f64; N],
+    segs: &[f64],
+    run: &mut Run,
+    out: &mut impl FnMut(usize, &[f64; N]),
+) -> Result<(), ModelError> {
+    segments(sys, t, y, segs, run, out)
 }
 
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn segment<const N: usize, S: OdeSystem<N>>(
     sys: &S,
     mut t: f64,
@@ -270,27 +353,29 @@ fn segment<const N: usize, S: OdeSystem<N>>(
             last = true;
         }
         check_step(stats, opts, t, h)?;
+        let tn = if last { t_end } else { t + h };
+        let mut d = [S::Drive::default(); 5];
+        sys.drive(t, &[C2 * h, C3 * h, C4 * h, C5 * h, tn - t], &mut d);
         let y2 = combo(&y, h, &[(A21, &k1)]);
-        sys.rhs(t + C2 * h, &y2, &mut k2);
+        sys.rhs_driven(t + C2 * h, &y2, &d[0], &mut k2);
         let y3 = combo(&y, h, &[(A31, &k1), (A32, &k2)]);
-        sys.rhs(t + C3 * h, &y3, &mut k3);
+        sys.rhs_driven(t + C3 * h, &y3, &d[1], &mut k3);
         let y4 = combo(&y, h, &[(A41, &k1), (A42, &k2), (A43, &k3)]);
-        sys.rhs(t + C4 * h, &y4, &mut k4);
+        sys.rhs_driven(t + C4 * h, &y4, &d[2], &mut k4);
         let y5 = combo(&y, h, &[(A51, &k1), (A52, &k2), (A53, &k3), (A54, &k4)]);
-        sys.rhs(t + C5 * h, &y5, &mut k5);
+        sys.rhs_driven(t + C5 * h, &y5, &d[3], &mut k5);
         let y6 = combo(
             &y,
             h,
             &[(A61, &k1), (A62, &k2), (A63, &k3), (A64, &k4), (A65, &k5)],
         );
-        let tn = if last { t_end } else { t + h };
-        sys.rhs(tn, &y6, &mut k6);
+        sys.rhs_driven(tn, &y6, &d[4], &mut k6);
         let yn = combo(
             &y,
             h,
             &[(A71, &k1), (A73, &k3), (A74, &k4), (A75, &k5), (A76, &k6)],
         );
-        sys.rhs(tn, &yn, &mut k7);
+        sys.rhs_driven(tn, &yn, &d[4], &mut k7);
         stats.evaluations += 6;
         let mut err = 0.0;
         for i in 0..N {
@@ -409,7 +494,7 @@ mod tests {
         f: f64,
         wf: f64,
     }
-    impl OdeSystem<2> for Osc {
+    impl Rhs<2> for Osc {
         fn rhs(&self, t: f64, x: &[f64; 2], dx: &mut [f64; 2]) {
             dx[0] = x[1];
             dx[1] = -self.w * self.w * x[0] - 2.0 * self.zeta * self.w * x[1]
