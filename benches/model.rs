@@ -3,14 +3,20 @@
 //! `solve_ivp(method='DOP853')` at the same rtol in the same run, with the
 //! speed ratio and the agreement (max |diff| / peak) printed.
 //!
+//! Two drumval timings: the states at the output times (`states_into`,
+//! the work SciPy's script does: `sol.y` at `t_eval`), and the whole
+//! `simulate`, which adds the accelerations and the four elements'
+//! lengths, rates, tensions and angles at every output.
+//!
 //! `cargo bench --bench model`; SciPy from `pip install scipy`.
 
 use std::time::Instant;
 
 use drumval::model::excitation::Direction;
 use drumval::model::params::Params;
-use drumval::model::simulate::{simulate, uniform_times};
+use drumval::model::simulate::{simulate, states_into, uniform_times};
 use drumval::model::solver::{Method, SolverOptions};
+use drumval::model::Drum;
 
 const DURATION: f64 = 60.0;
 const FS: f64 = 200.0;
@@ -41,37 +47,63 @@ fn simulate_60s_rtol_1e9(b: divan::Bencher, method: Method) {
     });
 }
 
-/// Best of five solves with `method`.
-fn timed(method: Method, times: &[f64]) -> (f64, drumval::model::Trajectory) {
+#[divan::bench(sample_count = 10, args = [Method::Dp54, Method::Dop853])]
+fn states_60s_rtol_1e9(b: divan::Bencher, method: Method) {
+    let times = uniform_times(DURATION, FS).unwrap();
+    let drum = Drum::new(params(), Direction::Ccw.sign());
+    let mut states = vec![[0.0; 6]; times.len()];
+    b.bench_local(|| {
+        states_into(
+            &drum,
+            [0.0; 6],
+            divan::black_box(&times),
+            &opts(method),
+            &mut states,
+        )
+        .unwrap()
+    });
+}
+
+/// Best of ten solves with `method`: the whole `simulate`, and the states
+/// alone (a fresh output vector each time, as SciPy makes).
+fn timed(method: Method, times: &[f64]) -> (f64, f64, drumval::model::Trajectory) {
     let p = params();
-    let mut best = f64::INFINITY;
+    let drum = Drum::new(p, Direction::Ccw.sign());
+    let (mut best, mut best_states) = (f64::INFINITY, f64::INFINITY);
     let mut tr = None;
-    for _ in 0..5 {
+    for _ in 0..10 {
         let t0 = Instant::now();
         let r = simulate(&p, Direction::Ccw, times, &opts(method)).unwrap();
         best = best.min(t0.elapsed().as_secs_f64());
         tr = Some(r);
+        let t0 = Instant::now();
+        let mut states = vec![[0.0; 6]; times.len()];
+        states_into(&drum, [0.0; 6], times, &opts(method), &mut states).unwrap();
+        best_states = best_states.min(t0.elapsed().as_secs_f64());
+        let tr = tr.as_ref().unwrap();
+        assert_eq!(states, tr.states, "the states differ from simulate's");
     }
-    (best, tr.unwrap())
+    (best, best_states, tr.unwrap())
 }
 
 fn main() {
     divan::main();
     let times = uniform_times(DURATION, FS).unwrap();
-    let runs: Vec<(Method, f64, drumval::model::Trajectory)> = [Method::Dp54, Method::Dop853]
+    let runs: Vec<(Method, f64, f64, drumval::model::Trajectory)> = [Method::Dp54, Method::Dop853]
         .into_iter()
         .map(|m| {
-            let (t, tr) = timed(m, &times);
-            (m, t, tr)
+            let (t, ts, tr) = timed(m, &times);
+            (m, t, ts, tr)
         })
         .collect();
     println!(
         "\n== drumval vs SciPy solve_ivp(DOP853), {DURATION} s at rtol {RTOL}, output at {FS} Hz"
     );
-    for (m, best, tr) in &runs {
+    for (m, best, states, tr) in &runs {
         println!(
-            "drumval {:>6}: {:.4} s ({} steps, {} rejected, {} evaluations)",
+            "drumval {:>6}: states {:.4} s, simulate {:.4} s ({} steps, {} rejected, {} evaluations)",
             m.name(),
+            states,
             best,
             tr.stats.steps,
             tr.stats.rejected,
@@ -99,7 +131,7 @@ fn main() {
                 .map(|b| f64::from_le_bytes(b.try_into().unwrap()))
                 .collect();
             println!("SciPy DOP853:   {secs:.3} s ({} evaluations)", v["nfev"]);
-            for (m, best, tr) in &runs {
+            for (m, best, states, tr) in &runs {
                 let mut worst = 0.0f64;
                 for j in 0..3 {
                     let ours = tr.column(j);
@@ -109,8 +141,9 @@ fn main() {
                     worst = worst.max(d / peak);
                 }
                 println!(
-                    "ratio (SciPy time / drumval {} time): {:.0}x; agreement: max |diff| {worst:.2e} of peak",
+                    "ratio (SciPy time / drumval {} time): states {:.0}x, simulate {:.0}x; agreement: max |diff| {worst:.2e} of peak",
                     m.name(),
+                    secs / states,
                     secs / best
                 );
             }

@@ -90,11 +90,7 @@ pub fn simulate_drum(
     if n == 0 {
         return Ok(tr);
     }
-    let start = times[0].min(0.0);
-    let t0 = drum.params.t0;
-    let stats = solve_at(drum, start, x0, times, &[t0], opts, |i, x| {
-        tr.states[i] = *x
-    })?;
+    let stats = states_into(drum, x0, times, opts, &mut tr.states)?;
     tr.stats = stats.into();
     for i in 0..n {
         let mut dx = [0.0; 6];
@@ -109,6 +105,25 @@ pub fn simulate_drum(
         }
     }
     Ok(tr)
+}
+
+/// The states alone at `times` (ascending), into `states` (as long as
+/// `times`), from `x0` at `times[0]` or 0, whichever is earlier: the solve
+/// without the accelerations and element records of [`simulate_drum`].
+pub fn states_into(
+    drum: &Drum,
+    x0: State,
+    times: &[f64],
+    opts: &SolverOptions,
+    states: &mut [State],
+) -> Result<SolverStats, ModelError> {
+    let Some(&first) = times.first() else {
+        return Ok(SolverStats::default());
+    };
+    let start = first.min(0.0);
+    solve_at(drum, start, x0, times, &[drum.params.t0], opts, |i, x| {
+        states[i] = *x
+    })
 }
 
 /// Uniform times `0, 1/fs, …` up to `duration`.
