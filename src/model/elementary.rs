@@ -39,30 +39,30 @@ const MEDIUM_LIMIT: f64 = 1_647_099.0;
 fn rem_pio2_medium(x: f64) -> (i32, f64, f64) {
     let f_n = x * INV_PIO2 + TOINT - TOINT;
     let n = f_n as i32;
-    let mut r = x - f_n * PIO2_1;
-    let mut w = f_n * PIO2_1T;
-    let mut y0 = r - w;
-    let ex = (x.to_bits() >> 52) & 0x7ff;
-    let ey = (y0.to_bits() >> 52) & 0x7ff;
-    if ex as i64 - ey as i64 > 16 {
+    let r = x - f_n * PIO2_1;
+    let w = f_n * PIO2_1T;
+    let (mut r, mut w, mut y0) = (r, w, r - w);
+    let exponent = |v: f64| ((v.to_bits() >> 52) & 0x7ff) as i64;
+    let ex = exponent(x);
+    if ex - exponent(y0) > 16 {
         // Cancellation: a second part of π/2 (118 bits in all).
-        let t = r;
-        w = f_n * PIO2_2;
-        r = t - w;
-        w = f_n * PIO2_2T - ((t - r) - w);
-        y0 = r - w;
-        let ey = (y0.to_bits() >> 52) & 0x7ff;
-        if ex as i64 - ey as i64 > 49 {
+        (r, w, y0) = next_part(r, f_n, PIO2_2, PIO2_2T);
+        if ex - exponent(y0) > 49 {
             // A third part (151 bits), for the worst cases.
-            let t = r;
-            w = f_n * PIO2_3;
-            r = t - w;
-            w = f_n * PIO2_3T - ((t - r) - w);
-            y0 = r - w;
+            (r, w, y0) = next_part(r, f_n, PIO2_3, PIO2_3T);
         }
     }
     let y1 = (r - y0) - w;
     (n, y0, y1)
+}
+
+/// One more part of π/2 off the remainder `r`: `(r, w, r − w)` anew.
+#[inline(always)]
+fn next_part(t: f64, f_n: f64, part: f64, tail: f64) -> (f64, f64, f64) {
+    let w = f_n * part;
+    let r = t - w;
+    let w = f_n * tail - ((t - r) - w);
+    (r, w, r - w)
 }
 
 /// `sin(x + y)` for `|x| ≤ π/4`, `|y|` below half an ulp of `x`; `tail`
