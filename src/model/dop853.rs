@@ -11,9 +11,7 @@
 //! default; both are checked against the same references. Fixed-size
 //! arrays only: the stepping loop allocates nothing.
 
-use super::solver::{
-    check_step, initial_step, serve_outputs, OdeSystem, SolverOptions, SolverStats,
-};
+use super::solver::{check_step, initial_step, serve_outputs, OdeSystem, Run, SolverStats};
 use super::ModelError;
 
 #[rustfmt::skip]
@@ -105,7 +103,6 @@ fn stage_state<const N: usize, const S: usize>(
 }
 
 /// One segment without a break inside, as [`super::solver::solve_at`]'s.
-#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub(super) fn segment<const N: usize, S: OdeSystem<N>>(
     sys: &S,
@@ -113,12 +110,11 @@ pub(super) fn segment<const N: usize, S: OdeSystem<N>>(
     mut y: [f64; N],
     t_end: f64,
     h_prev: f64,
-    times: &[f64],
-    next: &mut usize,
-    opts: &SolverOptions,
-    stats: &mut SolverStats,
+    run: &mut Run,
     out: &mut impl FnMut(usize, &[f64; N]),
 ) -> Result<([f64; N], f64), ModelError> {
+    let (times, opts) = (run.times, run.opts);
+    let (next, stats) = (&mut run.next, &mut run.stats);
     let mut k = [[0.0; N]; N_EXT];
     sys.rhs(t, &y, &mut k[0]);
     stats.evaluations += 1;

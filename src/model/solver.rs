@@ -268,11 +268,11 @@ pub fn solve_at<const N: usize, S: OdeSystem<N>>(
 
 /// The output times, the next one due, the counters and the options of a
 /// solve, handed down to its segments.
-struct Run<'a> {
-    times: &'a [f64],
-    next: usize,
-    stats: SolverStats,
-    opts: &'a SolverOptions,
+pub(super) struct Run<'a> {
+    pub(super) times: &'a [f64],
+    pub(super) next: usize,
+    pub(super) stats: SolverStats,
+    pub(super) opts: &'a SolverOptions,
 }
 
 /// The segments between breaks, one after another.
@@ -287,12 +287,9 @@ fn segments<const N: usize, S: OdeSystem<N>>(
 ) -> Result<(), ModelError> {
     let mut h = 0.0;
     for &seg_end in segs {
-        let (times, next, opts, stats) = (run.times, &mut run.next, run.opts, &mut run.stats);
-        let (ny, nh) = match opts.method {
-            Method::Dp54 => segment(sys, t, y, seg_end, h, times, next, opts, stats, out)?,
-            Method::Dop853 => {
-                super::dop853::segment(sys, t, y, seg_end, h, times, next, opts, stats, out)?
-            }
+        let (ny, nh) = match run.opts.method {
+            Method::Dp54 => segment(sys, t, y, seg_end, h, run, out)?,
+            Method::Dop853 => super::dop853::segment(sys, t, y, seg_end, h, run, out)?,
         };
         y = ny;
         h = nh;
@@ -318,7 +315,6 @@ unsafe fn segments_avx2<const N: usize, S: OdeSystem<N>>(
     segments(sys, t, y, segs, run, out)
 }
 
-#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn segment<const N: usize, S: OdeSystem<N>>(
     sys: &S,
@@ -326,12 +322,11 @@ fn segment<const N: usize, S: OdeSystem<N>>(
     mut y: [f64; N],
     t_end: f64,
     h_prev: f64,
-    times: &[f64],
-    next: &mut usize,
-    opts: &SolverOptions,
-    stats: &mut SolverStats,
+    run: &mut Run,
     out: &mut impl FnMut(usize, &[f64; N]),
 ) -> Result<([f64; N], f64), ModelError> {
+    let (times, opts) = (run.times, run.opts);
+    let (next, stats) = (&mut run.next, &mut run.stats);
     let mut k1 = [0.0; N];
     sys.rhs(t, &y, &mut k1);
     stats.evaluations += 1;
