@@ -94,7 +94,6 @@ pub fn excitation(q: &Params, s: f64, t: f64) -> (f64, f64, f64) {
 /// evaluate; the hot-loop form of [`excitation`].
 #[derive(Debug, Clone, Copy)]
 pub struct Excitation {
-    s: f64,
     t0: f64,
     tau: f64,
     inv_tau: f64,
@@ -161,7 +160,6 @@ impl Excitation {
     pub fn new(q: &Params, s: f64) -> Self {
         let w = q.omega_w();
         Self {
-            s,
             t0: q.t0,
             tau: q.tau,
             inv_tau: 1.0 / q.tau,
@@ -298,11 +296,6 @@ impl Excitation {
                 out[j] = self.forces(e[j], sp[j], cp[j], torque[j]);
             }
         }
-    }
-
-    /// Direction sign `s`.
-    pub fn sign(&self) -> f64 {
-        self.s
     }
 }
 
