@@ -16,10 +16,11 @@ use super::ModelError;
 /// A first-order system `x' = f(t, x)` of `N` states, whose right-hand
 /// side may take part of its work from `t` alone (a forcing: the
 /// [`Drive`](OdeSystem::Drive)). The solvers work that part out for all
-/// the stage times of a step at once, before the stages, where the system
-/// can share work between them (the drum: one `sin_cos` of the tub angle a
-/// step, and angle addition for the stages), and off the stages' chain of
-/// dependences. A system without a forcing implements [`Rhs`] instead.
+/// the stage times of a step at once, before the stages, so that the
+/// system can share work between them (the drum: one `exp` and one
+/// `sin_cos` of the tub angle a step, and angle addition for the stages,
+/// which needs no argument reduction). A system without a forcing
+/// implements [`Rhs`] instead.
 pub trait OdeSystem<const N: usize> {
     /// The time-only inputs of the right-hand side at one time.
     type Drive: Copy + Default;
