@@ -179,8 +179,7 @@ impl Excitation {
             return [0.0; 3];
         }
         let dt = t - self.t0;
-        let e = (-dt * self.inv_tau).exp();
-        let p = self.sw * (dt - self.tau * (1.0 - e));
+        let (e, p) = self.tub(dt);
         let (sp, cp) = elementary::sin_cos(p);
         let torque = if self.t_amp == 0.0 {
             self.bias
@@ -188,6 +187,13 @@ impl Excitation {
             self.t_amp * elementary::sin(self.t_omega * dt) + self.bias
         };
         self.forces(e, sp, cp, torque)
+    }
+
+    /// `e^{−d/τ}` and the tub angle `p` at `d = t − t0 ≥ 0` (Eq. 48).
+    #[inline(always)]
+    fn tub(&self, d: f64) -> (f64, f64) {
+        let e = (-d * self.inv_tau).exp();
+        (e, self.sw * (d - self.tau * (1.0 - e)))
     }
 
     /// The unbalance force from `e^{−(t−t0)/τ}` and `sin p`, `cos p`.
@@ -215,8 +221,8 @@ impl Excitation {
             return;
         }
         let d0 = t - self.t0;
-        let e0 = (-d0 * self.inv_tau).exp();
-        let (s0, c0) = elementary::sin_cos(self.sw * (d0 - self.tau * (1.0 - e0)));
+        let (e0, p0) = self.tub(d0);
+        let (s0, c0) = elementary::sin_cos(p0);
         let (ts0, tc0) = if self.t_amp == 0.0 {
             (0.0, 1.0)
         } else {
@@ -231,64 +237,68 @@ impl Excitation {
         };
         // A solver step: every δ ≥ 0 within the series' range and every
         // angle step (|Δp| ≤ |sW|·δ, |Ω·δ|) within ±π/4, so the stages need
-        // no branch and the loop runs four stages to a vector.
+        // no branch and the loops run several stages to a vector.
         let (lo, hi) = dt.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &d| {
             (lo.min(d), hi.max(d))
         });
         let quarter = std::f64::consts::FRAC_PI_4;
-        if lo >= 0.0
+        let fast = lo >= 0.0
             && hi * self.inv_tau <= SERIES_MAX
             && hi * self.sw.abs() <= quarter
-            && hi * self.t_omega.abs() <= quarter
-        {
-            if self.t_amp == 0.0 {
-                self.stages::<false>(&base, dt, out);
-            } else {
-                self.stages::<true>(&base, dt, out);
-            }
-            return;
-        }
-        for (o, &d) in out.iter_mut().zip(dt) {
-            // e(t+δ) = e0·e^{−δ/τ}; p(t+δ) − p(t) = sW·(δ − τ·e0·(1 − e^{−δ/τ})).
-            let m = one_minus_exp_neg(d * self.inv_tau);
-            let e = e0 - e0 * m;
-            let (sd, cd) = elementary::sin_cos(self.sw * (d - self.tau * e0 * m));
-            let (sp, cp) = (s0 * cd + c0 * sd, c0 * cd - s0 * sd);
-            let torque = if self.t_amp == 0.0 {
-                self.bias
-            } else {
-                let (sw, cw) = elementary::sin_cos(self.t_omega * d);
-                self.t_amp * (ts0 * cw + tc0 * sw) + self.bias
-            };
-            *o = self.forces(e, sp, cp, torque);
+            && hi * self.t_omega.abs() <= quarter;
+        match (self.t_amp == 0.0, fast) {
+            (true, true) => self.stages::<false, true>(&base, dt, out),
+            (false, true) => self.stages::<true, true>(&base, dt, out),
+            (true, false) => self.stages::<false, false>(&base, dt, out),
+            (false, false) => self.stages::<true, false>(&base, dt, out),
         }
     }
 
-    /// The stages of [`Excitation::at_offsets`] when every offset is in
-    /// range (checked there), `SWING` when the torque has its sine: each
-    /// quantity for all the stages in one loop over arrays, which the
-    /// compiler runs several stages to a vector.
+    /// The stages of [`Excitation::at_offsets`]: `e(t+δ) = e0·e^{−δ/τ}`,
+    /// `p(t+δ) − p(t) = sW·(δ − τ·e0·(1 − e^{−δ/τ}))` by angle addition,
+    /// each quantity for all the stages in one loop over arrays. `SWING`
+    /// when the torque has its sine; `FAST` when every offset is in range
+    /// (checked there), so that the series and the quarter-turn kernels
+    /// serve without a branch and the compiler runs several stages to a
+    /// vector.
     #[inline(always)]
-    fn stages<const SWING: bool>(&self, b: &Base, dt: &[f64], out: &mut [[f64; 3]]) {
+    fn stages<const SWING: bool, const FAST: bool>(
+        &self,
+        b: &Base,
+        dt: &[f64],
+        out: &mut [[f64; 3]],
+    ) {
+        let turn = |x: f64| {
+            if FAST {
+                elementary::sin_cos_quarter(x)
+            } else {
+                elementary::sin_cos(x)
+            }
+        };
         const MAX: usize = 16;
         for (dt, out) in dt.chunks(MAX).zip(out.chunks_mut(MAX)) {
             let n = dt.len().min(out.len());
             let (mut e, mut arg, mut swing) = ([0.0; MAX], [0.0; MAX], [0.0; MAX]);
             for j in 0..n {
-                let m = series_one_minus_exp_neg(dt[j] * self.inv_tau);
+                let x = dt[j] * self.inv_tau;
+                let m = if FAST {
+                    series_one_minus_exp_neg(x)
+                } else {
+                    one_minus_exp_neg(x)
+                };
                 e[j] = b.e0 - b.e0 * m;
                 arg[j] = self.sw * (dt[j] - self.tau * b.e0 * m);
                 swing[j] = self.t_omega * dt[j];
             }
             let (mut sp, mut cp, mut torque) = ([0.0; MAX], [0.0; MAX], [self.bias; MAX]);
             for j in 0..n {
-                let (sd, cd) = elementary::sin_cos_quarter(arg[j]);
+                let (sd, cd) = turn(arg[j]);
                 sp[j] = b.s0 * cd + b.c0 * sd;
                 cp[j] = b.c0 * cd - b.s0 * sd;
             }
             if SWING {
                 for j in 0..n {
-                    let (sw, cw) = elementary::sin_cos_quarter(swing[j]);
+                    let (sw, cw) = turn(swing[j]);
                     torque[j] = self.t_amp * (b.ts0 * cw + b.tc0 * sw) + self.bias;
                 }
             }
