@@ -107,6 +107,16 @@ fn kernel_cos(x: f64, y: f64) -> f64 {
     w + (((1.0 - w) - hz) + (z * r - x * y))
 }
 
+/// The standard library's `sin_cos`, out of line. Inlined, LLVM treats
+/// its `sin` and `cos` intrinsics as free of side effects and hoists them
+/// out of the rare branch, so that every call paid for glibc's `sincos`
+/// as well as for the reduction here (measured: 13 % of a solve).
+#[cold]
+#[inline(never)]
+fn libm_sin_cos(x: f64) -> (f64, f64) {
+    x.sin_cos()
+}
+
 /// `(sin x, cos x)`, within an ulp of the true values.
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
@@ -120,7 +130,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     }
     // NaN and ±∞ take this branch too.
     if ax >= MEDIUM_LIMIT || ax.is_nan() {
-        return x.sin_cos();
+        return libm_sin_cos(x);
     }
     let (n, y0, y1) = rem_pio2_medium(x);
     let (s, c) = (kernel_sin(y0, y1, true), kernel_cos(y0, y1));
