@@ -214,7 +214,9 @@ impl Excitation {
     /// tub angle.
     #[inline(always)]
     pub fn at_offsets(&self, t: f64, dt: &[f64], out: &mut [[f64; 3]]) {
-        if t < self.t0 {
+        if t < self.t0 || dt == [0.0] {
+            // Before the start, or `t` alone (a multistep method's one
+            // evaluation time a step): what the stages give for δ = 0.
             for (o, &d) in out.iter_mut().zip(dt) {
                 *o = self.at(t + d);
             }
