@@ -185,8 +185,9 @@ enum Command {
         /// Relative tolerance of the solver (absolute: rtol x 1e-3).
         #[arg(long, default_value_t = 1e-9)]
         rtol: f64,
-        /// Runge-Kutta pair: dp54 (Dormand-Prince 5(4)) or dop853 (order 8,
-        /// fewer steps at tight tolerances).
+        /// Solver: dp54 (Dormand-Prince 5(4)), dop853 (order 8, fewer steps
+        /// at tight tolerances) or adams (Adams-Bashforth-Moulton PECE to
+        /// order 12, two evaluations a step: the fastest at tight tolerances).
         #[arg(long, default_value = "dp54")]
         method: String,
         #[arg(long)]
@@ -602,8 +603,11 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let params = model.params()?;
             let direction = drumval::model::Direction::parse(&direction)
                 .ok_or_else(|| usage(format!("--direction '{direction}': expected ccw or cw")))?;
-            let method = drumval::model::Method::parse(&method)
-                .ok_or_else(|| usage(format!("--method '{method}': expected dp54 or dop853")))?;
+            let method = drumval::model::Method::parse(&method).ok_or_else(|| {
+                usage(format!(
+                    "--method '{method}': expected dp54, dop853 or adams"
+                ))
+            })?;
             let job = drumval::commands::SimulateJob {
                 params,
                 direction,

@@ -69,7 +69,7 @@ fn reference_case(name: &str, params: Params) {
     };
     let (h, c) = common::read_csv(&dir.join(name));
     let t = common::col(&h, &c, "t");
-    for method in [Method::Dp54, Method::Dop853] {
+    for method in [Method::Dp54, Method::Dop853, Method::Adams] {
         let opts = SolverOptions {
             method,
             rtol: 1e-10,
@@ -263,7 +263,7 @@ fn forced_linear_oscillator_matches_its_analytic_solution() {
         wf: 2.0 * std::f64::consts::PI * 2.2,
     };
     let times: Vec<f64> = (0..=2000).map(|i| i as f64 * 0.005).collect();
-    for method in [Method::Dp54, Method::Dop853] {
+    for method in [Method::Dp54, Method::Dop853, Method::Adams] {
         let mut maxe = 0.0f64;
         let mut peak = 0.0f64;
         // Every output time is served by the dense output of its step.

@@ -125,6 +125,11 @@ fn simulate_with_dop853_reproduces_the_traces() {
 }
 
 #[test]
+fn simulate_with_adams_reproduces_the_traces() {
+    check_trace("sim_table1_paper_exc_ccw.csv", &["--method", "adams"], "5");
+}
+
+#[test]
 fn simulate_writes_the_plots() {
     let dir = std::env::temp_dir().join(format!("drumval-plots-{}", std::process::id()));
     let out = dir.join("sim.csv");
@@ -226,7 +231,7 @@ fn bad_model_input_is_a_clear_error() {
     ]);
     assert_eq!(code, 2);
     assert!(
-        err.contains("--method 'euler': expected dp54 or dop853"),
+        err.contains("--method 'euler': expected dp54, dop853 or adams"),
         "{err}"
     );
     let cfg = std::env::temp_dir().join(format!("drumval-cfg-{}.toml", std::process::id()));

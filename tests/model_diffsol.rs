@@ -1,6 +1,6 @@
 //! diffsol as an independent oracle on the drum itself: its explicit
 //! Tsitouras 5(4) solver on the same right-hand side, at tight tolerance,
-//! agrees with drumval's Dormand–Prince 5(4) to 1e-7 of each signal's peak
+//! agrees with drumval's Dormand–Prince 5(4) and Adams to 1e-7 of each signal's peak
 //! over the first 2 s of run-up with the paper's excitation (diffsol stops at 5000 steps).
 
 use diffsol::matrix::DenseMatrix;
@@ -9,7 +9,7 @@ use drumval::model::dynamics::Drum;
 use drumval::model::excitation::Direction;
 use drumval::model::params::Params;
 use drumval::model::simulate::{simulate, uniform_times};
-use drumval::model::solver::SolverOptions;
+use drumval::model::solver::{Method, SolverOptions};
 
 type M = NalgebraMat<f64>;
 
@@ -57,33 +57,35 @@ fn diffsol_tsit45_agrees_with_dopri5_on_the_drum() {
         let times = uniform_times(2.0, 200.0).unwrap();
         let mut solver = problem.tsit45().unwrap();
         let (sol, _) = solver.solve_dense(&times[1..]).unwrap();
-        let ours = simulate(
-            &params,
-            dir,
-            &times,
-            &SolverOptions {
-                rtol: 1e-11,
-                atol: 1e-13,
-                ..Default::default()
-            },
-        )
-        .unwrap();
-        for j in 0..3 {
-            let mine = ours.column(j);
-            let peak = mine.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            let mut d = 0.0f64;
-            for (k, t) in times[1..].iter().enumerate() {
-                let _ = t;
-                d = d.max((sol.get_index(j, k) - mine[k + 1]).abs());
+        for method in [Method::Dp54, Method::Adams] {
+            let ours = simulate(
+                &params,
+                dir,
+                &times,
+                &SolverOptions {
+                    method,
+                    rtol: 1e-11,
+                    atol: 1e-13,
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            for j in 0..3 {
+                let mine = ours.column(j);
+                let peak = mine.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                let mut d = 0.0f64;
+                for k in 0..times.len() - 1 {
+                    d = d.max((sol.get_index(j, k) - mine[k + 1]).abs());
+                }
+                println!(
+                    "{dir:?} {method} state {j}: max |diffsol − drumval| {d:.3e} = {:.3e} of peak",
+                    d / peak
+                );
+                assert!(
+                    d <= 1e-7 * peak,
+                    "{dir:?} {method} state {j}: {d:e} vs peak {peak:e}"
+                );
             }
-            println!(
-                "{dir:?} state {j}: max |diffsol − drumval| {d:.3e} = {:.3e} of peak",
-                d / peak
-            );
-            assert!(
-                d <= 1e-7 * peak,
-                "{dir:?} state {j}: {d:e} vs peak {peak:e}"
-            );
         }
     }
 }

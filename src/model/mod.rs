@@ -2,7 +2,8 @@
 //! geometry ([`geometry`], §2), the exact planar dynamics ([`dynamics`],
 //! §3), the paper's trigonometric form as a cross-check ([`paper_form`],
 //! §4), the excitation ([`excitation`], §5), a Dormand–Prince 5(4) solver
-//! with dense output ([`solver`]) and DOP853 ([`dop853`]), runs
+//! with dense output ([`solver`]), DOP853 ([`dop853`]) and
+//! Adams–Bashforth–Moulton ([`adams`]), runs
 //! ([`simulate`](mod@simulate)) and linear modes ([`modes`]); [`elementary`]
 //! has the inlined `sin_cos` the right-hand side runs on.
 
@@ -10,6 +11,7 @@
 // preload, kind, sign); an index reads more plainly than a zip of five.
 #![allow(clippy::needless_range_loop)]
 
+pub mod adams;
 pub mod dop853;
 pub mod dynamics;
 pub mod elementary;

@@ -6,7 +6,7 @@
 //! extension for output at any time inside a step:
 //! `y(t_n + θh) = r1 + θ(r2 + (1−θ)(r3 + θ(r4 + (1−θ) r5)))`.
 //! Step control is Hairer's PI controller (β = 0.04). Written here rather
-//! than taken from a crate (DEVELOPERS.md: ode_solvers 0.6.2's Dop853 reports
+//! than taken from a crate (ode_solvers 0.6.2's Dop853 reports
 //! false stiffness on time-dependent systems and its dense output ends 1 %
 //! off). Every buffer is a fixed-size array: the stepping loop allocates
 //! nothing.
@@ -60,6 +60,10 @@ pub enum Method {
     Dp54,
     /// DOP853 ([`super::dop853`]): fewer steps at tight tolerances.
     Dop853,
+    /// Adams–Bashforth–Moulton PECE of variable step, up to order 12/13
+    /// ([`super::adams`]): two evaluations a step, the fewest at tight
+    /// tolerances on a smooth forcing.
+    Adams,
 }
 
 impl Method {
@@ -67,6 +71,7 @@ impl Method {
         match s.trim().to_ascii_lowercase().as_str() {
             "dp54" | "dopri5" | "rk45" => Some(Method::Dp54),
             "dop853" => Some(Method::Dop853),
+            "adams" | "abm" => Some(Method::Adams),
             _ => None,
         }
     }
@@ -74,6 +79,7 @@ impl Method {
         match self {
             Method::Dp54 => "dp54",
             Method::Dop853 => "dop853",
+            Method::Adams => "adams",
         }
     }
 }
@@ -257,13 +263,24 @@ pub fn solve_at<const N: usize, S: OdeSystem<N>>(
         stats,
         opts,
     };
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has just been checked for AVX2.
-        unsafe { segments_avx2(sys, t_start, y0, &segs, &mut run, &mut out)? };
-        return Ok(run.stats);
+    // One function per method (the constant), so that each is compiled
+    // and register-allocated on its own.
+    macro_rules! dispatch {
+        ($m:literal) => {{
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU has just been checked for AVX2.
+                unsafe { segments_avx2::<$m, N, S>(sys, t_start, y0, &segs, &mut run, &mut out)? };
+                return Ok(run.stats);
+            }
+            segments::<$m, N, S>(sys, t_start, y0, &segs, &mut run, &mut out)?;
+        }};
     }
-    segments(sys, t_start, y0, &segs, &mut run, &mut out)?;
+    match opts.method {
+        Method::Dp54 => dispatch!(0),
+        Method::Dop853 => dispatch!(1),
+        Method::Adams => dispatch!(2),
+    }
     Ok(run.stats)
 }
 
@@ -276,9 +293,10 @@ pub(super) struct Run<'a> {
     pub(super) opts: &'a SolverOptions,
 }
 
-/// The segments between breaks, one after another.
+/// The segments between breaks, one after another, by method `M`
+/// (0: DP5(4), 1: DOP853, 2: Adams).
 #[inline(always)]
-fn segments<const N: usize, S: OdeSystem<N>>(
+fn segments<const M: u8, const N: usize, S: OdeSystem<N>>(
     sys: &S,
     mut t: f64,
     mut y: [f64; N],
@@ -288,9 +306,10 @@ fn segments<const N: usize, S: OdeSystem<N>>(
 ) -> Result<(), ModelError> {
     let mut h = 0.0;
     for &seg_end in segs {
-        let (ny, nh) = match run.opts.method {
-            Method::Dp54 => segment(sys, t, y, seg_end, h, run, out)?,
-            Method::Dop853 => super::dop853::segment(sys, t, y, seg_end, h, run, out)?,
+        let (ny, nh) = match M {
+            0 => segment(sys, t, y, seg_end, h, run, out)?,
+            1 => super::dop853::segment(sys, t, y, seg_end, h, run, out)?,
+            _ => super::adams::segment(sys, t, y, seg_end, h, run, out)?,
         };
         y = ny;
         h = nh;
@@ -305,7 +324,7 @@ fn segments<const N: usize, S: OdeSystem<N>>(
 /// bit for bit those of the baseline build.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn segments_avx2<const N: usize, S: OdeSystem<N>>(
+unsafe fn segments_avx2<const M: u8, const N: usize, S: OdeSystem<N>>(
     sys: &S,
     t: f64,
     y: [f64; N],
@@ -313,7 +332,7 @@ unsafe fn segments_avx2<const N: usize, S: OdeSystem<N>>(
     run: &mut Run,
     out: &mut impl FnMut(usize, &[f64; N]),
 ) -> Result<(), ModelError> {
-    segments(sys, t, y, segs, run, out)
+    segments::<M, N, S>(sys, t, y, segs, run, out)
 }
 
 #[inline(always)]
