@@ -1,5 +1,6 @@
 //! Model benchmark (divan): 60 s of run-up and spin of the Table I drum at
-//! rtol 1e-9, output at 200 Hz; then the same run with SciPy's
+//! rtol 1e-9, output at 200 Hz, by each of drumval's three methods (DP5(4),
+//! DOP853, Adams PECE); then the same run with SciPy's
 //! `solve_ivp(method='DOP853')` at the same rtol in the same run, with the
 //! speed ratio and the agreement (max |diff| / peak) printed.
 //!
@@ -38,7 +39,7 @@ fn opts(method: Method) -> SolverOptions {
     }
 }
 
-#[divan::bench(sample_count = 10, args = [Method::Dp54, Method::Dop853])]
+#[divan::bench(sample_count = 10, args = [Method::Dp54, Method::Dop853, Method::Adams])]
 fn simulate_60s_rtol_1e9(b: divan::Bencher, method: Method) {
     let times = uniform_times(DURATION, FS).unwrap();
     let p = params();
@@ -47,7 +48,7 @@ fn simulate_60s_rtol_1e9(b: divan::Bencher, method: Method) {
     });
 }
 
-#[divan::bench(sample_count = 10, args = [Method::Dp54, Method::Dop853])]
+#[divan::bench(sample_count = 10, args = [Method::Dp54, Method::Dop853, Method::Adams])]
 fn states_60s_rtol_1e9(b: divan::Bencher, method: Method) {
     let times = uniform_times(DURATION, FS).unwrap();
     let drum = Drum::new(params(), Direction::Ccw.sign());
@@ -89,13 +90,14 @@ fn timed(method: Method, times: &[f64]) -> (f64, f64, drumval::model::Trajectory
 fn main() {
     divan::main();
     let times = uniform_times(DURATION, FS).unwrap();
-    let runs: Vec<(Method, f64, f64, drumval::model::Trajectory)> = [Method::Dp54, Method::Dop853]
-        .into_iter()
-        .map(|m| {
-            let (t, ts, tr) = timed(m, &times);
-            (m, t, ts, tr)
-        })
-        .collect();
+    let runs: Vec<(Method, f64, f64, drumval::model::Trajectory)> =
+        [Method::Dp54, Method::Dop853, Method::Adams]
+            .into_iter()
+            .map(|m| {
+                let (t, ts, tr) = timed(m, &times);
+                (m, t, ts, tr)
+            })
+            .collect();
     println!(
         "\n== drumval vs SciPy solve_ivp(DOP853), {DURATION} s at rtol {RTOL}, output at {FS} Hz"
     );
