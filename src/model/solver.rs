@@ -60,9 +60,9 @@ pub enum Method {
     Dp54,
     /// DOP853 ([`super::dop853`]): fewer steps at tight tolerances.
     Dop853,
-    /// Adams–Bashforth–Moulton PECE of variable step, up to order 12/13
-    /// ([`super::adams`]): two evaluations a step, the fewest at tight
-    /// tolerances on a smooth forcing.
+    /// Adams–Bashforth–Moulton PECE of variable step, order 11 predicting
+    /// and 12 correcting ([`super::adams`]): two evaluations a step, the
+    /// fewest at tight tolerances on a smooth forcing.
     Adams,
 }
 
