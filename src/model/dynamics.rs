@@ -10,7 +10,7 @@
 //! the preload `T0 = M g / (−(u_1z + u_2z))` so the static state is an
 //! equilibrium (Table I: 119.8307 N).
 
-use super::elementary::sin_cos;
+use super::elementary::{atan_nonneg, sin_cos};
 use super::excitation::Excitation;
 use super::geometry::{Geometry, IS_SPRING};
 use super::params::{Params, GRAVITY};
@@ -26,6 +26,17 @@ pub struct Elements {
     pub tension: [f64; 4],
     /// Inclination from the horizontal, `atan(|e_z| / |e_y|)`, rad (Fig. 27).
     pub theta: [f64; 4],
+}
+
+/// An element's inclination from the horizontal, `atan(|e_z| / |e_y|)`
+/// (`atan2` of the two, through the inlined `atan`: a quarter of the time).
+#[inline]
+fn inclination(e: [f64; 2]) -> f64 {
+    let (ey, ez) = (e[0].abs(), e[1].abs());
+    if ey == 0.0 && ez == 0.0 {
+        return 0.0;
+    }
+    atan_nonneg(ez / ey)
 }
 
 /// The four elements' constants, one array per quantity.
@@ -140,7 +151,7 @@ impl Drum {
             el.length[i] = l;
             el.rate[i] = ld;
             el.tension[i] = t;
-            el.theta[i] = e[1].abs().atan2(e[0].abs());
+            el.theta[i] = inclination(e);
         }
         (f, el)
     }
@@ -405,5 +416,21 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn inclination_is_atan2_to_a_few_ulp() {
+        let mut st = 7u64;
+        let mut worst = 0.0f64;
+        for _ in 0..100_000 {
+            let e = [lcg(&mut st) * 2.0, lcg(&mut st) * 2.0];
+            let want = e[1].abs().atan2(e[0].abs());
+            worst =
+                worst.max((inclination(e) - want).abs() / f64::EPSILON.max(want * f64::EPSILON));
+        }
+        assert_eq!(inclination([0.0, 0.0]), 0.0);
+        assert_eq!(inclination([0.0, 1.0]), std::f64::consts::FRAC_PI_2);
+        println!("inclination: worst {worst:.2} ulp against atan2");
+        assert!(worst <= 2.0, "{worst} ulp");
     }
 }

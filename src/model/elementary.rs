@@ -1,4 +1,5 @@
-//! `sin_cos` for the right-hand side, inlined.
+//! `sin_cos` for the right-hand side, inlined, and `atan` for the element
+//! angles of every output.
 //!
 //! The drum's right-hand side takes `sin α, cos α` (the body turn),
 //! `sin p, cos p` (the tub angle, up to about 6600 rad over a minute at
@@ -11,7 +12,8 @@
 //! as in FreeBSD msun and musl): `__rem_pio2`'s medium path (Cody–Waite
 //! reduction by π/2 in up to three 33-bit parts, exact for
 //! `|x| < 2^20·π/2`), the `__kernel_sin` / `__kernel_cos` minimax
-//! polynomials on `[−π/4, π/4]`. Each result is within one unit in the
+//! polynomials on `[−π/4, π/4]`, and `s_atan`'s reduction to
+//! `|t| < 7/16` with its 11-term polynomial. Each result is within one unit in the
 //! last place; outside the reduction's range the functions fall back to the
 //! standard library. No fused multiply–add is used, so
 //! the results are the same on every machine.
@@ -162,6 +164,61 @@ pub fn sin(x: f64) -> f64 {
     sin_cos(x).0
 }
 
+/// `atan(x)` for `x ≥ 0` (and `+∞`), fdlibm's `s_atan`: the argument
+/// reduced by `atan(x) = atan(c) + atan((x − c)/(1 + c·x))` with
+/// `c ∈ {½, 1, 3/2, ∞}` to `|t| < 7/16`, then an odd polynomial of degree
+/// 23. Within one ulp, as glibc's; inlined, several times faster than a
+/// call (`Drum::suspension` takes four at every output).
+#[inline]
+pub fn atan_nonneg(x: f64) -> f64 {
+    // atan(½), atan(1), atan(3/2), atan(∞), high and low parts (fdlibm's
+    // hex: π/4 and π/2 are the standard constants).
+    const ATANHI: [f64; 4] = [
+        4.636_476_090_008_060_935_15e-1,
+        std::f64::consts::FRAC_PI_4,
+        9.827_937_232_473_290_540_82e-1,
+        std::f64::consts::FRAC_PI_2,
+    ];
+    const ATANLO: [f64; 4] = [
+        2.269_877_745_296_168_709_24e-17,
+        3.061_616_997_868_383_017_93e-17,
+        1.390_331_103_123_099_845_16e-17,
+        6.123_233_995_736_766_035_87e-17,
+    ];
+    const AT: [f64; 11] = [
+        3.333_333_333_333_293_180_27e-1,
+        -1.999_999_999_987_648_324_76e-1,
+        1.428_571_427_250_346_637_11e-1,
+        -1.111_111_040_546_235_578_80e-1,
+        9.090_887_133_436_506_561_96e-2,
+        -7.691_876_205_044_829_994_95e-2,
+        6.661_073_137_387_531_206_69e-2,
+        -5.833_570_133_790_573_486_45e-2,
+        4.976_877_994_615_932_360_17e-2,
+        -3.653_157_274_421_691_552_70e-2,
+        1.628_582_011_536_578_236_23e-2,
+    ];
+    let (id, t) = if x < 0.4375 {
+        (None, x)
+    } else if x < 0.6875 {
+        (Some(0), (2.0 * x - 1.0) / (2.0 + x))
+    } else if x < 1.1875 {
+        (Some(1), (x - 1.0) / (x + 1.0))
+    } else if x < 2.4375 {
+        (Some(2), (x - 1.5) / (1.0 + 1.5 * x))
+    } else {
+        (Some(3), -1.0 / x)
+    };
+    let z = t * t;
+    let w = z * z;
+    let s1 = z * (AT[0] + w * (AT[2] + w * (AT[4] + w * (AT[6] + w * (AT[8] + w * AT[10])))));
+    let s2 = w * (AT[1] + w * (AT[3] + w * (AT[5] + w * (AT[7] + w * AT[9]))));
+    match id {
+        None => t - t * (s1 + s2),
+        Some(i) => ATANHI[i] - ((t * (s1 + s2) - ATANLO[i]) - t),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -251,5 +308,36 @@ mod tests {
         let x = 1e7;
         assert_eq!(sin_cos(x), x.sin_cos());
         assert_eq!(sin(1.0), 1.0f64.sin());
+    }
+
+    #[test]
+    fn atan_is_within_an_ulp_of_the_standard_one() {
+        // Every reduction interval and its ends, tiny and huge arguments,
+        // and the element angle's own form atan(|e_z| / |e_y|).
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut worst = 0;
+        for _ in 0..1_000_000 {
+            let x = 10f64.powf(12.0 * next() - 6.0);
+            worst = worst.max(ulps(atan_nonneg(x), x.atan()));
+        }
+        for edge in [0.4375f64, 0.6875, 1.1875, 2.4375] {
+            let mut x = edge;
+            for _ in 0..1000 {
+                worst = worst.max(ulps(atan_nonneg(x), x.atan()));
+                x = f64::from_bits(x.to_bits() - 1);
+            }
+        }
+        for x in [0.0, 1e-300, 1e300, f64::INFINITY, 1.0] {
+            worst = worst.max(ulps(atan_nonneg(x), x.atan()));
+        }
+        println!("atan: worst {worst} ulp against the standard library");
+        assert!(worst <= 1, "{worst} ulp");
+        assert_eq!(atan_nonneg(f64::INFINITY), std::f64::consts::FRAC_PI_2);
     }
 }
