@@ -218,6 +218,8 @@ fn segment_to_order<const N: usize, S: OdeSystem<N>>(
     let mut k = 1;
     let mut fails = 0;
     let mut co = Coefficients::empty();
+    // The drive's state at t, stepped with the solution.
+    let mut carry = sys.carry(t);
     loop {
         let last = t + h >= t_end;
         if last {
@@ -245,10 +247,9 @@ fn segment_to_order<const N: usize, S: OdeSystem<N>>(
         for i in 0..N {
             p[i] = y[i] + h * pred[i];
         }
-        let mut drive = [S::Drive::default()];
-        sys.drive(tn, &[0.0], &mut drive);
+        let (drive, carry_next) = sys.drive_after(&carry, t, tn - t);
         let mut fp = [0.0; N];
-        sys.rhs_driven(tn, &p, &drive[0], &mut fp);
+        sys.rhs_driven(tn, &p, &drive, &mut fp);
         stats.evaluations += 1;
         // Correct: Φ^p_k = f(p) − Σ_{j<k} Φ*_j, y_{n+1} = p + h g_k Φ^p_k.
         let (mut top, mut yn) = ([0.0; N], [0.0; N]);
@@ -283,8 +284,9 @@ fn segment_to_order<const N: usize, S: OdeSystem<N>>(
         fails = 0;
         stats.steps += 1;
         let mut fnew = [0.0; N];
-        sys.rhs_driven(tn, &yn, &drive[0], &mut fnew);
+        sys.rhs_driven(tn, &yn, &drive, &mut fnew);
         stats.evaluations += 1;
+        carry = carry_next;
         if *next < times.len() && times[*next] <= tn {
             // y_n + h (Σ_{j<k} G_j(θ) Φ*_j + G_k(θ) Φ^p_k); the Φ*_j are
             // zero from k on, and so is G_j past k.

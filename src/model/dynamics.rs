@@ -309,6 +309,23 @@ impl Drum {
 
 impl super::solver::OdeSystem<6> for Drum {
     type Drive = [f64; 3];
+    type Carry = super::excitation::Carry;
+    #[inline(always)]
+    fn carry(&self, t: f64) -> Self::Carry {
+        if self.forced {
+            self.excitation.carry(t)
+        } else {
+            Self::Carry::default()
+        }
+    }
+    #[inline(always)]
+    fn drive_after(&self, carry: &Self::Carry, t: f64, h: f64) -> ([f64; 3], Self::Carry) {
+        if self.forced {
+            self.excitation.step(carry, t, h)
+        } else {
+            ([0.0; 3], *carry)
+        }
+    }
     #[inline(always)]
     fn drive(&self, t: f64, dt: &[f64], out: &mut [[f64; 3]]) {
         if self.forced {

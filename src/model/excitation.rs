@@ -146,6 +146,30 @@ fn series_one_minus_exp_neg(x: f64) -> f64 {
     x * acc
 }
 
+/// The excitation's state at one time, for stepping it along a solve that
+/// evaluates it at one time a step (Adams): `e^{−(t−t0)/τ}`, `sin p`,
+/// `cos p`, the torque's `sin`, `cos`, and the steps since it was last
+/// worked out afresh. Each step is then the series of `1 − e^{−h/τ}` and
+/// angle addition by the quarter-turn kernel, as [`Excitation::at_offsets`]'
+/// stages, instead of an `exp` and a reduced `sin_cos`; every
+/// [`Carry::REFRESH`] steps it is worked out afresh, so the rounding of the
+/// chain stays below 64 ulp.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Carry {
+    e: f64,
+    s: f64,
+    c: f64,
+    ts: f64,
+    tc: f64,
+    steps: u32,
+    running: bool,
+}
+
+impl Carry {
+    /// Steps between fresh evaluations.
+    pub const REFRESH: u32 = 64;
+}
+
 /// What the stages of one step share: `e^{−(t−t0)/τ}`, `sin p`, `cos p`
 /// and the torque's `sin`, `cos` at the step's start.
 struct Base {
@@ -207,6 +231,80 @@ impl Excitation {
             self.mr * (pd2 * sp - pdd * cp),
             torque,
         ]
+    }
+
+    /// The carry at `t`, worked out afresh.
+    #[inline(always)]
+    pub fn carry(&self, t: f64) -> Carry {
+        if t < self.t0 {
+            return Carry::default();
+        }
+        let d = t - self.t0;
+        let (e, p) = self.tub(d);
+        let (s, c) = elementary::sin_cos(p);
+        let (ts, tc) = if self.t_amp == 0.0 {
+            (0.0, 1.0)
+        } else {
+            elementary::sin_cos(self.t_omega * d)
+        };
+        Carry {
+            e,
+            s,
+            c,
+            ts,
+            tc,
+            steps: 0,
+            running: true,
+        }
+    }
+
+    /// `(F_ub,y, F_ub,z, T_exc)` from a carry.
+    #[inline(always)]
+    fn at_carry(&self, k: &Carry) -> [f64; 3] {
+        if !k.running {
+            return [0.0; 3];
+        }
+        let torque = if self.t_amp == 0.0 {
+            self.bias
+        } else {
+            self.t_amp * k.ts + self.bias
+        };
+        self.forces(k.e, k.s, k.c, torque)
+    }
+
+    /// The excitation at `t + h` and the carry there, from the carry at
+    /// `t` (`h ≥ 0`, no break between). Equal to [`Excitation::at`] to the
+    /// rounding of the tub angle.
+    #[inline(always)]
+    pub fn step(&self, k: &Carry, t: f64, h: f64) -> ([f64; 3], Carry) {
+        let quarter = std::f64::consts::FRAC_PI_4;
+        let in_range = h >= 0.0
+            && h * self.inv_tau <= SERIES_MAX
+            && h * self.sw.abs() <= quarter
+            && h * self.t_omega.abs() <= quarter;
+        if !k.running || k.steps >= Carry::REFRESH || !in_range {
+            let next = self.carry(t + h);
+            return (self.at_carry(&next), next);
+        }
+        let m = series_one_minus_exp_neg(h * self.inv_tau);
+        let e = k.e - k.e * m;
+        let (sd, cd) = elementary::sin_cos_quarter(self.sw * (h - self.tau * k.e * m));
+        let (ts, tc) = if self.t_amp == 0.0 {
+            (0.0, 1.0)
+        } else {
+            let (sw, cw) = elementary::sin_cos_quarter(self.t_omega * h);
+            (k.ts * cw + k.tc * sw, k.tc * cw - k.ts * sw)
+        };
+        let next = Carry {
+            e,
+            s: k.s * cd + k.c * sd,
+            c: k.c * cd - k.s * sd,
+            ts,
+            tc,
+            steps: k.steps + 1,
+            running: true,
+        };
+        (self.at_carry(&next), next)
     }
 
     /// `out[j]` = the excitation at `t + dt[j]`, for `dt[j] ≥ 0` (a solver
@@ -362,6 +460,46 @@ mod tests {
                 (got - r).abs() <= 2.0 * f64::EPSILON * r,
                 "{x}: {got} vs {r}"
             );
+        }
+    }
+
+    /// Stepping the excitation along a solve's steps, across the start at
+    /// `t0` and through the refreshes, against the reference formula, to
+    /// 6e-12 of the force's size: the carry moves by whole steps while the
+    /// solver's `t += h` rounds at each, and 64 such roundings at t ≈ 60 s
+    /// are about 3e-14 s, 3e-12 rad of the tub angle.
+    #[test]
+    fn stepped_excitation_matches_the_formula() {
+        let mut q = Params::paper();
+        q.T_amp = 300.0;
+        q.t0 = 0.5;
+        for s in [1.0, -1.0] {
+            let ex = Excitation::new(&q, s);
+            let size = q.m_u * q.abar * q.omega_w().powi(2) + q.T_amp.abs() + q.T_bias.abs();
+            let mut worst = 0.0f64;
+            // Up to t0, then 60 s in steps of 1.3 ms (the Adams step on the
+            // drum) with a few longer ones that take the fresh path.
+            let (mut t, mut k) = (0.0, ex.carry(0.0));
+            let mut n = 0;
+            while t < 60.0 {
+                let h = if t < q.t0 {
+                    (q.t0 - t).min(0.1)
+                } else if n % 5000 == 0 {
+                    0.01
+                } else {
+                    0.0013
+                };
+                let (f, next) = ex.step(&k, t, h);
+                t += h;
+                k = next;
+                n += 1;
+                let (fy, fz, tq) = excitation(&q, s, t);
+                for (a, b) in f.iter().zip([fy, fz, tq]) {
+                    worst = worst.max((a - b).abs() / size);
+                }
+            }
+            println!("stepped excitation, s = {s}: worst {worst:.2e} of the size over {n} steps");
+            assert!(worst < 6e-12, "{worst:e}");
         }
     }
 }

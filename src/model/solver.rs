@@ -28,6 +28,15 @@ pub trait OdeSystem<const N: usize> {
     fn drive(&self, t: f64, dt: &[f64], out: &mut [Self::Drive]);
     /// `x' = f(t, x)` with the drive at `t` given.
     fn rhs_driven(&self, t: f64, x: &[f64; N], drive: &Self::Drive, dx: &mut [f64; N]);
+    /// What the drive carries from one time to the next along a solve
+    /// that evaluates it at one time a step (Adams): the drum's tub angle
+    /// and run-up, so that each step is angle addition, not an `exp` and a
+    /// reduced `sin_cos`.
+    type Carry: Copy + Default;
+    /// The carry at `t`, worked out afresh.
+    fn carry(&self, t: f64) -> Self::Carry;
+    /// The drive at `t + h` and the carry there, from the carry at `t`.
+    fn drive_after(&self, carry: &Self::Carry, t: f64, h: f64) -> (Self::Drive, Self::Carry);
     /// `x' = f(t, x)`.
     #[inline(always)]
     fn rhs(&self, t: f64, x: &[f64; N], dx: &mut [f64; N]) {
@@ -44,8 +53,15 @@ pub trait Rhs<const N: usize> {
 
 impl<const N: usize, T: Rhs<N>> OdeSystem<N> for T {
     type Drive = ();
+    type Carry = ();
     #[inline(always)]
     fn drive(&self, _t: f64, _dt: &[f64], _out: &mut [()]) {}
+    #[inline(always)]
+    fn carry(&self, _t: f64) {}
+    #[inline(always)]
+    fn drive_after(&self, _carry: &(), _t: f64, _h: f64) -> ((), ()) {
+        ((), ())
+    }
     #[inline(always)]
     fn rhs_driven(&self, t: f64, x: &[f64; N], _drive: &(), dx: &mut [f64; N]) {
         Rhs::rhs(self, t, x, dx)
