@@ -18,7 +18,8 @@
 //! `β_j = Π_{i<j}(t_{n+1} − t_{n−i})/(t_n − t_{n−i−1})`. While the step size
 //! stays the same the coefficients stay the same and are not recomputed,
 //! so the step controller keeps `h` unless the error asks for a change:
-//! down when the estimate passes 0.5, doubled when doubling would still
+//! down (to an estimate of 0.4) when the estimate passes 0.5, which keeps a
+//! step held by stability close to its limit, doubled when doubling would still
 //! leave it below a quarter.
 //!
 //! Two evaluations a step whatever the order, against twelve of DOP853: at
@@ -324,7 +325,7 @@ fn segment_to_order<const N: usize, S: OdeSystem<N>>(
         if err * DOUBLING[k] <= 0.25 {
             h *= 2.0;
         } else if err > 0.5 {
-            h *= (0.2 / err).powf(power).max(0.5);
+            h *= (0.4 / err).powf(power).max(0.5);
         }
         h = h.min(h_max);
         if k < max_order {
