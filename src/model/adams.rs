@@ -27,8 +27,8 @@
 //! run-up and spin this is the cheapest of the three methods. Its region
 //! of stability is small (|hλ| ≲ 0.08 at order 11), so on the drum the step
 //! is held by the 7.8 Hz mode, not by the tolerance, and hardly grows as
-//! the tolerance loosens (the benchmark run: 45,287 steps at rtol 1e-9,
-//! 37,962 at 1e-6, still fewer evaluations than DOP853's there). The run
+//! the tolerance loosens (the benchmark run: 44,940 steps at rtol 1e-9,
+//! 37,909 at 1e-6, still fewer evaluations than DOP853's there). The run
 //! starts at order 1 and rises by one a step to [`MAX_ORDER`], doubling
 //! the step while the error allows (Shampine & Gordon's start). The dense
 //! output is the corrector's own polynomial, integrated to `θh`:
@@ -43,7 +43,8 @@ use super::ModelError;
 /// is where PECE's region of stability still holds the drum's third mode
 /// (7.8 Hz, ζ 0.18) at the steps rtol 1e-9 asks for: at order 12 the region
 /// shrinks to |hλ| ≈ 0.05 and the steps with it (measured on the benchmark
-/// run: 45,287 steps at order 11, 68,565 at 12, 54,236 at 10).
+/// run, with the step cut to 0.2: 45,287 steps at order 11, 68,565 at 12,
+/// 54,236 at 10).
 pub const MAX_ORDER: usize = 11;
 /// Differences kept: `Φ_0 … Φ_{MAX_ORDER}`.
 const KS: usize = MAX_ORDER + 1;
