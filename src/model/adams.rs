@@ -43,8 +43,7 @@ use super::ModelError;
 /// is where PECE's region of stability still holds the drum's third mode
 /// (7.8 Hz, ζ 0.18) at the steps rtol 1e-9 asks for: at order 12 the region
 /// shrinks to |hλ| ≈ 0.05 and the steps with it (measured on the benchmark
-/// run, with the step cut to 0.2: 45,287 steps at order 11, 68,565 at 12,
-/// 54,236 at 10).
+/// run: 44,940 steps at order 11, 64,410 at 12, 52,853 at 10).
 pub const MAX_ORDER: usize = 11;
 /// Differences kept: `Φ_0 … Φ_{MAX_ORDER}`.
 const KS: usize = MAX_ORDER + 1;
