@@ -170,16 +170,6 @@ impl Carry {
     pub const REFRESH: u32 = 64;
 }
 
-/// What the stages of one step share: `e^{−(t−t0)/τ}`, `sin p`, `cos p`
-/// and the torque's `sin`, `cos` at the step's start.
-struct Base {
-    e0: f64,
-    s0: f64,
-    c0: f64,
-    ts0: f64,
-    tc0: f64,
-}
-
 impl Excitation {
     pub fn new(q: &Params, s: f64) -> Self {
         let w = q.omega_w();
@@ -320,21 +310,8 @@ impl Excitation {
             }
             return;
         }
-        let d0 = t - self.t0;
-        let (e0, p0) = self.tub(d0);
-        let (s0, c0) = elementary::sin_cos(p0);
-        let (ts0, tc0) = if self.t_amp == 0.0 {
-            (0.0, 1.0)
-        } else {
-            elementary::sin_cos(self.t_omega * d0)
-        };
-        let base = Base {
-            e0,
-            s0,
-            c0,
-            ts0,
-            tc0,
-        };
+        // What the stages share: the excitation's state at the step's start.
+        let base = self.carry(t);
         // A solver step: every δ ≥ 0 within the series' range and every
         // angle step (|Δp| ≤ |sW|·δ, |Ω·δ|) within ±π/4, so the stages need
         // no branch and the loops run several stages to a vector.
@@ -364,7 +341,7 @@ impl Excitation {
     #[inline(always)]
     fn stages<const SWING: bool, const FAST: bool>(
         &self,
-        b: &Base,
+        b: &Carry,
         dt: &[f64],
         out: &mut [[f64; 3]],
     ) {
@@ -386,20 +363,20 @@ impl Excitation {
                 } else {
                     one_minus_exp_neg(x)
                 };
-                e[j] = b.e0 - b.e0 * m;
-                arg[j] = self.sw * (dt[j] - self.tau * b.e0 * m);
+                e[j] = b.e - b.e * m;
+                arg[j] = self.sw * (dt[j] - self.tau * b.e * m);
                 swing[j] = self.t_omega * dt[j];
             }
             let (mut sp, mut cp, mut torque) = ([0.0; MAX], [0.0; MAX], [self.bias; MAX]);
             for j in 0..n {
                 let (sd, cd) = turn(arg[j]);
-                sp[j] = b.s0 * cd + b.c0 * sd;
-                cp[j] = b.c0 * cd - b.s0 * sd;
+                sp[j] = b.s * cd + b.c * sd;
+                cp[j] = b.c * cd - b.s * sd;
             }
             if SWING {
                 for j in 0..n {
                     let (sw, cw) = turn(swing[j]);
-                    torque[j] = self.t_amp * (b.ts0 * cw + b.tc0 * sw) + self.bias;
+                    torque[j] = self.t_amp * (b.ts * cw + b.tc * sw) + self.bias;
                 }
             }
             for j in 0..n {
