@@ -212,7 +212,7 @@ fn segment_to_order<const N: usize, S: OdeSystem<N>>(
     sys.rhs(t, &y, &mut phi[0]);
     stats.evaluations += 1;
     let span = t_end - t;
-    let h_max = if opts.h_max > 0.0 { opts.h_max } else { span };
+    let h_max = opts.step_limit(span);
     let mut h = initial_step(sys, t, &y, &phi[0], opts, 1, stats)
         .min(h_max)
         .min(span);
@@ -336,7 +336,7 @@ fn segment_to_order<const N: usize, S: OdeSystem<N>>(
 
 #[cfg(test)]
 mod tests {
-    use super::super::solver::{Rhs, SolverOptions, SolverStats};
+    use super::super::solver::{Rhs, SolverOptions};
     use super::*;
 
     /// `x'' + 2ζw x' + w² x = F sin(wf t)` from rest.
@@ -377,12 +377,7 @@ mod tests {
             ..Default::default()
         };
         let times = [2.0];
-        let mut run = Run {
-            times: &times,
-            next: 0,
-            stats: SolverStats::default(),
-            opts: &opts,
-        };
+        let mut run = Run::new(&times, &opts);
         let mut got = 0.0;
         segment_to_order(&Forced, 0.0, [0.0, 0.0], 2.0, k, &mut run, &mut |_, x| {
             got = x[0]
@@ -425,12 +420,7 @@ mod tests {
             ..Default::default()
         };
         let times: Vec<f64> = (1..=40).map(|i| i as f64 * 0.05).collect();
-        let mut run = Run {
-            times: &times,
-            next: 0,
-            stats: SolverStats::default(),
-            opts: &opts,
-        };
+        let mut run = Run::new(&times, &opts);
         let mut worst = 0.0f64;
         segment(&Quartic, 0.0, [0.0], 2.0, 0.0, &mut run, &mut |i, x| {
             worst = worst.max((x[0] - times[i].powi(5)).abs() / 32.0)

@@ -119,7 +119,7 @@ pub(super) fn segment<const N: usize, S: OdeSystem<N>>(
     sys.rhs(t, &y, &mut k[0]);
     stats.evaluations += 1;
     let span = t_end - t;
-    let h_max = if opts.h_max > 0.0 { opts.h_max } else { span };
+    let h_max = opts.step_limit(span);
     let mut h = if h_prev > 0.0 {
         h_prev
     } else {

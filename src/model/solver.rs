@@ -118,6 +118,18 @@ pub struct SolverOptions {
     pub max_steps: usize,
 }
 
+impl SolverOptions {
+    /// The largest step in a segment of length `span`: `h_max`, or the
+    /// whole segment where there is none.
+    pub(super) fn step_limit(&self, span: f64) -> f64 {
+        if self.h_max > 0.0 {
+            self.h_max
+        } else {
+            span
+        }
+    }
+}
+
 impl Default for SolverOptions {
     fn default() -> Self {
         Self {
@@ -258,9 +270,8 @@ pub fn solve_at<const N: usize, S: OdeSystem<N>>(
             "output times must ascend from the start time".into(),
         ));
     }
-    let stats = SolverStats::default();
     let Some(&t_end) = times.last() else {
-        return Ok(stats);
+        return Ok(SolverStats::default());
     };
     let mut next = 0;
     while next < times.len() && times[next] == t_start {
@@ -273,12 +284,8 @@ pub fn solve_at<const N: usize, S: OdeSystem<N>>(
         .filter(|&b| b > t_start && b < t_end)
         .collect();
     segs.push(t_end);
-    let mut run = Run {
-        times,
-        next,
-        stats,
-        opts,
-    };
+    let mut run = Run::new(times, opts);
+    run.next = next;
     // One function per method (the constant), so that each is compiled
     // and register-allocated on its own.
     macro_rules! dispatch {
@@ -307,6 +314,19 @@ pub(super) struct Run<'a> {
     pub(super) next: usize,
     pub(super) stats: SolverStats,
     pub(super) opts: &'a SolverOptions,
+}
+
+impl<'a> Run<'a> {
+    /// A solve of `times` with `opts`, from the first output on, no work
+    /// done yet.
+    pub(super) fn new(times: &'a [f64], opts: &'a SolverOptions) -> Self {
+        Self {
+            times,
+            next: 0,
+            stats: SolverStats::default(),
+            opts,
+        }
+    }
 }
 
 /// The segments between breaks, one after another, by method `M`
@@ -367,7 +387,7 @@ fn segment<const N: usize, S: OdeSystem<N>>(
     sys.rhs(t, &y, &mut k1);
     stats.evaluations += 1;
     let span = t_end - t;
-    let h_max = if opts.h_max > 0.0 { opts.h_max } else { span };
+    let h_max = opts.step_limit(span);
     let mut h = if h_prev > 0.0 {
         h_prev
     } else {
