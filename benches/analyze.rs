@@ -2,8 +2,8 @@
 //! 200 Hz synthetic PLX-DAQ log (10 s rest, then 590 s of spin).
 //! Goal: under 2 s here. `cargo bench --bench analyze`.
 
-use drumval::analyze::AnalyzeOptions;
-use drumval::commands::analyze_to_dir;
+use drumval::analysis::analyze::AnalyzeOptions;
+use drumval::report::analyze_to_dir;
 use drumval::synth::{generate, write, SynthConfig};
 
 fn main() {

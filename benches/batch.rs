@@ -5,8 +5,8 @@
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
-use drumval::analyze::AnalyzeOptions;
-use drumval::batch::{expand_inputs, run_all};
+use drumval::analysis::analyze::AnalyzeOptions;
+use drumval::analysis::batch::{expand_inputs, run_all};
 use drumval::model::Direction;
 use drumval::synth::{generate, write, SynthConfig};
 
@@ -33,12 +33,27 @@ fn main() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// Each run's report, as `drumval batch` writes it.
+fn write_report(a: &drumval::analysis::Analysis, dir: &std::path::Path) -> drumval::Result<()> {
+    drumval::report::write_report(a, dir).map(|_| ())
+}
+
 #[divan::bench(sample_count = 3, sample_size = 1)]
 fn shipped_data(b: divan::Bencher) {
     let files =
         expand_inputs(&[PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/data"))]).unwrap();
     let out = DIR.get().unwrap().join("out-data");
-    b.bench_local(|| run_all(&files, &AnalyzeOptions::default(), &out, 2, &|| {}).unwrap());
+    b.bench_local(|| {
+        run_all(
+            &files,
+            &AnalyzeOptions::default(),
+            &out,
+            2,
+            &write_report,
+            &|| {},
+        )
+        .unwrap()
+    });
 }
 
 #[divan::bench(args = [1, 2], sample_count = 1, sample_size = 1)]
@@ -46,5 +61,15 @@ fn hundred_runs(b: divan::Bencher, jobs: usize) {
     let dir = DIR.get().unwrap();
     let files = expand_inputs(&[dir.join("logs")]).unwrap();
     let out = dir.join(format!("out-{jobs}"));
-    b.bench_local(|| run_all(&files, &AnalyzeOptions::default(), &out, jobs, &|| {}).unwrap());
+    b.bench_local(|| {
+        run_all(
+            &files,
+            &AnalyzeOptions::default(),
+            &out,
+            jobs,
+            &write_report,
+            &|| {},
+        )
+        .unwrap()
+    });
 }

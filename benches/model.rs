@@ -16,8 +16,8 @@ use std::time::Instant;
 use drumval::model::excitation::Direction;
 use drumval::model::params::Params;
 use drumval::model::simulate::{simulate, states_into, uniform_times};
-use drumval::model::solver::{Method, SolverOptions};
 use drumval::model::Drum;
+use drumval::ode::{Method, SolverOptions};
 
 const DURATION: f64 = 60.0;
 const FS: f64 = 200.0;

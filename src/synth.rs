@@ -2,7 +2,7 @@
 //!
 //! No public log of this drum exists, so drumval makes realistic ones: the
 //! model (MODEL.md §3–§5) is simulated at the true sample instants, the
-//! MPU6050 forward model ([`crate::sensor`]) gives raw counts, and a
+//! MPU6050 forward model ([`crate::model::sensor`]) gives raw counts, and a
 //! PLX-DAQ export is written with what real logging adds: the Arduino's
 //! clock rate error (its `millis` runs fast by `clock_ppm`), PC-side TIMER
 //! stamps with latency jitter, a 1 s time-of-day column, dropped rows, and
@@ -18,27 +18,20 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use crate::error::{Error, Result};
+use crate::model::sensor::{read, Biases, Rng, SensorModel};
 use crate::model::simulate::simulate;
 use crate::model::{Direction, Params, SolverOptions};
-use crate::report::write_atomic;
-use crate::sensor::{read, Biases, Rng, SensorModel};
+use crate::output::write_atomic;
 
-/// Output format of the log.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum LogFormat {
-    Csv,
-    CsvSemicolon,
-    Xlsx,
-}
-
-impl LogFormat {
-    pub fn parse(s: &str) -> Option<Self> {
-        match s {
-            "csv" => Some(LogFormat::Csv),
-            "csv-semicolon" => Some(LogFormat::CsvSemicolon),
-            "xlsx" => Some(LogFormat::Xlsx),
-            _ => None,
-        }
+crate::error::choice! {
+    /// Output format of the log.
+    pub enum LogFormat("log format") {
+        /// Comma-separated, decimal point.
+        Csv = "csv",
+        /// Semicolon-separated, decimal comma (a European Excel export).
+        CsvSemicolon = "csv-semicolon",
+        /// An Excel workbook.
+        Xlsx = "xlsx",
     }
 }
 
@@ -363,7 +356,7 @@ pub fn write(run: &Run, log: &Path) -> Result<RunFiles> {
         tb = p.T_bias,
     );
     write_atomic(&files.sidecar, |w| w.write_all(sidecar.as_bytes()))?;
-    crate::report::write_csv(
+    crate::output::write_csv(
         &files.truth_csv,
         &["t", "y", "z", "alpha"],
         &[&run.t, &run.y, &run.z, &run.alpha],

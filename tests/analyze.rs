@@ -209,9 +209,9 @@ fn a_bad_log_fails_cleanly_and_writes_nothing() {
 fn config_print_default_parses_back() {
     let (code, out, _) = common::drumval(&["config", "--print-default"]);
     assert_eq!(code, 0);
-    let cfg = drumval::config::Config::parse(&out).unwrap();
+    let cfg = drumval::analysis::config::Config::parse(&out, None).unwrap();
     let s = cfg.analysis().unwrap();
-    assert_eq!(s, drumval::config::AnalysisSettings::default());
+    assert_eq!(s, drumval::analysis::config::AnalysisSettings::default());
     assert_eq!(
         cfg.params(drumval::model::Params::paper()).unwrap(),
         drumval::model::Params::paper()
@@ -235,12 +235,9 @@ fn real_logs_that_cannot_be_analyzed_fail_with_exit_2_and_a_reason() {
         ),
         (
             "plxdaq1_imu_roll_timeofday.xlsx",
-            "no spin start given and no onset of vibration found; pass --spin-start S",
+            "no spin start given and no onset of vibration found",
         ),
-        (
-            "mpu6050_washing_machine_cabinet_g.csv",
-            "expected --rate HZ",
-        ),
+        ("mpu6050_washing_machine_cabinet_g.csv", "no time base"),
     ] {
         let p = dir.join(file);
         let (code, _, err) = common::drumval(&[
@@ -251,6 +248,11 @@ fn real_logs_that_cannot_be_analyzed_fail_with_exit_2_and_a_reason() {
         ]);
         assert_eq!(code, 2, "{file}: {err}");
         assert!(err.contains(part) && err.contains(file), "{file}: {err}");
+        let hint = ["--spin-start S", "--rate HZ", "--columns"];
+        assert!(
+            part.contains("steady") || hint.iter().any(|h| err.contains(h)),
+            "{file}: the binary names the flag that supplies what is missing: {err}"
+        );
         assert!(!err.contains("log: "), "{err}");
         assert!(!out.exists(), "{file}: nothing written on failure");
     }

@@ -214,13 +214,15 @@ fn usage_errors_exit_2() {
     let (code, _, err) = common::drumval(&["inspect", p.to_str().unwrap(), "--accel-range", "3"]);
     assert_eq!(code, 2);
     assert!(
-        err.contains("--accel-range 3: expected 2, 4, 8 or 16"),
+        err.contains(
+            "'--accel-range <ACCEL_RANGE>': accelerometer range (g) '3': expected 2, 4, 8 or 16"
+        ),
         "{err}"
     );
     let (code, _, err) = common::drumval(&["inspect", p.to_str().unwrap(), "--columns", "ax=Nope"]);
     assert_eq!(code, 2);
     assert!(
-        err.contains("--columns names 'Nope' for accel_x, but the file has no such column"),
+        err.contains("the column roles name 'Nope' for accel_x, but the file has no such column"),
         "{err}"
     );
     let (code, _, _) = common::drumval(&["inspect"]);

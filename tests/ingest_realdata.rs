@@ -168,7 +168,7 @@ fn every_real_log_loads_with_the_expected_columns_units_and_clock() {
                     .require_rate()
                     .unwrap_err()
                     .to_string()
-                    .contains("expected --rate HZ"));
+                    .contains("expected a sample rate for it"));
             }
             (Some((want, tol)), Some(got)) => {
                 assert!((got - want).abs() < tol, "{}: rate {got}", c.file)

@@ -12,7 +12,7 @@ use drumval::model::modes::modes;
 use drumval::model::paper_form;
 use drumval::model::params::Params;
 use drumval::model::simulate::{simulate, simulate_drum, uniform_times};
-use drumval::model::solver::{solve_at, Method, Rhs, SolverOptions};
+use drumval::ode::{solve_at, Method, Rhs, SolverOptions};
 
 fn freqs(p: &Params) -> Vec<f64> {
     modes(&Drum::new(*p, 1.0))

@@ -215,7 +215,8 @@ fn bad_model_input_is_a_clear_error() {
     ]);
     assert_eq!(code, 2);
     assert!(
-        err.contains("--direction 'up': expected ccw or cw"),
+        err.contains("invalid value 'up' for '--direction <DIRECTION>'")
+            && err.contains("[possible values: ccw, cw]"),
         "{err}"
     );
     let (code, _, err) = common::drumval(&[
@@ -231,7 +232,8 @@ fn bad_model_input_is_a_clear_error() {
     ]);
     assert_eq!(code, 2);
     assert!(
-        err.contains("--method 'euler': expected dp54, dop853 or adams"),
+        err.contains("invalid value 'euler' for '--method <METHOD>'")
+            && err.contains("[possible values: dp54, dop853, adams]"),
         "{err}"
     );
     let cfg = std::env::temp_dir().join(format!("drumval-cfg-{}.toml", std::process::id()));

@@ -9,7 +9,7 @@ use drumval::model::dynamics::Drum;
 use drumval::model::excitation::Direction;
 use drumval::model::params::Params;
 use drumval::model::simulate::{simulate, uniform_times};
-use drumval::model::solver::{Method, SolverOptions};
+use drumval::ode::{Method, SolverOptions};
 
 type M = NalgebraMat<f64>;
 

@@ -111,7 +111,7 @@ fn a_failing_writer_leaves_nothing_behind() {
     // neither the target nor a temporary appears.
     let dir = std::env::temp_dir().join(format!("drumval-nowrite-{}", std::process::id()));
     let target = dir.join("missing").join("x.csv");
-    let e = drumval::report::write_csv(&target, &["t"], &[&[1.0, 2.0]]).unwrap_err();
+    let e = drumval::output::write_csv(&target, &["t"], &[&[1.0, 2.0]]).unwrap_err();
     assert!(
         e.to_string()
             .starts_with(&format!("cannot write {}", target.display())),
@@ -121,7 +121,7 @@ fn a_failing_writer_leaves_nothing_behind() {
     // A writer that fails halfway removes its temporary file.
     std::fs::create_dir_all(&dir).unwrap();
     let t2 = dir.join("y.txt");
-    let r = drumval::report::write_atomic(&t2, |w| {
+    let r = drumval::output::write_atomic(&t2, |w| {
         w.write_all(b"half")?;
         Err(std::io::Error::other("injected failure"))
     });

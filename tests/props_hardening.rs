@@ -10,7 +10,7 @@ use drumval::ingest::{load_bytes, IngestOptions, Role};
 use drumval::model::excitation::Direction;
 use drumval::model::params::Params;
 use drumval::model::simulate::{simulate, uniform_times};
-use drumval::model::solver::SolverOptions;
+use drumval::ode::SolverOptions;
 use proptest::prelude::*;
 
 fn csv(rows: &[(u64, i64)]) -> String {
@@ -110,15 +110,15 @@ proptest! {
         let w = 2.0 * std::f64::consts::PI * f1;
         let meas: Vec<f64> = t.iter().map(|t| (w * t).sin() + 0.2 * (2.0 * std::f64::consts::PI * 2.2 * t).cos()).collect();
         let sim: Vec<f64> = t.iter().map(|t| 0.9 * (w * t + ph).sin()).collect();
-        let m0 = drumval::compare::compare(&t, &meas, &sim, (3.0, 17.0), f1, 0.0);
+        let m0 = drumval::analysis::compare::compare(&t, &meas, &sim, (3.0, 17.0), f1, 0.0);
         let ts: Vec<f64> = t.iter().map(|x| x + shift).collect();
-        let m1 = drumval::compare::compare(&ts, &meas, &sim, (3.0 + shift, 17.0 + shift), f1, 0.0);
+        let m1 = drumval::analysis::compare::compare(&ts, &meas, &sim, (3.0 + shift, 17.0 + shift), f1, 0.0);
         for (a, b) in [(m0.rms_measured, m1.rms_measured), (m0.rms_error, m1.rms_error), (m0.nrmse, m1.nrmse),
                        (m0.correlation, m1.correlation), (m0.amp_1x_measured, m1.amp_1x_measured), (m0.amp_1x_simulated, m1.amp_1x_simulated)] {
             prop_assert!((a - b).abs() <= 1e-9 * a.abs().max(1e-12), "{} vs {}", a, b);
         }
-        let l0 = drumval::compare::align(&t, &[(&meas, &sim)], (3.0, 17.0), f1, fs);
-        let l1 = drumval::compare::align(&ts, &[(&meas, &sim)], (3.0 + shift, 17.0 + shift), f1, fs);
+        let l0 = drumval::analysis::compare::align(&t, &[(&meas, &sim)], (3.0, 17.0), f1, fs);
+        let l1 = drumval::analysis::compare::align(&ts, &[(&meas, &sim)], (3.0 + shift, 17.0 + shift), f1, fs);
         prop_assert!((l0 - l1).abs() < 1e-12);
     }
 }

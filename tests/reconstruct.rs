@@ -3,8 +3,8 @@
 //! steady window and alpha's oscillation to 2 %; the forward and inverse
 //! sensor models agree, the lever arm included.
 
+use drumval::analysis::reconstruct::{index_range, measure_bias, reconstruct, ReconConfig};
 use drumval::processing::ProcessingLog;
-use drumval::reconstruct::{index_range, measure_bias, reconstruct, ReconConfig};
 use drumval::synth::{generate, write, SynthConfig};
 
 fn rms_about_mean(x: &[f64]) -> f64 {

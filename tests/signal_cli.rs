@@ -177,5 +177,8 @@ fn integrate_velocity_only_and_bad_options() {
         out.to_str().unwrap(),
     ]);
     assert_eq!(code, 2);
-    assert!(err.contains("filter order 12: expected 1 to 10"), "{err}");
+    assert!(
+        err.contains("invalid value '12' for '--order <ORDER>': 12 is not in 1..=10"),
+        "{err}"
+    );
 }

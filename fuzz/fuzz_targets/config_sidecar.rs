@@ -5,9 +5,9 @@ use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else { return };
-    if let Ok(cfg) = drumval::config::Config::parse(text) {
+    if let Ok(cfg) = drumval::analysis::config::Config::parse(text, None) {
         let _ = cfg.analysis();
-        let _ = drumval::config::resolve_params("paper", &cfg, &[]);
+        let _ = drumval::analysis::config::resolve_params("paper", &cfg, &[]);
     }
-    let _ = drumval::sidecar::parse(text);
+    let _ = drumval::analysis::sidecar::parse(text);
 });

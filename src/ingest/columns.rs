@@ -1,7 +1,7 @@
 //! Column roles: which column is which accelerometer or gyro axis, which is
 //! a clock. Recognised by the usual names (AcX/ax/acc_x/accel_x/X, GyX/gx/
 //! gyro_x, Timer, millis, ISO timestamps, time of day) in any case or spacing,
-//! by position in a headerless file, or as given by `--columns role=name`.
+//! by position in a headerless file, or as given by name (`role=name`).
 
 use std::path::Path;
 
@@ -84,7 +84,7 @@ impl Role {
             Role::Text => "text",
         }
     }
-    /// Parse a role name as used by `--columns` (`ax`, `accel_x`, `gz`,
+    /// Parse a role name as given in a column override (`ax`, `accel_x`, `gz`,
     /// `millis`, `timer`, `time`, `iso`, ...).
     pub fn parse(s: &str) -> Option<Role> {
         let n = normalize(s);
@@ -106,6 +106,28 @@ impl Role {
             _ => return None,
         })
     }
+}
+
+/// Column roles given by name, `role=name,...` (`ax=AcX,gz=GyZ,millis=ms`):
+/// the override of detection.
+pub fn parse_column_roles(spec: &str) -> Result<Vec<(Role, String)>, IngestError> {
+    let err = |detail: String| IngestError::ColumnsSpec {
+        spec: spec.to_string(),
+        detail,
+    };
+    let mut out = Vec::new();
+    for part in spec.split(',').filter(|p| !p.trim().is_empty()) {
+        let (role, name) = part
+            .split_once('=')
+            .ok_or_else(|| err(format!("'{part}' is not role=name")))?;
+        let role = Role::parse(role).ok_or_else(|| {
+            err(format!(
+                "unknown role '{role}'; expected ax, ay, az, gx, gy, gz, millis, micros, timer, time or iso"
+            ))
+        })?;
+        out.push((role, name.trim().to_string()));
+    }
+    Ok(out)
 }
 
 /// Lower case, with spaces, `_`, `-`, `.` and a trailing unit in brackets
@@ -311,7 +333,7 @@ pub fn assign(
         log.warn(
             "ingest",
             format!(
-                "the file has no header; roles were assigned by position: {} (override with --columns role=name)",
+                "the file has no header; roles were assigned by position: {} (override them by name, role=name)",
                 cols.iter()
                     .map(|c| format!("{}={}", c.name, c.role.name()))
                     .collect::<Vec<_>>()
@@ -354,7 +376,7 @@ pub fn assign(
             return Err(IngestError::Column {
                 path: path.to_path_buf(),
                 detail: format!(
-                    "--columns names '{name}' for {}, but the file has no such column; columns: {}",
+                    "the column roles name '{name}' for {}, but the file has no such column; columns: {}",
                     role.name(),
                     cols.iter()
                         .map(|c| c.name.as_str())
@@ -369,7 +391,7 @@ pub fn assign(
             }
         }
         cols[i].role = *role;
-        cols[i].source = "--columns";
+        cols[i].source = "given";
     }
     let described: Vec<String> = cols
         .iter()
@@ -432,7 +454,15 @@ fn assign_by_position(table: &RawTable, cols: &mut [ColumnSpec]) {
     if free.is_empty() {
         return;
     }
-    let gravity = [1.0, super::units::G, 16384.0, 8192.0, 4096.0, 2048.0];
+    let counts = super::units::ACCEL_RANGES_G.map(super::units::accel_lsb_per_g);
+    let gravity = [
+        1.0,
+        super::units::G,
+        counts[0],
+        counts[1],
+        counts[2],
+        counts[3],
+    ];
     let mut best: Option<(usize, f64)> = None;
     for start in 0..free.len().saturating_sub(2) {
         let n = free[start].1.len();

@@ -19,75 +19,18 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
+pub use crate::error::{IngestError, Location};
 use crate::processing::ProcessingLog;
-pub use columns::{Role, TimeKind};
-pub use table::{Cell, Location};
+pub use columns::{parse_column_roles, Role, TimeKind};
+pub use table::Cell;
 pub use units::Unit;
-
-/// Where a value came from in the source file.
-#[derive(Debug, thiserror::Error)]
-pub enum IngestError {
-    #[error("cannot read {path}: {source}")]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
-    #[error("{path}: the file is empty; expected a sensor log with at least two data rows")]
-    Empty { path: PathBuf },
-    #[error("{path}: {loc}: found only a header ({header}) and no data rows; expected numeric rows below it")]
-    HeaderOnly {
-        path: PathBuf,
-        loc: Location,
-        header: String,
-    },
-    #[error("{path}: no numeric data found: {detail}")]
-    NoNumericData { path: PathBuf, detail: String },
-    #[error("{path}: {loc}, column '{column}': found '{found}', expected {expected}")]
-    BadCell {
-        path: PathBuf,
-        loc: Location,
-        column: String,
-        found: String,
-        expected: String,
-    },
-    #[error(
-        "{path}: only {rows} data row(s) ({loc}); expected at least {min} to form a time base"
-    )]
-    TooFewRows {
-        path: PathBuf,
-        loc: Location,
-        rows: usize,
-        min: usize,
-    },
-    #[error("{path}: no sheet holds numeric data; sheets: {sheets}")]
-    NoNumericSheet { path: PathBuf, sheets: String },
-    #[error("{path}: no sheet named '{sheet}'; sheets: {available}")]
-    SheetNotFound {
-        path: PathBuf,
-        sheet: String,
-        available: String,
-    },
-    #[error("{path}: cannot open as a workbook: {detail}")]
-    Workbook { path: PathBuf, detail: String },
-    #[error("--columns '{spec}': {detail}")]
-    ColumnsSpec { spec: String, detail: String },
-    #[error("{path}: {detail}")]
-    Column { path: PathBuf, detail: String },
-    #[error("{path}: no time base: the log has no time column ({columns}); expected --rate HZ or [sensor] sample_rate_hz in the config")]
-    NoTimeBase { path: PathBuf, columns: String },
-    #[error("{path}: {detail}")]
-    TimeBase { path: PathBuf, detail: String },
-    #[error("{path}: refused, too large: {detail}")]
-    TooLarge { path: PathBuf, detail: String },
-}
 
 /// Options that steer ingest; all optional, detection fills the rest.
 #[derive(Debug, Clone, Default)]
 pub struct IngestOptions {
     /// Workbook sheet to read; default: the one that holds the data.
     pub sheet: Option<String>,
-    /// `role=name` overrides, as given to `--columns`.
+    /// Column roles given by name, which override detection.
     pub columns: Vec<(Role, String)>,
     /// Sample rate in Hz, used when the log has no usable clock.
     pub rate_hz: Option<f64>,
@@ -448,7 +391,7 @@ impl Recording {
             None => {
                 let _ = writeln!(
                     s,
-                    "rate        unknown ({} rows); pass --rate HZ",
+                    "rate        unknown ({} rows); give the sample rate",
                     self.len()
                 );
             }

@@ -3,64 +3,10 @@
 //! header and the data block and records every skipped row with its reason.
 
 use std::collections::BTreeMap;
-use std::fmt;
-
-use serde::Serialize;
 
 use super::Format;
 
-/// A place in the source file, for error messages.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
-pub enum Location {
-    /// 1-based line of a text file.
-    Line(usize),
-    /// 0-based row and column of a sheet; shown as an A1 reference.
-    Cell { sheet: String, row: u32, col: u32 },
-}
-
-impl Location {
-    /// The same row, at another column (0-based field index).
-    pub fn at_column(&self, col: usize) -> Location {
-        match self {
-            Location::Line(l) => Location::Line(*l),
-            Location::Cell { sheet, row, .. } => Location::Cell {
-                sheet: sheet.clone(),
-                row: *row,
-                col: col as u32,
-            },
-        }
-    }
-}
-
-/// Excel column letters for a 0-based column index.
-pub fn column_letters(mut col: u32) -> String {
-    let mut s = Vec::new();
-    loop {
-        s.push(b'A' + (col % 26) as u8);
-        if col < 26 {
-            break;
-        }
-        col = col / 26 - 1;
-    }
-    s.reverse();
-    String::from_utf8(s).unwrap_or_default()
-}
-
-impl fmt::Display for Location {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Location::Line(l) => write!(f, "line {l}"),
-            Location::Cell { sheet, row, col } => {
-                write!(
-                    f,
-                    "sheet '{sheet}', cell {}{}",
-                    column_letters(*col),
-                    row + 1
-                )
-            }
-        }
-    }
-}
+pub use crate::error::{column_letters, Location};
 
 /// One typed cell.
 #[derive(Debug, Clone, PartialEq)]

@@ -415,7 +415,7 @@ pub fn build(
                     log.warn(
                         "ingest",
                         format!(
-                            "NO SAMPLE CLOCK: the rate {r:.3} Hz is an estimate from a 1 s time-of-day column and may be off by a few percent; pass --rate HZ for exact times"
+                            "NO SAMPLE CLOCK: the rate {r:.3} Hz is an estimate from a 1 s time-of-day column and may be off by a few percent; give the sample rate for exact times"
                         ),
                     );
                 }
@@ -424,7 +424,7 @@ pub fn build(
             (None, None) => {
                 log.warn(
                     "ingest",
-                    "no time column and no --rate: the sample rate is unknown; pass --rate HZ (or [sensor] sample_rate_hz in the config)",
+                    "no time column and no sample rate given: the sample rate is unknown (give it, or [sensor] sample_rate_hz in the config)",
                 );
                 None
             }

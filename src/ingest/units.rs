@@ -10,6 +10,7 @@ use serde::Serialize;
 
 use super::columns::{unit_hint, ColumnSpec, Role, TimeKind};
 use super::{Channel, IngestOptions};
+use crate::error::ChoiceError;
 use crate::processing::ProcessingLog;
 
 /// Standard gravity, m/s² (MODEL.md §3 uses g = 9.81).
@@ -36,6 +37,83 @@ pub enum Unit {
     Micros,
     Celsius,
     Unknown,
+}
+
+/// The MPU6050's accelerometer full scales, g.
+pub const ACCEL_RANGES_G: [f64; 4] = [2.0, 4.0, 8.0, 16.0];
+/// The MPU6050's gyro full scales, °/s.
+pub const GYRO_RANGES_DPS: [f64; 4] = [250.0, 500.0, 1000.0, 2000.0];
+
+/// `range_g` if it is one of the MPU6050's accelerometer full scales.
+pub fn accel_range(range_g: f64) -> Result<f64, ChoiceError> {
+    if ACCEL_RANGES_G.contains(&range_g) {
+        Ok(range_g)
+    } else {
+        Err(ChoiceError {
+            what: "accelerometer range (g)",
+            found: range_g.to_string(),
+            expected: &["2", "4", "8", "16"],
+        })
+    }
+}
+
+/// `range_dps` if it is one of the MPU6050's gyro full scales.
+pub fn gyro_range(range_dps: f64) -> Result<f64, ChoiceError> {
+    if GYRO_RANGES_DPS.contains(&range_dps) {
+        Ok(range_dps)
+    } else {
+        Err(ChoiceError {
+            what: "gyro range (°/s)",
+            found: range_dps.to_string(),
+            expected: &["250", "500", "1000", "2000"],
+        })
+    }
+}
+
+crate::error::choice! {
+    /// The unit an accelerometer column is in.
+    pub enum AccelUnit("accelerometer unit") {
+        /// Raw int16 counts, scaled by the range.
+        Counts = "counts" | "raw" | "lsb",
+        /// Multiples of g.
+        G = "g",
+        /// SI.
+        MPerS2 = "m/s^2" | "m/s2" | "m/s²" | "ms^-2" | "mps2" | "si",
+    }
+}
+
+impl AccelUnit {
+    /// The channel unit, for counts at a range of ±`range_g` g.
+    pub fn unit(self, range_g: f64) -> Unit {
+        match self {
+            AccelUnit::Counts => Unit::AccelCounts { range_g },
+            AccelUnit::G => Unit::G,
+            AccelUnit::MPerS2 => Unit::MPerS2,
+        }
+    }
+}
+
+crate::error::choice! {
+    /// The unit a gyro column is in.
+    pub enum GyroUnit("gyro unit") {
+        /// Raw int16 counts, scaled by the range.
+        Counts = "counts" | "raw" | "lsb",
+        /// Degrees a second.
+        DegPerS = "deg/s" | "dps" | "°/s" | "degps",
+        /// SI.
+        RadPerS = "rad/s" | "rads" | "radps" | "si",
+    }
+}
+
+impl GyroUnit {
+    /// The channel unit, for counts at a range of ±`range_dps` °/s.
+    pub fn unit(self, range_dps: f64) -> Unit {
+        match self {
+            GyroUnit::Counts => Unit::GyroCounts { range_dps },
+            GyroUnit::DegPerS => Unit::DegPerS,
+            GyroUnit::RadPerS => Unit::RadPerS,
+        }
+    }
 }
 
 /// LSB per g for an accelerometer range in g.
@@ -103,26 +181,15 @@ impl Unit {
             Unit::Unknown => "unknown".into(),
         }
     }
-    /// Parse a unit name as used in the config or a header hint.
+    /// An accelerometer unit named in a header hint (`[m/s^2]`, `(g)`).
     pub fn parse_accel(s: &str, range_g: f64) -> Option<Unit> {
-        Some(
-            match s.trim().to_ascii_lowercase().replace(' ', "").as_str() {
-                "g" => Unit::G,
-                "m/s^2" | "m/s2" | "m/s²" | "ms^-2" | "mps2" | "si" => Unit::MPerS2,
-                "counts" | "raw" | "lsb" => Unit::AccelCounts { range_g },
-                _ => return None,
-            },
-        )
+        let s: String = s.chars().filter(|c| !c.is_whitespace()).collect();
+        s.parse::<AccelUnit>().ok().map(|u| u.unit(range_g))
     }
+    /// A gyro unit named in a header hint.
     pub fn parse_gyro(s: &str, range_dps: f64) -> Option<Unit> {
-        Some(
-            match s.trim().to_ascii_lowercase().replace(' ', "").as_str() {
-                "deg/s" | "dps" | "°/s" | "degps" => Unit::DegPerS,
-                "rad/s" | "rads" | "radps" | "si" => Unit::RadPerS,
-                "counts" | "raw" | "lsb" => Unit::GyroCounts { range_dps },
-                _ => return None,
-            },
-        )
+        let s: String = s.chars().filter(|c| !c.is_whitespace()).collect();
+        s.parse::<GyroUnit>().ok().map(|u| u.unit(range_dps))
     }
 }
 
@@ -174,7 +241,7 @@ pub fn detect_accel_unit(axes: &[&[f64]], range_g: Option<f64>) -> (Unit, String
         .iter()
         .all(|a| a.iter().take(2000).all(|x| x.fract() == 0.0));
     let mut cands: Vec<(Unit, f64)> = vec![(Unit::G, 1.0), (Unit::MPerS2, G)];
-    for r in [2.0, 4.0, 8.0, 16.0] {
+    for r in ACCEL_RANGES_G {
         if range_g.is_none_or(|rg| rg == r) {
             cands.push((Unit::AccelCounts { range_g: r }, accel_lsb_per_g(r)));
         }
@@ -273,7 +340,7 @@ fn detect_range_from_plateau(data: &[f64], unit: Unit) -> Option<f64> {
         _ => return None,
     };
     let peak = data.iter().fold(0.0f64, |p, x| p.max(x.abs()));
-    for r in [2.0, 4.0, 8.0, 16.0] {
+    for r in ACCEL_RANGES_G {
         let fs = r * scale;
         if (peak - fs).abs() <= 0.002 * fs && count_clipped(data, fs) >= 3 {
             return Some(r);

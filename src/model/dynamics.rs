@@ -10,10 +10,10 @@
 //! the preload `T0 = M g / (−(u_1z + u_2z))` so the static state is an
 //! equilibrium (Table I: 119.8307 N).
 
-use super::elementary::{atan_nonneg, sin_cos};
 use super::excitation::Excitation;
 use super::geometry::{Geometry, IS_SPRING};
 use super::params::{Params, GRAVITY};
+use crate::ode::elementary::{atan_nonneg, sin_cos};
 
 /// State `(y, z, α, y', z', α')`.
 pub type State = [f64; 6];
@@ -307,7 +307,7 @@ impl Drum {
     }
 }
 
-impl super::solver::OdeSystem<6> for Drum {
+impl crate::ode::OdeSystem<6> for Drum {
     type Drive = [f64; 3];
     type Carry = super::excitation::Carry;
     #[inline(always)]
@@ -347,7 +347,7 @@ impl super::solver::OdeSystem<6> for Drum {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::solver::OdeSystem;
+    use crate::ode::OdeSystem;
 
     fn lcg(state: &mut u64) -> f64 {
         *state = state

@@ -14,37 +14,26 @@
 //! each stage `t + δ` the series of `1 − e^{−δ/τ}` and angle addition with
 //! `sin_cos(Δp)`, `|Δp| ≤ π/4`, which needs no argument reduction.
 
-use serde::{Deserialize, Serialize};
-
-use super::elementary;
 use super::params::Params;
+use crate::ode::elementary;
 
-/// Tub direction seen from the front: counterclockwise is `s = +1` (MODEL.md §1).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Direction {
-    Ccw,
-    Cw,
+crate::error::choice! {
+    /// Tub direction seen from the front: counterclockwise is `s = +1`
+    /// (docs/model.md §1).
+    pub enum Direction("tub direction") {
+        /// Counterclockwise, `s = +1`: the direction the paper simulated.
+        Ccw = "ccw" | "counterclockwise" | "anticlockwise" | "+1" | "1",
+        /// Clockwise, `s = −1`.
+        Cw = "cw" | "clockwise" | "-1",
+    }
 }
 
 impl Direction {
+    /// The sign `s`: +1 for ccw, −1 for cw.
     pub fn sign(self) -> f64 {
         match self {
             Direction::Ccw => 1.0,
             Direction::Cw => -1.0,
-        }
-    }
-    pub fn parse(s: &str) -> Option<Self> {
-        match s.trim().to_ascii_lowercase().as_str() {
-            "ccw" | "counterclockwise" | "anticlockwise" | "+1" | "1" => Some(Direction::Ccw),
-            "cw" | "clockwise" | "-1" => Some(Direction::Cw),
-            _ => None,
-        }
-    }
-    pub fn name(self) -> &'static str {
-        match self {
-            Direction::Ccw => "ccw",
-            Direction::Cw => "cw",
         }
     }
 }

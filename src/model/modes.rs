@@ -122,3 +122,106 @@ pub fn modes(drum: &Drum) -> Modes {
     let q = &drum.params;
     modes_from(k, c, [q.M, q.M, q.I])
 }
+/// The geometry of the elements against the drum radius.
+#[derive(Debug, Clone, Serialize)]
+pub struct GeometryReport {
+    /// The drum radius `a` of Table I, m.
+    pub radius_a_m: f64,
+    /// `|r_i|`: each element's attachment radius, m.
+    pub attachment_radii_m: [f64; 4],
+    /// `|r_i| − a`, m: zero where the table's geometry closes.
+    pub closure_m: [f64; 4],
+    /// Static element lengths `L_i` (Eqs. 14–15), m.
+    pub static_lengths_m: [f64; 4],
+}
+
+/// The paper's trigonometric form (docs/model.md §4) against the exact one.
+#[derive(Debug, Clone, Serialize)]
+pub struct PaperFormReport {
+    /// Its linearised natural frequencies, Hz.
+    pub natural_frequencies_hz: Vec<f64>,
+    /// The largest relative difference of its forces from the exact form's.
+    pub max_relative_force_difference: f64,
+    /// What the comparison covers.
+    pub note: &'static str,
+}
+
+/// The `modes` report: frequencies, damping, shapes, geometry closure, and
+/// how far the paper's form is from the exact form on these parameters.
+#[derive(Debug, Clone, Serialize)]
+pub struct ModesReport {
+    /// Undamped natural frequencies, ascending, Hz.
+    pub natural_frequencies_hz: Vec<f64>,
+    /// Modal damping ratios (`None` for a rigid-body mode).
+    pub damping_ratios: Vec<Option<f64>>,
+    /// Mode shapes `(y, z, α)`, the largest component ±1.
+    pub mode_shapes_y_z_alpha: Vec<[f64; 3]>,
+    /// Whether gravity and the springs' preload are on.
+    pub gravity: bool,
+    /// The springs' static preload `T0`, N.
+    pub spring_preload_n: f64,
+    /// The linearised stiffness `K`.
+    pub stiffness: [[f64; 3]; 3],
+    /// The linearised damping `C`.
+    pub damping: [[f64; 3]; 3],
+    /// The elements against the drum radius.
+    pub geometry: GeometryReport,
+    /// The paper's form against the exact one.
+    pub paper_form: PaperFormReport,
+}
+
+/// States around the static one, within ±5 mm, ±0.01 rad and moderate
+/// rates, from a fixed generator (so the report is the same on every run).
+fn probe_states() -> Vec<State> {
+    let mut s: u64 = 12345;
+    let mut next = || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        2.0 * ((s >> 11) as f64 / (1u64 << 53) as f64) - 1.0
+    };
+    (0..200)
+        .map(|_| {
+            [
+                0.005 * next(),
+                0.005 * next(),
+                0.01 * next(),
+                0.1 * next(),
+                0.1 * next(),
+                0.5 * next(),
+            ]
+        })
+        .collect()
+}
+
+/// The `modes` report of `params`.
+pub fn report(params: &super::Params) -> ModesReport {
+    use super::paper_form;
+    let drum = Drum::new(*params, 1.0);
+    let m = modes(&drum);
+    let f = |x: &State| paper_form::suspension(&drum, x);
+    let (kp, cp) = linearise(&f, &[0.0; 6]);
+    let mp = modes_from(kp, cp, [params.M, params.M, params.I]);
+    let diff = paper_form::max_relative_difference(&drum, &probe_states());
+    let g = drum.geometry;
+    ModesReport {
+        natural_frequencies_hz: m.modes.iter().map(|x| x.frequency_hz).collect(),
+        damping_ratios: m.modes.iter().map(|x| x.damping_ratio).collect(),
+        mode_shapes_y_z_alpha: m.modes.iter().map(|x| x.shape).collect(),
+        gravity: params.gravity,
+        spring_preload_n: drum.preload[0],
+        stiffness: m.stiffness,
+        damping: m.damping,
+        geometry: GeometryReport {
+            radius_a_m: params.a,
+            attachment_radii_m: g.radii(),
+            closure_m: g.closure(params.a),
+            static_lengths_m: g.l0,
+        },
+        paper_form: PaperFormReport {
+            natural_frequencies_hz: mp.modes.iter().map(|x| x.frequency_hz).collect(),
+            max_relative_force_difference: diff,
+            note: "the paper's trigonometric form (Eqs. 21-46, corrected per docs/model.md §4) against the exact form, over 200 states within ±5 mm, ±0.01 rad; it is exact only where every |r_i| = a",
+        },
+    }
+}

@@ -180,7 +180,7 @@ impl Params {
             let s = s.as_ref();
             let (k, v) = s
                 .split_once('=')
-                .ok_or_else(|| ModelError::Param(format!("--set '{s}': expected KEY=VALUE")))?;
+                .ok_or_else(|| ModelError::Param(format!("override '{s}': expected KEY=VALUE")))?;
             self.set(k, v)?;
         }
         Ok(())

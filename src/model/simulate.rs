@@ -8,8 +8,9 @@ use serde::Serialize;
 use super::dynamics::{Drum, Elements, State};
 use super::excitation::Direction;
 use super::params::Params;
-use super::solver::{solve_at, SolverOptions, SolverStats};
 use super::ModelError;
+use crate::error::OdeError;
+use crate::ode::{solve_at, SolverOptions, SolverStats};
 
 /// Model output at each requested time.
 #[derive(Debug, Clone, Default, Serialize)]
@@ -98,10 +99,7 @@ pub fn simulate_drum(
         tr.accel[i] = [dx[3], dx[4], dx[5]];
         tr.elements[i] = drum.suspension(&tr.states[i]).1;
         if tr.states[i].iter().any(|v| !v.is_finite()) {
-            return Err(ModelError::Solver(format!(
-                "the solution is not finite at t = {} s",
-                times[i]
-            )));
+            return Err(ModelError::Solver(OdeError::NotFinite { t: times[i] }));
         }
     }
     Ok(tr)
@@ -121,9 +119,15 @@ pub fn states_into(
         return Ok(SolverStats::default());
     };
     let start = first.min(0.0);
-    solve_at(drum, start, x0, times, &[drum.params.t0], opts, |i, x| {
-        states[i] = *x
-    })
+    Ok(solve_at(
+        drum,
+        start,
+        x0,
+        times,
+        &[drum.params.t0],
+        opts,
+        |i, x| states[i] = *x,
+    )?)
 }
 
 /// Uniform times `0, 1/fs, …` up to `duration`.

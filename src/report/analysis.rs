@@ -6,7 +6,7 @@
 use std::path::{Path, PathBuf};
 
 use super::plots::{write_figure, Panel, Series};
-use crate::analyze::Analysis;
+use crate::analysis::Analysis;
 use crate::error::{Error, Result};
 
 fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
@@ -54,18 +54,91 @@ pub fn write_report(a: &Analysis, out: &Path) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
+/// `reports/<stem>` for a log.
+pub fn default_report_dir(log: &Path) -> PathBuf {
+    let stem = log
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "run".into());
+    PathBuf::from("reports").join(stem)
+}
+
+/// Analyze a log and write its report directory atomically.
+pub fn analyze_to_dir(
+    log: &Path,
+    opts: &crate::analysis::AnalyzeOptions,
+    out: &Path,
+) -> Result<(crate::analysis::Analysis, Vec<PathBuf>)> {
+    let a = crate::analysis::analyze(log, opts)?;
+    let files = write_report(&a, out)?;
+    Ok((a, files))
+}
+
+/// The terminal summary of an analysis.
+pub fn summary_text(a: &crate::analysis::Analysis) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{}: {} samples at {:.3} Hz",
+        a.input.display(),
+        a.t.len(),
+        a.recording.timebase.sample_rate_hz.unwrap_or(0.0)
+    );
+    let _ = writeln!(
+        s,
+        "tub {} ({}), orbit {}; {:.1} rpm ({}); steady window {:.2}-{:.2} s",
+        a.direction.value.name(),
+        a.direction.source,
+        a.orbit.0.name(),
+        a.speed_rpm.value,
+        a.speed_rpm.source,
+        a.steady.0,
+        a.steady.1
+    );
+    let _ = writeln!(
+        s,
+        "{:<6} {:>12} {:>12} {:>7} {:>7} {:>7}",
+        "", "RMS meas", "RMS sim", "ratio", "NRMSE", "corr"
+    );
+    for (j, n) in ["y", "z", "alpha"].iter().enumerate() {
+        let c = &a.comparison[j];
+        let _ = writeln!(
+            s,
+            "{n:<6} {:>12.4e} {:>12.4e} {:>7.3} {:>7.3} {:>7.3}",
+            c.rms_measured, c.rms_simulated, c.rms_ratio, c.nrmse, c.correlation
+        );
+    }
+    match a.bias {
+        Some(b) => {
+            let _ = writeln!(
+                s,
+                "alpha bias: measured {:.4e} rad [{:.4e}, {:.4e}], simulated {:.4e} rad",
+                b.value_rad, b.ci95_rad[0], b.ci95_rad[1], a.bias_simulated
+            );
+        }
+        None => {
+            let _ = writeln!(s, "alpha bias: not measured");
+        }
+    }
+    for w in a.log.warnings() {
+        let _ = writeln!(s, "  ! {w}");
+    }
+    s
+}
+
 fn write_into(a: &Analysis, dir: &Path) -> Result<()> {
     let json =
         serde_json::to_string_pretty(&a.metrics).map_err(|e| Error::Internal(e.to_string()))?;
-    super::write_atomic(&dir.join("metrics.json"), |w| writeln!(w, "{json}"))?;
+    crate::output::write_atomic(&dir.join("metrics.json"), |w| writeln!(w, "{json}"))?;
     let [my, mz, ma] = &a.measured;
     let [sy, sz, sa] = &a.simulated;
-    super::write_csv(
+    crate::output::write_csv(
         &dir.join("measured.csv"),
         &["t", "y", "z", "alpha"],
         &[&a.t, my, mz, ma],
     )?;
-    super::write_csv(
+    crate::output::write_csv(
         &dir.join("simulated.csv"),
         &["t", "y", "z", "alpha"],
         &[&a.t, sy, sz, sa],
@@ -102,7 +175,7 @@ fn write_into(a: &Analysis, dir: &Path) -> Result<()> {
         panels.push(p);
     }
     write_figure(dir, "comparison", &panels)?;
-    let (lo, hi) = crate::reconstruct::index_range(&a.t, a.steady.0, a.steady.1);
+    let (lo, hi) = crate::analysis::reconstruct::index_range(&a.t, a.steady.0, a.steady.1);
     write_figure(
         dir,
         "orbit",
@@ -189,7 +262,7 @@ fn write_into(a: &Analysis, dir: &Path) -> Result<()> {
     th.shade = shade;
     write_figure(dir, "theta", &[th])?;
     let html = render_html(a, dir)?;
-    super::write_atomic(&dir.join("report.html"), |w| w.write_all(html.as_bytes()))?;
+    crate::output::write_atomic(&dir.join("report.html"), |w| w.write_all(html.as_bytes()))?;
     Ok(())
 }
 

@@ -6,7 +6,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use crate::batch::RunRow;
+use crate::analysis::batch::RunRow;
 use crate::error::{Error, Result};
 
 fn esc(s: &str) -> String {
@@ -121,15 +121,64 @@ pub fn bias_plot_svg(rows: &[RunRow]) -> Result<String> {
     Ok(svg)
 }
 
+/// Write the batch's tables into `dir`: `summary.csv`, `claim.json`, and
+/// `index.html` with `bias.svg`, each atomically.
+pub fn write_outputs(dir: &Path, rows: &[RunRow], claim: &serde_json::Value) -> Result<()> {
+    write_summary(rows, &dir.join("summary.csv"))?;
+    let text = serde_json::to_string_pretty(claim).map_err(|e| Error::Internal(e.to_string()))?;
+    crate::output::write_atomic(&dir.join("claim.json"), |w| writeln!(w, "{text}"))?;
+    write_index(dir, rows, claim)
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\"").replace(['\n', '\r'], " "))
+    } else {
+        s.to_string()
+    }
+}
+
+fn opt(v: Option<f64>) -> String {
+    v.map(|x| format!("{x}")).unwrap_or_default()
+}
+
+/// `summary.csv`, one row per run, written atomically.
+pub fn write_summary(rows: &[RunRow], path: &Path) -> Result<()> {
+    crate::output::write_atomic(path, |w| {
+        writeln!(w, "run,status,error,direction,direction_source,orbit_direction,speed_rpm,alpha_bias_measured_rad,alpha_bias_simulated_rad,y_rms_m,z_rms_m,alpha_rms_rad,y_nrmse,z_nrmse,alpha_nrmse")?;
+        for r in rows {
+            let f = [
+                csv_field(&r.run),
+                r.status.to_string(),
+                csv_field(&r.error),
+                r.direction.unwrap_or("").to_string(),
+                csv_field(&r.direction_source),
+                r.orbit_direction.unwrap_or("").to_string(),
+                opt(r.speed_rpm),
+                opt(r.alpha_bias_measured_rad),
+                opt(r.alpha_bias_simulated_rad),
+                opt(r.y_rms_m),
+                opt(r.z_rms_m),
+                opt(r.alpha_rms_rad),
+                opt(r.y_nrmse),
+                opt(r.z_nrmse),
+                opt(r.alpha_nrmse),
+            ];
+            writeln!(w, "{}", f.join(","))?;
+        }
+        Ok(())
+    })
+}
+
 /// Write `index.html` (and `bias.svg`) into `dir`, atomically.
 pub fn write_index(dir: &Path, rows: &[RunRow], claim: &serde_json::Value) -> Result<()> {
     let svg = bias_plot_svg(rows)?;
-    super::write_atomic(&dir.join("bias.svg"), |w| w.write_all(svg.as_bytes()))?;
+    crate::output::write_atomic(&dir.join("bias.svg"), |w| w.write_all(svg.as_bytes()))?;
     let mut h = String::from("<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>drumval batch</title><style>body{font-family:DejaVu Sans,Arial,sans-serif;max-width:1200px;margin:2em auto}table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:3px 7px;text-align:right}th{background:#eee}.err{color:#a00;text-align:left}svg{max-width:100%;height:auto}</style></head><body>");
     h.push_str("<h1>drumval batch</h1><h2>Does the alpha bias follow the tub direction?</h2>");
     h.push_str(&format!(
         "<p><b>{}</b></p>",
-        esc(&crate::batch::verdict(claim))
+        esc(&crate::analysis::batch::verdict(claim))
     ));
     h.push_str("<ul>");
     for n in claim["notes"].as_array().into_iter().flatten() {
@@ -174,5 +223,5 @@ pub fn write_index(dir: &Path, rows: &[RunRow], claim: &serde_json::Value) -> Re
         ));
     }
     h.push_str("</table><p>Written by drumval batch; the claim's numbers are in claim.json, the rows in summary.csv.</p></body></html>\n");
-    super::write_atomic(&dir.join("index.html"), |w| w.write_all(h.as_bytes()))
+    crate::output::write_atomic(&dir.join("index.html"), |w| w.write_all(h.as_bytes()))
 }

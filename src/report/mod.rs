@@ -1,10 +1,12 @@
-//! Report: writers for CSV, JSON, plots and HTML. Every writer writes to a
-//! temporary path beside the target and renames it into place, so a failure
-//! never leaves a half-written file.
+//! Report: what an analysis, a batch or a simulation writes. The analyze
+//! report (`metrics.json`, the series as CSV, the plots as PNG and SVG and
+//! one self-contained `report.html`), the batch's summary and index, and
+//! the simulate task's trajectory and figures. Every file is written
+//! atomically ([`crate::output`]); a report directory is swapped in whole.
 
 pub mod analysis;
-pub mod atomic;
 pub mod batch;
 pub mod plots;
+pub mod simulation;
 
-pub use atomic::{write_atomic, write_csv};
+pub use analysis::{analyze_to_dir, default_report_dir, summary_text, write_report};

@@ -280,7 +280,7 @@ fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, panels: &[Panel]) -> R
 }
 
 fn tmp_with_ext(target: &Path) -> PathBuf {
-    let t = super::atomic::temp_path(target);
+    let t = crate::output::temp_path(target);
     let ext = target.extension().and_then(|e| e.to_str()).unwrap_or("png");
     t.with_file_name(format!(
         "{}.{ext}",

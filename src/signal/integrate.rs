@@ -231,13 +231,15 @@ pub fn tukey(n: usize, alpha: f64) -> Vec<f64> {
         .collect()
 }
 
-/// How the chain integrates.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Method {
-    /// The paper's: Butterworth high-pass before each trapezoid and after the last.
-    Trapezoid,
-    /// FFT, divide by jω, bins below the cutoff zeroed.
-    Spectral,
+crate::error::choice! {
+    /// How the chain integrates.
+    pub enum Method("integration method") {
+        /// The paper's: Butterworth high-pass before each trapezoid and
+        /// after the last.
+        Trapezoid = "trapezoid",
+        /// FFT, divide by jω, bins below the cutoff zeroed.
+        Spectral = "spectral",
+    }
 }
 
 /// The paper's acceleration → velocity → displacement chain, configurable.

@@ -1,17 +1,11 @@
-//! Dormand–Prince 5(4) with dense output (Dormand & Prince 1980; Hairer,
-//! Nørsett & Wanner, *Solving ODEs I*, II.5, code DOPRI5).
-//!
-//! Seven stages with FSAL, the 5th-order solution propagated, the 4th-order
-//! embedded one for the error estimate, and Hairer's 4th-order continuous
-//! extension for output at any time inside a step:
-//! `y(t_n + θh) = r1 + θ(r2 + (1−θ)(r3 + θ(r4 + (1−θ) r5)))`.
-//! Step control is Hairer's PI controller (β = 0.04). Written here rather
-//! than taken from a crate (ode_solvers 0.6.2's Dop853 reports
-//! false stiffness on time-dependent systems and its dense output ends 1 %
-//! off). Every buffer is a fixed-size array: the stepping loop allocates
-//! nothing.
+//! The ODE driver shared by every method: the system trait ([`OdeSystem`],
+//! [`Rhs`]), the method choice and tolerances, and [`solve_at`], which
+//! integrates across the right-hand side's breaks (the tub start) and
+//! serves the states at requested output times from each method's dense
+//! output. The methods are one file each: `dp54.rs` (Dormand–Prince
+//! 5(4)), `dop853.rs` and `adams.rs`.
 
-use super::ModelError;
+use crate::error::OdeError;
 
 /// A first-order system `x' = f(t, x)` of `N` states, whose right-hand
 /// side may take part of its work from `t` alone (a forcing: the
@@ -68,41 +62,20 @@ impl<const N: usize, T: Rhs<N>> OdeSystem<N> for T {
     }
 }
 
-/// The Runge–Kutta pair.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Method {
-    /// Dormand–Prince 5(4), this module: the default.
-    #[default]
-    Dp54,
-    /// DOP853 ([`super::dop853`]): fewer steps at tight tolerances.
-    Dop853,
-    /// Adams–Bashforth–Moulton PECE of variable step, order 11 predicting
-    /// and 12 correcting ([`super::adams`]): two evaluations a step, the
-    /// fewest at tight tolerances on a smooth forcing.
-    Adams,
-}
-
-impl Method {
-    pub fn parse(s: &str) -> Option<Self> {
-        match s.trim().to_ascii_lowercase().as_str() {
-            "dp54" | "dopri5" | "rk45" => Some(Method::Dp54),
-            "dop853" => Some(Method::Dop853),
-            "adams" | "abm" => Some(Method::Adams),
-            _ => None,
-        }
-    }
-    pub fn name(self) -> &'static str {
-        match self {
-            Method::Dp54 => "dp54",
-            Method::Dop853 => "dop853",
-            Method::Adams => "adams",
-        }
-    }
-}
-
-impl std::fmt::Display for Method {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
+crate::error::choice! {
+    /// The integration method.
+    #[derive(Default)]
+    pub enum Method("solver method") {
+        /// Dormand–Prince 5(4) (`dp54.rs`).
+        #[default]
+        Dp54 = "dp54" | "dopri5" | "rk45",
+        /// DOP853 (`dop853.rs`): order 8, fewer steps at tight
+        /// tolerances.
+        Dop853 = "dop853",
+        /// Adams–Bashforth–Moulton PECE of variable step, order 11
+        /// predicting and 12 correcting (`adams.rs`): two evaluations
+        /// a step.
+        Adams = "adams" | "abm",
     }
 }
 
@@ -150,45 +123,9 @@ pub struct SolverStats {
     pub evaluations: usize,
 }
 
-const C2: f64 = 1.0 / 5.0;
-const C3: f64 = 3.0 / 10.0;
-const C4: f64 = 4.0 / 5.0;
-const C5: f64 = 8.0 / 9.0;
-const A21: f64 = 1.0 / 5.0;
-const A31: f64 = 3.0 / 40.0;
-const A32: f64 = 9.0 / 40.0;
-const A41: f64 = 44.0 / 45.0;
-const A42: f64 = -56.0 / 15.0;
-const A43: f64 = 32.0 / 9.0;
-const A51: f64 = 19372.0 / 6561.0;
-const A52: f64 = -25360.0 / 2187.0;
-const A53: f64 = 64448.0 / 6561.0;
-const A54: f64 = -212.0 / 729.0;
-const A61: f64 = 9017.0 / 3168.0;
-const A62: f64 = -355.0 / 33.0;
-const A63: f64 = 46732.0 / 5247.0;
-const A64: f64 = 49.0 / 176.0;
-const A65: f64 = -5103.0 / 18656.0;
-const A71: f64 = 35.0 / 384.0;
-const A73: f64 = 500.0 / 1113.0;
-const A74: f64 = 125.0 / 192.0;
-const A75: f64 = -2187.0 / 6784.0;
-const A76: f64 = 11.0 / 84.0;
-const E1: f64 = 71.0 / 57600.0;
-const E3: f64 = -71.0 / 16695.0;
-const E4: f64 = 71.0 / 1920.0;
-const E5: f64 = -17253.0 / 339200.0;
-const E6: f64 = 22.0 / 525.0;
-const E7: f64 = -1.0 / 40.0;
-const D1: f64 = -12715105075.0 / 11282082432.0;
-const D3: f64 = 87487479700.0 / 32700410799.0;
-const D4: f64 = -10690763975.0 / 1880347072.0;
-const D5: f64 = 701980252875.0 / 199316789632.0;
-const D6: f64 = -1453857185.0 / 822651844.0;
-const D7: f64 = 69997945.0 / 29380423.0;
-
+/// `y + h·Σ c_j·k_j`: one stage of an explicit method.
 #[inline]
-fn combo<const N: usize>(y: &[f64; N], h: f64, terms: &[(f64, &[f64; N])]) -> [f64; N] {
+pub(super) fn combo<const N: usize>(y: &[f64; N], h: f64, terms: &[(f64, &[f64; N])]) -> [f64; N] {
     let mut out = *y;
     for (c, k) in terms {
         let ch = c * h;
@@ -206,17 +143,16 @@ pub(super) fn check_step(
     opts: &SolverOptions,
     t: f64,
     h: f64,
-) -> Result<(), ModelError> {
+) -> Result<(), OdeError> {
     if stats.steps + stats.rejected >= opts.max_steps {
-        return Err(ModelError::Solver(format!(
-            "gave up after {} steps at t = {t} s (step {h:e} s); the run may be unstable for these parameters",
-            opts.max_steps
-        )));
+        return Err(OdeError::TooManySteps {
+            max_steps: opts.max_steps,
+            t,
+            h,
+        });
     }
     if h.is_nan() || h <= 1e-14 * t.abs().max(1.0) {
-        return Err(ModelError::Solver(format!(
-            "step size underflow at t = {t} s"
-        )));
+        return Err(OdeError::StepUnderflow { t });
     }
     Ok(())
 }
@@ -258,17 +194,15 @@ pub fn solve_at<const N: usize, S: OdeSystem<N>>(
     breaks: &[f64],
     opts: &SolverOptions,
     mut out: impl FnMut(usize, &[f64; N]),
-) -> Result<SolverStats, ModelError> {
+) -> Result<SolverStats, OdeError> {
     if !(opts.rtol > 0.0 && opts.atol >= 0.0) {
-        return Err(ModelError::Solver(format!(
-            "rtol {} / atol {}: expected rtol > 0 and atol ≥ 0",
-            opts.rtol, opts.atol
-        )));
+        return Err(OdeError::Tolerance {
+            rtol: opts.rtol,
+            atol: opts.atol,
+        });
     }
     if times.windows(2).any(|w| w[1] < w[0]) || times.first().is_some_and(|&t| t < t_start) {
-        return Err(ModelError::Solver(
-            "output times must ascend from the start time".into(),
-        ));
+        return Err(OdeError::OutputTimes);
     }
     let Some(&t_end) = times.last() else {
         return Ok(SolverStats::default());
@@ -339,11 +273,11 @@ fn segments<const M: u8, const N: usize, S: OdeSystem<N>>(
     segs: &[f64],
     run: &mut Run,
     out: &mut impl FnMut(usize, &[f64; N]),
-) -> Result<(), ModelError> {
+) -> Result<(), OdeError> {
     let mut h = 0.0;
     for &seg_end in segs {
         let (ny, nh) = match M {
-            0 => segment(sys, t, y, seg_end, h, run, out)?,
+            0 => super::dp54::segment(sys, t, y, seg_end, h, run, out)?,
             1 => super::dop853::segment(sys, t, y, seg_end, h, run, out)?,
             _ => super::adams::segment(sys, t, y, seg_end, h, run, out)?,
         };
@@ -367,130 +301,8 @@ unsafe fn segments_avx2<const M: u8, const N: usize, S: OdeSystem<N>>(
     segs: &[f64],
     run: &mut Run,
     out: &mut impl FnMut(usize, &[f64; N]),
-) -> Result<(), ModelError> {
+) -> Result<(), OdeError> {
     segments::<M, N, S>(sys, t, y, segs, run, out)
-}
-
-#[inline(always)]
-fn segment<const N: usize, S: OdeSystem<N>>(
-    sys: &S,
-    mut t: f64,
-    mut y: [f64; N],
-    t_end: f64,
-    h_prev: f64,
-    run: &mut Run,
-    out: &mut impl FnMut(usize, &[f64; N]),
-) -> Result<([f64; N], f64), ModelError> {
-    let (times, opts) = (run.times, run.opts);
-    let (next, stats) = (&mut run.next, &mut run.stats);
-    let mut k1 = [0.0; N];
-    sys.rhs(t, &y, &mut k1);
-    stats.evaluations += 1;
-    let span = t_end - t;
-    let h_max = opts.step_limit(span);
-    let mut h = if h_prev > 0.0 {
-        h_prev
-    } else {
-        initial_step(sys, t, &y, &k1, opts, 5, stats)
-    };
-    h = h.min(h_max).min(span);
-    let mut fac_old = 1e-4f64;
-    let (mut k2, mut k3, mut k4, mut k5, mut k6, mut k7) =
-        ([0.0; N], [0.0; N], [0.0; N], [0.0; N], [0.0; N], [0.0; N]);
-    let mut last = false;
-    loop {
-        if t + 1.1 * h >= t_end {
-            h = t_end - t;
-            last = true;
-        }
-        check_step(stats, opts, t, h)?;
-        let tn = if last { t_end } else { t + h };
-        let mut d = [S::Drive::default(); 5];
-        sys.drive(t, &[C2 * h, C3 * h, C4 * h, C5 * h, tn - t], &mut d);
-        let y2 = combo(&y, h, &[(A21, &k1)]);
-        sys.rhs_driven(t + C2 * h, &y2, &d[0], &mut k2);
-        let y3 = combo(&y, h, &[(A31, &k1), (A32, &k2)]);
-        sys.rhs_driven(t + C3 * h, &y3, &d[1], &mut k3);
-        let y4 = combo(&y, h, &[(A41, &k1), (A42, &k2), (A43, &k3)]);
-        sys.rhs_driven(t + C4 * h, &y4, &d[2], &mut k4);
-        let y5 = combo(&y, h, &[(A51, &k1), (A52, &k2), (A53, &k3), (A54, &k4)]);
-        sys.rhs_driven(t + C5 * h, &y5, &d[3], &mut k5);
-        let y6 = combo(
-            &y,
-            h,
-            &[(A61, &k1), (A62, &k2), (A63, &k3), (A64, &k4), (A65, &k5)],
-        );
-        sys.rhs_driven(tn, &y6, &d[4], &mut k6);
-        let yn = combo(
-            &y,
-            h,
-            &[(A71, &k1), (A73, &k3), (A74, &k4), (A75, &k5), (A76, &k6)],
-        );
-        sys.rhs_driven(tn, &yn, &d[4], &mut k7);
-        stats.evaluations += 6;
-        let mut err = 0.0;
-        for i in 0..N {
-            let e =
-                h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-            let sc = opts.atol + opts.rtol * y[i].abs().max(yn[i].abs());
-            err += (e / sc) * (e / sc);
-        }
-        let err = (err / N as f64).sqrt();
-        if !err.is_finite() {
-            stats.rejected += 1;
-            h *= 0.1;
-            last = false;
-            continue;
-        }
-        // Hairer's PI step control.
-        let fac11 = err.powf(0.2 - 0.04 * 0.75);
-        let mut fac = fac11 / fac_old.powf(0.04) / 0.9;
-        fac = fac.clamp(0.1, 5.0);
-        if err <= 1.0 {
-            fac_old = err.max(1e-4);
-            stats.steps += 1;
-            // Dense output over [t, tn].
-            if *next < times.len() && times[*next] <= tn {
-                let mut r = [[0.0; N]; 5];
-                for i in 0..N {
-                    let ydiff = yn[i] - y[i];
-                    let bspl = h * k1[i] - ydiff;
-                    r[0][i] = y[i];
-                    r[1][i] = ydiff;
-                    r[2][i] = bspl;
-                    r[3][i] = ydiff - h * k7[i] - bspl;
-                    r[4][i] = h
-                        * (D1 * k1[i]
-                            + D3 * k3[i]
-                            + D4 * k4[i]
-                            + D5 * k5[i]
-                            + D6 * k6[i]
-                            + D7 * k7[i]);
-                }
-                let dense = |th: f64| {
-                    let th1 = 1.0 - th;
-                    let mut v = [0.0; N];
-                    for i in 0..N {
-                        v[i] = r[0][i]
-                            + th * (r[1][i] + th1 * (r[2][i] + th * (r[3][i] + th1 * r[4][i])));
-                    }
-                    v
-                };
-                serve_outputs(times, next, t, h, tn, &yn, dense, out);
-            }
-            y = yn;
-            k1 = k7;
-            t = tn;
-            if last {
-                return Ok((y, h));
-            }
-            h = (h / fac).min(h_max);
-        } else {
-            stats.rejected += 1;
-            h /= (fac11 / 0.9).min(5.0);
-            last = false;
-        }
-    }
 }
 
 /// Hairer's initial step guess for a method of order `order`.

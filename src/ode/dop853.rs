@@ -11,8 +11,8 @@
 //! default; both are checked against the same references. Fixed-size
 //! arrays only: the stepping loop allocates nothing.
 
-use super::solver::{check_step, initial_step, serve_outputs, OdeSystem, Run, SolverStats};
-use super::ModelError;
+use super::solve::{check_step, initial_step, serve_outputs, OdeSystem, Run, SolverStats};
+use crate::error::OdeError;
 
 #[rustfmt::skip]
 mod coefficients {
@@ -102,7 +102,7 @@ fn stage_state<const N: usize, const S: usize>(
     out
 }
 
-/// One segment without a break inside, as [`super::solver::solve_at`]'s.
+/// One segment without a break inside, as [`super::solve::solve_at`]'s.
 #[inline(always)]
 pub(super) fn segment<const N: usize, S: OdeSystem<N>>(
     sys: &S,
@@ -112,7 +112,7 @@ pub(super) fn segment<const N: usize, S: OdeSystem<N>>(
     h_prev: f64,
     run: &mut Run,
     out: &mut impl FnMut(usize, &[f64; N]),
-) -> Result<([f64; N], f64), ModelError> {
+) -> Result<([f64; N], f64), OdeError> {
     let (times, opts) = (run.times, run.opts);
     let (next, stats) = (&mut run.next, &mut run.stats);
     let mut k = [[0.0; N]; N_EXT];

@@ -18,8 +18,8 @@ use rayon::prelude::*;
 use serde::Serialize;
 use serde_json::json;
 
-use crate::analyze::{Analysis, AnalyzeOptions};
-use crate::error::{Error, Result};
+use crate::analysis::analyze::{Analysis, AnalyzeOptions};
+use crate::error::{AnalysisError, Error, Result};
 use crate::model::Direction;
 
 /// Log file extensions a directory is searched for.
@@ -72,7 +72,7 @@ pub fn expand_inputs(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
         let s = inp.to_string_lossy();
         if inp.is_dir() {
             let mut v: Vec<PathBuf> = std::fs::read_dir(inp)
-                .map_err(|e| Error::Internal(format!("{}: {e}", inp.display())))?
+                .map_err(|e| AnalysisError::Inputs(format!("{}: {e}", inp.display())))?
                 .filter_map(|e| e.ok().map(|e| e.path()))
                 .filter(|p| p.is_file() && is_log(p))
                 .collect();
@@ -88,7 +88,7 @@ pub fn expand_inputs(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
                 .map(|n| n.to_string_lossy().into_owned())
                 .unwrap_or_default();
             let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
-                .map_err(|e| Error::Internal(format!("{}: {e}", dir.display())))?
+                .map_err(|e| AnalysisError::Inputs(format!("{}: {e}", dir.display())))?
                 .filter_map(|e| e.ok().map(|e| e.path()))
                 .filter(|p| {
                     p.is_file()
@@ -97,7 +97,7 @@ pub fn expand_inputs(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
                 .collect();
             v.sort();
             if v.is_empty() {
-                return Err(Error::Internal(format!("'{s}' matches no file")));
+                return Err(AnalysisError::Inputs(format!("'{s}' matches no file")).into());
             }
             out.extend(v);
         } else {
@@ -193,14 +193,14 @@ fn bias_without_torque(a: &Analysis, rtol: f64) -> Result<f64> {
     };
     let tr = crate::model::simulate(&p, a.direction.value, &a.t, &opts)?;
     let al = tr.alpha();
-    let (lo, hi) = crate::reconstruct::index_range(&a.t, a.steady.0, a.steady.1);
-    let (rl, rh) = crate::reconstruct::index_range(&a.t, a.rest.0, a.rest.1);
+    let (lo, hi) = crate::analysis::reconstruct::index_range(&a.t, a.steady.0, a.steady.1);
+    let (rl, rh) = crate::analysis::reconstruct::index_range(&a.t, a.rest.0, a.rest.1);
     let rest = if rh > rl {
         al[rl..rh].iter().sum::<f64>() / (rh - rl) as f64
     } else {
         0.0
     };
-    Ok(crate::reconstruct::hann_mean(&al, lo, hi) - rest)
+    Ok(crate::analysis::reconstruct::hann_mean(&al, lo, hi) - rest)
 }
 
 /// Unique run names from file stems.
@@ -224,13 +224,18 @@ fn run_names(files: &[PathBuf]) -> Vec<String> {
         .collect()
 }
 
-/// Analyze every file into `out/<run>/`, in parallel; `progress` is called
+/// What writes one run's report into its directory (the report layer's
+/// writer, handed down so that this layer does not depend on it).
+pub type WriteRun = dyn Fn(&Analysis, &Path) -> Result<()> + Sync;
+
+/// Analyze every file into `out/<run>/` with `write`, in parallel; `progress` is called
 /// after each run.
 pub fn run_all(
     files: &[PathBuf],
     opts: &AnalyzeOptions,
     out: &Path,
     jobs: usize,
+    write: &WriteRun,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<RunRow>> {
     std::fs::create_dir_all(out).map_err(|source| Error::Output {
@@ -247,8 +252,10 @@ pub fn run_all(
             .par_iter()
             .zip(names.par_iter())
             .map(|(f, name)| {
-                let row = match crate::commands::analyze_to_dir(f, opts, &out.join(name)) {
-                    Ok((a, _)) => {
+                let done = crate::analysis::analyze(f, opts)
+                    .and_then(|a| write(&a, &out.join(name)).map(|()| a));
+                let row = match done {
+                    Ok(a) => {
                         let nb = bias_without_torque(&a, opts.rtol).ok();
                         RunRow::from_analysis(name.clone(), &a, nb)
                     }
@@ -260,46 +267,6 @@ pub fn run_all(
             .collect::<Vec<RunRow>>()
     });
     Ok(rows)
-}
-
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\"").replace(['\n', '\r'], " "))
-    } else {
-        s.to_string()
-    }
-}
-
-fn opt(v: Option<f64>) -> String {
-    v.map(|x| format!("{x}")).unwrap_or_default()
-}
-
-/// `summary.csv`, one row per run, written atomically.
-pub fn write_summary(rows: &[RunRow], path: &Path) -> Result<()> {
-    crate::report::write_atomic(path, |w| {
-        writeln!(w, "run,status,error,direction,direction_source,orbit_direction,speed_rpm,alpha_bias_measured_rad,alpha_bias_simulated_rad,y_rms_m,z_rms_m,alpha_rms_rad,y_nrmse,z_nrmse,alpha_nrmse")?;
-        for r in rows {
-            let f = [
-                csv_field(&r.run),
-                r.status.to_string(),
-                csv_field(&r.error),
-                r.direction.unwrap_or("").to_string(),
-                csv_field(&r.direction_source),
-                r.orbit_direction.unwrap_or("").to_string(),
-                opt(r.speed_rpm),
-                opt(r.alpha_bias_measured_rad),
-                opt(r.alpha_bias_simulated_rad),
-                opt(r.y_rms_m),
-                opt(r.z_rms_m),
-                opt(r.alpha_rms_rad),
-                opt(r.y_nrmse),
-                opt(r.z_nrmse),
-                opt(r.alpha_nrmse),
-            ];
-            writeln!(w, "{}", f.join(","))?;
-        }
-        Ok(())
-    })
 }
 
 fn ln_factorial(n: usize) -> f64 {
@@ -454,7 +421,7 @@ pub fn claim(rows: &[RunRow]) -> serde_json::Value {
     {
         notes.push("some directions were estimated from the orbit, not given: their agreement is not evidence".into());
     }
-    notes.push("the measured bias depends on the assumed torque only through the comparison; a fitted torque (--fit-torque) makes the simulated bias no independent test".into());
+    notes.push("the measured bias depends on the assumed torque only through the comparison; a torque fitted to the log makes the simulated bias no independent test".into());
     json!({
         "runs": rows.len(),
         "runs_ok": ok.len(),

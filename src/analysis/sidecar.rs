@@ -8,7 +8,7 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::config::ConfigError;
+use crate::error::ConfigError;
 use crate::model::Direction;
 
 /// What a sidecar says.
@@ -83,7 +83,7 @@ pub fn parse(text: &str) -> Result<Sidecar, String> {
     if let Some(v) = doc.get("direction") {
         let d = v
             .as_str()
-            .and_then(Direction::parse)
+            .and_then(|s| s.parse::<Direction>().ok())
             .ok_or_else(|| format!("direction = {v}: expected \"ccw\" or \"cw\""))?;
         s.direction = Some(d);
     }

@@ -9,19 +9,19 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 use serde_json::json;
 
-use crate::compare::{
+use crate::analysis::compare::{
     compare, orbit_direction, steady_window, track_speed, vibration_onset, Metrics,
 };
-use crate::error::{Error, Result};
+use crate::analysis::reconstruct::{
+    alpha_series, hann_mean, index_range, measure_bias, reconstruct, Bias, ReconConfig,
+};
+use crate::analysis::sidecar::Sidecar;
+use crate::error::{AnalysisError, Error, Result};
 use crate::ingest::{IngestOptions, Recording};
 use crate::model::excitation::tub_speed_rpm;
 use crate::model::simulate::simulate;
 use crate::model::{Direction, Params, SolverOptions, Trajectory};
 use crate::processing::ProcessingLog;
-use crate::reconstruct::{
-    alpha_series, hann_mean, index_range, measure_bias, reconstruct, Bias, ReconConfig,
-};
-use crate::sidecar::Sidecar;
 use crate::signal::integrate::{trapezoid_gain, Method};
 
 /// Values given on the command line, which win over the sidecar.
@@ -68,9 +68,9 @@ impl AnalyzeOptions {
     /// Options from the config's `[sensor]`, `[filter]` and `[analysis]`
     /// tables and the resolved model parameters; flags then override fields.
     pub fn from_settings(
-        settings: &crate::config::AnalysisSettings,
+        settings: &crate::analysis::config::AnalysisSettings,
         params: Params,
-    ) -> std::result::Result<Self, String> {
+    ) -> Self {
         let mut o = AnalyzeOptions {
             params,
             rtol: settings.rtol,
@@ -84,24 +84,17 @@ impl AnalyzeOptions {
         r.chain.order = settings.filter_order;
         r.chain.cutoff_hz = settings.cutoff_hz;
         r.chain.zero_phase = settings.zero_phase;
-        r.chain.method = crate::commands::parse_method(&settings.method)?;
+        r.chain.method = settings.method;
         r.correct_gain = settings.correct_gain;
-        r.alpha_method = crate::reconstruct::AlphaMethod::parse(&settings.alpha_method)
-            .ok_or_else(|| {
-                format!(
-                    "alpha method '{}': expected gyro, tilt or complementary",
-                    settings.alpha_method
-                )
-            })?;
-        if let Some(m) = &settings.axis_map {
-            r.axes = crate::reconstruct::AxisMap::parse(m)
-                .ok_or_else(|| format!("axis map '{m}': expected like +x,+y,+z"))?;
+        r.alpha_method = settings.alpha_method;
+        if let Some(m) = settings.axis_map {
+            r.axes = m;
         }
         if let Some(p) = settings.sensor_position_m {
             r.sensor_position_m = p;
             o.sensor_position_given = true;
         }
-        Ok(o)
+        o
     }
 }
 
@@ -166,7 +159,7 @@ fn rms_about_mean(x: &[f64]) -> f64 {
 
 /// Run the analysis of one log (no files written).
 pub fn analyze(path: &Path, opts: &AnalyzeOptions) -> Result<Analysis> {
-    let sidecar = crate::sidecar::load_for(path)?;
+    let sidecar = crate::analysis::sidecar::load_for(path)?;
     let mut ingest = opts.ingest.clone();
     if ingest.accel_range_g.is_none() {
         ingest.accel_range_g = sidecar.accel_range_g;
@@ -192,7 +185,7 @@ pub fn analyze(path: &Path, opts: &AnalyzeOptions) -> Result<Analysis> {
             recon.sensor_position_m = p;
         }
     }
-    let mut m = reconstruct(&rec, &recon, &mut log).map_err(recon_err)?;
+    let mut m = reconstruct(&rec, &recon, &mut log)?;
     let t = m.t.clone();
     let (t_first, t_last) = (t[0], t[t.len() - 1]);
     // Excitation timing and speed.
@@ -201,10 +194,9 @@ pub fn analyze(path: &Path, opts: &AnalyzeOptions) -> Result<Analysis> {
         onset.map(|v| (v, "estimated: onset of vibration".to_string()))
     })
     .ok_or_else(|| {
-        Error::Analysis(format!(
-            "{}: no spin start given and no onset of vibration found; pass --spin-start S",
-            path.display()
-        ))
+        Error::Analysis(AnalysisError::NoSpin {
+            file: path.to_path_buf(),
+        })
     })?;
     log.estimate(
         "analyze",
@@ -220,13 +212,13 @@ pub fn analyze(path: &Path, opts: &AnalyzeOptions) -> Result<Analysis> {
         .copied()
         .filter(|(tt, _)| *tt > spin_start.value)
         .collect();
-    let (steady, f_track) = steady_window(&track_after, t_first, t_last, margin).ok_or_else(|| {
-        Error::Analysis(format!(
-            "{}: no steady spin found (tracked {} frames after the spin start); the log may end during run-up",
-            path.display(),
-            track_after.len()
-        ))
-    })?;
+    let (steady, f_track) =
+        steady_window(&track_after, t_first, t_last, margin).ok_or_else(|| {
+            Error::Analysis(AnalysisError::NoSteadyWindow {
+                file: path.to_path_buf(),
+                frames: track_after.len(),
+            })
+        })?;
     log.estimate(
         "analyze",
         format!(
@@ -277,7 +269,7 @@ pub fn analyze(path: &Path, opts: &AnalyzeOptions) -> Result<Analysis> {
         log.warn("analyze", format!("only {:.1} s of rest before the spin; the alpha bias needs a rest reference (≥ 10 s for 1e-4 rad)", (rest.1 - rest.0).max(0.0)));
     }
     let bias = measure_bias(&m, rest, steady, &mut log);
-    let alpha_meas = alpha_series(&m, &recon, bias, Some(steady), &mut log).map_err(recon_err)?;
+    let alpha_meas = alpha_series(&m, &recon, bias, Some(steady), &mut log)?;
     m.alpha = alpha_meas;
     // Gain at 1×.
     let g1 = trapezoid_gain(f1, fs);
@@ -287,7 +279,7 @@ pub fn analyze(path: &Path, opts: &AnalyzeOptions) -> Result<Analysis> {
             g1 * g1
         ),
         (Method::Trapezoid, false) => format!(
-            "the trapezoid rule scales the {f1:.2} Hz rotation by {g1:.4} per integration, so displacement reads {:.1} % low at {fs:.1} Hz (not corrected; use --correct-gain)",
+            "the trapezoid rule scales the {f1:.2} Hz rotation by {g1:.4} per integration, so displacement reads {:.1} % low at {fs:.1} Hz (not corrected)",
             100.0 * (1.0 - g1 * g1)
         ),
         (Method::Spectral, _) => "spectral integration: no trapezoid gain loss".to_string(),
@@ -365,7 +357,7 @@ pub fn analyze(path: &Path, opts: &AnalyzeOptions) -> Result<Analysis> {
     // align by the cross-correlation of y and z within one revolution, then
     // evaluate the model exactly at the shifted times (dense output).
     let (y0, z0) = (tr.y(), tr.z());
-    let lag = crate::compare::align(&t, &[(&m.y, &y0), (&m.z, &z0)], steady, f1, fs);
+    let lag = crate::analysis::compare::align(&t, &[(&m.y, &y0), (&m.z, &z0)], steady, f1, fs);
     let t_shift: Vec<f64> = t.iter().map(|v| v + lag).collect();
     let tr = simulate(&params, direction.value, &t_shift, &sopts)?;
     log.estimate("analyze", format!("aligned the simulation by {lag:+.5} s (cross-correlation of y and z within one revolution)"));
@@ -452,22 +444,14 @@ pub fn analyze(path: &Path, opts: &AnalyzeOptions) -> Result<Analysis> {
     })
 }
 
-fn recon_err(e: crate::reconstruct::ReconError) -> Error {
-    match e {
-        crate::reconstruct::ReconError::Signal(s) => Error::Signal(s),
-        crate::reconstruct::ReconError::Ingest(i) => Error::Ingest(i),
-        other => Error::Analysis(other.to_string()),
-    }
-}
-
-/// `--fit-torque`: B from the measured bias through the linearised static
+/// The torque fitted to the log: B from the measured bias through the linearised static
 /// compliance `α = s·B·(K⁻¹)_αα`; A and Ω from the largest peak of the α
 /// spectrum between 0.3 Hz and 0.8×, through the linear response `|H_αα(Ω)|`.
 #[allow(clippy::too_many_arguments)]
 fn fit_torque(
     params: &mut Params,
     torque: &mut [Sourced<f64>; 3],
-    m: &crate::reconstruct::Measured,
+    m: &crate::analysis::reconstruct::Measured,
     bias: Option<Bias>,
     dir: Direction,
     steady: (f64, f64),
@@ -493,7 +477,7 @@ fn fit_torque(
     let df = f.get(1).copied().unwrap_or(1.0);
     if let Some(fp) = crate::signal::spectrum::peak_in_band(&a, df, 0.3, 0.8 * f1) {
         let w = 2.0 * std::f64::consts::PI * fp;
-        let (amp, _) = crate::compare::component(&m.t[lo..hi], seg, fp);
+        let (amp, _) = crate::analysis::compare::component(&m.t[lo..hi], seg, fp);
         let mass = Matrix3::from_diagonal(&nalgebra::Vector3::new(params.M, params.M, params.I));
         let dyn_ = k.map(|v| Complex::new(v, 0.0)) - mass.map(|v| Complex::new(v * w * w, 0.0))
             + c.map(|v| Complex::new(0.0, v * w));
@@ -518,7 +502,10 @@ fn fit_torque(
             params.T_amp, params.T_omega, params.T_bias
         ),
     );
-    log.warn("analyze", "the torque was fitted to this log (--fit-torque): the alpha bias comparison is not an independent test");
+    log.warn(
+        "analyze",
+        "the torque was fitted to this log: the alpha bias comparison is not an independent test",
+    );
 }
 
 #[allow(clippy::too_many_arguments)]

@@ -17,7 +17,7 @@
 
 use serde::Serialize;
 
-use crate::reconstruct::index_range;
+use crate::analysis::reconstruct::index_range;
 use crate::signal::spectrum::track_dominant;
 
 /// Tub speed against time: `(t, Hz)`.

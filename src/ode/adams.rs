@@ -36,8 +36,8 @@
 //! `G_j(θ) = ∫_0^θ B_j`, continuous at both ends of the step. Fixed-size
 //! arrays only: the stepping loop allocates nothing.
 
-use super::solver::{check_step, initial_step, serve_outputs, OdeSystem, Run};
-use super::ModelError;
+use super::solve::{check_step, initial_step, serve_outputs, OdeSystem, Run};
+use crate::error::OdeError;
 
 /// The predictor's highest order; the corrector is one higher. Order 11
 /// is where PECE's region of stability still holds the drum's third mode
@@ -172,7 +172,7 @@ fn sub<const N: usize>(acc: &mut [f64; N], x: &[f64; N]) {
     }
 }
 
-/// One segment without a break inside, as [`super::solver::solve_at`]'s.
+/// One segment without a break inside, as [`super::solve::solve_at`]'s.
 /// Each segment starts afresh at order 1, since the differences do not
 /// carry across a break of the right-hand side.
 #[inline(always)]
@@ -184,7 +184,7 @@ pub(super) fn segment<const N: usize, S: OdeSystem<N>>(
     _h_prev: f64,
     run: &mut Run,
     out: &mut impl FnMut(usize, &[f64; N]),
-) -> Result<([f64; N], f64), ModelError> {
+) -> Result<([f64; N], f64), OdeError> {
     segment_to_order(sys, t, y, t_end, MAX_ORDER, run, out)
 }
 
@@ -200,7 +200,7 @@ fn segment_to_order<const N: usize, S: OdeSystem<N>>(
     max_order: usize,
     run: &mut Run,
     out: &mut impl FnMut(usize, &[f64; N]),
-) -> Result<([f64; N], f64), ModelError> {
+) -> Result<([f64; N], f64), OdeError> {
     let max_order = max_order.clamp(1, MAX_ORDER);
     let (times, opts) = (run.times, run.opts);
     let (next, stats) = (&mut run.next, &mut run.stats);
@@ -336,7 +336,7 @@ fn segment_to_order<const N: usize, S: OdeSystem<N>>(
 
 #[cfg(test)]
 mod tests {
-    use super::super::solver::{Rhs, SolverOptions};
+    use super::super::solve::{Rhs, SolverOptions};
     use super::*;
 
     /// `x'' + 2ζw x' + w² x = F sin(wf t)` from rest.

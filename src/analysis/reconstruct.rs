@@ -21,35 +21,24 @@
 use rustfft::{num_complex::Complex64, FftPlanner};
 use serde::Serialize;
 
+use crate::error::{AnalysisError, Result};
 use crate::ingest::units::G;
 use crate::ingest::{Recording, Role};
 use crate::processing::ProcessingLog;
 use crate::signal::integrate::{trapezoid_gain, Chain, ChainConfig, Method};
-use crate::signal::SignalError;
 
 /// Crossover of the complementary alpha: the accelerometer's tilt below it.
 pub const COMPLEMENTARY_HZ: f64 = 0.05;
 
-/// How alpha and its bias are measured.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum AlphaMethod {
-    /// Gyro only: the oscillation, no bias in the series.
-    Gyro,
-    /// Gyro oscillation plus the tilt bias over the steady window.
-    Tilt,
-    /// Gyro above the cutoff, accelerometer tilt below it.
-    Complementary,
-}
-
-impl AlphaMethod {
-    pub fn parse(s: &str) -> Option<Self> {
-        match s {
-            "gyro" => Some(Self::Gyro),
-            "tilt" => Some(Self::Tilt),
-            "complementary" => Some(Self::Complementary),
-            _ => None,
-        }
+crate::error::choice! {
+    /// How alpha and its bias are measured (docs/model.md §7.5).
+    pub enum AlphaMethod("alpha method") {
+        /// Gyro only: the oscillation, no bias in the series.
+        Gyro = "gyro",
+        /// Gyro oscillation plus the tilt bias over the steady window.
+        Tilt = "tilt",
+        /// Gyro above the cutoff, accelerometer tilt below it.
+        Complementary = "complementary",
     }
 }
 
@@ -159,34 +148,19 @@ pub struct Measured {
     pub fs: f64,
 }
 
-/// Errors of reconstruction.
-#[derive(Debug, thiserror::Error)]
-pub enum ReconError {
-    #[error("{file}: no {role} channel for the axis map; channels: {have}")]
-    MissingAxis {
-        file: String,
-        role: &'static str,
-        have: String,
-    },
-    #[error(transparent)]
-    Signal(#[from] SignalError),
-    #[error(transparent)]
-    Ingest(#[from] crate::ingest::IngestError),
-    #[error("{0}")]
-    Window(String),
-}
-
-fn channel(rec: &Recording, (role, sign): (Role, f64)) -> Result<Vec<f64>, ReconError> {
-    let ch = rec.channel(role).ok_or_else(|| ReconError::MissingAxis {
-        file: rec.provenance.file.display().to_string(),
-        role: role.name(),
-        have: rec
-            .channels
-            .iter()
-            .map(|c| format!("{} ({})", c.name, c.role.name()))
-            .collect::<Vec<_>>()
-            .join(", "),
-    })?;
+fn channel(rec: &Recording, (role, sign): (Role, f64)) -> Result<Vec<f64>> {
+    let ch = rec
+        .channel(role)
+        .ok_or_else(|| AnalysisError::MissingAxis {
+            file: rec.provenance.file.clone(),
+            role: role.name(),
+            have: rec
+                .channels
+                .iter()
+                .map(|c| format!("{} ({})", c.name, c.role.name()))
+                .collect::<Vec<_>>()
+                .join(", "),
+        })?;
     Ok(ch.si().into_iter().map(|v| v * sign).collect())
 }
 
@@ -291,7 +265,7 @@ pub fn reconstruct(
     rec: &Recording,
     cfg: &ReconConfig,
     log: &mut ProcessingLog,
-) -> Result<Measured, ReconError> {
+) -> Result<Measured> {
     let fs = rec.require_rate()?;
     let t = rec.time.clone();
     let fsx = channel(rec, cfg.axes.y)?;
@@ -459,7 +433,7 @@ pub fn alpha_series(
     bias: Option<Bias>,
     steady_s: Option<(f64, f64)>,
     log: &mut ProcessingLog,
-) -> Result<Vec<f64>, ReconError> {
+) -> Result<Vec<f64>> {
     let (t, fs, fwx, fwy, alpha_osc) = (&m.t, m.fs, &m.fwx, &m.fwy, &m.alpha_osc);
     Ok(match (cfg.alpha_method, bias, steady_s) {
         (AlphaMethod::Gyro, _, _) | (_, None, _) | (_, _, None) => alpha_osc.clone(),

@@ -1,0 +1,129 @@
+//! One column of a log through the signal stage: the `filter` and
+//! `integrate` tasks. Read a column from a log (or any CSV with `#`
+//! comments and a header), filter it (docs/model.md §7.4: Butterworth,
+//! zero-phase or causal) or run the paper's chain on it, and write the
+//! result atomically.
+
+use std::path::{Path, PathBuf};
+
+use crate::error::{Error, Result};
+use crate::ingest::{self, IngestError, IngestOptions, Recording};
+use crate::signal::{butter, Band, Chain, ChainConfig, FiltFilt};
+
+/// A column and its sample rate, read from a file.
+pub struct Column {
+    pub recording: Recording,
+    pub name: String,
+    pub data: Vec<f64>,
+    pub fs: f64,
+}
+
+/// Read column `name` from `path`; the rate is `fs` if given, else the file's
+/// time base (a `t` column, a clock, or `--rate`).
+pub fn read_column(
+    path: &Path,
+    name: &str,
+    fs: Option<f64>,
+    opts: &IngestOptions,
+) -> Result<Column> {
+    let rec = ingest::load(path, opts)?;
+    let ch = rec.channel_by_name(name).ok_or_else(|| {
+        Error::from(IngestError::Column {
+            path: path.to_path_buf(),
+            detail: format!(
+                "no column '{name}'; expected one of: {}",
+                rec.channels
+                    .iter()
+                    .map(|c| c.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        })
+    })?;
+    let data = ch.data.clone();
+    let name = ch.name.clone();
+    let fs = match fs {
+        Some(f) if f.is_finite() && f > 0.0 => f,
+        Some(f) => return Err(Error::Signal(crate::signal::SignalError::Rate(f))),
+        None => rec.require_rate()?,
+    };
+    Ok(Column {
+        recording: rec,
+        name,
+        data,
+        fs,
+    })
+}
+
+/// What `filter` does.
+pub struct FilterJob {
+    pub input: PathBuf,
+    pub column: String,
+    pub fs: Option<f64>,
+    pub band: Band,
+    pub order: usize,
+    pub causal: bool,
+    pub out: PathBuf,
+}
+
+/// Filter one column and write `t,filtered`.
+pub fn filter(job: &FilterJob, opts: &IngestOptions) -> Result<Column> {
+    let col = read_column(&job.input, &job.column, job.fs, opts)?;
+    let sos = butter(job.order, job.band, col.fs)?;
+    let y = if job.causal {
+        crate::signal::sosfilt(&sos, &col.data)
+    } else {
+        FiltFilt::new(sos, None).apply(&col.data)?
+    };
+    let t = time_for(&col);
+    crate::output::write_csv(&job.out, &["t", "filtered"], &[&t, &y])?;
+    Ok(col)
+}
+
+/// What `integrate` does.
+pub struct IntegrateJob {
+    pub input: PathBuf,
+    pub column: String,
+    pub fs: Option<f64>,
+    pub chain: ChainConfig,
+    pub times: u32,
+    pub out: PathBuf,
+}
+
+/// Run the paper's chain (or the spectral integrator) on one column and
+/// write `t,input,velocity[,displacement]`.
+pub fn integrate(job: &IntegrateJob, opts: &IngestOptions) -> Result<Column> {
+    if !(1..=2).contains(&job.times) {
+        return Err(Error::Signal(crate::signal::SignalError::Invalid(format!(
+            "integrations {}: expected 1 (velocity) or 2 (velocity and displacement)",
+            job.times
+        ))));
+    }
+    let col = read_column(&job.input, &job.column, job.fs, opts)?;
+    let mut chain = Chain::new(job.chain.clone(), col.fs)?;
+    let out = chain.run(&col.data, job.times)?;
+    let t = time_for(&col);
+    if job.times == 1 {
+        crate::output::write_csv(
+            &job.out,
+            &["t", "input", "velocity"],
+            &[&t, &col.data, &out.velocity],
+        )?;
+    } else {
+        crate::output::write_csv(
+            &job.out,
+            &["t", "input", "velocity", "displacement"],
+            &[&t, &col.data, &out.velocity, &out.displacement],
+        )?;
+    }
+    Ok(col)
+}
+
+/// Sample times: the file's own where its rate was used, else `k/fs`.
+fn time_for(col: &Column) -> Vec<f64> {
+    let rec = &col.recording;
+    match rec.timebase.sample_rate_hz {
+        Some(r) if (r - col.fs).abs() <= 1e-9 * r => rec.time.clone(),
+        _ => (0..col.data.len()).map(|i| i as f64 / col.fs).collect(),
+    }
+}

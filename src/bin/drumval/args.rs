@@ -1,0 +1,411 @@
+//! The command line: every subcommand's flags as clap structs. Choices are
+//! typed (their names come from the library's choice enums and are listed
+//! in `--help` and in the error for a wrong one); numbers, pairs and bands
+//! are checked here, strictly, before anything runs.
+
+use std::path::PathBuf;
+
+use clap::builder::{PossibleValuesParser, TypedValueParser};
+use clap::{Args, Parser, Subcommand};
+use drumval::analysis::reconstruct::AlphaMethod;
+use drumval::ingest::units::{AccelUnit, GyroUnit};
+use drumval::model::Direction;
+use drumval::ode::Method as SolverMethod;
+use drumval::signal::Method as IntegrationMethod;
+use drumval::synth::LogFormat;
+
+/// The parser of a choice flag: one of `names`, turned into the library's
+/// enum by its `FromStr`.
+fn choice<T>(names: &'static [&'static str]) -> impl TypedValueParser<Value = T>
+where
+    T: std::str::FromStr<Err = drumval::error::ChoiceError> + Clone + Send + Sync + 'static,
+{
+    PossibleValuesParser::new(names).try_map(|s| s.parse::<T>())
+}
+
+/// A finite number.
+fn finite(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => Err(format!("'{s}' is not a finite number")),
+    }
+}
+
+/// A positive finite number.
+fn positive(s: &str) -> Result<f64, String> {
+    match finite(s)? {
+        v if v > 0.0 => Ok(v),
+        _ => Err(format!("'{s}' is not a positive number")),
+    }
+}
+
+/// Two finite numbers `A,B`, nothing more and nothing less.
+pub fn pair(s: &str) -> Result<[f64; 2], String> {
+    let parts: Vec<&str> = s.split(',').collect();
+    match parts[..] {
+        [a, b] => Ok([finite(a)?, finite(b)?]),
+        _ => Err(format!("'{s}': expected two numbers separated by a comma")),
+    }
+}
+
+/// A frequency band `LO,HI` in Hz, `0 < LO < HI`.
+fn band(s: &str) -> Result<[f64; 2], String> {
+    let [lo, hi] = pair(s)?;
+    if lo > 0.0 && hi > lo {
+        Ok([lo, hi])
+    } else {
+        Err(format!("'{s}': expected LO,HI in Hz with 0 < LO < HI"))
+    }
+}
+
+/// An accelerometer range, g.
+fn accel_range(s: &str) -> Result<f64, String> {
+    drumval::ingest::units::accel_range(finite(s)?).map_err(|e| e.to_string())
+}
+
+/// A gyro range, °/s.
+fn gyro_range(s: &str) -> Result<f64, String> {
+    drumval::ingest::units::gyro_range(finite(s)?).map_err(|e| e.to_string())
+}
+
+/// drumval's command line.
+#[derive(Parser)]
+#[command(
+    name = "drumval",
+    version,
+    about = "Validate a 3-DOF suspended-drum vibration model against MPU6050 / PLX-DAQ logs"
+)]
+pub struct Cli {
+    /// The subcommand.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Subcommand)]
+pub enum Command {
+    /// The main job: reconstruct y, z, alpha from a log, simulate the matching run, compare, report.
+    Analyze(AnalyzeArgs),
+    /// Analyze many runs in parallel, summarise them, and test the claim that the alpha bias follows the tub direction.
+    Batch(BatchArgs),
+    /// Configuration helpers.
+    Config(ConfigArgs),
+    /// Read a log and describe what was found: format, columns, units, time base, repairs.
+    Inspect(InspectArgs),
+    /// Butterworth-filter one column (zero-phase by default) and write `t,filtered`.
+    Filter(FilterArgs),
+    /// Integrate one column by the paper's chain (high-pass, trapezoid, high-pass, trapezoid, high-pass).
+    Integrate(IntegrateArgs),
+    /// Simulate a run of the 3-DOF model from rest and write the trajectory.
+    Simulate(SimulateArgs),
+    /// Make a realistic PLX-DAQ log of a run from the model, with its sidecar and truth.
+    Synth(SynthArgs),
+    /// Linear modes about the static state: natural frequencies, damping, shapes.
+    Modes(ModesArgs),
+}
+
+/// Model parameters: a preset, a config's `[model]` table, then overrides.
+#[derive(Args, Clone)]
+pub struct ModelArgs {
+    /// TOML config (default: ./drumval.toml if present).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Parameter preset.
+    #[arg(long, default_value = "paper")]
+    pub preset: String,
+    /// Override a parameter, e.g. `--set T_amp=0 --set gravity=false` (Table I symbols).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+}
+
+/// How to read a log; every option overrides detection.
+#[derive(Args, Clone, Default)]
+pub struct IngestArgs {
+    /// Workbook sheet to read (default: the one that holds the data).
+    #[arg(long)]
+    pub sheet: Option<String>,
+    /// Column roles, e.g. `ax=AcX,gz=GyZ,millis=ms` (roles: ax ay az gx gy gz millis micros timer time iso).
+    #[arg(long)]
+    pub columns: Option<String>,
+    /// Sample rate in Hz for logs without a clock column.
+    #[arg(long, value_parser = positive)]
+    pub rate: Option<f64>,
+    /// Accelerometer range in g for raw counts (2, 4, 8, 16).
+    #[arg(long, value_parser = accel_range)]
+    pub accel_range: Option<f64>,
+    /// Gyro range in deg/s for raw counts (250, 500, 1000, 2000).
+    #[arg(long, value_parser = gyro_range)]
+    pub gyro_range: Option<f64>,
+    /// Accelerometer unit (default: detected from gravity at rest).
+    #[arg(long, value_parser = choice::<AccelUnit>(AccelUnit::NAMES))]
+    pub accel_unit: Option<AccelUnit>,
+    /// Gyro unit (default: detected).
+    #[arg(long, value_parser = choice::<GyroUnit>(GyroUnit::NAMES))]
+    pub gyro_unit: Option<GyroUnit>,
+}
+
+/// `drumval analyze`.
+#[derive(Args)]
+pub struct AnalyzeArgs {
+    /// The log.
+    pub file: PathBuf,
+    #[command(flatten)]
+    pub model: ModelArgs,
+    #[command(flatten)]
+    pub ingest: IngestArgs,
+    #[command(flatten)]
+    pub flags: AnalyzeFlags,
+    /// Report directory (default: reports/<stem>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// The analysis flags that override the config and the sidecar.
+#[derive(Args)]
+pub struct AnalyzeFlags {
+    /// Tub direction (default: the sidecar's, else the orbit's sense).
+    #[arg(long, value_parser = choice::<Direction>(Direction::NAMES))]
+    pub direction: Option<Direction>,
+    /// Tub speed in rpm (default: the sidecar's, else tracked).
+    #[arg(long, value_parser = positive)]
+    pub rpm: Option<f64>,
+    /// Spin start in s on the log's clock (default: the sidecar's, else the onset of vibration).
+    #[arg(long, value_parser = finite, allow_hyphen_values = true)]
+    pub spin_start: Option<f64>,
+    /// Unbalance mass in kg (default: the sidecar's, else the config's m_u).
+    #[arg(long, value_parser = positive)]
+    pub unbalance: Option<f64>,
+    /// Eq. 47 torque amplitude A, N m.
+    #[arg(long, value_parser = finite, allow_hyphen_values = true)]
+    pub torque_amp: Option<f64>,
+    /// Eq. 47 torque frequency Omega, rad/s.
+    #[arg(long, value_parser = finite)]
+    pub torque_omega: Option<f64>,
+    /// Eq. 47 bias B for ccw, N m (the run's bias is s*B).
+    #[arg(long, value_parser = finite, allow_hyphen_values = true)]
+    pub torque_bias: Option<f64>,
+    /// Estimate A, Omega and B from the log (the bias comparison is then not independent).
+    #[arg(long)]
+    pub fit_torque: bool,
+    /// Correct the trapezoid's gain loss per frequency bin (the default).
+    #[arg(long, overrides_with = "no_correct_gain")]
+    pub correct_gain: bool,
+    /// The paper's uncorrected chain.
+    #[arg(long)]
+    pub no_correct_gain: bool,
+    /// How the chain integrates (default: the config's, else trapezoid).
+    #[arg(long, value_parser = choice::<IntegrationMethod>(IntegrationMethod::NAMES))]
+    pub method: Option<IntegrationMethod>,
+    /// How alpha is measured (default: the config's, else complementary).
+    #[arg(long, value_parser = choice::<AlphaMethod>(AlphaMethod::NAMES))]
+    pub alpha_method: Option<AlphaMethod>,
+    /// High-pass cutoff, Hz (default 1.0).
+    #[arg(long, value_parser = positive)]
+    pub highpass: Option<f64>,
+    /// High-pass order, 1 to 10 (default 4).
+    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=10))]
+    pub order: Option<u8>,
+    /// Causal filters instead of zero-phase.
+    #[arg(long)]
+    pub causal: bool,
+    /// Sensor position on the drum `Y,Z`, m (default: the config's, else the sidecar's, else 0,0).
+    #[arg(long, value_parser = pair, allow_hyphen_values = true)]
+    pub sensor_position: Option<[f64; 2]>,
+}
+
+/// `drumval batch`.
+#[derive(Args)]
+pub struct BatchArgs {
+    /// Log files, directories (every log inside) or globs.
+    #[arg(required = true)]
+    pub inputs: Vec<PathBuf>,
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// The batch's directory: one report a run, the summary, the claim.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Parallel runs (default: the number of cores).
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
+    pub jobs: Option<u16>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// `drumval config`.
+#[derive(Args)]
+pub struct ConfigArgs {
+    /// Print the commented default drumval.toml.
+    #[arg(long, required = true)]
+    pub print_default: bool,
+}
+
+/// `drumval inspect`.
+#[derive(Args)]
+pub struct InspectArgs {
+    /// The log.
+    pub file: PathBuf,
+    #[command(flatten)]
+    pub ingest: IngestArgs,
+    /// Print JSON instead of the human summary.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `drumval filter`.
+#[derive(Args)]
+pub struct FilterArgs {
+    /// The log, or any CSV with `#` comments and a header.
+    pub file: PathBuf,
+    /// Column to filter (as named in the file).
+    #[arg(long)]
+    pub column: String,
+    /// Sample rate in Hz (default: from a `t` column or the log's clock).
+    #[arg(long, value_parser = positive)]
+    pub fs: Option<f64>,
+    /// High-pass cutoff, Hz.
+    #[arg(long, group = "band", value_parser = positive)]
+    pub highpass: Option<f64>,
+    /// Low-pass cutoff, Hz.
+    #[arg(long, group = "band", value_parser = positive)]
+    pub lowpass: Option<f64>,
+    /// Band edges `LO,HI` in Hz.
+    #[arg(long, group = "band", value_parser = band)]
+    pub bandpass: Option<[f64; 2]>,
+    /// Filter order, 1 to 10.
+    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=10))]
+    pub order: u8,
+    /// Causal (`sosfilt` from rest) instead of zero-phase (`sosfiltfilt`).
+    #[arg(long)]
+    pub causal: bool,
+    /// The CSV to write.
+    #[arg(long)]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub ingest: IngestArgs,
+}
+
+/// `drumval integrate`.
+#[derive(Args)]
+pub struct IntegrateArgs {
+    /// The log, or any CSV with `#` comments and a header.
+    pub file: PathBuf,
+    /// Column to integrate (as named in the file).
+    #[arg(long)]
+    pub column: String,
+    /// Sample rate in Hz (default: from a `t` column or the log's clock).
+    #[arg(long, value_parser = positive)]
+    pub fs: Option<f64>,
+    /// High-pass cutoff in Hz, before each integration and after the last.
+    #[arg(long, value_parser = positive)]
+    pub highpass: f64,
+    /// Filter order, 1 to 10.
+    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=10))]
+    pub order: u8,
+    /// Causal filters instead of zero-phase.
+    #[arg(long)]
+    pub causal: bool,
+    /// How to integrate.
+    #[arg(long, default_value = "trapezoid", value_parser = choice::<IntegrationMethod>(IntegrationMethod::NAMES))]
+    pub method: IntegrationMethod,
+    /// 1: velocity; 2: velocity and displacement.
+    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u32).range(1..=2))]
+    pub times: u32,
+    /// Tukey taper fraction for the spectral method, 0 to 1.
+    #[arg(long, default_value_t = 0.0, value_parser = finite)]
+    pub taper: f64,
+    /// The CSV to write.
+    #[arg(long)]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub ingest: IngestArgs,
+}
+
+/// `drumval simulate`.
+#[derive(Args)]
+pub struct SimulateArgs {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Tub direction seen from the front.
+    #[arg(long, default_value = "ccw", value_parser = choice::<Direction>(Direction::NAMES))]
+    pub direction: Direction,
+    /// Seconds to simulate.
+    #[arg(long, value_parser = positive)]
+    pub duration: f64,
+    /// Output sample rate in Hz.
+    #[arg(long, value_parser = positive)]
+    pub fs: f64,
+    /// Relative tolerance of the solver (absolute: rtol x 1e-3).
+    #[arg(long, default_value_t = 1e-9, value_parser = positive)]
+    pub rtol: f64,
+    /// Solver: dp54 (Dormand-Prince 5(4)), dop853 (order 8, fewer steps at
+    /// tight tolerances) or adams (Adams-Bashforth-Moulton PECE to order 12,
+    /// two evaluations a step: the fastest at tight tolerances).
+    #[arg(long, default_value = "dp54", value_parser = choice::<SolverMethod>(SolverMethod::NAMES))]
+    pub method: SolverMethod,
+    /// The CSV to write.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Also write PNG and SVG plots (Figs. 20-23, 27) into this directory.
+    #[arg(long)]
+    pub plots: Option<PathBuf>,
+}
+
+/// `drumval synth`.
+#[derive(Args)]
+pub struct SynthArgs {
+    /// The log to write (`.csv` or `.xlsx`); the sidecar `<stem>.toml` and
+    /// the truth `<stem>.truth.csv`/`.truth.json` go beside it.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Tub direction seen from the front.
+    #[arg(long, default_value = "ccw", value_parser = choice::<Direction>(Direction::NAMES))]
+    pub direction: Direction,
+    /// Seed of the noise, biases, jitter and drops.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Nominal sample rate, Hz.
+    #[arg(long, default_value_t = 200.0, value_parser = positive)]
+    pub fs: f64,
+    /// Length of the log, s, rest included.
+    #[arg(long, default_value_t = 60.0, value_parser = positive)]
+    pub duration: f64,
+    /// Rest before the tub starts, s.
+    #[arg(long, default_value_t = 10.0, value_parser = finite)]
+    pub rest: f64,
+    /// Accelerometer range, g.
+    #[arg(long, default_value_t = 8.0, value_parser = accel_range)]
+    pub accel_range: f64,
+    /// Gyro range, deg/s.
+    #[arg(long, default_value_t = 250.0, value_parser = gyro_range)]
+    pub gyro_range: f64,
+    /// Sensor mount position on the drum `Y,Z` in m.
+    #[arg(long, default_value = "0,0", value_parser = pair, allow_hyphen_values = true)]
+    pub sensor_position: [f64; 2],
+    /// Override a model parameter (Table I symbols); synth starts from
+    /// Table I with T_amp = 0.05 N m and T_bias = -1 N m.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+    /// The log's format (default: from the extension).
+    #[arg(long, value_parser = choice::<LogFormat>(LogFormat::NAMES))]
+    pub format: Option<LogFormat>,
+    /// Write the rows in PLX-DAQ's ROW,SET ring-buffer order.
+    #[arg(long)]
+    pub ring_buffer: bool,
+    /// Turn every error source off (noise, biases, clock error, jitter, drops).
+    #[arg(long)]
+    pub noiseless: bool,
+    /// Probability of a dropped row.
+    #[arg(long, value_parser = finite)]
+    pub drop_rate: Option<f64>,
+}
+
+/// `drumval modes`.
+#[derive(Args)]
+pub struct ModesArgs {
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Print JSON instead of the table.
+    #[arg(long)]
+    pub json: bool,
+}

@@ -1,0 +1,38 @@
+//! The drumval command line: parse, dispatch to the subcommand, and exit
+//! with the documented code (README): 0 success, 1 internal failure, 2 bad
+//! input or usage, 3 some batch runs failed.
+
+mod analyze;
+mod args;
+mod batch;
+mod config;
+mod exit;
+mod filter;
+mod inspect;
+mod integrate;
+mod modes;
+mod options;
+mod simulate;
+mod synth;
+
+use std::process::ExitCode;
+
+use clap::Parser;
+
+use args::{Cli, Command};
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Analyze(a) => analyze::run(a),
+        Command::Batch(a) => batch::run(a),
+        Command::Config(a) => config::run(a),
+        Command::Inspect(a) => inspect::run(a),
+        Command::Filter(a) => filter::run(a),
+        Command::Integrate(a) => integrate::run(a),
+        Command::Simulate(a) => simulate::run(a),
+        Command::Synth(a) => synth::run(a),
+        Command::Modes(a) => modes::run(a),
+    };
+    result.unwrap_or_else(|e| exit::report(&e))
+}

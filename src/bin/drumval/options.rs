@@ -1,0 +1,87 @@
+//! Flags into the library's options, in one place: the config file first,
+//! then the flags over it (the sidecar, read by the library, sits between
+//! the two for what it holds).
+
+use drumval::analysis::config::{resolve_params, Config};
+use drumval::analysis::AnalyzeOptions;
+use drumval::ingest::{parse_column_roles, IngestOptions};
+use drumval::model::Params;
+
+use crate::args::{AnalyzeFlags, IngestArgs, ModelArgs};
+
+/// The config in effect and the model parameters it and the flags give.
+pub fn model(args: &ModelArgs) -> anyhow::Result<(Config, Params)> {
+    let cfg = Config::discover(args.config.as_deref())?;
+    let params = resolve_params(&args.preset, &cfg, &args.sets)?;
+    Ok((cfg, params))
+}
+
+/// How to read a log, from the ingest flags alone.
+pub fn ingest(args: &IngestArgs) -> anyhow::Result<IngestOptions> {
+    let columns = match &args.columns {
+        Some(spec) => parse_column_roles(spec)?,
+        None => Vec::new(),
+    };
+    let range_g = args.accel_range.unwrap_or(2.0);
+    let range_dps = args.gyro_range.unwrap_or(250.0);
+    Ok(IngestOptions {
+        sheet: args.sheet.clone(),
+        columns,
+        rate_hz: args.rate,
+        accel_range_g: args.accel_range,
+        gyro_range_dps: args.gyro_range,
+        accel_unit: args.accel_unit.map(|u| u.unit(range_g)),
+        gyro_unit: args.gyro_unit.map(|u| u.unit(range_dps)),
+        ..Default::default()
+    })
+}
+
+/// The options of one analysis: the config's `[sensor]`, `[filter]` and
+/// `[analysis]` tables with the model parameters, then every flag given
+/// over them. Without flags (`batch`), the config alone.
+pub fn analyze(
+    model_args: &ModelArgs,
+    ingest_args: Option<&IngestArgs>,
+    flags: Option<&AnalyzeFlags>,
+) -> anyhow::Result<AnalyzeOptions> {
+    let (cfg, params) = model(model_args)?;
+    let mut opts = AnalyzeOptions::from_settings(&cfg.analysis()?, params);
+    if let Some(i) = ingest_args {
+        let given = ingest(i)?;
+        opts.ingest = IngestOptions {
+            accel_range_g: given.accel_range_g.or(opts.ingest.accel_range_g),
+            gyro_range_dps: given.gyro_range_dps.or(opts.ingest.gyro_range_dps),
+            rate_hz: given.rate_hz.or(opts.ingest.rate_hz),
+            ..given
+        };
+    }
+    if let Some(f) = flags {
+        apply_flags(&mut opts, f);
+    }
+    Ok(opts)
+}
+
+fn apply_flags(opts: &mut AnalyzeOptions, f: &AnalyzeFlags) {
+    let r = &mut opts.recon;
+    if let Some(o) = f.order {
+        r.chain.order = o as usize;
+    }
+    r.chain.cutoff_hz = f.highpass.unwrap_or(r.chain.cutoff_hz);
+    r.chain.zero_phase = r.chain.zero_phase && !f.causal;
+    r.chain.method = f.method.unwrap_or(r.chain.method);
+    r.correct_gain = !f.no_correct_gain && (f.correct_gain || r.correct_gain);
+    r.alpha_method = f.alpha_method.unwrap_or(r.alpha_method);
+    if let Some(p) = f.sensor_position {
+        r.sensor_position_m = p;
+        opts.sensor_position_given = true;
+    }
+    let o = &mut opts.overrides;
+    o.direction = f.direction;
+    o.speed_rpm = f.rpm;
+    o.spin_start_s = f.spin_start;
+    o.unbalance_kg = f.unbalance;
+    o.torque_amp_nm = f.torque_amp;
+    o.torque_omega_rad_s = f.torque_omega;
+    o.torque_bias_nm = f.torque_bias;
+    opts.fit_torque = f.fit_torque || opts.fit_torque;
+}

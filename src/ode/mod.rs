@@ -1,0 +1,22 @@
+//! ODE solvers for `x' = f(t, x)` with dense output, one method a file:
+//! Dormand–Prince 5(4) (`dp54.rs`), DOP853 (`dop853.rs`) and
+//! Adams–Bashforth–Moulton PECE (`adams.rs`), driven by [`solve_at`]
+//! (`solve.rs`), which integrates across the right-hand side's breaks and
+//! serves the states at requested times. [`elementary`] holds the inlined
+//! `sin_cos` and `atan` that right-hand sides run on.
+//!
+//! This layer knows nothing of the drum: a system implements [`OdeSystem`]
+//! (or [`Rhs`]). Every buffer is a fixed-size array; the stepping loops
+//! allocate nothing.
+
+// The stage and history loops index several parallel arrays (stages,
+// coefficients, differences); an index reads more plainly than a zip.
+#![allow(clippy::needless_range_loop)]
+
+mod adams;
+mod dop853;
+mod dp54;
+pub mod elementary;
+mod solve;
+
+pub use solve::{solve_at, Method, OdeSystem, Rhs, SolverOptions, SolverStats};

@@ -1,0 +1,142 @@
+//! The `simulate` task: run the model from rest (docs/model.md §3–§5) and
+//! write the trajectory (`t,y,z,alpha`, the rates, the accelerations, the
+//! element angles, lengths and tensions) as CSV, and optionally the paper's
+//! Figs. 20–23 and 27 as PNG and SVG.
+
+use std::path::{Path, PathBuf};
+
+use crate::error::{Error, Result};
+
+/// What `simulate` does.
+pub struct SimulateJob {
+    pub params: crate::model::Params,
+    pub direction: crate::model::Direction,
+    pub duration_s: f64,
+    pub fs: f64,
+    pub rtol: f64,
+    pub method: crate::model::Method,
+    pub out: PathBuf,
+    pub plots: Option<PathBuf>,
+}
+
+/// Simulate a run from rest and write the CSV (`t,y,z,alpha`, the rates,
+/// the accelerations, `theta1..theta4`, then element lengths and tensions),
+/// and with `plots`, the paper's Figs. 20–23 and 27.
+pub fn simulate(job: &SimulateJob) -> Result<crate::model::Trajectory> {
+    use crate::model::simulate::{simulate, uniform_times};
+    let times = uniform_times(job.duration_s, job.fs)?;
+    let opts = crate::model::SolverOptions {
+        method: job.method,
+        rtol: job.rtol,
+        atol: job.rtol * 1e-3,
+        ..Default::default()
+    };
+    let tr = simulate(&job.params, job.direction, &times, &opts)?;
+    let mut names: Vec<String> = [
+        "t",
+        "y",
+        "z",
+        "alpha",
+        "y_dot",
+        "z_dot",
+        "alpha_dot",
+        "y_ddot",
+        "z_ddot",
+        "alpha_ddot",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let mut cols: Vec<Vec<f64>> = vec![tr.t.clone()];
+    for j in 0..6 {
+        cols.push(tr.column(j));
+    }
+    for j in 0..3 {
+        cols.push(tr.accel.iter().map(|a| a[j]).collect());
+    }
+    for (label, get) in [
+        (
+            "theta",
+            (|e: &crate::model::dynamics::Elements, i: usize| e.theta[i]) as fn(&_, usize) -> f64,
+        ),
+        ("length", |e, i| e.length[i]),
+        ("tension", |e, i| e.tension[i]),
+    ] {
+        for i in 0..4 {
+            names.push(format!("{label}{}", i + 1));
+            cols.push(tr.elements.iter().map(|e| get(e, i)).collect());
+        }
+    }
+    let name_refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
+    let col_refs: Vec<&[f64]> = cols.iter().map(|c| c.as_slice()).collect();
+    crate::output::write_csv(&job.out, &name_refs, &col_refs)?;
+    if let Some(dir) = &job.plots {
+        std::fs::create_dir_all(dir).map_err(|source| Error::Output {
+            path: dir.clone(),
+            source,
+        })?;
+        simulation_plots(dir, &tr)?;
+    }
+    Ok(tr)
+}
+
+/// Figs. 20–22 (y, z, α against time), Fig. 23 (the orbit) and Fig. 27 (θ_i).
+pub fn simulation_plots(dir: &Path, tr: &crate::model::Trajectory) -> Result<Vec<PathBuf>> {
+    use crate::report::plots::{write_figure, Panel, Series};
+    let (y, z, a) = (tr.y(), tr.z(), tr.alpha());
+    let mut files = write_figure(
+        dir,
+        "simulated_displacement",
+        &[
+            Panel::new("z (Fig. 20)", "t [s]", "z [m]").with(Series::new(
+                "z simulated",
+                &tr.t,
+                &z,
+                0,
+            )),
+            Panel::new("y (Fig. 21)", "t [s]", "y [m]").with(Series::new(
+                "y simulated",
+                &tr.t,
+                &y,
+                0,
+            )),
+            Panel::new("alpha (Fig. 22)", "t [s]", "alpha [rad]").with(Series::new(
+                "alpha simulated",
+                &tr.t,
+                &a,
+                0,
+            )),
+        ],
+    )?;
+    files.extend(write_figure(
+        dir,
+        "simulated_orbit",
+        &[
+            Panel::new("orbit z against y (Fig. 23)", "y [m]", "z [m]")
+                .with(Series::new("(y, z)", &y, &z, 1)),
+            Panel::new("alpha against y (Fig. 23)", "y [m]", "alpha [rad]").with(Series::new(
+                "(y, alpha)",
+                &y,
+                &a,
+                2,
+            )),
+        ],
+    )?);
+    let mut p = Panel::new("element inclination (Fig. 27)", "t [s]", "theta [deg]");
+    for i in 0..4 {
+        let th: Vec<f64> = tr
+            .elements
+            .iter()
+            .map(|e| e.theta[i].to_degrees())
+            .collect();
+        let name = ["spring 1", "spring 2", "damper 1", "damper 2"][i];
+        p = p.with(Series::new(
+            format!("theta{} ({name})", i + 1),
+            &tr.t,
+            &th,
+            i,
+        ));
+    }
+    files.extend(write_figure(dir, "simulated_theta", &[p])?);
+    Ok(files)
+}
