@@ -100,7 +100,7 @@ fn main() {
             })
             .collect();
     let out = std::env::temp_dir().join(format!("drumval-bench-model-{}.f64", std::process::id()));
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/benches/scipy_model.py");
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tools/scipy_model.py");
     let res = std::process::Command::new("python3")
         .args([
             script,

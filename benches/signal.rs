@@ -83,7 +83,7 @@ fn compare_with_scipy() {
     let (t_chain, _) = best_of_3(|| chain.run_into(&x, 2, &mut reused).unwrap());
     let d = reused.displacement;
     let (t_welch, (_, p)) = best_of_3(|| welch(&x, FS, 512, 256).unwrap());
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/benches/scipy_signal.py");
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tools/scipy_signal.py");
     let d_path = path.with_extension("scipy-displacement.f64");
     let out = std::process::Command::new("python3")
         .arg(script)

@@ -1,7 +1,7 @@
 //! Synthetic PLX-DAQ runs with known truth (`drumval synth`).
 //!
 //! No public log of this drum exists, so drumval makes realistic ones: the
-//! model (MODEL.md §3–§5) is simulated at the true sample instants, the
+//! model (docs/model.md §3–§5) is simulated at the true sample instants, the
 //! MPU6050 forward model ([`crate::model::sensor`]) gives raw counts, and a
 //! PLX-DAQ export is written with what real logging adds: the Arduino's
 //! clock rate error (its `millis` runs fast by `clock_ppm`), PC-side TIMER

@@ -13,10 +13,10 @@ fn vm_hwm_bytes() -> Option<u64> {
 
 #[test]
 fn a_million_row_log_loads_in_under_three_times_its_size() {
-    if vm_hwm_bytes().is_none() {
-        println!("notice: no /proc/self/status here; the peak-memory test is skipped");
-        return;
-    }
+    assert!(
+        vm_hwm_bytes().is_some(),
+        "no VmHWM in /proc/self/status: this test measures peak memory on Linux"
+    );
     let dir = std::env::temp_dir().join(format!("drumval-mem-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("million.csv");

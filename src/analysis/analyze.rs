@@ -1,4 +1,4 @@
-//! `drumval analyze`: the main job (MODEL.md §7–§8). Ingest a log and its
+//! `drumval analyze`: the main job (docs/model.md §7–§8). Ingest a log and its
 //! sidecar, reconstruct y, z, α, match the excitation (flags, then the
 //! sidecar, then estimates from the data, each recorded with its source),
 //! simulate that run at the log's own sample times, compare in the steady

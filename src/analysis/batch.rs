@@ -9,7 +9,7 @@
 //! p ≥ 0.05; undecided (`null`) when either direction has fewer than two
 //! runs. The model is checked the same way on the simulated biases, and
 //! again with the bias torque off (`B = 0`), which asks whether the
-//! suspension's nonlinearity alone flips the sign (MODEL.md §5: it does, by
+//! suspension's nonlinearity alone flips the sign (docs/model.md §5: it does, by
 //! about 2.5e-4 rad on Table I).
 
 use std::path::{Path, PathBuf};

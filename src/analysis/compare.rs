@@ -1,4 +1,4 @@
-//! Compare (MODEL.md §8): the steady window, the tub speed and direction
+//! Compare (docs/model.md §8): the steady window, the tub speed and direction
 //! from the data, alignment, and the error metrics between measurement and
 //! simulation.
 //!
@@ -8,7 +8,7 @@
 //!   final value to the end, kept `max(3 s, 5/f_c)` clear of the log's ends
 //!   (the zero-phase chain rings there).
 //! - Direction: the sense of the (y, z) orbit, `sign Σ(y·z' − z·y')`; ccw is
-//!   positive (MODEL.md §1).
+//!   positive (docs/model.md §1).
 //! - Alignment: the unbalance's initial angle is unknown, so the simulation
 //!   is shifted by the lag of the largest cross-correlation within one
 //!   revolution before the metrics: RMS of each, their ratio, RMS of the

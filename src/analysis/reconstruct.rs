@@ -1,4 +1,4 @@
-//! Reconstruction (MODEL.md §7): a [`Recording`] to the measured drum
+//! Reconstruction (docs/model.md §7): a [`Recording`] to the measured drum
 //! motion `y, z, α` and the alpha bias.
 //!
 //! 1. Counts to SI by range; the axis map takes drum y, z from accelerometer
@@ -384,7 +384,7 @@ pub fn reconstruct(
     })
 }
 
-/// The alpha bias (MODEL.md §7.5) over the rest and steady windows (s).
+/// The alpha bias (docs/model.md §7.5) over the rest and steady windows (s).
 pub fn measure_bias(
     m: &Measured,
     rest_s: (f64, f64),

@@ -1,4 +1,4 @@
-//! The exact planar rigid-body dynamics (MODEL.md §3), the default form.
+//! The exact planar rigid-body dynamics (docs/model.md §3), the default form.
 //!
 //! With `R(α)` the rotation and `J·r = (−r_z, r_y)`:
 //! `A_i = C + R r_i`, `A_i' = C' + α'·J R r_i`, `e_i = A_i − P_i`,

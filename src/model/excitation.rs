@@ -1,4 +1,4 @@
-//! Excitation (MODEL.md §5): the tub speed of Eq. 48 from `t0` with a
+//! Excitation (docs/model.md §5): the tub speed of Eq. 48 from `t0` with a
 //! direction `s = ±1`, the unbalance force, and the Eq. 47 torque with a
 //! direction-coupled bias.
 //!

@@ -1,4 +1,4 @@
-//! Geometry from Table I (MODEL.md §2): fixed ends `P_i`, drum offsets
+//! Geometry from Table I (docs/model.md §2): fixed ends `P_i`, drum offsets
 //! `r_i = P_i + (P_i→A_i)`, static lengths `L_i` (Eqs. 14–15), and the
 //! closure error of `|r_i|` against the drum radius `a`.
 //!

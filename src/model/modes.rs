@@ -1,4 +1,4 @@
-//! Linear modes about the static state (MODEL.md §3): stiffness
+//! Linear modes about the static state (docs/model.md §3): stiffness
 //! `K = −∂F/∂q` and damping `C = −∂F/∂q'` of the suspension force by central
 //! differences, then the undamped problem `K φ = ω² M φ` with
 //! `M = diag(M, M, I)` (solved as the symmetric `M^{-1/2} K M^{-1/2}`), and

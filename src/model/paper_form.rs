@@ -1,5 +1,6 @@
-//! The paper's trigonometric form (Eqs. 18–46), corrected as MODEL.md §4
-//! says, kept as a separate implementation that cross-checks §3.
+//! The paper's trigonometric form (Eqs. 21–46 and the element rows of
+//! Eqs. 51–52, on the geometry of Eqs. 18–20), corrected as docs/model.md
+//! §4 says, kept as a separate implementation that cross-checks §3.
 //!
 //! Per element, with `C̄ = (y, z)`:
 //! - `m̄_i = |C̄ − P_i|` (Eq. 20), `L̄_i = |C̄ + r_i − P_i|` (Eq. 19), and
@@ -124,7 +125,7 @@ impl Neg for D {
     }
 }
 
-/// The rotation sign each element sees (MODEL.md §4).
+/// The rotation sign each element sees (docs/model.md §4).
 pub const SIGMA: [f64; 4] = [1.0, -1.0, 1.0, -1.0];
 
 /// Generalised suspension force `(F_y, F_z, τ)` by the paper's form.

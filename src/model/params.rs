@@ -1,7 +1,7 @@
 //! Model parameters with the Table I symbols as field and key names.
 //!
 //! The preset `paper` is Table I with the Eq. 47 torque as printed
-//! (A = 300 N·m, Ω = 14 rad/s, B = −10 N·m) and gravity on (MODEL.md §3).
+//! (A = 300 N·m, Ω = 14 rad/s, B = −10 N·m) and gravity on (docs/model.md §3).
 //! A `[model]` TOML table or `--set KEY=VALUE` overrides any field; an
 //! unknown key or an impossible value is an error that says what was
 //! expected.
@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use super::ModelError;
 
-/// Standard gravity used throughout (MODEL.md §3).
+/// Standard gravity used throughout (docs/model.md §3).
 pub const GRAVITY: f64 = 9.81;
 
 /// The drum, its suspension and its excitation (Table I, Eqs. 47–48).
@@ -56,7 +56,7 @@ pub struct Params {
     pub T_omega: f64,
     /// Eq. 47 bias torque B for counterclockwise rotation, N·m (the run's is s·B).
     pub T_bias: f64,
-    /// Gravity and the springs' static preload on (MODEL.md §3), or the
+    /// Gravity and the springs' static preload on (docs/model.md §3), or the
     /// paper's literal model without them.
     pub gravity: bool,
 }

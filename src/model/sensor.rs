@@ -1,7 +1,7 @@
-//! The MPU6050 on the drum (MODEL.md §6): the forward model that turns a
+//! The MPU6050 on the drum (docs/model.md §6): the forward model that turns a
 //! simulated run into what the sensor reads, for synthetic logs with known
 //! truth; and the inverse that turns readings back into drum-frame signals
-//! (used by reconstruction, MODEL.md §7.1).
+//! (used by reconstruction, docs/model.md §7.1).
 //!
 //! Mounted on the drum at body offset `r_s`, axes with the drum: sensor X ∥
 //! drum y, sensor Y ∥ drum z, sensor Z ∥ +x (so gyro Z reads α'). The
@@ -95,7 +95,7 @@ impl SensorModel {
 
 /// Specific force at the sensor in the sensor frame, m/s², and the gyro Z
 /// rate, rad/s, from the drum state `(y, z, α, y', z', α')` and its
-/// accelerations `(y'', z'', α'')` (MODEL.md §6).
+/// accelerations `(y'', z'', α'')` (docs/model.md §6).
 pub fn specific_force(
     state: &[f64; 6],
     accel: &[f64; 3],

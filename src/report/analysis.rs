@@ -343,6 +343,6 @@ fn render_html(a: &Analysis, dir: &Path) -> Result<String> {
             esc(&s.message)
         ));
     }
-    h.push_str("</ol><p>Written by drumval. Model: MODEL.md §3 (exact planar dynamics with gravity preload).</p></body></html>\n");
+    h.push_str("</ol><p>Written by drumval. Model: docs/model.md §3 (exact planar dynamics with gravity preload).</p></body></html>\n");
     Ok(h)
 }

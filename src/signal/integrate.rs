@@ -1,6 +1,6 @@
 //! Integration: the cumulative trapezoid (`scipy.integrate.cumulative_
 //! trapezoid`, initial 0), a spectral integrator, the gain of both at a
-//! frequency, and the paper's chain (Sec. V; MODEL.md §7.4): high-pass,
+//! frequency, and the paper's chain (Sec. V; docs/model.md §7.4): high-pass,
 //! trapezoid, high-pass, trapezoid, high-pass.
 
 use rustfft::{num_complex::Complex64, FftPlanner};

@@ -1,4 +1,4 @@
-//! Signal: pure DSP on slices (MODEL.md §7.4), named as in SciPy where users
+//! Signal: pure DSP on slices (docs/model.md §7.4), named as in SciPy where users
 //! know the name: [`butterworth::butter`], [`filter::sosfilt`],
 //! [`filter::sosfiltfilt`], [`integrate::cumtrapz`], [`spectrum::welch`].
 

@@ -3,24 +3,19 @@
 
 use std::path::{Path, PathBuf};
 
-/// `../shared/<sub>` (or `$DRUMVAL_REALDATA` for realdata), or `None` with a
-/// printed notice so that a checkout without `../shared` still passes.
-pub fn shared(sub: &str) -> Option<PathBuf> {
-    let p = if sub == "realdata" {
-        std::env::var_os("DRUMVAL_REALDATA")
-            .map(PathBuf::from)
-            .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/realdata"))
-    } else {
-        Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../shared")
-            .join(sub)
-    };
-    if p.is_dir() {
-        Some(p)
-    } else {
-        println!("SKIP: {} is absent; test skipped", p.display());
-        None
-    }
+/// `tests/data/<sub>`: the reference vectors and real logs the tests
+/// read (tests/data/README.md gives each file's source). A missing folder
+/// fails the test: nothing here passes by skipping.
+pub fn data(sub: &str) -> PathBuf {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(sub);
+    assert!(
+        p.is_dir(),
+        "{} is missing: the test data ship with the repository",
+        p.display()
+    );
+    p
 }
 
 pub fn fixture(name: &str) -> PathBuf {
@@ -83,12 +78,9 @@ pub fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
         .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
 }
 
-/// The `filter_caseN.csv` files of ../shared/reference, sorted; empty (with
-/// the skip notice) where ../shared is absent.
+/// The `filter_caseN.csv` files of tests/data/reference, sorted.
 pub fn reference_filter_cases() -> Vec<PathBuf> {
-    let Some(dir) = shared("reference") else {
-        return Vec::new();
-    };
+    let dir = data("reference");
     let mut v: Vec<PathBuf> = std::fs::read_dir(&dir)
         .expect("read reference dir")
         .map(|e| e.expect("dir entry").path())

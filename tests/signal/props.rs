@@ -104,7 +104,7 @@ proptest! {
 
 #[test]
 fn trapezoid_gain_matches_model_md() {
-    // MODEL.md §7.4: 17.55 Hz at 100 Hz is 0.896 per integration, 0.80 after two.
+    // docs/model.md §7.4: 17.55 Hz at 100 Hz is 0.896 per integration, 0.80 after two.
     let g = trapezoid_gain(17.55, 100.0);
     assert!((g - 0.896).abs() < 1e-3, "{g}");
     assert!((g * g - 0.80).abs() < 5e-3, "{}", g * g);

@@ -2,7 +2,7 @@
 //! user sees (and, through the binary, the exit code 2), or, where the file
 //! is loadable, the repair or warning that says what was done.
 
-mod common;
+use crate::common;
 
 use drumval::ingest::{load, IngestOptions};
 

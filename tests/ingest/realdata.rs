@@ -1,7 +1,7 @@
-//! Every real log in ../shared/realdata loads (or fails with its exact
+//! Every real log in tests/data/realdata loads (or fails with its exact
 //! message): detected columns, units, time source and row count asserted.
 
-mod common;
+use crate::common;
 
 use drumval::ingest::{load, IngestOptions, Role, Unit};
 
@@ -129,9 +129,7 @@ fn cases() -> Vec<Expect> {
 
 #[test]
 fn every_real_log_loads_with_the_expected_columns_units_and_clock() {
-    let Some(dir) = common::shared("realdata") else {
-        return;
-    };
+    let dir = common::data("realdata");
     let cases = cases();
     // Every file in the folder is covered by a case.
     for e in std::fs::read_dir(&dir).unwrap() {
@@ -208,9 +206,7 @@ fn every_real_log_loads_with_the_expected_columns_units_and_clock() {
 
 #[test]
 fn real_logs_with_a_given_rate_get_a_time_base() {
-    let Some(dir) = common::shared("realdata") else {
-        return;
-    };
+    let dir = common::data("realdata");
     let opts = IngestOptions {
         rate_hz: Some(9.6),
         ..Default::default()
@@ -222,9 +218,7 @@ fn real_logs_with_a_given_rate_get_a_time_base() {
 
 #[test]
 fn terminal_capture_banner_is_skipped_and_counted() {
-    let Some(dir) = common::shared("realdata") else {
-        return;
-    };
+    let dir = common::data("realdata");
     let rec = load(
         &dir.join("mpu6050_fan_putty_log.csv"),
         &IngestOptions::default(),
@@ -245,9 +239,7 @@ fn terminal_capture_banner_is_skipped_and_counted() {
 
 #[test]
 fn inspect_json_prints_the_keys_for_every_real_log() {
-    let Some(dir) = common::shared("realdata") else {
-        return;
-    };
+    let dir = common::data("realdata");
     for e in std::fs::read_dir(&dir).unwrap() {
         let p = e.unwrap().path();
         let name = p.file_name().unwrap().to_string_lossy().into_owned();

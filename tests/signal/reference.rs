@@ -1,9 +1,9 @@
-//! The signal chain against ../shared/reference (SciPy 1.17) and against
+//! The signal chain against tests/data/reference (SciPy 1.17) and against
 //! SciPy values embedded here for designs the reference files do not cover.
 //! Tolerances: SOS coefficients 1e-12 absolute; filtered and integrated
 //! signals 1e-9 of the signal's peak; Welch 1e-9 relative.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 
@@ -131,9 +131,7 @@ fn sosfiltfilt_sosfilt_cumtrapz_and_chain_match_the_reference() {
 
 #[test]
 fn welch_matches_the_reference() {
-    let Some(dir) = common::shared("reference") else {
-        return;
-    };
+    let dir = common::data("reference");
     let (h, cols) = common::read_csv(&dir.join("welch_input.csv"));
     let x = common::col(&h, &cols, "x");
     let (fh, fcols) = common::read_csv(&dir.join("welch_psd.csv"));

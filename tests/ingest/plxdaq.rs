@@ -1,7 +1,7 @@
 //! PLX-DAQ traits: separators and decimal comma, BOM and CRLF, command words,
 //! the ROW,SET ring buffer, dropped and duplicated rows.
 
-mod common;
+use crate::common;
 
 use drumval::ingest::{load, IngestOptions, Role, Unit};
 

@@ -5,7 +5,7 @@
 //! every run; the clipped run warns and is marked unreliable; the report,
 //! plots and HTML exist.
 
-mod common;
+use crate::common;
 
 use std::path::PathBuf;
 
@@ -220,9 +220,7 @@ fn config_print_default_parses_back() {
 
 #[test]
 fn real_logs_that_cannot_be_analyzed_fail_with_exit_2_and_a_reason() {
-    let Some(dir) = common::shared("realdata") else {
-        return;
-    };
+    let dir = common::data("realdata");
     let out = std::env::temp_dir().join(format!("drumval-anreal-{}", std::process::id()));
     for (file, part) in [
         (

@@ -1,7 +1,7 @@
 //! `drumval integrate` and `drumval filter` on the reference cases reproduce
 //! SciPy's chain displacement and zero-phase filter output to 1e-9 of peak.
 
-mod common;
+use crate::common;
 
 fn header_params(path: &std::path::Path) -> (String, String, String) {
     let first = std::fs::read_to_string(path)

@@ -1,7 +1,7 @@
 """SciPy's solve_ivp (DOP853) on the same drum model as benches/model.rs.
 
 Usage: python3 scipy_model.py DURATION FS RTOL OUT.f64
-The exact planar model of MODEL.md §3 with Table I, gravity on, A = B = 0,
+The exact planar model of docs/model.md §3 with Table I, gravity on, A = B = 0,
 the tub counterclockwise from rest at t = 0. Writes y, z, alpha at the
 sample times (float64, row-major, 3 per sample) and prints the seconds the
 solve took (best of 2) as JSON.

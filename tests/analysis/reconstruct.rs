@@ -1,4 +1,4 @@
-//! Reconstruction against synth's truth (MODEL.md §7): with noise off,
+//! Reconstruction against synth's truth (docs/model.md §7): with noise off,
 //! zero-phase filtering and 1 kHz, y and z come back to 1 % RMS in the
 //! steady window and alpha's oscillation to 2 %; the forward and inverse
 //! sensor models agree, the lever arm included.

@@ -2,7 +2,7 @@
 //! ingest gives back the counts, units, rate and time base that synth used,
 //! with every repair accounted for; the clipped run is reported.
 
-mod common;
+use crate::common;
 
 use std::path::PathBuf;
 

@@ -1,9 +1,9 @@
-//! The 3-DOF model: Table I modes (MODEL.md §3, 4 significant figures), the
+//! The 3-DOF model: Table I modes (docs/model.md §3, 4 significant figures), the
 //! reference traces (1e-6 of each signal's peak), the paper form against the
 //! exact form, energy conservation, the steady-state facts of §5, and the
 //! solver's order and accuracy.
 
-mod common;
+use crate::common;
 
 use drumval::model::dynamics::Drum;
 use drumval::model::excitation::Direction;
@@ -64,9 +64,7 @@ fn geometry_and_preload_as_model_md() {
 }
 
 fn reference_case(name: &str, params: Params) {
-    let Some(dir) = common::shared("reference") else {
-        return;
-    };
+    let dir = common::data("reference");
     let (h, c) = common::read_csv(&dir.join(name));
     let t = common::col(&h, &c, "t");
     for method in [Method::Dp54, Method::Dop853, Method::Adams] {
@@ -186,7 +184,7 @@ fn energy_is_conserved_undamped_and_unforced() {
 
 #[test]
 fn steady_state_alpha_bias_flips_with_direction() {
-    // MODEL.md §5: Table I, gravity on, A = B = 0, window 30-60 s.
+    // docs/model.md §5: Table I, gravity on, A = B = 0, window 30-60 s.
     let mut p = Params::paper();
     p.T_amp = 0.0;
     p.T_bias = 0.0;

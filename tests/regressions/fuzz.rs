@@ -1,7 +1,7 @@
 //! Inputs the fuzzers found (fuzz/), kept so that CI runs them without a
 //! nightly toolchain: each must give an error, never a panic.
 
-mod common;
+use crate::common;
 
 use drumval::ingest::{load, IngestOptions};
 

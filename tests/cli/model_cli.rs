@@ -2,7 +2,7 @@
 //! frequencies, both reference traces with the overrides their files name
 //! (1e-6 of each signal's peak), the plots, and the errors for bad input.
 
-mod common;
+use crate::common;
 
 fn freqs_json(args: &[&str]) -> Vec<f64> {
     let mut a = vec!["modes", "--json"];
@@ -49,9 +49,7 @@ fn modes_reports_table1_frequencies() {
 }
 
 fn check_trace(reference: &str, sets: &[&str], duration: &str) {
-    let Some(dir) = common::shared("reference") else {
-        return;
-    };
+    let dir = common::data("reference");
     // One file per call: the tests run side by side on the same reference.
     let tag: String = sets
         .concat()

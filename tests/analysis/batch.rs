@@ -3,7 +3,7 @@
 //! one-direction set (undecided, with a note), and a corrupt file among good
 //! ones (the others still report; exit code 3).
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 
