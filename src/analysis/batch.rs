@@ -1,24 +1,15 @@
-//! `drumval batch`: many runs in parallel, a summary, and the paper's claim
-//! that the alpha bias follows the tub direction (Discussion 2; Conclusion
-//! 3), tested with the strength of the evidence.
-//!
-//! The test: a 2×2 table of tub direction (ccw, cw) against the sign of the
-//! measured bias, over the reliable runs, and Fisher's exact test
-//! (two-sided) of independence. The flip is supported when p < 0.05 and the
-//! two directions' mean biases have opposite signs; not supported when
-//! p ≥ 0.05; undecided (`null`) when either direction has fewer than two
-//! runs. The model is checked the same way on the simulated biases, and
-//! again with the bias torque off (`B = 0`), which asks whether the
-//! suspension's nonlinearity alone flips the sign (docs/model.md §5: it does, by
-//! about 2.5e-4 rad on Table I).
+//! `drumval batch`: many runs in parallel, each into its own report, and a
+//! row of numbers a run for the summary and the claim ([`super::claim`]).
+//! Each run is simulated once more with the bias torque off (`B = 0`), for
+//! the claim's question whether the suspension alone flips the bias.
 
 use std::path::{Path, PathBuf};
 
 use rayon::prelude::*;
 use serde::Serialize;
-use serde_json::json;
 
-use crate::analysis::analyze::{Analysis, AnalyzeOptions};
+use super::analyze::{Analysis, AnalyzeOptions};
+use super::source::Source;
 use crate::error::{AnalysisError, Error, Result};
 use crate::model::Direction;
 
@@ -107,27 +98,56 @@ pub fn expand_inputs(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
     Ok(out)
 }
 
-/// One run's outcome.
+crate::error::choice! {
+    /// Whether a run of a batch was analysed.
+    pub enum RunStatus("run status") {
+        /// Analysed and reported.
+        Ok = "ok",
+        /// Failed; the row holds the error.
+        Error = "error",
+    }
+}
+
+/// One run's outcome: a row of `summary.csv`.
 #[derive(Debug, Clone, Serialize)]
 pub struct RunRow {
+    /// The run's name (its file stem, made unique).
     pub run: String,
+    /// The log.
     pub input: String,
-    pub status: &'static str,
+    /// Whether it was analysed.
+    pub status: RunStatus,
+    /// The error of a failed run.
     pub error: String,
+    /// False when the sensor clipped.
     pub reliable: bool,
-    pub direction: Option<&'static str>,
-    pub direction_source: String,
-    pub orbit_direction: Option<&'static str>,
+    /// The tub direction the model ran with.
+    pub direction: Option<Direction>,
+    /// Where it came from.
+    pub direction_source: Option<Source>,
+    /// The measured orbit's sense.
+    pub orbit_direction: Option<Direction>,
+    /// The plateau speed, rpm.
     pub speed_rpm: Option<f64>,
+    /// The measured alpha bias, rad.
     pub alpha_bias_measured_rad: Option<f64>,
+    /// Its 95 % interval, rad.
     pub alpha_bias_ci95_rad: Option<[f64; 2]>,
+    /// The simulated alpha bias, rad.
     pub alpha_bias_simulated_rad: Option<f64>,
+    /// The simulated alpha bias with the bias torque off (`B = 0`), rad.
     pub alpha_bias_simulated_no_bias_torque_rad: Option<f64>,
+    /// Measured y RMS in the steady window, m.
     pub y_rms_m: Option<f64>,
+    /// Measured z RMS in the steady window, m.
     pub z_rms_m: Option<f64>,
+    /// Measured alpha RMS in the steady window, rad.
     pub alpha_rms_rad: Option<f64>,
+    /// y's NRMSE in the steady window.
     pub y_nrmse: Option<f64>,
+    /// z's NRMSE in the steady window.
     pub z_nrmse: Option<f64>,
+    /// alpha's NRMSE in the steady window.
     pub alpha_nrmse: Option<f64>,
 }
 
@@ -136,11 +156,11 @@ impl RunRow {
         Self {
             run,
             input: input.display().to_string(),
-            status: "error",
+            status: RunStatus::Error,
             error: e.to_string(),
             reliable: false,
             direction: None,
-            direction_source: String::new(),
+            direction_source: None,
             orbit_direction: None,
             speed_rpm: None,
             alpha_bias_measured_rad: None,
@@ -157,28 +177,33 @@ impl RunRow {
     }
 
     fn from_analysis(run: String, a: &Analysis, no_b: Option<f64>) -> Self {
-        let m = &a.metrics["measured"];
+        let m = a.metrics().measured;
         Self {
             run,
             input: a.input.display().to_string(),
-            status: "ok",
+            status: RunStatus::Ok,
             error: String::new(),
             reliable: a.reliable,
-            direction: Some(a.direction.value.name()),
-            direction_source: a.direction.source.clone(),
-            orbit_direction: Some(a.orbit.0.name()),
+            direction: Some(a.direction.value),
+            direction_source: Some(a.direction.source),
+            orbit_direction: Some(a.orbit.0),
             speed_rpm: Some(a.speed_rpm.value),
             alpha_bias_measured_rad: a.bias.map(|b| b.value_rad),
             alpha_bias_ci95_rad: a.bias.map(|b| b.ci95_rad),
             alpha_bias_simulated_rad: Some(a.bias_simulated),
             alpha_bias_simulated_no_bias_torque_rad: no_b,
-            y_rms_m: m["y_rms_m"].as_f64(),
-            z_rms_m: m["z_rms_m"].as_f64(),
-            alpha_rms_rad: m["alpha_rms_rad"].as_f64(),
+            y_rms_m: Some(m.y_rms_m),
+            z_rms_m: Some(m.z_rms_m),
+            alpha_rms_rad: Some(m.alpha_rms_rad),
             y_nrmse: Some(a.comparison[0].nrmse),
             z_nrmse: Some(a.comparison[1].nrmse),
             alpha_nrmse: Some(a.comparison[2].nrmse),
         }
+    }
+
+    /// Whether the run was analysed.
+    pub fn is_ok(&self) -> bool {
+        self.status == RunStatus::Ok
     }
 }
 
@@ -192,15 +217,12 @@ fn bias_without_torque(a: &Analysis, rtol: f64) -> Result<f64> {
         ..Default::default()
     };
     let tr = crate::model::simulate(&p, a.direction.value, &a.t, &opts)?;
-    let al = tr.alpha();
-    let (lo, hi) = crate::analysis::reconstruct::index_range(&a.t, a.steady.0, a.steady.1);
-    let (rl, rh) = crate::analysis::reconstruct::index_range(&a.t, a.rest.0, a.rest.1);
-    let rest = if rh > rl {
-        al[rl..rh].iter().sum::<f64>() / (rh - rl) as f64
-    } else {
-        0.0
-    };
-    Ok(crate::analysis::reconstruct::hann_mean(&al, lo, hi) - rest)
+    Ok(super::analyze::simulated_bias(
+        &a.t,
+        &tr.alpha(),
+        a.rest,
+        a.steady,
+    ))
 }
 
 /// Unique run names from file stems.
@@ -267,196 +289,4 @@ pub fn run_all(
             .collect::<Vec<RunRow>>()
     });
     Ok(rows)
-}
-
-fn ln_factorial(n: usize) -> f64 {
-    (1..=n).map(|k| (k as f64).ln()).sum()
-}
-
-/// Fisher's exact test, two-sided, for the table `[[a, b], [c, d]]`: the sum
-/// of the probabilities of every table with the same margins that is no more
-/// likely than the observed one.
-pub fn fisher_exact(a: usize, b: usize, c: usize, d: usize) -> f64 {
-    let (r1, r2, c1) = (a + b, c + d, a + c);
-    let n = r1 + r2;
-    let lp = |x: usize| -> f64 {
-        ln_factorial(r1) + ln_factorial(r2) + ln_factorial(c1) + ln_factorial(n - c1)
-            - ln_factorial(n)
-            - ln_factorial(x)
-            - ln_factorial(r1 - x)
-            - ln_factorial(c1 - x)
-            - ln_factorial(r2 + x - c1)
-    };
-    let lo = c1.saturating_sub(r2);
-    let hi = r1.min(c1);
-    let p_obs = lp(a).exp();
-    let mut p = 0.0;
-    for x in lo..=hi {
-        let px = lp(x).exp();
-        if px <= p_obs * (1.0 + 1e-9) {
-            p += px;
-        }
-    }
-    p.min(1.0)
-}
-
-/// Student-t 97.5 % quantile for `df` degrees of freedom (table, then the
-/// normal value).
-fn t975(df: usize) -> f64 {
-    const T: [f64; 30] = [
-        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
-        2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
-        2.052, 2.048, 2.045, 2.042,
-    ];
-    if df == 0 {
-        f64::NAN
-    } else if df <= 30 {
-        T[df - 1]
-    } else {
-        1.96
-    }
-}
-
-fn group(rows: &[&RunRow], d: &str, get: impl Fn(&RunRow) -> Option<f64>) -> serde_json::Value {
-    let v: Vec<f64> = rows
-        .iter()
-        .filter(|r| r.direction == Some(d))
-        .filter_map(|r| get(r))
-        .collect();
-    let n = v.len();
-    let mean = if n > 0 {
-        v.iter().sum::<f64>() / n as f64
-    } else {
-        f64::NAN
-    };
-    let ci = if n >= 2 {
-        let sd = (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt();
-        let h = t975(n - 1) * sd / (n as f64).sqrt();
-        json!([mean - h, mean + h])
-    } else {
-        serde_json::Value::Null
-    };
-    json!({
-        "n": n,
-        "bias_mean_rad": if n > 0 { json!(mean) } else { serde_json::Value::Null },
-        "bias_ci95_rad": ci,
-        "positive": v.iter().filter(|x| **x > 0.0).count(),
-        "negative": v.iter().filter(|x| **x < 0.0).count(),
-    })
-}
-
-/// Whether a set of biases flips sign with direction: `Some(true/false)`,
-/// `None` with fewer than two runs a direction.
-fn flips(rows: &[&RunRow], get: &dyn Fn(&RunRow) -> Option<f64>) -> (Option<bool>, Option<f64>) {
-    let ccw: Vec<f64> = rows
-        .iter()
-        .filter(|r| r.direction == Some("ccw"))
-        .filter_map(|r| get(r))
-        .collect();
-    let cw: Vec<f64> = rows
-        .iter()
-        .filter(|r| r.direction == Some("cw"))
-        .filter_map(|r| get(r))
-        .collect();
-    if ccw.len() < 2 || cw.len() < 2 {
-        return (None, None);
-    }
-    let a = ccw.iter().filter(|x| **x > 0.0).count();
-    let b = ccw.len() - a;
-    let c = cw.iter().filter(|x| **x > 0.0).count();
-    let d = cw.len() - c;
-    let p = fisher_exact(a, b, c, d);
-    let mc = ccw.iter().sum::<f64>() / ccw.len() as f64;
-    let mw = cw.iter().sum::<f64>() / cw.len() as f64;
-    (Some(p < 0.05 && mc.signum() != mw.signum()), Some(p))
-}
-
-/// `claim.json`: the evidence that the alpha bias follows the tub direction.
-pub fn claim(rows: &[RunRow]) -> serde_json::Value {
-    let ok: Vec<&RunRow> = rows.iter().filter(|r| r.status == "ok").collect();
-    let reliable: Vec<&RunRow> = ok
-        .iter()
-        .copied()
-        .filter(|r| r.reliable && r.alpha_bias_measured_rad.is_some())
-        .collect();
-    let meas = |r: &RunRow| r.alpha_bias_measured_rad;
-    let sim = |r: &RunRow| r.alpha_bias_simulated_rad;
-    let sim0 = |r: &RunRow| r.alpha_bias_simulated_no_bias_torque_rad;
-    let (supported, p) = flips(&reliable, &meas);
-    let (model, _) = flips(&reliable, &sim);
-    let (model0, _) = flips(&reliable, &sim0);
-    let labelled: Vec<&&RunRow> = ok
-        .iter()
-        .filter(|r| !r.direction_source.starts_with("estimated"))
-        .collect();
-    let agree = labelled
-        .iter()
-        .filter(|r| r.direction == r.orbit_direction)
-        .count();
-    let mut notes = Vec::new();
-    let excluded = ok.len() - reliable.len();
-    if excluded > 0 {
-        notes.push(format!("{excluded} run(s) left out of the test: clipped (unreliable) or without a measured bias"));
-    }
-    let failed = rows.len() - ok.len();
-    if failed > 0 {
-        notes.push(format!("{failed} run(s) failed and are not counted"));
-    }
-    let n_ccw = reliable
-        .iter()
-        .filter(|r| r.direction == Some("ccw"))
-        .count();
-    let n_cw = reliable
-        .iter()
-        .filter(|r| r.direction == Some("cw"))
-        .count();
-    if supported.is_none() {
-        notes.push(format!(
-            "too little evidence to test the claim: {n_ccw} ccw and {n_cw} cw reliable run(s); at least two of each are needed"
-        ));
-    }
-    if ok
-        .iter()
-        .any(|r| r.direction_source.starts_with("estimated"))
-    {
-        notes.push("some directions were estimated from the orbit, not given: their agreement is not evidence".into());
-    }
-    notes.push("the measured bias depends on the assumed torque only through the comparison; a torque fitted to the log makes the simulated bias no independent test".into());
-    json!({
-        "runs": rows.len(),
-        "runs_ok": ok.len(),
-        "runs_in_test": reliable.len(),
-        "ccw": group(&reliable, "ccw", meas),
-        "cw": group(&reliable, "cw", meas),
-        "sign_flip_supported": supported,
-        "p_value": p,
-        "method": "Fisher's exact test (two-sided) of tub direction against the sign of the measured alpha bias, reliable runs only; supported when p < 0.05 and the mean biases of the two directions have opposite signs",
-        "model_reproduces": model,
-        "model_reproduces_without_bias_torque": model0,
-        "simulated": {"ccw": group(&reliable, "ccw", sim), "cw": group(&reliable, "cw", sim)},
-        "simulated_without_bias_torque": {"ccw": group(&reliable, "ccw", sim0), "cw": group(&reliable, "cw", sim0)},
-        "direction_label_agreement": {"labelled": labelled.len(), "agree": agree, "disagree": labelled.len() - agree},
-        "notes": notes,
-    })
-}
-
-/// The verdict in words.
-pub fn verdict(c: &serde_json::Value) -> String {
-    let p = c["p_value"].as_f64();
-    match (c["sign_flip_supported"].as_bool(), p) {
-        (Some(true), Some(p)) => format!(
-            "Supported: the alpha bias has opposite signs for the two tub directions (ccw mean {:.3e} rad, cw mean {:.3e} rad; Fisher's exact test p = {p:.3e}). The model {} the flip{}.",
-            c["ccw"]["bias_mean_rad"].as_f64().unwrap_or(f64::NAN),
-            c["cw"]["bias_mean_rad"].as_f64().unwrap_or(f64::NAN),
-            if c["model_reproduces"].as_bool() == Some(true) { "reproduces" } else { "does not reproduce" },
-            if c["model_reproduces_without_bias_torque"].as_bool() == Some(true) { ", even without the bias torque (the suspension's nonlinearity alone)" } else { "" }
-        ),
-        (Some(false), Some(p)) => format!("Not supported by these runs: the sign of the bias does not separate the directions (Fisher's exact test p = {p:.3e})."),
-        _ => "Undecided: too little evidence (at least two reliable runs of each direction are needed).".to_string(),
-    }
-}
-
-/// Direction name helper for callers.
-pub fn direction_name(d: Direction) -> &'static str {
-    d.name()
 }

@@ -17,7 +17,7 @@
 
 use serde::Serialize;
 
-use crate::analysis::reconstruct::index_range;
+use super::statistics::{demean, index_range, rms};
 use crate::signal::spectrum::track_dominant;
 
 /// Tub speed against time: `(t, Hz)`.
@@ -90,9 +90,9 @@ pub fn orbit_direction(y: &[f64], z: &[f64], lo: usize, hi: usize) -> (f64, f64)
     (s.signum(), s / norm.max(1e-300))
 }
 
-/// Metrics of one signal.
-#[derive(Debug, Clone, Copy, Serialize)]
-pub struct Metrics {
+/// One signal, measured against simulated, in a window.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct Comparison {
     pub rms_measured: f64,
     pub rms_simulated: f64,
     pub rms_ratio: f64,
@@ -104,15 +104,6 @@ pub struct Metrics {
     pub amp_1x_simulated: f64,
     pub phase_1x_measured_rad: f64,
     pub phase_1x_simulated_rad: f64,
-}
-
-fn demean(x: &[f64]) -> Vec<f64> {
-    let m = x.iter().sum::<f64>() / x.len().max(1) as f64;
-    x.iter().map(|v| v - m).collect()
-}
-
-fn rms(x: &[f64]) -> f64 {
-    (x.iter().map(|v| v * v).sum::<f64>() / x.len().max(1) as f64).sqrt()
 }
 
 /// Amplitude and phase of the `f` Hz component (least squares on cos, sin).
@@ -216,7 +207,7 @@ pub fn compare(
     window: (f64, f64),
     f1: f64,
     lag_s: f64,
-) -> Metrics {
+) -> Comparison {
     let (lo, hi) = index_range(t, window.0, window.1);
     let m = demean(&meas[lo..hi]);
     let s = demean(&sim[lo..hi]);
@@ -227,7 +218,7 @@ pub fn compare(
     let tw = &t[lo..hi];
     let (am, pm) = component(tw, &m, f1);
     let (as_, ps) = component(tw, &s, f1);
-    Metrics {
+    Comparison {
         rms_measured: rm,
         rms_simulated: rs,
         rms_ratio: rs / rm.max(1e-300),

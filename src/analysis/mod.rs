@@ -9,10 +9,15 @@
 
 pub mod analyze;
 pub mod batch;
+pub mod claim;
 pub mod column;
 pub mod compare;
 pub mod config;
+pub mod metrics;
 pub mod reconstruct;
 pub mod sidecar;
+pub mod source;
+pub mod statistics;
+pub mod torque;
 
 pub use analyze::{analyze, Analysis, AnalyzeOptions};

@@ -18,9 +18,10 @@
 //!    window minus the same at rest; its 95 % interval from the scatter of
 //!    1 s blocks in both windows.
 
-use rustfft::{num_complex::Complex64, FftPlanner};
+use rustfft::num_complex::Complex64;
 use serde::Serialize;
 
+use super::statistics::{hann_mean, index_range};
 use crate::error::{AnalysisError, Result};
 use crate::ingest::units::G;
 use crate::ingest::{Recording, Role};
@@ -167,48 +168,18 @@ fn channel(rec: &Recording, (role, sign): (Role, f64)) -> Result<Vec<f64>> {
 /// Divide each frequency bin by the response of `integrations` trapezoids,
 /// `((x/2)/tan(x/2))^integrations`, up to 0.4·fs (beyond, left alone).
 pub fn correct_trapezoid_gain(x: &[f64], fs: f64, integrations: i32) -> Vec<f64> {
-    let n = x.len();
-    if n < 2 {
+    if x.len() < 2 {
         return x.to_vec();
     }
-    let mut buf: Vec<Complex64> = x.iter().map(|&v| Complex64::new(v, 0.0)).collect();
-    let mut planner = FftPlanner::new();
-    planner.plan_fft_forward(n).process(&mut buf);
-    for (k, c) in buf.iter_mut().enumerate() {
-        let kk = if k <= n / 2 {
-            k as f64
+    crate::signal::spectrum::apply_response(x, fs, |f| {
+        let f = f.abs();
+        let g = if f > 0.0 && f <= 0.4 * fs {
+            trapezoid_gain(f, fs).powi(integrations).recip()
         } else {
-            n as f64 - k as f64
+            1.0
         };
-        let f = kk * fs / n as f64;
-        if f > 0.0 && f <= 0.4 * fs {
-            *c /= trapezoid_gain(f, fs).powi(integrations);
-        }
-    }
-    planner.plan_fft_inverse(n).process(&mut buf);
-    buf.iter().map(|c| c.re / n as f64).collect()
-}
-
-/// Hann-weighted mean of `x` over the index range.
-pub fn hann_mean(x: &[f64], lo: usize, hi: usize) -> f64 {
-    let n = hi.saturating_sub(lo);
-    if n == 0 {
-        return f64::NAN;
-    }
-    let (mut s, mut w) = (0.0, 0.0);
-    for (j, v) in x[lo..hi].iter().enumerate() {
-        let wj = 0.5 - 0.5 * (2.0 * std::f64::consts::PI * (j as f64 + 0.5) / n as f64).cos();
-        s += wj * v;
-        w += wj;
-    }
-    s / w
-}
-
-/// Index range `[lo, hi)` of times within `[a, b)`.
-pub fn index_range(t: &[f64], a: f64, b: f64) -> (usize, usize) {
-    let lo = t.partition_point(|&x| x < a);
-    let hi = t.partition_point(|&x| x < b);
-    (lo, hi.max(lo))
+        Complex64::new(g, 0.0)
+    })
 }
 
 /// Tilt of the mean specific force, and its standard error from blocks of

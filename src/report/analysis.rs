@@ -129,7 +129,7 @@ pub fn summary_text(a: &crate::analysis::Analysis) -> String {
 
 fn write_into(a: &Analysis, dir: &Path) -> Result<()> {
     let json =
-        serde_json::to_string_pretty(&a.metrics).map_err(|e| Error::Internal(e.to_string()))?;
+        serde_json::to_string_pretty(&a.metrics()).map_err(|e| Error::Internal(e.to_string()))?;
     crate::output::write_atomic(&dir.join("metrics.json"), |w| writeln!(w, "{json}"))?;
     let [my, mz, ma] = &a.measured;
     let [sy, sz, sa] = &a.simulated;
@@ -175,7 +175,7 @@ fn write_into(a: &Analysis, dir: &Path) -> Result<()> {
         panels.push(p);
     }
     write_figure(dir, "comparison", &panels)?;
-    let (lo, hi) = crate::analysis::reconstruct::index_range(&a.t, a.steady.0, a.steady.1);
+    let (lo, hi) = crate::analysis::statistics::index_range(&a.t, a.steady.0, a.steady.1);
     write_figure(
         dir,
         "orbit",
@@ -274,7 +274,7 @@ fn esc(s: &str) -> String {
 }
 
 fn render_html(a: &Analysis, dir: &Path) -> Result<String> {
-    let m = &a.metrics;
+    let m = a.metrics();
     let mut h = String::new();
     h.push_str(
         "<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>drumval report</title><style>",
@@ -288,12 +288,12 @@ fn render_html(a: &Analysis, dir: &Path) -> Result<String> {
     if !a.reliable {
         h.push_str("<p class=\"warn\"><b>RESULTS UNRELIABLE: the sensor clipped. See the warnings.</b></p>");
     }
-    let tub = &m["tub"];
+    let tub = &m.tub;
     h.push_str(&format!(
         "<p>{} samples at {:.3} Hz. Tub {} ({}), orbit {}; {:.1} rpm ({}); spin start {:.3} s ({}); steady window {:.2}&ndash;{:.2} s.</p>",
-        m["samples"], m["sample_rate_hz"].as_f64().unwrap_or(0.0), esc(tub["direction"].as_str().unwrap_or("")), esc(tub["direction_source"].as_str().unwrap_or("")),
-        esc(tub["orbit_direction"].as_str().unwrap_or("")), tub["speed_rpm"].as_f64().unwrap_or(0.0), esc(tub["speed_source"].as_str().unwrap_or("")),
-        tub["spin_start_s"].as_f64().unwrap_or(0.0), esc(tub["spin_start_source"].as_str().unwrap_or("")), a.steady.0, a.steady.1
+        m.samples, m.sample_rate_hz, tub.direction, esc(&tub.direction_source.to_string()),
+        tub.orbit_direction, tub.speed_rpm, esc(&tub.speed_source.to_string()),
+        tub.spin_start_s, esc(&tub.spin_start_source.to_string()), a.steady.0, a.steady.1
     ));
     h.push_str("<h2>Metrics (steady window)</h2><table><tr><th>signal</th><th>RMS measured</th><th>RMS simulated</th><th>ratio</th><th>RMS error</th><th>NRMSE</th><th>correlation</th><th>lag [s]</th><th>1x amp measured</th><th>1x amp simulated</th></tr>");
     for (j, name) in ["y [m]", "z [m]", "alpha [rad]"].iter().enumerate() {

@@ -7,7 +7,13 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use crate::analysis::batch::RunRow;
+use crate::analysis::claim::Claim;
 use crate::error::{Error, Result};
+use crate::model::Direction;
+
+fn name_or_empty(d: Option<Direction>) -> String {
+    d.map(|d| d.name().to_string()).unwrap_or_default()
+}
 
 fn esc(s: &str) -> String {
     s.replace('&', "&amp;")
@@ -74,8 +80,8 @@ pub fn bias_plot_svg(rows: &[RunRow]) -> Result<String> {
             ))
             .map_err(e)?;
         for (dir, color) in [
-            ("ccw", RGBColor(31, 119, 180)),
-            ("cw", RGBColor(214, 39, 40)),
+            (Direction::Ccw, RGBColor(31, 119, 180)),
+            (Direction::Cw, RGBColor(214, 39, 40)),
         ] {
             let mine: Vec<&(usize, &RunRow)> = pts
                 .iter()
@@ -123,7 +129,7 @@ pub fn bias_plot_svg(rows: &[RunRow]) -> Result<String> {
 
 /// Write the batch's tables into `dir`: `summary.csv`, `claim.json`, and
 /// `index.html` with `bias.svg`, each atomically.
-pub fn write_outputs(dir: &Path, rows: &[RunRow], claim: &serde_json::Value) -> Result<()> {
+pub fn write_outputs(dir: &Path, rows: &[RunRow], claim: &Claim) -> Result<()> {
     write_summary(rows, &dir.join("summary.csv"))?;
     let text = serde_json::to_string_pretty(claim).map_err(|e| Error::Internal(e.to_string()))?;
     crate::output::write_atomic(&dir.join("claim.json"), |w| writeln!(w, "{text}"))?;
@@ -151,9 +157,13 @@ pub fn write_summary(rows: &[RunRow], path: &Path) -> Result<()> {
                 csv_field(&r.run),
                 r.status.to_string(),
                 csv_field(&r.error),
-                r.direction.unwrap_or("").to_string(),
-                csv_field(&r.direction_source),
-                r.orbit_direction.unwrap_or("").to_string(),
+                name_or_empty(r.direction),
+                csv_field(
+                    &r.direction_source
+                        .map(|s| s.to_string())
+                        .unwrap_or_default(),
+                ),
+                name_or_empty(r.orbit_direction),
                 opt(r.speed_rpm),
                 opt(r.alpha_bias_measured_rad),
                 opt(r.alpha_bias_simulated_rad),
@@ -171,18 +181,18 @@ pub fn write_summary(rows: &[RunRow], path: &Path) -> Result<()> {
 }
 
 /// Write `index.html` (and `bias.svg`) into `dir`, atomically.
-pub fn write_index(dir: &Path, rows: &[RunRow], claim: &serde_json::Value) -> Result<()> {
+pub fn write_index(dir: &Path, rows: &[RunRow], claim: &Claim) -> Result<()> {
     let svg = bias_plot_svg(rows)?;
     crate::output::write_atomic(&dir.join("bias.svg"), |w| w.write_all(svg.as_bytes()))?;
     let mut h = String::from("<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>drumval batch</title><style>body{font-family:DejaVu Sans,Arial,sans-serif;max-width:1200px;margin:2em auto}table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:3px 7px;text-align:right}th{background:#eee}.err{color:#a00;text-align:left}svg{max-width:100%;height:auto}</style></head><body>");
     h.push_str("<h1>drumval batch</h1><h2>Does the alpha bias follow the tub direction?</h2>");
     h.push_str(&format!(
         "<p><b>{}</b></p>",
-        esc(&crate::analysis::batch::verdict(claim))
+        esc(&crate::analysis::claim::verdict(claim))
     ));
     h.push_str("<ul>");
-    for n in claim["notes"].as_array().into_iter().flatten() {
-        h.push_str(&format!("<li>{}</li>", esc(n.as_str().unwrap_or(""))));
+    for n in &claim.notes {
+        h.push_str(&format!("<li>{}</li>", esc(n)));
     }
     h.push_str("</ul>");
     h.push_str(&format!(
@@ -192,12 +202,12 @@ pub fn write_index(dir: &Path, rows: &[RunRow], claim: &serde_json::Value) -> Re
     h.push_str("<h2>Runs</h2><table><tr><th>run</th><th>status</th><th>direction</th><th>source</th><th>orbit</th><th>rpm</th><th>bias measured</th><th>95 % interval</th><th>bias simulated</th><th>y RMS</th><th>z RMS</th><th>y NRMSE</th><th>z NRMSE</th><th>alpha NRMSE</th></tr>");
     let f = |v: Option<f64>| v.map(|x| format!("{x:.4e}")).unwrap_or_default();
     for r in rows {
-        let name = if r.status == "ok" {
+        let name = if r.is_ok() {
             format!("<a href=\"{0}/report.html\">{0}</a>", esc(&r.run))
         } else {
             esc(&r.run)
         };
-        if r.status != "ok" {
+        if !r.is_ok() {
             h.push_str(&format!(
                 "<tr><td>{name}</td><td>error</td><td class=\"err\" colspan=\"12\">{}</td></tr>",
                 esc(&r.error)
@@ -208,9 +218,9 @@ pub fn write_index(dir: &Path, rows: &[RunRow], claim: &serde_json::Value) -> Re
             "<tr><td>{name}</td><td>{}{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.1}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.3}</td><td>{:.3}</td><td>{:.3}</td></tr>",
             r.status,
             if r.reliable { "" } else { " (unreliable)" },
-            r.direction.unwrap_or(""),
-            esc(&r.direction_source),
-            r.orbit_direction.unwrap_or(""),
+            name_or_empty(r.direction),
+            esc(&r.direction_source.map(|s| s.to_string()).unwrap_or_default()),
+            name_or_empty(r.orbit_direction),
             r.speed_rpm.unwrap_or(f64::NAN),
             f(r.alpha_bias_measured_rad),
             r.alpha_bias_ci95_rad.map(|[a, b]| format!("[{a:.3e}, {b:.3e}]")).unwrap_or_default(),

@@ -3,7 +3,7 @@
 //! frequency, and the paper's chain (Sec. V; docs/model.md §7.4): high-pass,
 //! trapezoid, high-pass, trapezoid, high-pass.
 
-use rustfft::{num_complex::Complex64, FftPlanner};
+use rustfft::num_complex::Complex64;
 
 use super::butterworth::{butter, Band, Sos};
 use super::filter::{FiltFilt, Source};
@@ -182,31 +182,18 @@ pub fn integrate_spectral(x: &[f64], fs: f64, cutoff_hz: f64, times: u32, taper:
         return Vec::new();
     }
     let w = tukey(n, taper);
-    let mut buf: Vec<Complex64> = x
-        .iter()
-        .zip(&w)
-        .map(|(v, w)| Complex64::new(v * w, 0.0))
-        .collect();
-    let mut planner = FftPlanner::new();
-    planner.plan_fft_forward(n).process(&mut buf);
-    let df = fs / n as f64;
-    for (k, c) in buf.iter_mut().enumerate() {
-        // Signed frequency of bin k.
-        let kk = if k <= n / 2 {
-            k as f64
+    let tapered: Vec<f64> = x.iter().zip(&w).map(|(v, w)| v * w).collect();
+    // The Nyquist bin's frequency as apply_response computes it.
+    let nyquist = (n / 2) as f64 * (fs / n as f64);
+    super::spectrum::apply_response(&tapered, fs, |f| {
+        if f == 0.0 || f.abs() < cutoff_hz || (n % 2 == 0 && f == nyquist) {
+            Complex64::new(0.0, 0.0)
         } else {
-            k as f64 - n as f64
-        };
-        let f = kk * df;
-        if k == 0 || f.abs() < cutoff_hz || (n % 2 == 0 && k == n / 2) {
-            *c = Complex64::new(0.0, 0.0);
-            continue;
+            Complex64::new(0.0, 2.0 * std::f64::consts::PI * f)
+                .powu(times)
+                .inv()
         }
-        let jw = Complex64::new(0.0, 2.0 * std::f64::consts::PI * f);
-        *c /= jw.powu(times);
-    }
-    planner.plan_fft_inverse(n).process(&mut buf);
-    buf.iter().map(|c| c.re / n as f64).collect()
+    })
 }
 
 /// Tukey window with taper fraction `alpha` (0: rectangular, 1: Hann).

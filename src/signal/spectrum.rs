@@ -20,6 +20,31 @@ pub fn hann(n: usize) -> Vec<f64> {
         .collect()
 }
 
+/// Filter `x` in the frequency domain: each bin of its FFT multiplied by
+/// `response(f)`, `f` the bin's signed frequency in Hz (`k·fs/n` up to the
+/// Nyquist bin, `(k − n)·fs/n` above it), then the inverse FFT. A real
+/// result needs `response(−f) = conj(response(f))`.
+pub fn apply_response(x: &[f64], fs: f64, response: impl Fn(f64) -> Complex64) -> Vec<f64> {
+    let n = x.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let mut buf: Vec<Complex64> = x.iter().map(|&v| Complex64::new(v, 0.0)).collect();
+    let mut planner = FftPlanner::new();
+    planner.plan_fft_forward(n).process(&mut buf);
+    let df = fs / n as f64;
+    for (k, c) in buf.iter_mut().enumerate() {
+        let kk = if k <= n / 2 {
+            k as f64
+        } else {
+            k as f64 - n as f64
+        };
+        *c *= response(kk * df);
+    }
+    planner.plan_fft_inverse(n).process(&mut buf);
+    buf.iter().map(|c| c.re / n as f64).collect()
+}
+
 /// One-sided amplitude spectrum: frequencies and `2|X_k|/N` (DC: `|X_0|/N`),
 /// so a sine of amplitude A shows a peak of A when it falls on a bin.
 pub fn amplitude_spectrum(x: &[f64], fs: f64) -> (Vec<f64>, Vec<f64>) {

@@ -162,7 +162,7 @@ fn nothing_to_do_or_all_failing_exits_2() {
 
 #[test]
 fn fisher_exact_matches_known_values() {
-    use drumval::analysis::batch::fisher_exact;
+    use drumval::analysis::statistics::fisher_exact;
     // scipy.stats.fisher_exact([[1, 9], [11, 3]]) -> p = 0.002759...
     assert!((fisher_exact(1, 9, 11, 3) - 0.0027594561852200836).abs() < 1e-12);
     assert!((fisher_exact(0, 5, 4, 0) - 1.0 / 126.0).abs() < 1e-15);

@@ -3,7 +3,8 @@
 //! steady window and alpha's oscillation to 2 %; the forward and inverse
 //! sensor models agree, the lever arm included.
 
-use drumval::analysis::reconstruct::{index_range, measure_bias, reconstruct, ReconConfig};
+use drumval::analysis::reconstruct::{measure_bias, reconstruct, ReconConfig};
+use drumval::analysis::statistics::index_range;
 use drumval::processing::ProcessingLog;
 use drumval::synth::{generate, write, SynthConfig};
 

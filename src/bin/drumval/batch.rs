@@ -30,15 +30,15 @@ pub fn run(args: BatchArgs) -> anyhow::Result<ExitCode> {
     };
     let rows = batch::run_all(&files, &opts, &args.out, jobs, &write, &|| bar.inc(1))?;
     bar.finish_and_clear();
-    let claim = batch::claim(&rows);
+    let claim = drumval::analysis::claim::claim(&rows);
     drumval::report::batch::write_outputs(&args.out, &rows, &claim)?;
-    let failed: Vec<_> = rows.iter().filter(|r| r.status != "ok").collect();
+    let failed: Vec<_> = rows.iter().filter(|r| !r.is_ok()).collect();
     println!(
         "{} runs, {} ok, {} failed; {}",
         rows.len(),
         rows.len() - failed.len(),
         failed.len(),
-        batch::verdict(&claim)
+        drumval::analysis::claim::verdict(&claim)
     );
     for r in &failed {
         eprintln!("drumval: {}: {}", r.run, r.error);
