@@ -229,38 +229,60 @@ fn tilt_plain(fx: &[f64], fy: &[f64], lo: usize, hi: usize, block: usize) -> (f6
     (value, se)
 }
 
-/// Reconstruct `y, z` and the gyro's α oscillation from a recording; the
-/// bias and the fused α series follow from [`measure_bias`] and
-/// [`alpha_series`] once the windows are known.
-pub fn reconstruct(
-    rec: &Recording,
-    cfg: &ReconConfig,
-    log: &mut ProcessingLog,
-) -> Result<Measured> {
-    let fs = rec.require_rate()?;
-    let t = rec.time.clone();
-    let fsx = channel(rec, cfg.axes.y)?;
-    let fsy = channel(rec, cfg.axes.z)?;
-    let wz = channel(rec, cfg.axes.alpha_rate)?;
-    let n = t.len();
-    let dt = 1.0 / fs;
+/// The sensor's axes as the axis map takes them, in SI: the specific force
+/// along drum y and z (m/s²) and the rate about the drum axis (rad/s).
+struct SensorAxes {
+    fy: Vec<f64>,
+    fz: Vec<f64>,
+    rate: Vec<f64>,
+}
+
+fn sign_of(s: f64) -> &'static str {
+    if s < 0.0 {
+        "-"
+    } else {
+        "+"
+    }
+}
+
+/// Read the three channels the axis map names.
+fn sensor_axes(rec: &Recording, axes: &AxisMap, log: &mut ProcessingLog) -> Result<SensorAxes> {
+    let out = SensorAxes {
+        fy: channel(rec, axes.y)?,
+        fz: channel(rec, axes.z)?,
+        rate: channel(rec, axes.alpha_rate)?,
+    };
     log.detect(
         "reconstruct",
         format!(
             "axis map: drum y <- {}{}, drum z <- {}{}, alpha rate <- {}{} (SI)",
-            if cfg.axes.y.1 < 0.0 { "-" } else { "+" },
-            cfg.axes.y.0.name(),
-            if cfg.axes.z.1 < 0.0 { "-" } else { "+" },
-            cfg.axes.z.0.name(),
-            if cfg.axes.alpha_rate.1 < 0.0 {
-                "-"
-            } else {
-                "+"
-            },
-            cfg.axes.alpha_rate.0.name()
+            sign_of(axes.y.1),
+            axes.y.0.name(),
+            sign_of(axes.z.1),
+            axes.z.0.name(),
+            sign_of(axes.alpha_rate.1),
+            axes.alpha_rate.0.name()
         ),
     );
-    // α oscillation from the gyro: high-pass, trapezoid, high-pass.
+    Ok(out)
+}
+
+fn phase_name(zero_phase: bool) -> &'static str {
+    if zero_phase {
+        "zero-phase"
+    } else {
+        "causal"
+    }
+}
+
+/// α's oscillation from the gyro rate: high-pass, trapezoid, high-pass
+/// (the chain's first stage), gain-corrected per bin where configured.
+fn alpha_oscillation(
+    rate: &[f64],
+    cfg: &ReconConfig,
+    fs: f64,
+    log: &mut ProcessingLog,
+) -> Result<Vec<f64>> {
     let mut one = Chain::new(
         ChainConfig {
             method: Method::Trapezoid,
@@ -268,7 +290,7 @@ pub fn reconstruct(
         },
         fs,
     )?;
-    let alpha_osc = one.run(&wz, 1)?.velocity;
+    let alpha_osc = one.run(rate, 1)?.velocity;
     let alpha_osc = if cfg.correct_gain {
         correct_trapezoid_gain(&alpha_osc, fs, 1)
     } else {
@@ -280,15 +302,39 @@ pub fn reconstruct(
             "alpha oscillation: gyro rate through high-pass (Butterworth order {}, {} Hz, {}), trapezoid, high-pass",
             cfg.chain.order,
             cfg.chain.cutoff_hz,
-            if cfg.chain.zero_phase { "zero-phase" } else { "causal" }
+            phase_name(cfg.chain.zero_phase)
         ),
     );
-    // α'' by central differences of the gyro rate.
+    Ok(alpha_osc)
+}
+
+/// The specific force in the world frame (docs/model.md §7.3).
+struct WorldFrame {
+    /// Drum-centre acceleration, gravity removed, m/s².
+    ay: Vec<f64>,
+    az: Vec<f64>,
+    /// The specific force with the lever arm off and gravity on.
+    fwx: Vec<f64>,
+    fwy: Vec<f64>,
+}
+
+/// Rotate the specific force by α to the world frame and remove the lever
+/// arm `R(α)(α''·J − α'²)·r_s` (α'' by central differences of the rate)
+/// and gravity.
+fn world_frame(
+    axes: &SensorAxes,
+    alpha_osc: &[f64],
+    cfg: &ReconConfig,
+    fs: f64,
+    log: &mut ProcessingLog,
+) -> WorldFrame {
+    let (fsx, fsy, wz) = (&axes.fy, &axes.fz, &axes.rate);
+    let n = fsx.len();
+    let dt = 1.0 / fs;
     let mut wdot = vec![0.0; n];
     for i in 1..n.saturating_sub(1) {
         wdot[i] = (wz[i + 1] - wz[i - 1]) / (2.0 * dt);
     }
-    // World frame, lever arm and gravity removed.
     let [rx, rz] = cfg.sensor_position_m;
     let (mut fwx, mut fwy, mut ay, mut az) =
         (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
@@ -302,7 +348,6 @@ pub fn reconstruct(
         let lever = [c * b[0] - s * b[1], s * b[0] + c * b[1]];
         ay[i] = f[0] - lever[0];
         az[i] = f[1] - lever[1] - G;
-        // The de-rotated specific force for the tilt: lever arm off, gravity on.
         fwx[i] = f[0] - lever[0];
         fwy[i] = f[1] - lever[1];
     }
@@ -313,10 +358,20 @@ pub fn reconstruct(
         );
     }
     log.repair("reconstruct", "rotated the specific force to the world frame by the gyro-derived alpha and removed gravity");
-    // Displacement.
+    WorldFrame { ay, az, fwx, fwy }
+}
+
+/// y and z from the drum-centre acceleration by the configured chain
+/// (docs/model.md §7.4), gain-corrected per bin where configured.
+fn displacement(
+    w: &WorldFrame,
+    cfg: &ReconConfig,
+    fs: f64,
+    log: &mut ProcessingLog,
+) -> Result<(Vec<f64>, Vec<f64>)> {
     let mut chain = Chain::new(cfg.chain.clone(), fs)?;
-    let mut y = chain.run(&ay, 2)?.displacement;
-    let mut z = chain.run(&az, 2)?.displacement;
+    let mut y = chain.run(&w.ay, 2)?.displacement;
+    let mut z = chain.run(&w.az, 2)?.displacement;
     match cfg.chain.method {
         Method::Trapezoid => log.filter(
             "reconstruct",
@@ -324,7 +379,7 @@ pub fn reconstruct(
                 "displacement by the paper's chain: high-pass (Butterworth order {}, {} Hz, {}), trapezoid, high-pass, trapezoid, high-pass",
                 cfg.chain.order,
                 cfg.chain.cutoff_hz,
-                if cfg.chain.zero_phase { "zero-phase" } else { "causal" }
+                phase_name(cfg.chain.zero_phase)
             ),
         ),
         Method::Spectral => log.filter(
@@ -340,16 +395,32 @@ pub fn reconstruct(
             "gain correction: each frequency bin of y and z divided by the two trapezoids' response ((x/2)/tan(x/2))^2, x = 2 pi f / fs",
         );
     }
+    Ok((y, z))
+}
+
+/// Reconstruct `y, z` and the gyro's α oscillation from a recording; the
+/// bias and the fused α series follow from [`measure_bias`] and
+/// [`alpha_series`] once the windows are known.
+pub fn reconstruct(
+    rec: &Recording,
+    cfg: &ReconConfig,
+    log: &mut ProcessingLog,
+) -> Result<Measured> {
+    let fs = rec.require_rate()?;
+    let axes = sensor_axes(rec, &cfg.axes, log)?;
+    let alpha_osc = alpha_oscillation(&axes.rate, cfg, fs, log)?;
+    let world = world_frame(&axes, &alpha_osc, cfg, fs, log);
+    let (y, z) = displacement(&world, cfg, fs, log)?;
     Ok(Measured {
-        t,
+        t: rec.time.clone(),
         y,
         z,
         alpha: alpha_osc.clone(),
         alpha_osc,
-        ay,
-        az,
-        fwx,
-        fwy,
+        ay: world.ay,
+        az: world.az,
+        fwx: world.fwx,
+        fwy: world.fwy,
         bias: None,
         fs,
     })
