@@ -264,6 +264,12 @@ impl Drum {
         ]
     }
 
+    /// The times where the right-hand side jumps: the drive's breaks (the
+    /// tub start, and the run-down's start where there is one).
+    pub fn breaks(&self) -> Vec<f64> {
+        self.excitation.drive().breaks()
+    }
+
     /// The right-hand side `x' = f(t, x)`.
     #[inline(always)]
     pub fn rhs(&self, t: f64, x: &State, dx: &mut State) {

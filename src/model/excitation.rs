@@ -3,7 +3,10 @@
 //! direction-coupled bias.
 //!
 //! - `p'(t) = s·W·(1 − e^{−(t−t0)/τ})`, `W = 2πN/60`;
-//!   `p(t) = s·W·((t−t0) − τ(1 − e^{−(t−t0)/τ}))`; `p'' = s·(W/τ)·e^{−(t−t0)/τ}`.
+//!   `p(t) = p0 + s·W·((t−t0) − τ(1 − e^{−(t−t0)/τ}))`;
+//!   `p'' = s·(W/τ)·e^{−(t−t0)/τ}`: the run-up of Eq. 48, from the angle `p0`.
+//!   Where a run-down is set, from `t_down` the speed decays to rest as the
+//!   same first-order lag with `tau_down` ([`Drive`]).
 //! - `F_ub,y = m_u·ā·(p'²·cos p + p''·sin p)`,
 //!   `F_ub,z = m_u·ā·(p'²·sin p − p''·cos p)`.
 //! - `T_exc = A·sin(Ω(t − t0)) + s·B`. All zero before `t0`.
@@ -38,19 +41,110 @@ impl Direction {
     }
 }
 
+/// One stretch of the drive, from `start`: the tub speed approaches
+/// `target` (signed) from its value at `start` as a first-order lag,
+/// `p' = target − amp·e`, `p = p_start + target·d − amp·τ·(1 − e)`,
+/// `p'' = (amp/τ)·e`, with `d = t − start` and `e = e^{−d/τ}`.
+#[derive(Debug, Clone, Copy, Default)]
+struct Segment {
+    start: f64,
+    p_start: f64,
+    target: f64,
+    amp: f64,
+    tau: f64,
+    inv_tau: f64,
+    amp_tau: f64,
+    /// The largest `|p'|` in the stretch, rad/s.
+    rate: f64,
+}
+
+impl Segment {
+    fn new(start: f64, p_start: f64, from: f64, target: f64, tau: f64) -> Self {
+        let amp = target - from;
+        Self {
+            start,
+            p_start,
+            target,
+            amp,
+            tau,
+            inv_tau: 1.0 / tau,
+            amp_tau: amp / tau,
+            rate: target.abs().max(from.abs()),
+        }
+    }
+
+    /// `(p, p', p'')` at `d = t − start ≥ 0`, with the standard `exp`.
+    fn motion(&self, d: f64) -> (f64, f64, f64) {
+        let e = (-d * self.inv_tau).exp();
+        (
+            self.p_start + self.target * d - self.amp * self.tau * (1.0 - e),
+            self.target - self.amp * e,
+            self.amp_tau * e,
+        )
+    }
+}
+
+/// The tub's drive (docs/model.md §5): at rest at the angle `p0` until
+/// `t0`, then a first-order lag (time constant τ) toward the set speed
+/// `s·W` (Eq. 48), and, where a run-down is set, from `t_down` a lag
+/// (`tau_down`) toward rest.
+#[derive(Debug, Clone, Copy)]
+pub struct Drive {
+    seg: [Segment; 2],
+    n: usize,
+    t0: f64,
+    p0: f64,
+}
+
+impl Drive {
+    /// The drive of a run with direction sign `s`.
+    pub fn new(q: &Params, s: f64) -> Self {
+        let w = s * q.omega_w();
+        let up = Segment::new(q.t0, q.p0, 0.0, w, q.tau);
+        let mut seg = [up, up];
+        let mut n = 1;
+        if q.t_down.is_finite() {
+            let (p, pd, _) = up.motion(q.t_down - q.t0);
+            seg[1] = Segment::new(q.t_down, p, pd, 0.0, q.tau_down);
+            n = 2;
+        }
+        Self {
+            seg,
+            n,
+            t0: q.t0,
+            p0: q.p0,
+        }
+    }
+
+    /// The index of the stretch at `t ≥ t0`.
+    #[inline(always)]
+    fn index(&self, t: f64) -> usize {
+        if self.n > 1 && t >= self.seg[1].start {
+            1
+        } else {
+            0
+        }
+    }
+
+    /// Tub angle, speed and acceleration at `t`: `(p, p', p'')`.
+    pub fn motion(&self, t: f64) -> (f64, f64, f64) {
+        if t < self.t0 {
+            return (self.p0, 0.0, 0.0);
+        }
+        let g = &self.seg[self.index(t)];
+        g.motion(t - g.start)
+    }
+
+    /// The times where the drive's acceleration jumps: the start, and the
+    /// run-down's start where there is one (breaks for a solver).
+    pub fn breaks(&self) -> Vec<f64> {
+        self.seg[..self.n].iter().map(|g| g.start).collect()
+    }
+}
+
 /// Tub angle, speed and acceleration at `t`: `(p, p', p'')`.
 pub fn tub_motion(q: &Params, s: f64, t: f64) -> (f64, f64, f64) {
-    if t < q.t0 {
-        return (0.0, 0.0, 0.0);
-    }
-    let w = q.omega_w();
-    let dt = t - q.t0;
-    let e = (-dt / q.tau).exp();
-    (
-        s * w * (dt - q.tau * (1.0 - e)),
-        s * w * (1.0 - e),
-        s * (w / q.tau) * e,
-    )
+    Drive::new(q, s).motion(t)
 }
 
 /// Tub speed in rpm at `t` (signed by direction).
@@ -83,13 +177,7 @@ pub fn excitation(q: &Params, s: f64, t: f64) -> (f64, f64, f64) {
 /// evaluate; the hot-loop form of [`excitation`].
 #[derive(Debug, Clone, Copy)]
 pub struct Excitation {
-    t0: f64,
-    tau: f64,
-    inv_tau: f64,
-    /// `s·W`, rad/s.
-    sw: f64,
-    /// `s·W/τ`, rad/s².
-    sw_tau: f64,
+    drive: Drive,
     /// `m_u·ā`.
     mr: f64,
     t_amp: f64,
@@ -151,6 +239,8 @@ pub struct Carry {
     ts: f64,
     tc: f64,
     steps: u32,
+    /// The drive's stretch.
+    seg: u8,
     running: bool,
 }
 
@@ -160,14 +250,10 @@ impl Carry {
 }
 
 impl Excitation {
+    /// The excitation of a run with direction sign `s`.
     pub fn new(q: &Params, s: f64) -> Self {
-        let w = q.omega_w();
         Self {
-            t0: q.t0,
-            tau: q.tau,
-            inv_tau: 1.0 / q.tau,
-            sw: s * w,
-            sw_tau: s * w / q.tau,
+            drive: Drive::new(q, s),
             mr: q.m_u * q.abar,
             t_amp: q.T_amp,
             t_omega: q.T_omega,
@@ -175,35 +261,41 @@ impl Excitation {
         }
     }
 
+    /// The drive.
+    pub fn drive(&self) -> &Drive {
+        &self.drive
+    }
+
+    /// The torque from the swing's sine.
+    #[inline(always)]
+    fn torque(&self, swing_sin: f64) -> f64 {
+        if self.t_amp == 0.0 {
+            self.bias
+        } else {
+            self.t_amp * swing_sin + self.bias
+        }
+    }
+
     /// `(F_ub,y, F_ub,z, T_exc)` at `t`.
     #[inline(always)]
     pub fn at(&self, t: f64) -> [f64; 3] {
-        if t < self.t0 {
-            return [0.0; 3];
-        }
-        let dt = t - self.t0;
-        let (e, p) = self.tub(dt);
-        let (sp, cp) = elementary::sin_cos(p);
-        let torque = if self.t_amp == 0.0 {
-            self.bias
-        } else {
-            self.t_amp * elementary::sin(self.t_omega * dt) + self.bias
-        };
-        self.forces(e, sp, cp, torque)
+        let k = self.carry(t);
+        self.at_carry(&k)
     }
 
-    /// `e^{−d/τ}` and the tub angle `p` at `d = t − t0 ≥ 0` (Eq. 48).
+    /// `e` and the tub angle `p` at `t` in stretch `g` (Eq. 48 in the first).
     #[inline(always)]
-    fn tub(&self, d: f64) -> (f64, f64) {
-        let e = (-d * self.inv_tau).exp();
-        (e, self.sw * (d - self.tau * (1.0 - e)))
+    fn tub(g: &Segment, t: f64) -> (f64, f64) {
+        let d = t - g.start;
+        let e = (-d * g.inv_tau).exp();
+        (e, g.p_start + g.target * d - g.amp * g.tau * (1.0 - e))
     }
 
-    /// The unbalance force from `e^{−(t−t0)/τ}` and `sin p`, `cos p`.
+    /// The unbalance force from `e` in stretch `g` and `sin p`, `cos p`.
     #[inline(always)]
-    fn forces(&self, e: f64, sp: f64, cp: f64, torque: f64) -> [f64; 3] {
-        let pd = self.sw * (1.0 - e);
-        let pdd = self.sw_tau * e;
+    fn forces(&self, g: &Segment, e: f64, sp: f64, cp: f64, torque: f64) -> [f64; 3] {
+        let pd = g.target - g.amp * e;
+        let pdd = g.amp_tau * e;
         let pd2 = pd * pd;
         [
             self.mr * (pd2 * cp + pdd * sp),
@@ -215,16 +307,17 @@ impl Excitation {
     /// The carry at `t`, worked out afresh.
     #[inline(always)]
     pub fn carry(&self, t: f64) -> Carry {
-        if t < self.t0 {
+        let dr = &self.drive;
+        if t < dr.t0 {
             return Carry::default();
         }
-        let d = t - self.t0;
-        let (e, p) = self.tub(d);
+        let seg = dr.index(t);
+        let (e, p) = Self::tub(&dr.seg[seg], t);
         let (s, c) = elementary::sin_cos(p);
         let (ts, tc) = if self.t_amp == 0.0 {
             (0.0, 1.0)
         } else {
-            elementary::sin_cos(self.t_omega * d)
+            elementary::sin_cos(self.t_omega * (t - dr.t0))
         };
         Carry {
             e,
@@ -233,6 +326,7 @@ impl Excitation {
             ts,
             tc,
             steps: 0,
+            seg: seg as u8,
             running: true,
         }
     }
@@ -243,12 +337,16 @@ impl Excitation {
         if !k.running {
             return [0.0; 3];
         }
-        let torque = if self.t_amp == 0.0 {
-            self.bias
-        } else {
-            self.t_amp * k.ts + self.bias
-        };
-        self.forces(k.e, k.s, k.c, torque)
+        let g = &self.drive.seg[k.seg as usize];
+        self.forces(g, k.e, k.s, k.c, self.torque(k.ts))
+    }
+
+    /// Whether offsets up to `h` from a time in stretch `g` are within the
+    /// series' range and every angle step within ±π/4.
+    #[inline(always)]
+    fn in_range(&self, g: &Segment, h: f64) -> bool {
+        let quarter = std::f64::consts::FRAC_PI_4;
+        h * g.inv_tau <= SERIES_MAX && h * g.rate <= quarter && h * self.t_omega.abs() <= quarter
     }
 
     /// The excitation at `t + h` and the carry there, from the carry at
@@ -256,18 +354,15 @@ impl Excitation {
     /// rounding of the tub angle.
     #[inline(always)]
     pub fn step(&self, k: &Carry, t: f64, h: f64) -> ([f64; 3], Carry) {
-        let quarter = std::f64::consts::FRAC_PI_4;
-        let in_range = h >= 0.0
-            && h * self.inv_tau <= SERIES_MAX
-            && h * self.sw.abs() <= quarter
-            && h * self.t_omega.abs() <= quarter;
-        if !k.running || k.steps >= Carry::REFRESH || !in_range {
+        let g = &self.drive.seg[k.seg as usize];
+        let same = self.drive.index(t + h) == k.seg as usize;
+        if !k.running || k.steps >= Carry::REFRESH || !(h >= 0.0 && same && self.in_range(g, h)) {
             let next = self.carry(t + h);
             return (self.at_carry(&next), next);
         }
-        let m = series_one_minus_exp_neg(h * self.inv_tau);
+        let m = series_one_minus_exp_neg(h * g.inv_tau);
         let e = k.e - k.e * m;
-        let (sd, cd) = elementary::sin_cos_quarter(self.sw * (h - self.tau * k.e * m));
+        let (sd, cd) = elementary::sin_cos_quarter(g.target * h - g.amp * g.tau * k.e * m);
         let (ts, tc) = if self.t_amp == 0.0 {
             (0.0, 1.0)
         } else {
@@ -281,17 +376,19 @@ impl Excitation {
             ts,
             tc,
             steps: k.steps + 1,
+            seg: k.seg,
             running: true,
         };
         (self.at_carry(&next), next)
     }
 
     /// `out[j]` = the excitation at `t + dt[j]`, for `dt[j] ≥ 0` (a solver
-    /// step's stages). Equal to [`Excitation::at`] to the rounding of the
-    /// tub angle.
+    /// step's stages, all in the stretch of `t`: a step ends at a break, and
+    /// its last stage takes the left limit there). Equal to
+    /// [`Excitation::at`] to the rounding of the tub angle.
     #[inline(always)]
     pub fn at_offsets(&self, t: f64, dt: &[f64], out: &mut [[f64; 3]]) {
-        if t < self.t0 || dt == [0.0] {
+        if t < self.drive.t0 || dt == [0.0] {
             // Before the start, or `t` alone (a multistep method's one
             // evaluation time a step): what the stages give for δ = 0.
             for (o, &d) in out.iter_mut().zip(dt) {
@@ -301,17 +398,14 @@ impl Excitation {
         }
         // What the stages share: the excitation's state at the step's start.
         let base = self.carry(t);
+        let g = &self.drive.seg[base.seg as usize];
         // A solver step: every δ ≥ 0 within the series' range and every
-        // angle step (|Δp| ≤ |sW|·δ, |Ω·δ|) within ±π/4, so the stages need
-        // no branch and the loops run several stages to a vector.
+        // angle step within ±π/4, so the stages need no branch and the
+        // loops run several stages to a vector.
         let (lo, hi) = dt.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &d| {
             (lo.min(d), hi.max(d))
         });
-        let quarter = std::f64::consts::FRAC_PI_4;
-        let fast = lo >= 0.0
-            && hi * self.inv_tau <= SERIES_MAX
-            && hi * self.sw.abs() <= quarter
-            && hi * self.t_omega.abs() <= quarter;
+        let fast = lo >= 0.0 && self.in_range(g, hi);
         match (self.t_amp == 0.0, fast) {
             (true, true) => self.stages::<false, true>(&base, dt, out),
             (false, true) => self.stages::<true, true>(&base, dt, out),
@@ -321,12 +415,12 @@ impl Excitation {
     }
 
     /// The stages of [`Excitation::at_offsets`]: `e(t+δ) = e0·e^{−δ/τ}`,
-    /// `p(t+δ) − p(t) = sW·(δ − τ·e0·(1 − e^{−δ/τ}))` by angle addition,
-    /// each quantity for all the stages in one loop over arrays. `SWING`
-    /// when the torque has its sine; `FAST` when every offset is in range
-    /// (checked there), so that the series and the quarter-turn kernels
-    /// serve without a branch and the compiler runs several stages to a
-    /// vector.
+    /// `p(t+δ) − p(t) = target·δ − amp·τ·e0·(1 − e^{−δ/τ})` by angle
+    /// addition, each quantity for all the stages in one loop over arrays.
+    /// `SWING` when the torque has its sine; `FAST` when every offset is in
+    /// range (checked there), so that the series and the quarter-turn
+    /// kernels serve without a branch and the compiler runs several stages
+    /// to a vector.
     #[inline(always)]
     fn stages<const SWING: bool, const FAST: bool>(
         &self,
@@ -334,6 +428,7 @@ impl Excitation {
         dt: &[f64],
         out: &mut [[f64; 3]],
     ) {
+        let g = &self.drive.seg[b.seg as usize];
         let turn = |x: f64| {
             if FAST {
                 elementary::sin_cos_quarter(x)
@@ -346,14 +441,14 @@ impl Excitation {
             let n = dt.len().min(out.len());
             let (mut e, mut arg, mut swing) = ([0.0; MAX], [0.0; MAX], [0.0; MAX]);
             for j in 0..n {
-                let x = dt[j] * self.inv_tau;
+                let x = dt[j] * g.inv_tau;
                 let m = if FAST {
                     series_one_minus_exp_neg(x)
                 } else {
                     one_minus_exp_neg(x)
                 };
                 e[j] = b.e - b.e * m;
-                arg[j] = self.sw * (dt[j] - self.tau * b.e * m);
+                arg[j] = g.target * dt[j] - g.amp * g.tau * b.e * m;
                 swing[j] = self.t_omega * dt[j];
             }
             let (mut sp, mut cp, mut torque) = ([0.0; MAX], [0.0; MAX], [self.bias; MAX]);
@@ -369,7 +464,7 @@ impl Excitation {
                 }
             }
             for j in 0..n {
-                out[j] = self.forces(e[j], sp[j], cp[j], torque[j]);
+                out[j] = self.forces(g, e[j], sp[j], cp[j], torque[j]);
             }
         }
     }
@@ -379,14 +474,27 @@ impl Excitation {
 mod tests {
     use super::*;
 
+    /// Table I with the paper's torque, both directions, with and without a
+    /// run-down (at 30 s, τ 4 s) and a start angle.
+    fn drives() -> Vec<(Params, f64)> {
+        let mut q = Params::paper();
+        q.T_amp = 300.0;
+        let mut down = q;
+        down.t_down = 30.0;
+        down.tau_down = 4.0;
+        down.p0 = 0.7;
+        [q, down]
+            .into_iter()
+            .flat_map(|q| [(q, 1.0), (q, -1.0)])
+            .collect()
+    }
+
     /// The planned forms against the reference formula, to 3e-12 of the
     /// force's size: the tub angle reaches 6600 rad in a minute, where its
     /// own rounding (an ulp is 9e-13 rad) is what the two forms differ by.
     #[test]
     fn planned_excitation_matches_the_formula() {
-        let mut q = Params::paper();
-        q.T_amp = 300.0;
-        for s in [1.0, -1.0] {
+        for (q, s) in drives() {
             let ex = Excitation::new(&q, s);
             let size = q.m_u * q.abar * q.omega_w().powi(2) + q.T_amp.abs() + q.T_bias.abs();
             let mut worst = (0.0f64, 0.0f64);
@@ -398,9 +506,14 @@ mod tests {
                     worst.0 = worst.0.max((x - y).abs() / size);
                 }
                 // A solver step's offsets (the branch-free stages), and
-                // offsets past their range (one at a time).
+                // offsets past their range (one at a time); a step never
+                // crosses the run-down's start.
                 let fast: &[f64] = &[0.0, 1e-5, 3e-4, 0.002, 0.004];
                 for dt in [fast, &[0.02, 0.3]] {
+                    let last = dt[dt.len() - 1];
+                    if t < q.t_down && t + last >= q.t_down {
+                        continue;
+                    }
                     let mut out = [[0.0; 3]; 5];
                     ex.at_offsets(t, dt, &mut out);
                     for (j, &d) in dt.iter().enumerate() {
@@ -436,10 +549,8 @@ mod tests {
     /// are about 3e-14 s, 3e-12 rad of the tub angle.
     #[test]
     fn stepped_excitation_matches_the_formula() {
-        let mut q = Params::paper();
-        q.T_amp = 300.0;
-        q.t0 = 0.5;
-        for s in [1.0, -1.0] {
+        for (mut q, s) in drives() {
+            q.t0 = 0.5;
             let ex = Excitation::new(&q, s);
             let size = q.m_u * q.abar * q.omega_w().powi(2) + q.T_amp.abs() + q.T_bias.abs();
             let mut worst = 0.0f64;

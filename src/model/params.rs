@@ -50,6 +50,14 @@ pub struct Params {
     pub tau: f64,
     /// Time the tub starts, s.
     pub t0: f64,
+    /// The tub angle at the start, rad: where the unbalance mass sits when
+    /// the tub starts (`p(t0) = p0`; docs/model.md §5).
+    pub p0: f64,
+    /// Time the drive lets the tub run down, s (infinite: never).
+    pub t_down: f64,
+    /// Run-down time constant, s: after `t_down` the speed decays as
+    /// `e^{−(t−t_down)/tau_down}`.
+    pub tau_down: f64,
     /// Eq. 47 torque amplitude A, N·m.
     pub T_amp: f64,
     /// Eq. 47 torque frequency Ω, rad/s.
@@ -70,7 +78,7 @@ impl Default for Params {
 /// The keys, in Table I order, for messages and `config --print-default`.
 pub const KEYS: &[&str] = &[
     "M", "I", "a", "abar", "N_rpm", "m_u", "k", "c", "V1", "H1", "V2", "H2", "d1", "d2", "d3",
-    "d4", "tau", "t0", "T_amp", "T_omega", "T_bias", "gravity",
+    "d4", "tau", "t0", "p0", "t_down", "tau_down", "T_amp", "T_omega", "T_bias", "gravity",
 ];
 
 impl Params {
@@ -95,6 +103,9 @@ impl Params {
             d4: 0.2468,
             tau: 1.8,
             t0: 0.0,
+            p0: 0.0,
+            t_down: f64::INFINITY,
+            tau_down: 5.0,
             T_amp: 300.0,
             T_omega: 14.0,
             T_bias: -10.0,
@@ -132,6 +143,9 @@ impl Params {
             "d4" => &mut self.d4,
             "tau" => &mut self.tau,
             "t0" => &mut self.t0,
+            "p0" => &mut self.p0,
+            "t_down" => &mut self.t_down,
+            "tau_down" => &mut self.tau_down,
             "T_amp" => &mut self.T_amp,
             "T_omega" => &mut self.T_omega,
             "T_bias" => &mut self.T_bias,
@@ -198,6 +212,7 @@ impl Params {
             ("V2", self.V2),
             ("H2", self.H2),
             ("tau", self.tau),
+            ("tau_down", self.tau_down),
         ];
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {
@@ -224,8 +239,15 @@ impl Params {
                 )));
             }
         }
+        if !(self.t_down > self.t0) {
+            return Err(ModelError::Param(format!(
+                "t_down = {}: expected a run-down after the start t0 = {} (or inf for none)",
+                self.t_down, self.t0
+            )));
+        }
         for (name, v) in [
             ("t0", self.t0),
+            ("p0", self.p0),
             ("T_amp", self.T_amp),
             ("T_bias", self.T_bias),
         ] {

@@ -124,7 +124,7 @@ pub fn states_into(
         start,
         x0,
         times,
-        &[drum.params.t0],
+        &drum.breaks(),
         opts,
         |i, x| states[i] = *x,
     )?)
