@@ -239,7 +239,7 @@ impl Params {
                 )));
             }
         }
-        if !(self.t_down > self.t0) {
+        if self.t_down.is_nan() || self.t_down <= self.t0 {
             return Err(ModelError::Param(format!(
                 "t_down = {}: expected a run-down after the start t0 = {} (or inf for none)",
                 self.t_down, self.t0
