@@ -286,8 +286,38 @@ pub fn assign(
     overrides: &[(Role, String)],
     log: &mut ProcessingLog,
 ) -> Result<Vec<ColumnSpec>, IngestError> {
+    let names = column_names(table);
+    let mut cols = roles_from_cells_and_names(table, &names);
+    // A header that names accelerometer axes by a bare x/y/z only counts
+    // when no other accelerometer name is present: leave as is.
+    if table.header.is_none() {
+        assign_by_position(table, &mut cols);
+        log.warn(
+            "ingest",
+            format!(
+                "the file has no header; roles were assigned by position: {} (override them by name, role=name)",
+                cols.iter()
+                    .map(|c| format!("{}={}", c.name, c.role.name()))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        );
+    }
+    demote_duplicate_roles(&mut cols, log);
+    apply_overrides(path, &mut cols, overrides)?;
+    let described: Vec<String> = cols
+        .iter()
+        .filter(|c| c.role != Role::Text)
+        .map(|c| format!("{}={} ({})", c.name, c.role.name(), c.source))
+        .collect();
+    log.detect("ingest", format!("columns: {}", described.join(", ")));
+    Ok(cols)
+}
+
+/// The name of every column: its header cell (trimmed), else `col<N>`.
+fn column_names(table: &RawTable) -> Vec<String> {
     let width = table.rows.width();
-    let names: Vec<String> = (0..width)
+    (0..width)
         .map(|j| {
             table
                 .header
@@ -297,7 +327,12 @@ pub fn assign(
                 .filter(|s| !s.is_empty())
                 .unwrap_or_else(|| format!("col{}", j + 1))
         })
-        .collect();
+        .collect()
+}
+
+/// A spec for every non-empty column, its role from the kind of its cells
+/// (times, text) or else from its header name.
+fn roles_from_cells_and_names(table: &RawTable, names: &[String]) -> Vec<ColumnSpec> {
     let mut cols: Vec<ColumnSpec> = Vec::new();
     for (j, name) in names.iter().enumerate() {
         let kind = column_kind(table, j);
@@ -326,22 +361,11 @@ pub fn assign(
             source,
         });
     }
-    // A header that names accelerometer axes by a bare x/y/z only counts
-    // when no other accelerometer name is present: leave as is.
-    if table.header.is_none() {
-        assign_by_position(table, &mut cols);
-        log.warn(
-            "ingest",
-            format!(
-                "the file has no header; roles were assigned by position: {} (override them by name, role=name)",
-                cols.iter()
-                    .map(|c| format!("{}={}", c.name, c.role.name()))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-        );
-    }
-    // Duplicate roles: keep the first, demote the rest.
+    cols
+}
+
+/// Duplicate roles: keep the first, demote the rest to `other`.
+fn demote_duplicate_roles(cols: &mut [ColumnSpec], log: &mut ProcessingLog) {
     let mut seen = std::collections::BTreeSet::new();
     for c in cols.iter_mut() {
         if matches!(c.role, Role::Other | Role::Text) {
@@ -359,7 +383,15 @@ pub fn assign(
             c.role = Role::Other;
         }
     }
-    // Overrides.
+}
+
+/// Overrides: give each named column its role (by name, `col3`, or a
+/// 1-based number), demoting any other column that had it.
+fn apply_overrides(
+    path: &Path,
+    cols: &mut [ColumnSpec],
+    overrides: &[(Role, String)],
+) -> Result<(), IngestError> {
     for (role, name) in overrides {
         let key = normalize(name);
         let hit = cols
@@ -393,13 +425,15 @@ pub fn assign(
         cols[i].role = *role;
         cols[i].source = "given";
     }
-    let described: Vec<String> = cols
-        .iter()
-        .filter(|c| c.role != Role::Text)
-        .map(|c| format!("{}={} ({})", c.name, c.role.name(), c.source))
-        .collect();
-    log.detect("ingest", format!("columns: {}", described.join(", ")));
-    Ok(cols)
+    Ok(())
+}
+
+/// A column left for the sensor axes by [`clocks_and_flags`].
+struct FreeColumn {
+    /// Index into the column specs.
+    col: usize,
+    /// Its numeric values (NaN where not a number).
+    values: Vec<f64>,
 }
 
 /// Headerless: a monotone column is the clock; a near-constant integer
@@ -408,6 +442,27 @@ pub fn assign(
 /// (1 g, 9.81 m/s², 16384/8192/4096/2048 counts), else the first three; the
 /// gyro is the three after it.
 fn assign_by_position(table: &RawTable, cols: &mut [ColumnSpec]) {
+    let free = clocks_and_flags(table, cols);
+    if free.is_empty() {
+        return;
+    }
+    let best = gravity_run(&free);
+    let accel_start = best.unwrap_or(0);
+    for (j, role) in Role::SENSOR_AXES.iter().enumerate() {
+        if let Some(f) = free.get(accel_start + j) {
+            cols[f.col].role = *role;
+            cols[f.col].source = if best.is_some() && j < 3 {
+                "position (gravity magnitude)"
+            } else {
+                "position"
+            };
+        }
+    }
+}
+
+/// Headerless: mark the first monotone column (if no clock yet) as the
+/// clock and near-constant integer columns as flags; returns the others.
+fn clocks_and_flags(table: &RawTable, cols: &mut [ColumnSpec]) -> Vec<FreeColumn> {
     let mut clock_taken = cols.iter().any(|c| matches!(c.role, Role::Time(_)));
     let mut free = Vec::new();
     for (ci, c) in cols.iter_mut().enumerate() {
@@ -417,43 +472,55 @@ fn assign_by_position(table: &RawTable, cols: &mut [ColumnSpec]) {
         let v = numeric_column(table, c.index);
         let finite: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
         if !clock_taken && monotone_nondecreasing(&finite) {
-            let span = finite.last().copied().unwrap_or(0.0) - finite[0];
-            let step = span / (finite.len().max(2) - 1) as f64;
-            let integer = finite.iter().all(|x| x.fract() == 0.0);
-            c.role = Role::Time(if integer && (1.0..1000.0).contains(&step) {
-                TimeKind::Millis
-            } else if integer && step >= 1000.0 {
-                TimeKind::Micros
-            } else {
-                TimeKind::Seconds
-            });
+            c.role = Role::Time(clock_kind(&finite));
             c.source = "position (monotone)";
             clock_taken = true;
             continue;
         }
-        let mut s = finite.clone();
-        s.sort_by(f64::total_cmp);
-        let (mut best, mut run) = (0, 0);
-        for i in 0..s.len() {
-            run = if i > 0 && s[i] == s[i - 1] {
-                run + 1
-            } else {
-                1
-            };
-            best = best.max(run);
-        }
-        if finite.len() > 10
-            && best * 10 >= finite.len() * 9
-            && finite.iter().all(|x| x.fract() == 0.0)
-        {
+        if is_flag(&finite) {
             c.source = "position (near-constant flag)";
             continue;
         }
-        free.push((ci, v));
+        free.push(FreeColumn { col: ci, values: v });
     }
-    if free.is_empty() {
-        return;
+    free
+}
+
+/// The kind of a monotone clock column from its step: integer steps of
+/// 1..1000 are ms, of 1000 or more µs; else seconds.
+fn clock_kind(finite: &[f64]) -> TimeKind {
+    let span = finite.last().copied().unwrap_or(0.0) - finite[0];
+    let step = span / (finite.len().max(2) - 1) as f64;
+    let integer = finite.iter().all(|x| x.fract() == 0.0);
+    if integer && (1.0..1000.0).contains(&step) {
+        TimeKind::Millis
+    } else if integer && step >= 1000.0 {
+        TimeKind::Micros
+    } else {
+        TimeKind::Seconds
     }
+}
+
+/// A near-constant integer column (a flag): over ten values, at least 90 %
+/// of them one value.
+fn is_flag(finite: &[f64]) -> bool {
+    let mut s = finite.to_vec();
+    s.sort_by(f64::total_cmp);
+    let (mut best, mut run) = (0, 0);
+    for i in 0..s.len() {
+        run = if i > 0 && s[i] == s[i - 1] {
+            run + 1
+        } else {
+            1
+        };
+        best = best.max(run);
+    }
+    finite.len() > 10 && best * 10 >= finite.len() * 9 && finite.iter().all(|x| x.fract() == 0.0)
+}
+
+/// The start of the run of three free columns whose vector magnitude sits
+/// steadiest within 30 % of a gravity value, if any does.
+fn gravity_run(free: &[FreeColumn]) -> Option<usize> {
     let counts = super::units::ACCEL_RANGES_G.map(super::units::accel_lsb_per_g);
     let gravity = [
         1.0,
@@ -465,11 +532,11 @@ fn assign_by_position(table: &RawTable, cols: &mut [ColumnSpec]) {
     ];
     let mut best: Option<(usize, f64)> = None;
     for start in 0..free.len().saturating_sub(2) {
-        let n = free[start].1.len();
+        let n = free[start].values.len();
         let mut mags: Vec<f64> = (0..n)
             .map(|i| {
                 (0..3)
-                    .map(|j| free[start + j].1[i].powi(2))
+                    .map(|j| free[start + j].values[i].powi(2))
                     .sum::<f64>()
                     .sqrt()
             })
@@ -492,17 +559,7 @@ fn assign_by_position(table: &RawTable, cols: &mut [ColumnSpec]) {
             }
         }
     }
-    let accel_start = best.map_or(0, |(s, _)| s);
-    for (j, role) in Role::SENSOR_AXES.iter().enumerate() {
-        if let Some((ci, _)) = free.get(accel_start + j) {
-            cols[*ci].role = *role;
-            cols[*ci].source = if best.is_some() && j < 3 {
-                "position (gravity magnitude)"
-            } else {
-                "position"
-            };
-        }
-    }
+    best.map(|(s, _)| s)
 }
 
 /// The numeric values of every non-text column, checked: a cell that is not

@@ -164,6 +164,12 @@ pub fn read_workbook(
     }
 }
 
+/// One sheet of a workbook: its name and its used range.
+struct Sheet {
+    name: String,
+    range: Range<Data>,
+}
+
 fn read_workbook_inner(
     path: &Path,
     bytes: &[u8],
@@ -173,93 +179,14 @@ fn read_workbook_inner(
 ) -> Result<RawTable, IngestError> {
     let mut wb = open(path, bytes, fmt)?;
     let names = wb.sheet_names().to_vec();
-    let mut ranges = Vec::new();
-    for name in &names {
-        match wb.worksheet_range(name) {
-            Ok(r) => ranges.push((name.clone(), r)),
-            Err(e) => log.warn("ingest", format!("sheet '{name}' could not be read: {e}")),
-        }
-    }
-    let (name, range) = match sheet {
-        Some(want) => ranges
-            .into_iter()
-            .find(|(n, _)| n == want || n.eq_ignore_ascii_case(want))
-            .ok_or_else(|| IngestError::SheetNotFound {
-                path: path.to_path_buf(),
-                sheet: want.to_string(),
-                available: quoted(&names),
-            })?,
-        None => {
-            let scored: Vec<(usize, String, Range<Data>)> = ranges
-                .into_iter()
-                .map(|(n, r)| (numeric_cells(&r), n, r))
-                .collect();
-            let best = scored
-                .iter()
-                .enumerate()
-                .max_by_key(|(i, s)| (s.0, usize::MAX - i))
-                .map(|(i, _)| i);
-            match best {
-                Some(i) if scored[i].0 >= 2 => {
-                    let desc = scored
-                        .iter()
-                        .map(|(n, name, _)| format!("'{name}' ({n} numbers)"))
-                        .collect::<Vec<_>>()
-                        .join(", ");
-                    let (_, n, r) = scored.into_iter().nth(i).unwrap_or_else(|| unreachable!());
-                    log.detect(
-                        "ingest",
-                        format!("took sheet '{n}' as the data sheet; sheets: {desc}"),
-                    );
-                    (n, r)
-                }
-                _ => {
-                    let desc = scored
-                        .iter()
-                        .map(|(_, name, r)| {
-                            let (h, w) = r.get_size();
-                            format!("'{name}' ({h}x{w} cells, no numbers)")
-                        })
-                        .collect::<Vec<_>>()
-                        .join(", ");
-                    return Err(IngestError::NoNumericSheet {
-                        path: path.to_path_buf(),
-                        sheets: if desc.is_empty() { "none".into() } else { desc },
-                    });
-                }
-            }
-        }
+    let ranges = read_sheets(&mut wb, &names, log);
+    let Sheet { name, range } = match sheet {
+        Some(want) => named_sheet(path, ranges, &names, want)?,
+        None => busiest_sheet(path, ranges, log)?,
     };
-    let (h, w) = range.get_size();
-    if h.saturating_mul(w) > MAX_SHEET_CELLS {
-        return Err(IngestError::TooLarge {
-            path: path.to_path_buf(),
-            detail: format!(
-                "sheet '{name}' spans {h} rows x {w} columns ({} million cells); drumval reads sheets of up to {} million cells (is a stray cell far outside the data?)",
-                h.saturating_mul(w) / 1_000_000,
-                MAX_SHEET_CELLS / 1_000_000
-            ),
-        });
-    }
+    check_sheet_size(path, &name, &range)?;
     let (r0, c0) = range.start().unwrap_or((0, 0));
-    let rows: Vec<RawRow> = range
-        .rows()
-        .enumerate()
-        .map(|(i, row)| {
-            let mut cells: Vec<Cell> = row.iter().map(to_cell).collect();
-            while matches!(cells.last(), Some(Cell::Empty)) {
-                cells.pop();
-            }
-            RawRow {
-                loc: Location::Cell {
-                    sheet: name.clone(),
-                    row: r0 + i as u32,
-                    col: c0,
-                },
-                cells,
-            }
-        })
-        .collect();
+    let rows = sheet_rows(&name, &range, r0, c0);
     let (shaped, data) = shape_rows(
         rows,
         None,
@@ -282,17 +209,7 @@ fn read_workbook_inner(
             detail: format!("sheet '{name}' has no rows of numbers"),
         });
     }
-    let dialect = format!(
-        "{} workbook, sheet '{name}', data from column {}",
-        match fmt {
-            Format::Xlsx => "xlsx",
-            Format::Xlsm => "xlsm",
-            Format::Xls => "xls",
-            Format::Ods => "ods",
-            Format::Csv => "csv",
-        },
-        column_letters(c0)
-    );
+    let dialect = dialect_name(fmt, &name, c0);
     log.detect("ingest", dialect.clone());
     Ok(RawTable {
         format: fmt,
@@ -303,6 +220,146 @@ fn read_workbook_inner(
         rows: data,
         skipped: shaped.skipped,
     })
+}
+
+/// The used range of every sheet in `names` that can be read; the others
+/// are reported.
+fn read_sheets(
+    wb: &mut calamine::Sheets<Cursor<Vec<u8>>>,
+    names: &[String],
+    log: &mut ProcessingLog,
+) -> Vec<Sheet> {
+    let mut ranges = Vec::new();
+    for name in names {
+        match wb.worksheet_range(name) {
+            Ok(r) => ranges.push(Sheet {
+                name: name.clone(),
+                range: r,
+            }),
+            Err(e) => log.warn("ingest", format!("sheet '{name}' could not be read: {e}")),
+        }
+    }
+    ranges
+}
+
+/// The sheet named `want` (exactly, else ignoring case), or the error that
+/// lists the workbook's sheets `names`.
+fn named_sheet(
+    path: &Path,
+    ranges: Vec<Sheet>,
+    names: &[String],
+    want: &str,
+) -> Result<Sheet, IngestError> {
+    ranges
+        .into_iter()
+        .find(|s| s.name == want || s.name.eq_ignore_ascii_case(want))
+        .ok_or_else(|| IngestError::SheetNotFound {
+            path: path.to_path_buf(),
+            sheet: want.to_string(),
+            available: quoted(names),
+        })
+}
+
+/// The sheet with the most numeric cells (the first of equals), reported
+/// with every sheet's count; an error when no sheet holds two numbers.
+fn busiest_sheet(
+    path: &Path,
+    ranges: Vec<Sheet>,
+    log: &mut ProcessingLog,
+) -> Result<Sheet, IngestError> {
+    let scored: Vec<(usize, String, Range<Data>)> = ranges
+        .into_iter()
+        .map(|s| (numeric_cells(&s.range), s.name, s.range))
+        .collect();
+    let best = scored
+        .iter()
+        .enumerate()
+        .max_by_key(|(i, s)| (s.0, usize::MAX - i))
+        .map(|(i, _)| i);
+    match best {
+        Some(i) if scored[i].0 >= 2 => {
+            let desc = scored
+                .iter()
+                .map(|(n, name, _)| format!("'{name}' ({n} numbers)"))
+                .collect::<Vec<_>>()
+                .join(", ");
+            let (_, n, r) = scored.into_iter().nth(i).unwrap_or_else(|| unreachable!());
+            log.detect(
+                "ingest",
+                format!("took sheet '{n}' as the data sheet; sheets: {desc}"),
+            );
+            Ok(Sheet { name: n, range: r })
+        }
+        _ => {
+            let desc = scored
+                .iter()
+                .map(|(_, name, r)| {
+                    let (h, w) = r.get_size();
+                    format!("'{name}' ({h}x{w} cells, no numbers)")
+                })
+                .collect::<Vec<_>>()
+                .join(", ");
+            Err(IngestError::NoNumericSheet {
+                path: path.to_path_buf(),
+                sheets: if desc.is_empty() { "none".into() } else { desc },
+            })
+        }
+    }
+}
+
+/// Refuse a sheet `name` whose used range spans more than
+/// [`MAX_SHEET_CELLS`].
+fn check_sheet_size(path: &Path, name: &str, range: &Range<Data>) -> Result<(), IngestError> {
+    let (h, w) = range.get_size();
+    if h.saturating_mul(w) > MAX_SHEET_CELLS {
+        return Err(IngestError::TooLarge {
+            path: path.to_path_buf(),
+            detail: format!(
+                "sheet '{name}' spans {h} rows x {w} columns ({} million cells); drumval reads sheets of up to {} million cells (is a stray cell far outside the data?)",
+                h.saturating_mul(w) / 1_000_000,
+                MAX_SHEET_CELLS / 1_000_000
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// The rows of sheet `name`'s `range` (starting at row `r0`, column `c0`)
+/// as typed cells, trailing empties dropped.
+fn sheet_rows(name: &str, range: &Range<Data>, r0: u32, c0: u32) -> Vec<RawRow> {
+    range
+        .rows()
+        .enumerate()
+        .map(|(i, row)| {
+            let mut cells: Vec<Cell> = row.iter().map(to_cell).collect();
+            while matches!(cells.last(), Some(Cell::Empty)) {
+                cells.pop();
+            }
+            RawRow {
+                loc: Location::Cell {
+                    sheet: name.to_string(),
+                    row: r0 + i as u32,
+                    col: c0,
+                },
+                cells,
+            }
+        })
+        .collect()
+}
+
+/// The dialect for the provenance: format, sheet and first data column.
+fn dialect_name(fmt: Format, name: &str, c0: u32) -> String {
+    format!(
+        "{} workbook, sheet '{name}', data from column {}",
+        match fmt {
+            Format::Xlsx => "xlsx",
+            Format::Xlsm => "xlsm",
+            Format::Xls => "xls",
+            Format::Ods => "ods",
+            Format::Csv => "csv",
+        },
+        column_letters(c0)
+    )
 }
 
 fn quoted(names: &[String]) -> String {

@@ -364,20 +364,8 @@ pub fn shape(
     label: Option<(Location, Vec<String>)>,
 ) -> Shaped {
     let mut skipped: BTreeMap<String, usize> = BTreeMap::new();
-    let mut counts: BTreeMap<usize, usize> = BTreeMap::new();
-    for r in info {
-        if r.data_like {
-            *counts.entry(r.width as usize).or_default() += 1;
-        }
-    }
-    // Most common width; ties go to the wider one.
-    let data_width = counts
-        .iter()
-        .max_by_key(|(w, n)| (**n, **w))
-        .map(|(w, _)| *w)
-        .unwrap_or(0);
-    let is_data = |r: &RowInfo| r.data_like && r.width as usize >= data_width;
-    let Some(first_data) = info.iter().position(is_data) else {
+    let data_width = common_width(info);
+    let Some(first_data) = info.iter().position(|r| is_data(r, data_width)) else {
         // No data rows: report a header if there is one, for a clear message.
         let header = label.or_else(|| {
             info.iter().position(|r| r.text_like).map(|i| {
@@ -392,6 +380,58 @@ pub fn shape(
             skipped,
         };
     };
+    let header = find_header(info, &row, label, first_data, data_width, &mut skipped);
+    let header_norm: Option<Vec<String>> = header
+        .as_ref()
+        .map(|(_, h)| h.iter().map(|s| s.trim().to_ascii_lowercase()).collect());
+    let kept = keep_data_rows(
+        info,
+        &row,
+        first_data,
+        data_width,
+        header_norm.as_deref(),
+        &mut skipped,
+    );
+    skipped.retain(|_, n| *n > 0);
+    Shaped {
+        header,
+        keep: kept.keep,
+        width: kept.widest,
+        skipped,
+    }
+}
+
+/// The most common width among data-like rows; ties go to the wider one.
+fn common_width(info: &[RowInfo]) -> usize {
+    let mut counts: BTreeMap<usize, usize> = BTreeMap::new();
+    for r in info {
+        if r.data_like {
+            *counts.entry(r.width as usize).or_default() += 1;
+        }
+    }
+    counts
+        .iter()
+        .max_by_key(|(w, n)| (**n, **w))
+        .map(|(w, _)| *w)
+        .unwrap_or(0)
+}
+
+/// A data row: data-like and at least `data_width` wide.
+fn is_data(r: &RowInfo, data_width: usize) -> bool {
+    r.data_like && r.width as usize >= data_width
+}
+
+/// The header: `label`, else the last text-only row before `first_data` if
+/// it names at least half of the data columns. An unusable header line and
+/// the preamble go into `skipped`.
+fn find_header(
+    info: &[RowInfo],
+    row: &impl Fn(usize) -> (Location, Vec<Cell>),
+    label: Option<(Location, Vec<String>)>,
+    first_data: usize,
+    data_width: usize,
+    skipped: &mut BTreeMap<String, usize>,
+) -> Option<(Location, Vec<String>)> {
     let mut header = label;
     let mut header_idx = None;
     if header.is_none() {
@@ -420,11 +460,32 @@ pub fn shape(
             .entry("preamble before the data".into())
             .or_default() += preamble;
     }
-    let header_norm: Option<Vec<String>> = header
-        .as_ref()
-        .map(|(_, h)| h.iter().map(|s| s.trim().to_ascii_lowercase()).collect());
+    header
+}
+
+/// The data rows found by [`keep_data_rows`].
+struct Kept {
+    /// Indices of the data rows, ascending.
+    keep: Vec<u32>,
+    /// The widest data row.
+    widest: usize,
+}
+
+/// Walk the rows from `first_data` on: keep the data rows, and count every
+/// other row in `skipped` by its reason.
+fn keep_data_rows(
+    info: &[RowInfo],
+    row: &impl Fn(usize) -> (Location, Vec<Cell>),
+    first_data: usize,
+    data_width: usize,
+    header_norm: Option<&[String]>,
+    skipped: &mut BTreeMap<String, usize>,
+) -> Kept {
     let n = info.len();
-    let last_data = info.iter().rposition(is_data).unwrap_or(first_data);
+    let last_data = info
+        .iter()
+        .rposition(|r| is_data(r, data_width))
+        .unwrap_or(first_data);
     let mut keep = Vec::with_capacity(n - first_data);
     let mut widest = 0;
     for (i, r) in info.iter().enumerate().skip(first_data) {
@@ -433,7 +494,7 @@ pub fn shape(
             *skipped.entry("empty row".into()).or_default() += 1;
             continue;
         }
-        if is_data(r) && w > 2 * data_width + 8 {
+        if is_data(r, data_width) && w > 2 * data_width + 8 {
             // Far wider than the data (run-together lines, a dump): kept, it
             // would add a column for every field to every row.
             *skipped
@@ -444,44 +505,53 @@ pub fn shape(
                 .or_default() += 1;
             continue;
         }
-        if is_data(r) {
+        if is_data(r, data_width) {
             // Cells past the usual width (a status word on one row) belong to
             // columns that are mostly empty; the columns stage sorts them out.
             keep.push(i as u32);
             widest = widest.max(w);
             continue;
         }
-        let reason = if i > last_data {
-            if r.data_like && i == n - 1 {
-                format!("truncated last line ({w} of {data_width} fields)")
-            } else {
-                "notes below the data".into()
-            }
-        } else if r.text_like
-            && header_norm.as_ref().is_some_and(|h| {
+        let last_row = i == n - 1;
+        let reason = skip_reason(r, i > last_data, last_row, data_width, || {
+            header_norm.is_some_and(|h| {
                 cell_texts(&row(i).1)
                     .iter()
                     .map(|s| s.trim().to_ascii_lowercase())
                     .collect::<Vec<_>>()
                     == *h
             })
-        {
-            "repeated header".into()
-        } else if r.data_like {
-            // A short data-like row in the middle is a torn line (a serial
-            // overrun); it is not trusted.
-            format!("torn row ({w} of {data_width} fields)")
-        } else {
-            "banner or noise line".into()
-        };
+        });
         *skipped.entry(reason).or_default() += 1;
     }
-    skipped.retain(|_, n| *n > 0);
-    Shaped {
-        header,
-        keep,
-        width: widest,
-        skipped,
+    Kept { keep, widest }
+}
+
+/// Why a non-data row `r` is skipped: below the data (`below`; a data-like
+/// `last_row` is a truncated line), a repeated header (`repeats_header`,
+/// asked only of text-only rows), a torn row, or noise.
+fn skip_reason(
+    r: &RowInfo,
+    below: bool,
+    last_row: bool,
+    data_width: usize,
+    repeats_header: impl FnOnce() -> bool,
+) -> String {
+    let w = r.width as usize;
+    if below {
+        if r.data_like && last_row {
+            format!("truncated last line ({w} of {data_width} fields)")
+        } else {
+            "notes below the data".into()
+        }
+    } else if r.text_like && repeats_header() {
+        "repeated header".into()
+    } else if r.data_like {
+        // A short data-like row in the middle is a torn line (a serial
+        // overrun); it is not trusted.
+        format!("torn row ({w} of {data_width} fields)")
+    } else {
+        "banner or noise line".into()
     }
 }
 

@@ -6,7 +6,7 @@
 
 use std::path::Path;
 
-use super::table::{shape, Cell, DataBlock, Location, RawTable, RowInfo};
+use super::table::{shape, Cell, DataBlock, Location, RawTable, RowInfo, Shaped};
 use super::{Format, IngestError};
 use crate::processing::ProcessingLog;
 
@@ -368,35 +368,50 @@ fn for_each_line<'a>(text: &'a str, mut f: impl FnMut(usize, &'a str)) -> LineSt
     st
 }
 
-/// Read a text log into a [`RawTable`].
-///
-/// Three passes over the text, none of which keeps a row of cells: the
-/// first takes a sample to sniff the dialect, the second describes every
-/// line for [`shape`], the third parses the data rows straight into a
-/// [`DataBlock`]. So a million-row log costs its bytes plus its numbers.
-pub fn read_text(
-    path: &Path,
-    bytes: &[u8],
-    log: &mut ProcessingLog,
-) -> Result<RawTable, IngestError> {
-    let mut notes = Vec::new();
-    let text = decode(bytes, &mut notes, log);
-    if text.trim().is_empty() {
-        return Err(IngestError::Empty {
-            path: path.to_path_buf(),
-        });
+/// The delimiter and decimal mark found by [`sniff`].
+#[derive(Clone, Copy)]
+struct Dialect {
+    delim: Delim,
+    decimal_comma: bool,
+}
+
+impl Dialect {
+    /// Parse line `l` into `cells` (cleared first; trailing empties dropped).
+    fn parse(self, l: &str, cells: &mut Vec<Cell>) {
+        cells.clear();
+        cells.extend(
+            self.delim
+                .split(l)
+                .into_iter()
+                .map(|f| to_cell(f, self.decimal_comma)),
+        );
+        while matches!(cells.last(), Some(Cell::Empty)) {
+            cells.pop();
+        }
     }
-    let text: &str = &text;
-    if text.contains("\r\n") {
-        notes.push("CRLF".into());
-    }
-    // Pass 1: the sample for the sniffer (and the error messages).
+}
+
+/// What the first pass over the text found.
+struct Sampled<'a> {
+    /// The first 400 data lines with their line numbers.
+    sample: Vec<(usize, &'a str)>,
+    /// The line filter's counts and the `LABEL` line.
+    stats: LineStats<'a>,
+}
+
+/// Pass 1: the sample for the sniffer (and the error messages).
+fn sample_lines(text: &str) -> Sampled<'_> {
     let mut sample: Vec<(usize, &str)> = Vec::new();
     let stats = for_each_line(text, |n, l| {
         if sample.len() < 400 {
             sample.push((n, l));
         }
     });
+    Sampled { sample, stats }
+}
+
+/// Record the PLX-DAQ command lines, comments and `DATA,` words skipped.
+fn log_filtered_lines(stats: &LineStats<'_>, log: &mut ProcessingLog) {
     if stats.plx_commands > 0 {
         log.repair(
             "ingest",
@@ -421,36 +436,34 @@ pub fn read_text(
             ),
         );
     }
-    let only: Vec<&str> = sample.iter().map(|(_, l)| *l).collect();
-    let (delim, decimal_comma) = sniff(&only);
-    let parse = |l: &str, cells: &mut Vec<Cell>| {
-        cells.clear();
-        cells.extend(
-            delim
-                .split(l)
-                .into_iter()
-                .map(|f| to_cell(f, decimal_comma)),
-        );
-        while matches!(cells.last(), Some(Cell::Empty)) {
-            cells.pop();
-        }
-    };
+}
+
+/// Pass 2 and [`shape`]: describe every line (`lines` of them), then find
+/// the header (or take the `LABEL` line) and the data rows. `cells` is the
+/// row buffer, reused line after line.
+fn shape_lines(
+    text: &str,
+    dialect: Dialect,
+    lines: usize,
+    label: Option<(Location, &str)>,
+    cells: &mut Vec<Cell>,
+) -> Shaped {
     // Pass 2: what shape needs of every line. The text-only lines (header
     // candidates) are remembered by where they are, and parsed again only
     // if shape asks for their cells.
-    let mut info: Vec<RowInfo> = Vec::with_capacity(stats.lines);
+    let mut info: Vec<RowInfo> = Vec::with_capacity(lines);
     let mut texty: std::collections::HashMap<usize, (usize, &str)> = Default::default();
-    let mut cells = Vec::new();
     for_each_line(text, |n, l| {
-        parse(l, &mut cells);
-        let ri = RowInfo::of(&cells);
+        dialect.parse(l, cells);
+        let ri = RowInfo::of(cells);
         if ri.text_like {
             texty.insert(info.len(), (n, l));
         }
         info.push(ri);
     });
-    let label_cells = stats.label.map(|(loc, l)| {
-        let cells: Vec<String> = delim
+    let label_cells = label.map(|(loc, l)| {
+        let cells: Vec<String> = dialect
+            .delim
             .split(l)
             .iter()
             .map(|s| strip_quotes(s).to_string())
@@ -463,7 +476,7 @@ pub fn read_text(
             let mut c = Vec::new();
             match texty.get(&i) {
                 Some(&(n, l)) => {
-                    parse(l, &mut c);
+                    dialect.parse(l, &mut c);
                     (Location::Line(n), c)
                 }
                 None => (Location::Line(0), c),
@@ -473,43 +486,57 @@ pub fn read_text(
     );
     drop(info);
     drop(texty);
-    if shaped.keep.is_empty() {
-        let foreign = guess_foreign_delimiter(&only);
-        // A header and nothing else is "header only"; with more lines that
-        // hold no numbers either, the message shows one of them instead.
-        if let Some((loc, h)) = shaped.header {
-            if stats.lines == 1 {
-                return Err(IngestError::HeaderOnly {
-                    path: path.to_path_buf(),
-                    loc,
-                    header: h.join(","),
-                });
-            }
+    shaped
+}
+
+/// The error for a text with no data rows: header only, fields split by a
+/// character drumval does not read, or no numbers at all.
+fn no_data_error(
+    path: &Path,
+    header: Option<(Location, Vec<String>)>,
+    lines: usize,
+    sample: &[(usize, &str)],
+    only: &[&str],
+) -> IngestError {
+    let foreign = guess_foreign_delimiter(only);
+    // A header and nothing else is "header only"; with more lines that
+    // hold no numbers either, the message shows one of them instead.
+    if let Some((loc, h)) = header {
+        if lines == 1 {
+            return IngestError::HeaderOnly {
+                path: path.to_path_buf(),
+                loc,
+                header: h.join(","),
+            };
         }
-        let (n, l) = sample.get(1).or(sample.first()).copied().unwrap_or((0, ""));
-        let detail = match foreign {
-            Some(c) => format!(
-                "no line splits into numbers with ',', ';', tab or spaces (line {n}: '{}'); the fields seem to be separated by '{c}', which drumval does not read: expected ',', ';', tab or spaces",
-                truncate(l, 60)
-            ),
-            None => format!(
-                "no line holds numbers (line {n}: '{}'); expected rows of numbers separated by ',', ';', tab or spaces",
-                truncate(l, 60)
-            ),
-        };
-        return Err(IngestError::NoNumericData {
-            path: path.to_path_buf(),
-            detail,
-        });
     }
-    // Pass 3: the data rows, parsed into columns.
+    let (n, l) = sample.get(1).or(sample.first()).copied().unwrap_or((0, ""));
+    let detail = match foreign {
+        Some(c) => format!(
+            "no line splits into numbers with ',', ';', tab or spaces (line {n}: '{}'); the fields seem to be separated by '{c}', which drumval does not read: expected ',', ';', tab or spaces",
+            truncate(l, 60)
+        ),
+        None => format!(
+            "no line holds numbers (line {n}: '{}'); expected rows of numbers separated by ',', ';', tab or spaces",
+            truncate(l, 60)
+        ),
+    };
+    IngestError::NoNumericData {
+        path: path.to_path_buf(),
+        detail,
+    }
+}
+
+/// Pass 3: the data rows `shaped.keep`, parsed into columns (`cells` is the
+/// row buffer).
+fn parse_rows(text: &str, dialect: Dialect, shaped: &Shaped, cells: &mut Vec<Cell>) -> DataBlock {
     let mut rows = DataBlock::lines(shaped.width, shaped.keep.len());
     let mut next = shaped.keep.iter().copied().peekable();
     let mut idx = 0u32;
     for_each_line(text, |n, l| {
         if next.peek() == Some(&idx) {
             next.next();
-            parse(l, &mut cells);
+            dialect.parse(l, cells);
             rows.push(
                 u32::try_from(n).unwrap_or(u32::MAX),
                 cells.iter().map(Cell::as_ref),
@@ -517,17 +544,69 @@ pub fn read_text(
         }
         idx += 1;
     });
-    let mut dialect = format!("delimiter {}", delim.name());
-    if decimal_comma {
-        dialect.push_str(", decimal comma");
+    rows
+}
+
+/// The dialect for the provenance: delimiter, decimal mark, the decoding
+/// `notes`, and whether PLX-DAQ words were met.
+fn dialect_name(dialect: Dialect, notes: &[String], stats: &LineStats<'_>) -> String {
+    let mut name = format!("delimiter {}", dialect.delim.name());
+    if dialect.decimal_comma {
+        name.push_str(", decimal comma");
     }
-    for n in &notes {
-        dialect.push_str(", ");
-        dialect.push_str(n);
+    for n in notes {
+        name.push_str(", ");
+        name.push_str(n);
     }
     if stats.data_prefix > 0 || stats.plx_commands > 0 {
-        dialect.push_str(", PLX-DAQ words");
+        name.push_str(", PLX-DAQ words");
     }
+    name
+}
+
+/// Read a text log into a [`RawTable`].
+///
+/// Three passes over the text, none of which keeps a row of cells: the
+/// first takes a sample to sniff the dialect, the second describes every
+/// line for [`shape`], the third parses the data rows straight into a
+/// [`DataBlock`]. So a million-row log costs its bytes plus its numbers.
+pub fn read_text(
+    path: &Path,
+    bytes: &[u8],
+    log: &mut ProcessingLog,
+) -> Result<RawTable, IngestError> {
+    let mut notes = Vec::new();
+    let text = decode(bytes, &mut notes, log);
+    if text.trim().is_empty() {
+        return Err(IngestError::Empty {
+            path: path.to_path_buf(),
+        });
+    }
+    let text: &str = &text;
+    if text.contains("\r\n") {
+        notes.push("CRLF".into());
+    }
+    let Sampled { sample, mut stats } = sample_lines(text);
+    log_filtered_lines(&stats, log);
+    let only: Vec<&str> = sample.iter().map(|(_, l)| *l).collect();
+    let (delim, decimal_comma) = sniff(&only);
+    let dialect = Dialect {
+        delim,
+        decimal_comma,
+    };
+    let mut cells = Vec::new();
+    let shaped = shape_lines(text, dialect, stats.lines, stats.label.take(), &mut cells);
+    if shaped.keep.is_empty() {
+        return Err(no_data_error(
+            path,
+            shaped.header,
+            stats.lines,
+            &sample,
+            &only,
+        ));
+    }
+    let rows = parse_rows(text, dialect, &shaped, &mut cells);
+    let dialect = dialect_name(dialect, &notes, &stats);
     log.detect("ingest", format!("text log: {dialect}"));
     let header = shaped.header.as_ref().map(|(_, h)| h.clone());
     let header_loc = shaped.header.as_ref().map(|(l, _)| l.clone());

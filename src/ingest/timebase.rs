@@ -359,16 +359,19 @@ fn harmonic_fill(
 /// The time base, every column on it, and the time-base statistics.
 pub type OnGrid = (Vec<f64>, Vec<Vec<f64>>, TimeBaseInfo);
 
-/// Build the time base and put every column on it.
-pub fn build(
-    path: &Path,
-    cols: &[ColumnSpec],
-    mut data: Vec<Vec<f64>>,
-    rows: usize,
-    opts: &IngestOptions,
-    log: &mut ProcessingLog,
-) -> Result<OnGrid, IngestError> {
-    let n = rows;
+/// The clock columns of a log.
+struct Clocks {
+    /// The sample clock: device `millis`/`micros` first, then PLX-DAQ
+    /// `TIMER`, then a seconds column, then ISO-8601 stamps.
+    clock: Option<(TimeKind, usize)>,
+    /// PLX-DAQ `TIMER`, for the scale beside a device clock.
+    timer: Option<usize>,
+    /// A 1 s time-of-day column, which only ever estimates a rate.
+    tod: Option<usize>,
+}
+
+/// Find the sample clock, TIMER and time-of-day columns among `cols`.
+fn find_clocks(cols: &[ColumnSpec]) -> Clocks {
     let find = |kind: TimeKind| cols.iter().position(|c| c.role == Role::Time(kind));
     let clock = [
         TimeKind::Millis,
@@ -379,9 +382,16 @@ pub fn build(
     ]
     .into_iter()
     .find_map(|k| find(k).map(|i| (k, i)));
-    let timer = find(TimeKind::Timer);
-    let tod = find(TimeKind::TimeOfDay);
-    let mut info = TimeBaseInfo {
+    Clocks {
+        clock,
+        timer: find(TimeKind::Timer),
+        tod: find(TimeKind::TimeOfDay),
+    }
+}
+
+/// Time-base statistics before anything is known: no source, no repairs.
+fn empty_info() -> TimeBaseInfo {
+    TimeBaseInfo {
         source: "none".into(),
         sample_rate_hz: None,
         duration_s: None,
@@ -391,77 +401,162 @@ pub fn build(
         reordered_rows: 0,
         duplicate_rows: 0,
         resets: 0,
-    };
-    let Some((kind, ci)) = clock else {
+    }
+}
+
+/// Build the time base and put every column on it.
+pub fn build(
+    path: &Path,
+    cols: &[ColumnSpec],
+    mut data: Vec<Vec<f64>>,
+    rows: usize,
+    opts: &IngestOptions,
+    log: &mut ProcessingLog,
+) -> Result<OnGrid, IngestError> {
+    let n = rows;
+    let clocks = find_clocks(cols);
+    let Some((kind, ci)) = clocks.clock else {
         // No sample clock.
-        let rate = match (opts.rate_hz, tod) {
-            (Some(r), _) => {
-                info.source = "none (rate given)".into();
-                log.detect(
+        return build_without_clock(path, cols, data, n, clocks.tod, opts, log);
+    };
+    let mut info = empty_info();
+    let unstamped = drop_unstamped(cols, &mut data, ci, n, log);
+    let n = n - unstamped;
+    if n < 2 {
+        return Err(IngestError::TimeBase {
+            path: path.to_path_buf(),
+            detail: format!(
+                "the clock column '{}' has fewer than two stamps",
+                cols[ci].name
+            ),
+        });
+    }
+    let stamps = order_in_time(&mut data, kind, ci, n, &mut info, log);
+    let Deduped {
+        stamps,
+        dup_stamps,
+        dups,
+    } = drop_duplicates(&mut data, stamps, n, &mut info, log);
+    let m = stamps.len();
+    if m < 2 || stamps[m - 1] <= stamps[0] {
+        return Err(IngestError::TimeBase {
+            path: path.to_path_buf(),
+            detail: format!(
+                "the clock column '{}' does not advance (first {}, last {}); expected increasing times",
+                cols[ci].name, stamps[0], stamps[m - 1]
+            ),
+        });
+    }
+    if dup_stamps - dups > 0 {
+        log.repair(
+            "ingest",
+            format!(
+                "{} repeated stamp(s) in '{}' (a clock coarser than the sample period); times refit from the sample index",
+                dup_stamps - dups,
+                cols[ci].name
+            ),
+        );
+    }
+    let line = fit_time_line(cols, &data, &stamps, (kind, ci), clocks.timer, log);
+    Ok(onto_grid(cols, data, line, kind, opts, info, log))
+}
+
+/// The time base of a log without a sample clock: the rate as given, or
+/// estimated from a time-of-day column, or unknown (times are row numbers).
+fn build_without_clock(
+    path: &Path,
+    cols: &[ColumnSpec],
+    mut data: Vec<Vec<f64>>,
+    n: usize,
+    tod: Option<usize>,
+    opts: &IngestOptions,
+    log: &mut ProcessingLog,
+) -> Result<OnGrid, IngestError> {
+    let mut info = empty_info();
+    let rate = rate_without_clock(cols, &data, tod, opts, &mut info, log);
+    let fs = rate.filter(|r| *r > 0.0 && r.is_finite());
+    if let Some(r) = rate {
+        if !(r > 0.0 && r.is_finite()) {
+            return Err(IngestError::TimeBase {
+                path: path.to_path_buf(),
+                detail: format!("sample rate {r} Hz: expected a positive finite rate"),
+            });
+        }
+    }
+    let time: Vec<f64> = (0..n)
+        .map(|i| fs.map_or(i as f64, |r| i as f64 / r))
+        .collect();
+    info.sample_rate_hz = fs;
+    info.duration_s = fs.map(|r| (n - 1) as f64 / r);
+    let k: Vec<i64> = (0..n as i64).collect();
+    fill_columns(
+        cols,
+        &mut data,
+        &k,
+        n,
+        fs.unwrap_or(1.0),
+        opts,
+        &mut info,
+        log,
+    );
+    Ok((time, data, info))
+}
+
+/// The sample rate of a log without a clock: as given, else estimated from
+/// the time-of-day column `tod`, else `None`; the source goes into `info`.
+fn rate_without_clock(
+    cols: &[ColumnSpec],
+    data: &[Vec<f64>],
+    tod: Option<usize>,
+    opts: &IngestOptions,
+    info: &mut TimeBaseInfo,
+    log: &mut ProcessingLog,
+) -> Option<f64> {
+    match (opts.rate_hz, tod) {
+        (Some(r), _) => {
+            info.source = "none (rate given)".into();
+            log.detect(
+                "ingest",
+                format!("no clock column; sample rate {r} Hz as given"),
+            );
+            Some(r)
+        }
+        (None, Some(ti)) => {
+            let est = rate_from_time_of_day(&data[ti]);
+            if let Some(r) = est {
+                info.source = format!("estimated from the time-of-day column '{}'", cols[ti].name);
+                log.estimate(
                     "ingest",
-                    format!("no clock column; sample rate {r} Hz as given"),
+                    format!("sample rate {r:.3} Hz, estimated from rows per second of the 1 s time-of-day column"),
                 );
-                Some(r)
-            }
-            (None, Some(ti)) => {
-                let est = rate_from_time_of_day(&data[ti]);
-                if let Some(r) = est {
-                    info.source =
-                        format!("estimated from the time-of-day column '{}'", cols[ti].name);
-                    log.estimate(
-                        "ingest",
-                        format!("sample rate {r:.3} Hz, estimated from rows per second of the 1 s time-of-day column"),
-                    );
-                    log.warn(
-                        "ingest",
-                        format!(
-                            "NO SAMPLE CLOCK: the rate {r:.3} Hz is an estimate from a 1 s time-of-day column and may be off by a few percent; give the sample rate for exact times"
-                        ),
-                    );
-                }
-                est
-            }
-            (None, None) => {
                 log.warn(
                     "ingest",
-                    "no time column and no sample rate given: the sample rate is unknown (give it, or [sensor] sample_rate_hz in the config)",
+                    format!(
+                        "NO SAMPLE CLOCK: the rate {r:.3} Hz is an estimate from a 1 s time-of-day column and may be off by a few percent; give the sample rate for exact times"
+                    ),
                 );
-                None
             }
-        };
-        let fs = rate.filter(|r| *r > 0.0 && r.is_finite());
-        if let Some(r) = rate {
-            if !(r > 0.0 && r.is_finite()) {
-                return Err(IngestError::TimeBase {
-                    path: path.to_path_buf(),
-                    detail: format!("sample rate {r} Hz: expected a positive finite rate"),
-                });
-            }
+            est
         }
-        let time: Vec<f64> = (0..n)
-            .map(|i| fs.map_or(i as f64, |r| i as f64 / r))
-            .collect();
-        info.sample_rate_hz = fs;
-        info.duration_s = fs.map(|r| (n - 1) as f64 / r);
-        let k: Vec<i64> = (0..n as i64).collect();
-        fill_columns(
-            cols,
-            &mut data,
-            &k,
-            n,
-            fs.unwrap_or(1.0),
-            opts,
-            &mut info,
-            log,
-        );
-        return Ok((time, data, info));
-    };
-    let scale = match kind {
-        TimeKind::Millis => 1e-3,
-        TimeKind::Micros => 1e-6,
-        _ => 1.0,
-    };
-    // Rows without a stamp cannot be placed in time.
+        (None, None) => {
+            log.warn(
+                "ingest",
+                "no time column and no sample rate given: the sample rate is unknown (give it, or [sensor] sample_rate_hz in the config)",
+            );
+            None
+        }
+    }
+}
+
+/// Drop the rows without a stamp in clock column `ci` from every `n`-row
+/// column (they cannot be placed in time); returns how many were dropped.
+fn drop_unstamped(
+    cols: &[ColumnSpec],
+    data: &mut [Vec<f64>],
+    ci: usize,
+    n: usize,
+    log: &mut ProcessingLog,
+) -> usize {
     let unstamped = data[ci].iter().filter(|v| v.is_nan()).count();
     if unstamped > 0 {
         let keep: Vec<bool> = data[ci].iter().map(|v| !v.is_nan()).collect();
@@ -482,16 +577,25 @@ pub fn build(
             ),
         );
     }
-    let n = n - unstamped;
-    if n < 2 {
-        return Err(IngestError::TimeBase {
-            path: path.to_path_buf(),
-            detail: format!(
-                "the clock column '{}' has fewer than two stamps",
-                cols[ci].name
-            ),
-        });
-    }
+    unstamped
+}
+
+/// The stamps of clock column `ci` in seconds and in time order (a ring
+/// buffer sorted, a rollover or reset unwrapped, long gaps closed), with
+/// the `n`-row columns of `data` put in the same order.
+fn order_in_time(
+    data: &mut [Vec<f64>],
+    kind: TimeKind,
+    ci: usize,
+    n: usize,
+    info: &mut TimeBaseInfo,
+    log: &mut ProcessingLog,
+) -> Vec<f64> {
+    let scale = match kind {
+        TimeKind::Millis => 1e-3,
+        TimeKind::Micros => 1e-6,
+        _ => 1.0,
+    };
     let origin = if kind == TimeKind::Iso {
         data[ci][0]
     } else {
@@ -511,7 +615,28 @@ pub fn build(
         }
     }
     drop(order);
-    // Duplicated rows: the same stamp and the same values as the row before.
+    stamps
+}
+
+/// The stamps left by [`drop_duplicates`], and what it counted.
+struct Deduped {
+    /// The stamps of the rows kept.
+    stamps: Vec<f64>,
+    /// Rows whose stamp equals the one before.
+    dup_stamps: usize,
+    /// Of those, the rows dropped as duplicates (same values too).
+    dups: usize,
+}
+
+/// Drop duplicated rows (the same stamp and the same values as the row
+/// before) from the `n`-row columns of `data` and from `stamps`.
+fn drop_duplicates(
+    data: &mut [Vec<f64>],
+    stamps: Vec<f64>,
+    n: usize,
+    info: &mut TimeBaseInfo,
+    log: &mut ProcessingLog,
+) -> Deduped {
     let mut keep = vec![true; n];
     let mut dup_stamps = 0;
     for i in 1..n {
@@ -545,82 +670,137 @@ pub fn build(
         .filter(|(_, k)| **k)
         .map(|(s, _)| *s)
         .collect();
-    let m = stamps.len();
-    if m < 2 || stamps[m - 1] <= stamps[0] {
-        return Err(IngestError::TimeBase {
-            path: path.to_path_buf(),
-            detail: format!(
-                "the clock column '{}' does not advance (first {}, last {}); expected increasing times",
-                cols[ci].name, stamps[0], stamps[m - 1]
-            ),
-        });
+    Deduped {
+        stamps,
+        dup_stamps,
+        dups,
     }
-    if dup_stamps - dups > 0 {
-        log.repair(
-            "ingest",
-            format!(
-                "{} repeated stamp(s) in '{}' (a clock coarser than the sample period); times refit from the sample index",
-                dup_stamps - dups,
-                cols[ci].name
-            ),
-        );
-    }
-    let k = sample_index(&stamps);
-    let (mut a, mut b) = fit_line(&k, &stamps);
-    let jitter_of = |st: &[f64], a: f64, b: f64| {
-        let r = sorted(
-            st.iter()
-                .zip(&k)
-                .map(|(s, &kk)| ((s - (a + b * kk as f64)) * 1e3).abs()),
-        );
-        [percentile(&r, 0.5), percentile(&r, 0.99)]
+}
+
+/// The fitted time line `t = a + b·k` and where it came from.
+struct TimeLine {
+    /// Sample index of each kept row.
+    k: Vec<i64>,
+    /// Time of sample 0, s.
+    a: f64,
+    /// Sample period, s.
+    b: f64,
+    /// |stamp − fitted time|, p50 and p99, in ms.
+    jit: [f64; 2],
+    /// The time-base source, for [`TimeBaseInfo::source`].
+    source: String,
+}
+
+/// p50 and p99 of |stamp − (a + b·k)|, in ms.
+fn jitter(stamps: &[f64], k: &[i64], a: f64, b: f64) -> [f64; 2] {
+    let r = sorted(
+        stamps
+            .iter()
+            .zip(k)
+            .map(|(s, &kk)| ((s - (a + b * kk as f64)) * 1e3).abs()),
+    );
+    [percentile(&r, 0.5), percentile(&r, 0.99)]
+}
+
+/// Index the stamps of the clock `(kind, ci)` and fit the time line; with
+/// a device clock and a `timer` column, the scale comes from TIMER.
+fn fit_time_line(
+    cols: &[ColumnSpec],
+    data: &[Vec<f64>],
+    stamps: &[f64],
+    (kind, ci): (TimeKind, usize),
+    timer: Option<usize>,
+    log: &mut ProcessingLog,
+) -> TimeLine {
+    let k = sample_index(stamps);
+    let (a, b) = fit_line(&k, stamps);
+    let jit = jitter(stamps, &k, a, b);
+    let source = format!("{} ('{}')", kind_name(kind), cols[ci].name);
+    let mut line = TimeLine {
+        k,
+        a,
+        b,
+        jit,
+        source,
     };
-    let mut jit = jitter_of(&stamps, a, b);
-    let mut source = format!("{} ('{}')", kind_name(kind), cols[ci].name);
     // Scale from TIMER where the index comes from a device clock.
     if let (Some(ti), TimeKind::Millis | TimeKind::Micros) = (timer, kind) {
         // `data` is already in time order with duplicates dropped.
-        let tstamps = &data[ti];
-        // TIMER is taken where it follows the device clock: a line through
-        // it leaves no stamp further off than 20 ms or five samples (a
-        // RESETTIMER mid-log, or a stalled PC, fails this and is reported).
-        let fit = (tstamps.len() == m).then(|| fit_line(&k, tstamps));
-        let worst = fit.map_or(f64::INFINITY, |(ta, tb)| {
-            tstamps.iter().zip(&k).fold(0.0f64, |w, (s, &kk)| {
-                w.max((s - (ta + tb * kk as f64)).abs())
-            })
-        });
-        if worst > (0.02f64).max(5.0 * b) {
-            log.warn(
-                "ingest",
-                format!(
-                    "the TIMER column '{}' does not follow the device clock (a stamp {:.0} ms off the line through it); times are on the device clock",
-                    cols[ti].name,
-                    worst * 1e3
-                ),
-            );
-        } else if let Some((ta, tb)) = fit.filter(|(_, tb)| *tb > 0.0) {
-            {
-                let ppm = (b / tb - 1.0) * 1e6;
-                log.estimate(
-                    "ingest",
-                    format!(
-                        "device clock rate error {ppm:+.0} ppm against the PC TIMER; times are on the TIMER clock (sample index from '{}', scale from '{}')",
-                        cols[ci].name, cols[ti].name
-                    ),
-                );
-                a = ta;
-                b = tb;
-                jit = jitter_of(tstamps, ta, tb);
-                source = format!(
-                    "{} ('{}'), scale from TIMER ('{}')",
-                    kind_name(kind),
-                    cols[ci].name,
-                    cols[ti].name
-                );
-            }
-        }
+        let names = (cols[ci].name.as_str(), cols[ti].name.as_str());
+        scale_from_timer(&mut line, &data[ti], stamps.len(), kind, names, log);
     }
+    line
+}
+
+/// Take `line`'s scale from the TIMER stamps `tstamps` where TIMER follows
+/// the device clock (`m` kept rows; `names` of the clock and of TIMER).
+fn scale_from_timer(
+    line: &mut TimeLine,
+    tstamps: &[f64],
+    m: usize,
+    kind: TimeKind,
+    (clock_name, timer_name): (&str, &str),
+    log: &mut ProcessingLog,
+) {
+    let (k, b) = (&line.k, line.b);
+    // TIMER is taken where it follows the device clock: a line through
+    // it leaves no stamp further off than 20 ms or five samples (a
+    // RESETTIMER mid-log, or a stalled PC, fails this and is reported).
+    let fit = (tstamps.len() == m).then(|| fit_line(k, tstamps));
+    let worst = fit.map_or(f64::INFINITY, |(ta, tb)| {
+        tstamps.iter().zip(k).fold(0.0f64, |w, (s, &kk)| {
+            w.max((s - (ta + tb * kk as f64)).abs())
+        })
+    });
+    if worst > (0.02f64).max(5.0 * b) {
+        log.warn(
+            "ingest",
+            format!(
+                "the TIMER column '{}' does not follow the device clock (a stamp {:.0} ms off the line through it); times are on the device clock",
+                timer_name,
+                worst * 1e3
+            ),
+        );
+    } else if let Some((ta, tb)) = fit.filter(|(_, tb)| *tb > 0.0) {
+        let ppm = (b / tb - 1.0) * 1e6;
+        log.estimate(
+            "ingest",
+            format!(
+                "device clock rate error {ppm:+.0} ppm against the PC TIMER; times are on the TIMER clock (sample index from '{}', scale from '{}')",
+                clock_name, timer_name
+            ),
+        );
+        line.jit = jitter(tstamps, k, ta, tb);
+        line.a = ta;
+        line.b = tb;
+        line.source = format!(
+            "{} ('{}'), scale from TIMER ('{}')",
+            kind_name(kind),
+            clock_name,
+            timer_name
+        );
+    }
+}
+
+/// Put every column on the uniform grid of `line` (gaps recorded and
+/// filled), report the time base, and finish `info`.
+fn onto_grid(
+    cols: &[ColumnSpec],
+    mut data: Vec<Vec<f64>>,
+    line: TimeLine,
+    kind: TimeKind,
+    opts: &IngestOptions,
+    mut info: TimeBaseInfo,
+    log: &mut ProcessingLog,
+) -> OnGrid {
+    let TimeLine {
+        k,
+        a,
+        b,
+        jit,
+        source,
+    } = line;
+    let m = k.len();
     let fs = 1.0 / b;
     let len = (k[m - 1] + 1) as usize;
     for w in k.windows(2) {
@@ -653,7 +833,7 @@ pub fn build(
     info.sample_rate_hz = Some(fs);
     info.duration_s = Some(b * (len - 1) as f64);
     info.jitter_ms = Some(jit);
-    Ok((time, data, info))
+    (time, data, info)
 }
 
 /// Put every data column on the grid `0..len` (row `i` at `k[i]`), filling

@@ -349,6 +349,28 @@ fn detect_range_from_plateau(data: &[f64], unit: Unit) -> Option<f64> {
     None
 }
 
+/// A unit and how it was decided.
+#[derive(Clone)]
+struct UnitChoice {
+    unit: Unit,
+    /// `configured`, `from the header`, `detected: ...` or `assumed: ...`.
+    source: String,
+}
+
+impl UnitChoice {
+    /// The unit `unit`, decided as `source` says.
+    fn new(unit: Unit, source: impl Into<String>) -> Self {
+        Self {
+            unit,
+            source: source.into(),
+        }
+    }
+    /// A detector's `(unit, how)` answer.
+    fn detected((unit, source): (Unit, String)) -> Self {
+        Self { unit, source }
+    }
+}
+
 /// Give each column its unit and build the channels.
 pub fn assign_units(
     cols: &[ColumnSpec],
@@ -362,47 +384,134 @@ pub fn assign_units(
     let gyro_idx: Vec<usize> = (0..cols.len())
         .filter(|&i| cols[i].role.is_gyro())
         .collect();
-    let header_unit = |idx: &[usize]| idx.iter().find_map(|&i| unit_hint(&cols[i].name));
-    let accel_unit = if accel_idx.is_empty() {
-        None
-    } else if let Some(u) = opts.accel_unit {
-        Some((u, "configured".to_string()))
-    } else if let Some(u) = header_unit(&accel_idx)
-        .and_then(|h| Unit::parse_accel(&h, opts.accel_range_g.unwrap_or(2.0)))
-    {
-        Some((u, "from the header".to_string()))
-    } else {
-        let axes: Vec<&[f64]> = accel_idx.iter().map(|&i| data[i].as_slice()).collect();
-        Some(detect_accel_unit(&axes, opts.accel_range_g))
-    };
+    let accel_unit = choose_accel_unit(cols, &data, &accel_idx, opts);
     let gyro_range = opts.gyro_range_dps.unwrap_or(250.0);
-    let gyro_unit = if gyro_idx.is_empty() {
-        None
-    } else if let Some(u) = opts.gyro_unit {
-        Some((u, "configured".to_string()))
-    } else if let Some(u) = header_unit(&gyro_idx).and_then(|h| Unit::parse_gyro(&h, gyro_range)) {
-        Some((u, "from the header".to_string()))
-    } else {
-        let axes: Vec<&[f64]> = gyro_idx.iter().map(|&i| data[i].as_slice()).collect();
-        Some(detect_gyro_unit(
-            &axes,
-            accel_unit.as_ref().map(|u| u.0),
-            gyro_range,
-        ))
-    };
-    if let Some((u, src)) = &accel_unit {
+    let gyro_unit = choose_gyro_unit(cols, &data, &gyro_idx, accel_unit.as_ref(), opts);
+    if let Some(UnitChoice {
+        unit: u,
+        source: src,
+    }) = &accel_unit
+    {
         log.detect(
             "ingest",
             format!("accelerometer unit {} ({src})", u.label()),
         );
     }
-    if let Some((u, src)) = &gyro_unit {
+    if let Some(UnitChoice {
+        unit: u,
+        source: src,
+    }) = &gyro_unit
+    {
         log.detect("ingest", format!("gyro unit {} ({src})", u.label()));
     }
     // The accelerometer range, for clipping in g or m/s².
-    let accel_range = opts.accel_range_g.or_else(|| match accel_unit {
-        Some((Unit::AccelCounts { range_g }, _)) => Some(range_g),
-        Some((u, _)) => {
+    let accel_range = opts
+        .accel_range_g
+        .or_else(|| accel_range_of(&data, &accel_idx, accel_unit.as_ref(), log));
+    let mut out = Vec::new();
+    for (c, d) in cols.iter().zip(data) {
+        if matches!(c.role, Role::Time(_) | Role::Text) {
+            continue;
+        }
+        let UnitChoice { unit, source } = if c.role.is_accel() {
+            accel_unit
+                .clone()
+                .unwrap_or(UnitChoice::new(Unit::Unknown, String::new()))
+        } else if c.role.is_gyro() {
+            gyro_unit
+                .clone()
+                .unwrap_or(UnitChoice::new(Unit::Unknown, String::new()))
+        } else if c.role == Role::Temperature {
+            UnitChoice::new(Unit::Celsius, "assumed")
+        } else {
+            UnitChoice::new(Unit::Unknown, String::new())
+        };
+        let clipped = clipped_samples(c.role, &d, unit, accel_range, gyro_range, opts);
+        out.push(Channel {
+            name: c.name.clone(),
+            role: c.role,
+            unit,
+            unit_source: source,
+            data: d,
+            clipped,
+        });
+    }
+    out
+}
+
+/// The first unit written in the header of the columns `idx`.
+fn header_unit(cols: &[ColumnSpec], idx: &[usize]) -> Option<String> {
+    idx.iter().find_map(|&i| unit_hint(&cols[i].name))
+}
+
+/// The accelerometer unit of the columns `accel_idx`: configured, from the
+/// header, or detected from gravity; `None` without accelerometer columns.
+fn choose_accel_unit(
+    cols: &[ColumnSpec],
+    data: &[Vec<f64>],
+    accel_idx: &[usize],
+    opts: &IngestOptions,
+) -> Option<UnitChoice> {
+    if accel_idx.is_empty() {
+        None
+    } else if let Some(u) = opts.accel_unit {
+        Some(UnitChoice::new(u, "configured"))
+    } else if let Some(u) = header_unit(cols, accel_idx)
+        .and_then(|h| Unit::parse_accel(&h, opts.accel_range_g.unwrap_or(2.0)))
+    {
+        Some(UnitChoice::new(u, "from the header"))
+    } else {
+        let axes: Vec<&[f64]> = accel_idx.iter().map(|&i| data[i].as_slice()).collect();
+        Some(UnitChoice::detected(detect_accel_unit(
+            &axes,
+            opts.accel_range_g,
+        )))
+    }
+}
+
+/// The gyro unit of the columns `gyro_idx`: configured, from the header,
+/// or detected (beside the accelerometer's `accel_unit`); `None` without
+/// gyro columns.
+fn choose_gyro_unit(
+    cols: &[ColumnSpec],
+    data: &[Vec<f64>],
+    gyro_idx: &[usize],
+    accel_unit: Option<&UnitChoice>,
+    opts: &IngestOptions,
+) -> Option<UnitChoice> {
+    let gyro_range = opts.gyro_range_dps.unwrap_or(250.0);
+    if gyro_idx.is_empty() {
+        None
+    } else if let Some(u) = opts.gyro_unit {
+        Some(UnitChoice::new(u, "configured"))
+    } else if let Some(u) =
+        header_unit(cols, gyro_idx).and_then(|h| Unit::parse_gyro(&h, gyro_range))
+    {
+        Some(UnitChoice::new(u, "from the header"))
+    } else {
+        let axes: Vec<&[f64]> = gyro_idx.iter().map(|&i| data[i].as_slice()).collect();
+        Some(UnitChoice::detected(detect_gyro_unit(
+            &axes,
+            accel_unit.map(|u| u.unit),
+            gyro_range,
+        )))
+    }
+}
+
+/// The accelerometer range when not configured: the one of raw counts, or
+/// the full scale where samples in g or m/s² plateau (reported).
+fn accel_range_of(
+    data: &[Vec<f64>],
+    accel_idx: &[usize],
+    accel_unit: Option<&UnitChoice>,
+    log: &mut ProcessingLog,
+) -> Option<f64> {
+    match accel_unit {
+        Some(&UnitChoice {
+            unit: Unit::AccelCounts { range_g },
+            ..
+        }) => Some(range_g),
+        Some(&UnitChoice { unit: u, .. }) => {
             let r = accel_idx
                 .iter()
                 .find_map(|&i| detect_range_from_plateau(&data[i], u));
@@ -415,50 +524,38 @@ pub fn assign_units(
             r
         }
         None => None,
-    });
-    let mut out = Vec::new();
-    for (c, d) in cols.iter().zip(data) {
-        if matches!(c.role, Role::Time(_) | Role::Text) {
-            continue;
-        }
-        let (unit, source) = if c.role.is_accel() {
-            accel_unit.clone().unwrap_or((Unit::Unknown, String::new()))
-        } else if c.role.is_gyro() {
-            gyro_unit.clone().unwrap_or((Unit::Unknown, String::new()))
-        } else if c.role == Role::Temperature {
-            (Unit::Celsius, "assumed".into())
-        } else {
-            (Unit::Unknown, String::new())
-        };
-        let clipped = if c.role.is_accel() {
-            match accel_range.and_then(|r| unit.full_scale(r, gyro_range)) {
-                Some(fs) => count_clipped(&d, fs),
-                None => d
-                    .iter()
-                    .filter(|x| **x >= 32767.0 || **x <= -32768.0)
-                    .count(),
-            }
-        } else if c.role.is_gyro() {
-            match unit {
-                Unit::GyroCounts { .. } => count_clipped(&d, 32767.0),
-                _ if opts.gyro_range_dps.is_some() => unit
-                    .full_scale(2.0, gyro_range)
-                    .map_or(0, |fs| count_clipped(&d, fs)),
-                _ => 0,
-            }
-        } else {
-            0
-        };
-        out.push(Channel {
-            name: c.name.clone(),
-            role: c.role,
-            unit,
-            unit_source: source,
-            data: d,
-            clipped,
-        });
     }
-    out
+}
+
+/// Samples of channel `d` (role `role`, in `unit`) at the sensor's full
+/// scale: by the range where known, else at the int16 limits (accel).
+fn clipped_samples(
+    role: Role,
+    d: &[f64],
+    unit: Unit,
+    accel_range: Option<f64>,
+    gyro_range: f64,
+    opts: &IngestOptions,
+) -> usize {
+    if role.is_accel() {
+        match accel_range.and_then(|r| unit.full_scale(r, gyro_range)) {
+            Some(fs) => count_clipped(d, fs),
+            None => d
+                .iter()
+                .filter(|x| **x >= 32767.0 || **x <= -32768.0)
+                .count(),
+        }
+    } else if role.is_gyro() {
+        match unit {
+            Unit::GyroCounts { .. } => count_clipped(d, 32767.0),
+            _ if opts.gyro_range_dps.is_some() => unit
+                .full_scale(2.0, gyro_range)
+                .map_or(0, |fs| count_clipped(d, fs)),
+            _ => 0,
+        }
+    } else {
+        0
+    }
 }
 
 /// Unit of a clock column.
