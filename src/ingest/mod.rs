@@ -4,7 +4,7 @@
 //! A log is read into a [`table::RawTable`] (text sniffing in [`text`], Excel
 //! through calamine in [`excel`]), its columns are given roles and units
 //! ([`columns`], [`units`]), and one uniform time base is built
-//! ([`timebase`], MODEL.md §7.2). Every repair is recorded in the
+//! ([`timebase`], docs/model.md §7.2). Every repair is recorded in the
 //! recording's processing log.
 
 pub mod columns;

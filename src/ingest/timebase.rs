@@ -1,4 +1,4 @@
-//! One uniform time base for a log (MODEL.md §7.2).
+//! One uniform time base for a log (docs/model.md §7.2).
 //!
 //! A clock column is chosen (device `millis`/`micros` first, then PLX-DAQ
 //! `TIMER`, then a seconds column, then ISO-8601 stamps; a 1 s time-of-day

@@ -1,6 +1,6 @@
 //! Units of the accelerometer and gyro channels, and clipping.
 //!
-//! Raw MPU6050 counts scale by the range (MODEL.md §6): ±2/4/8/16 g →
+//! Raw MPU6050 counts scale by the range (docs/model.md §6): ±2/4/8/16 g →
 //! 16384/8192/4096/2048 LSB/g; ±250/500/1000/2000 °/s → 131/65.5/32.8/16.4
 //! LSB/(°/s). Where the unit is not configured it is detected from the
 //! gravity magnitude at rest (1 g in g, 9.81 in m/s², 16384/… in counts)
@@ -13,7 +13,7 @@ use super::{Channel, IngestOptions};
 use crate::error::ChoiceError;
 use crate::processing::ProcessingLog;
 
-/// Standard gravity, m/s² (MODEL.md §3 uses g = 9.81).
+/// Standard gravity, m/s² (docs/model.md §3 uses g = 9.81).
 pub const G: f64 = 9.81;
 
 /// A channel's unit.
