@@ -13,11 +13,14 @@ pub mod claim;
 pub mod column;
 pub mod compare;
 pub mod config;
+pub mod fit;
 pub mod metrics;
+pub mod order;
 pub mod reconstruct;
 pub mod sidecar;
 pub mod source;
 pub mod statistics;
 pub mod torque;
+pub mod validate;
 
 pub use analyze::{analyze, Analysis, AnalyzeOptions};

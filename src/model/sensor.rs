@@ -166,3 +166,54 @@ pub fn read(
     }
     out
 }
+
+/// What an ideal MPU6050 on the drum reads along a simulated run: no
+/// noise, no bias, no quantisation, but clipped at its full scales, so that
+/// the model can be seen through the same sensor as a log
+/// (docs/model.md §6).
+#[derive(Debug, Clone, Default)]
+pub struct Observed {
+    /// Specific force along sensor X (drum y), m/s².
+    pub fx: Vec<f64>,
+    /// Specific force along sensor Y (drum z), m/s².
+    pub fy: Vec<f64>,
+    /// Rate about sensor Z (the drum axis), rad/s.
+    pub gz: Vec<f64>,
+    /// Samples at a full scale, over the three.
+    pub clipped: usize,
+}
+
+/// The ideal sensor's readings of a run, from its states and
+/// accelerations, at the mount point `position_m` with mounting tilt
+/// `tilt_rad`; `accel_range_g` and `gyro_range_dps` clip where given.
+pub fn observe(
+    states: &[[f64; 6]],
+    accel: &[[f64; 3]],
+    position_m: [f64; 2],
+    tilt_rad: f64,
+    accel_range_g: Option<f64>,
+    gyro_range_dps: Option<f64>,
+) -> Observed {
+    let mut o = Observed::default();
+    let a_max = accel_range_g.map_or(f64::INFINITY, |r| r * G);
+    let g_max = gyro_range_dps.map_or(f64::INFINITY, f64::to_radians);
+    let mut clip = |v: f64, max: f64| {
+        if v.abs() >= max {
+            o.clipped += 1;
+            v.clamp(-max, max)
+        } else {
+            v
+        }
+    };
+    let (mut fx, mut fy, mut gz) = (Vec::new(), Vec::new(), Vec::new());
+    for (s, a) in states.iter().zip(accel) {
+        let (f, rate) = specific_force(s, a, position_m, tilt_rad);
+        fx.push(clip(f[0], a_max));
+        fy.push(clip(f[1], a_max));
+        gz.push(clip(rate, g_max));
+    }
+    o.fx = fx;
+    o.fy = fy;
+    o.gz = gz;
+    o
+}

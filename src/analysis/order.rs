@@ -1,0 +1,118 @@
+//! Order tracking on the tub angle (docs/model.md §9): computed order
+//! tracking by demodulation. A signal `x(t)` multiplied by `e^{−i·k·p(t)}`
+//! (`p` the tub angle, `k` the order) puts its k× component at 0 Hz; a
+//! zero-phase Butterworth low-pass (order 4) of bandwidth `B` keeps it as
+//! the slowly varying complex amplitude `c(t)`, and the k× component is
+//! `2·Re(c·e^{ikp})`, its amplitude `2|c|` and its phase `arg c` (against
+//! `cos kp`). The bandwidth sets how fast the amplitude may change and how
+//! close another component may come: `B` = 0.5 Hz separates the 1× from
+//! everything more than 1 Hz away from it.
+
+use rustfft::num_complex::Complex64;
+
+use crate::error::Result;
+use crate::signal::{butter, Band, FiltFilt};
+
+/// The demodulation's low-pass bandwidth, Hz.
+pub const BANDWIDTH_HZ: f64 = 0.5;
+
+/// The complex amplitude `c(t)` of the `order`× component of `x` against
+/// the tub angle `p`, sampled at `fs`.
+pub fn demodulate(x: &[f64], p: &[f64], order: f64, fs: f64) -> Result<Vec<Complex64>> {
+    let (mut re, mut im): (Vec<f64>, Vec<f64>) = x
+        .iter()
+        .zip(p)
+        .map(|(x, p)| {
+            let (s, c) = (order * p).sin_cos();
+            (x * c, -x * s)
+        })
+        .unzip();
+    let sos = butter(4, Band::Lowpass(BANDWIDTH_HZ), fs)?;
+    let mut f = FiltFilt::new(sos, None);
+    re = f.apply(&re)?;
+    im = f.apply(&im)?;
+    Ok(re
+        .into_iter()
+        .zip(im)
+        .map(|(a, b)| Complex64::new(a, b))
+        .collect())
+}
+
+/// The `order`× component of a signal from its complex amplitude.
+pub fn component(c: &[Complex64], p: &[f64], order: f64) -> Vec<f64> {
+    c.iter()
+        .zip(p)
+        .map(|(c, p)| {
+            let (s, co) = (order * p).sin_cos();
+            2.0 * (c.re * co - c.im * s)
+        })
+        .collect()
+}
+
+/// `x` with its 1× component taken out: the suspension's own motion.
+pub fn rest(x: &[f64], p: &[f64], fs: f64) -> Result<Vec<f64>> {
+    let c = demodulate(x, p, 1.0, fs)?;
+    Ok(x.iter().zip(component(&c, p, 1.0)).map(|(x, o)| x - o).collect())
+}
+
+/// The 1× amplitude and phase of a signal at the frame indices.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct Track {
+    /// `2|c|` at each frame.
+    pub amp: Vec<f64>,
+    /// `arg c` at each frame, rad, unwrapped along the frames.
+    pub phase_rad: Vec<f64>,
+}
+
+/// The track of `c` at the indices `at`.
+pub fn track(c: &[Complex64], at: &[usize]) -> Track {
+    let amp = at.iter().map(|&i| 2.0 * c[i].norm()).collect();
+    let mut phase_rad: Vec<f64> = at.iter().map(|&i| c[i].arg()).collect();
+    unwrap(&mut phase_rad);
+    Track { amp, phase_rad }
+}
+
+/// Unwrap a phase sequence in place: steps of more than π become steps of
+/// less, by whole turns.
+pub fn unwrap(phase: &mut [f64]) {
+    let tau = 2.0 * std::f64::consts::PI;
+    let mut offset = 0.0;
+    for i in 1..phase.len() {
+        let raw = phase[i] + offset;
+        let d = raw - phase[i - 1];
+        offset -= tau * (d / tau).round();
+        phase[i] += offset;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A chirp's 1× of slowly growing amplitude is tracked to 0.5 % and
+    /// 0.01 rad, and taking it out leaves the 2.6 Hz tone beside it.
+    #[test]
+    fn tracks_a_chirp_and_leaves_the_rest() {
+        let fs = 200.0;
+        let t: Vec<f64> = (0..12000).map(|i| i as f64 / fs).collect();
+        let p: Vec<f64> = t.iter().map(|t| 2.0 * std::f64::consts::PI * (5.0 * t + 0.1 * t * t)).collect();
+        let amp = |t: f64| 1.0 + 0.02 * t;
+        let x: Vec<f64> = t
+            .iter()
+            .zip(&p)
+            .map(|(t, p)| amp(*t) * (p + 0.4).cos() + 0.3 * (2.0 * std::f64::consts::PI * 2.6 * t).sin())
+            .collect();
+        let c = demodulate(&x, &p, 1.0, fs).unwrap();
+        let at: Vec<usize> = (2000..10000).step_by(500).collect();
+        let tr = track(&c, &at);
+        for (k, &i) in at.iter().enumerate() {
+            assert!((tr.amp[k] / amp(t[i]) - 1.0).abs() < 5e-3, "{} {}", tr.amp[k], amp(t[i]));
+            assert!((tr.phase_rad[k] - 0.4).abs() < 1e-2, "{}", tr.phase_rad[k]);
+        }
+        let r = rest(&x, &p, fs).unwrap();
+        let err = (2000..10000)
+            .map(|i| (r[i] - 0.3 * (2.0 * std::f64::consts::PI * 2.6 * t[i]).sin()).abs())
+            .fold(0.0f64, f64::max);
+        assert!(err < 0.02, "{err}");
+    }
+}
