@@ -6,4 +6,5 @@ mod common;
 
 mod model_cli;
 mod no_partial_outputs;
+mod report_html;
 mod signal_cli;
