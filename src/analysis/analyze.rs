@@ -1,33 +1,39 @@
-//! `drumval analyze`: the main job (docs/model.md §7–§8), in named steps.
+//! `drumval analyze`: the main job (docs/model.md §7–§9), in named steps.
 //!
 //! 1. [`load`]: the log and its sidecar;
 //! 2. reconstruct y, z, α ([`super::reconstruct`]);
 //! 3. [`timing`]: the spin start, the tracked tub speed and the steady
-//!    window;
+//!    window (the spin plateau);
 //! 4. [`tub_direction`]: the orbit's sense against the given direction;
 //! 5. the alpha bias and the fused alpha series;
-//! 6. [`run_params`]: the model parameters of this run (speed, spin start,
-//!    unbalance, torque), each value with its source;
-//! 7. [`simulate_aligned`]: the run simulated at the log's own times,
-//!    aligned by the cross-correlation of y and z;
-//! 8. the comparison in the steady window, and [`Metrics`].
+//! 6. [`fit_run_drive`]: the drive fitted to the log ([`super::drive`]);
+//! 7. [`run_params`]: the model parameters of this run (drive, unbalance,
+//!    torque), each value with its source;
+//! 8. [`simulate_aligned`]: the run simulated at the log's own times;
+//! 9. [`compare_run`]: the simulation seen like the log
+//!    ([`super::likewise`]), compared in the steady window, scored in every
+//!    window ([`super::validate`]) and order-tracked ([`super::order`]).
 
 use std::path::{Path, PathBuf};
 
 use super::compare::{
     align, compare, orbit_direction, steady_window, track_speed, vibration_onset, Comparison,
 };
+use super::drive::{fit_drive, DriveFit, DriveInputs};
+use super::likewise::{like_with_like, LikeWithLike};
 use super::metrics::{
-    ExcitationSummary, Gain, Highpass, MeasuredSummary, Metrics, PerSignal, SimulatedSummary,
-    TimeBaseSummary, Tub,
+    DriveSummary, ExcitationSummary, Gain, Highpass, MeasuredSummary, Metrics, PerSignal,
+    SimulatedSummary, TimeBaseSummary, Tub,
 };
+use super::order::{self, OrderTrack};
 use super::reconstruct::{alpha_series, measure_bias, reconstruct, Bias, Measured, ReconConfig};
 use super::sidecar::Sidecar;
 use super::source::{pick, Source, Sourced};
 use super::statistics::{hann_mean, index_range, rms_about_mean};
+use super::validate::{validate_signal, SignalValidation, Windows};
 use crate::error::{AnalysisError, Result};
 use crate::ingest::{IngestOptions, Recording};
-use crate::model::excitation::tub_speed_rpm;
+use crate::model::excitation::{tub_speed_rpm, Drive};
 use crate::model::simulate::simulate;
 use crate::model::{Direction, Params, SolverOptions, Trajectory};
 use crate::processing::ProcessingLog;
@@ -65,6 +71,10 @@ pub struct AnalyzeOptions {
     pub overrides: Overrides,
     /// Fit the Eq. 47 torque to the log.
     pub fit_torque: bool,
+    /// Whether the config (or an override) gave the torque's `[A, Ω, B]`;
+    /// where neither it, a flag nor the sidecar gives them, no torque is
+    /// assumed.
+    pub torque_in_config: [bool; 3],
     /// The sensor position was given (flag or config), so the sidecar's
     /// does not apply.
     pub sensor_position_given: bool,
@@ -80,6 +90,7 @@ impl Default for AnalyzeOptions {
             params: Params::paper(),
             overrides: Overrides::default(),
             fit_torque: false,
+            torque_in_config: [false; 3],
             sensor_position_given: false,
             rtol: 1e-8,
         }
@@ -129,8 +140,11 @@ pub struct Analysis {
     pub t: Vec<f64>,
     /// Measured y, z, α.
     pub measured: [Vec<f64>; 3],
-    /// Simulated y, z, α at the same times, aligned.
+    /// Simulated y, z, α at the same times, aligned, seen like the log
+    /// (through the ideal sensor and the log's reconstruction).
     pub simulated: [Vec<f64>; 3],
+    /// The model's own y, z, α at the same times, aligned.
+    pub model: [Vec<f64>; 3],
     /// The aligned simulation.
     pub trajectory: Trajectory,
     /// The tracked tub speed, `(t, Hz)`.
@@ -139,6 +153,8 @@ pub struct Analysis {
     pub steady: (f64, f64),
     /// The rest window, s.
     pub rest: (f64, f64),
+    /// The windows the run is scored in.
+    pub windows: Windows,
     /// The rotation frequency, Hz.
     pub f1_hz: f64,
     /// The tub direction the model ran with.
@@ -149,12 +165,21 @@ pub struct Analysis {
     pub speed_rpm: Sourced<f64>,
     /// The spin start, s.
     pub spin_start_s: Sourced<f64>,
+    /// The drive fitted to the log, where it could be.
+    pub drive: Option<DriveFit>,
     /// The measured alpha bias.
     pub bias: Option<Bias>,
     /// The simulated alpha bias, rad.
     pub bias_simulated: f64,
+    /// The static bias torque `B` that explains the measured alpha bias
+    /// through the static compliance, N·m.
+    pub implied_torque_bias_nm: Option<f64>,
     /// y, z, α compared in the steady window.
     pub comparison: [Comparison; 3],
+    /// The scores of each signal and its rest in each window.
+    pub validation: PerSignal<SignalValidation>,
+    /// The 1× order tracks.
+    pub order_track: OrderTrack,
     /// The model parameters of this run.
     pub params: Params,
     /// The Eq. 47 torque `[A, Ω, B]` with sources.
@@ -217,6 +242,8 @@ struct Timing {
     steady: (f64, f64),
     speed: Sourced<f64>,
     rest: (f64, f64),
+    /// The edge margin the chain's ringing needs, s.
+    margin: f64,
 }
 
 /// The spin start (given, else the onset of vibration), the tracked speed
@@ -262,14 +289,17 @@ fn timing(
     log.estimate(
         "analyze",
         format!(
-            "tub speed tracked at {:.2} rpm ({:.3} Hz); steady window {:.2}-{:.2} s (speed within 2 % of final, {margin:.1} s clear of the ends)",
+            "tub speed tracked at {:.2} rpm ({:.3} Hz); steady window {:.2}-{:.2} s (the spin plateau: speed within 2 % of its own level, {margin:.1} s clear of the ends)",
             f_track * 60.0,
             f_track,
             steady.0,
             steady.1
         ),
     );
-    let tracked = Sourced::new(f_track * 60.0, Source::Estimated("spectral tracking"));
+    let tracked = Sourced::new(
+        f_track * 60.0,
+        Source::Estimated("spectral tracking, the plateau's median"),
+    );
     let speed =
         pick(opts.overrides.speed_rpm, run.sidecar.rpm, || Some(tracked)).unwrap_or(tracked);
     let rest = (t_first + 0.2, spin_start.value - 0.2);
@@ -282,6 +312,7 @@ fn timing(
         steady,
         speed,
         rest,
+        margin,
     })
 }
 
@@ -351,42 +382,94 @@ fn gain(recon: &ReconConfig, f1: f64, fs: f64, log: &mut ProcessingLog) -> Gain 
     }
 }
 
-/// The model parameters of this run: the speed and spin start found, the
-/// unbalance and the torque given (or fitted), each with its source.
+/// The drive fitted to the log (docs/model.md §8.1), or, where it cannot
+/// be, Eq. 48 from the spin start with the configured time constant.
+fn fit_run_drive(
+    m: &Measured,
+    timing: &Timing,
+    direction: Direction,
+    params: &Params,
+    given_rpm: bool,
+    log: &mut ProcessingLog,
+) -> Result<Option<DriveFit>> {
+    let highest = crate::model::modes::modes(&crate::model::Drum::new(*params, direction.sign()))
+        .modes
+        .iter()
+        .map(|m| m.frequency_hz)
+        .fold(0.0, f64::max);
+    let inputs = DriveInputs {
+        t: &m.t,
+        ay: &m.ay,
+        az: &m.az,
+        fs: m.fs,
+        track: &timing.track,
+        spin_start: timing.spin_start.value,
+        spin_start_given: timing.spin_start.source.is_given(),
+        sign: direction.sign(),
+        given_rpm: given_rpm.then_some(timing.speed.value),
+        highest_mode_hz: highest,
+    };
+    let fit = fit_drive(&inputs)?;
+    match &fit {
+        Some(d) => log.estimate(
+            "analyze",
+            format!(
+                "drive fitted to the log: Eq. 48 from {:.3} s with tau {:.3} s to {:.2} rpm{}, unbalance at {:.3} rad at the start{}; residual {:.2} rpm against the tracked speed, {:.3} rad against the measured phase ({} samples above {:.1} Hz)",
+                d.t0,
+                d.tau,
+                d.speed_rpm,
+                if given_rpm { " (the given speed)" } else { "" },
+                d.p0,
+                match (d.t_down, d.tau_down) {
+                    (Some(t), Some(tau)) => format!("; run-down from {t:.2} s with tau {tau:.2} s"),
+                    _ => String::new(),
+                },
+                d.speed_residual_rpm,
+                d.phase_residual_rad,
+                d.phase_samples,
+                2.0 * highest
+            ),
+        ),
+        None => log.warn(
+            "analyze",
+            "the drive could not be fitted to the log: the model runs Eq. 48 from the spin start with the configured time constant",
+        ),
+    }
+    Ok(fit)
+}
+
+/// The model parameters of this run: the drive found, the unbalance and
+/// the torque given (or fitted; where none is given, none), each with its
+/// source.
 #[allow(clippy::too_many_arguments)]
 fn run_params(
     opts: &AnalyzeOptions,
     sidecar: &Sidecar,
     timing: &Timing,
+    drive: Option<&DriveFit>,
     m: &Measured,
     bias: Option<Bias>,
     direction: Direction,
-    f1: f64,
     log: &mut ProcessingLog,
 ) -> Result<(Params, [Sourced<f64>; 3])> {
     let mut params = opts.params;
     params.N_rpm = timing.speed.value;
     params.t0 = timing.spin_start.value;
+    if let Some(d) = drive {
+        d.apply(&mut params);
+    }
     if let Some(mu) = opts.overrides.unbalance_kg.or(sidecar.unbalance_mass_kg) {
         params.m_u = mu;
     }
-    let o = &opts.overrides;
-    let config = |v: f64| move || Some(Sourced::new(v, Source::Config));
-    let mut torque = [
-        pick(o.torque_amp_nm, sidecar.torque_amp_nm, config(params.T_amp)),
-        pick(
-            o.torque_omega_rad_s,
-            sidecar.torque_omega_rad_s,
-            config(params.T_omega),
-        ),
-        pick(
-            o.torque_bias_nm,
-            sidecar.torque_bias_nm,
-            config(params.T_bias),
-        ),
-    ]
-    .map(|v| v.unwrap_or(Sourced::new(0.0, Source::Config)));
+    let mut torque = torque_given(opts, sidecar, &params);
+    if torque
+        .iter()
+        .all(|v| matches!(v.source, Source::Assumed(_)))
+    {
+        log.detect("analyze", "torque: none given, none assumed");
+    }
     if opts.fit_torque {
+        let f1 = params.N_rpm / 60.0;
         fit_torque(
             &mut torque,
             &params,
@@ -416,6 +499,40 @@ fn run_params(
         ),
     );
     Ok((params, torque))
+}
+
+/// The Eq. 47 torque `[A, Ω, B]` as given: a flag, the sidecar, or the
+/// config; where none of them gives a value, none is assumed (`A = B = 0`).
+fn torque_given(opts: &AnalyzeOptions, sidecar: &Sidecar, params: &Params) -> [Sourced<f64>; 3] {
+    let o = &opts.overrides;
+    let none = Source::Assumed("none given, none assumed");
+    let config = |k: usize, v: f64| {
+        move || {
+            Some(if opts.torque_in_config[k] {
+                Sourced::new(v, Source::Config)
+            } else {
+                Sourced::new(if k == 1 { v } else { 0.0 }, none)
+            })
+        }
+    };
+    [
+        pick(
+            o.torque_amp_nm,
+            sidecar.torque_amp_nm,
+            config(0, params.T_amp),
+        ),
+        pick(
+            o.torque_omega_rad_s,
+            sidecar.torque_omega_rad_s,
+            config(1, params.T_omega),
+        ),
+        pick(
+            o.torque_bias_nm,
+            sidecar.torque_bias_nm,
+            config(2, params.T_bias),
+        ),
+    ]
+    .map(|v| v.unwrap_or(Sourced::new(0.0, none)))
 }
 
 /// The torque fitted to the log ([`super::torque`]), into `torque`.
@@ -453,45 +570,64 @@ fn fit_torque(
     );
 }
 
-/// The simulated run, aligned to the measurement.
+/// The simulated run, aligned to the measurement: the model's own motion
+/// and the same seen like the log.
 struct Simulated {
     trajectory: Trajectory,
-    series: [Vec<f64>; 3],
+    model: [Vec<f64>; 3],
+    seen: LikeWithLike,
     lag: f64,
 }
 
-/// Simulate the run at the log's own times, find the lag of the largest
-/// joint cross-correlation of y and z within one revolution (the
-/// unbalance's initial angle and the logger's latency are unknown), and
-/// simulate again at the shifted times (dense output: exact, not
-/// interpolated).
+/// What the simulation needs of the run beside its parameters.
+struct SimContext<'a> {
+    m: &'a Measured,
+    recon: &'a ReconConfig,
+    ranges: (Option<f64>, Option<f64>),
+    timing: &'a Timing,
+    rtol: f64,
+}
+
+/// Simulate the run at the log's own times and see it like the log; find
+/// the lag of the largest joint cross-correlation of y and z within one
+/// revolution in the steady window (what the drive fit leaves of the
+/// unbalance's angle and the logger's latency), and simulate again at the
+/// shifted times (dense output: exact, not interpolated).
 fn simulate_aligned(
-    m: &Measured,
+    ctx: &SimContext,
     params: &Params,
     direction: Direction,
-    steady: (f64, f64),
-    f1: f64,
-    rtol: f64,
     log: &mut ProcessingLog,
 ) -> Result<Simulated> {
-    let t = &m.t;
+    let (m, t) = (ctx.m, &ctx.m.t);
     let sopts = SolverOptions {
-        rtol,
-        atol: rtol * 1e-3,
+        rtol: ctx.rtol,
+        atol: ctx.rtol * 1e-3,
         ..Default::default()
+    };
+    let (rest, steady, f1) = (ctx.timing.rest, ctx.timing.steady, params.N_rpm / 60.0);
+    let see = |tr: &Trajectory, log: &mut ProcessingLog| {
+        like_with_like(tr, t, m.fs, ctx.recon, ctx.ranges, rest, steady, log)
     };
     let first = simulate(params, direction, t, &sopts)?;
     log.estimate(
         "analyze",
-        format!("simulated the run at the log's {} sample times (Dormand-Prince 5(4), rtol {rtol:e}, {} steps)", t.len(), first.stats.steps),
+        format!("simulated the run at the log's {} sample times (Dormand-Prince 5(4), rtol {:e}, {} steps)", t.len(), ctx.rtol, first.stats.steps),
     );
-    let (y0, z0) = (first.y(), first.z());
-    let lag = align(t, &[(&m.y, &y0), (&m.z, &z0)], steady, f1, m.fs);
+    let seen0 = see(&first, &mut ProcessingLog::new())?;
+    let lag = align(
+        t,
+        &[(&m.y, &seen0.series[0]), (&m.z, &seen0.series[1])],
+        steady,
+        f1,
+        m.fs,
+    );
     let shifted: Vec<f64> = t.iter().map(|v| v + lag).collect();
     let trajectory = simulate(params, direction, &shifted, &sopts)?;
     log.estimate("analyze", format!("aligned the simulation by {lag:+.5} s (cross-correlation of y and z within one revolution)"));
-    let series = [trajectory.y(), trajectory.z(), trajectory.alpha()];
-    let swing = series[2].iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let seen = see(&trajectory, log)?;
+    let model = [trajectory.y(), trajectory.z(), trajectory.alpha()];
+    let swing = model[2].iter().fold(0.0f64, |a, v| a.max(v.abs()));
     if swing > 0.1 {
         log.warn(
             "analyze",
@@ -503,8 +639,76 @@ fn simulate_aligned(
     }
     Ok(Simulated {
         trajectory,
-        series,
+        model,
+        seen,
         lag,
+    })
+}
+
+/// The windows of the run: the spin start to the end margin, the run-up
+/// to the steady window, and the steady window.
+fn windows(timing: &Timing, t_last: f64) -> Windows {
+    let start = timing.spin_start.value;
+    Windows {
+        whole: [start, t_last - timing.margin],
+        runup: [start, timing.steady.0],
+        steady: [timing.steady.0, timing.steady.1],
+    }
+}
+
+/// The scores and the order tracks of the measurement against the
+/// simulation seen like it.
+struct Scored {
+    comparison: [Comparison; 3],
+    validation: PerSignal<SignalValidation>,
+    order_track: OrderTrack,
+}
+
+/// Compare in the steady window (as [`compare`]), score every window and
+/// the rests ([`super::validate`]), and track the 1× order, all on the
+/// model's tub angle at the aligned times.
+fn compare_run(
+    t: &[f64],
+    measured: &[Vec<f64>; 3],
+    sim: &Simulated,
+    params: &Params,
+    direction: Direction,
+    w: &Windows,
+    fs: f64,
+) -> Result<Scored> {
+    let drive = Drive::new(params, direction.sign());
+    let motion: Vec<(f64, f64, f64)> = sim
+        .trajectory
+        .t
+        .iter()
+        .map(|&tt| drive.motion(tt))
+        .collect();
+    let p: Vec<f64> = motion.iter().map(|m| m.0).collect();
+    let rpm: Vec<f64> = motion
+        .iter()
+        .map(|m| m.1 * 60.0 / (2.0 * std::f64::consts::PI))
+        .collect();
+    let f1 = params.N_rpm / 60.0;
+    let steady = (w.steady[0], w.steady[1]);
+    let s = &sim.seen.series;
+    let comparison = [0, 1, 2].map(|j| compare(t, &measured[j], &s[j], steady, f1, sim.lag));
+    let mut v = Vec::with_capacity(3);
+    for j in 0..3 {
+        let (mr, sr) = (
+            order::rest(&measured[j], &p, fs)?,
+            order::rest(&s[j], &p, fs)?,
+        );
+        v.push(validate_signal(t, (&measured[j], &mr), (&s[j], &sr), fs, w));
+    }
+    let tub = order::Tub {
+        angle: &p,
+        speed_rpm: &rpm,
+    };
+    let order_track = order::order_track(t, fs, tub, measured, s, (w.whole[0], w.whole[1]), 0.25)?;
+    Ok(Scored {
+        comparison,
+        validation: PerSignal::from_array([v[0], v[1], v[2]]),
+        order_track,
     })
 }
 
@@ -544,32 +748,57 @@ pub fn analyze(path: &Path, opts: &AnalyzeOptions) -> Result<Analysis> {
     let (orbit, direction) = tub_direction(&m, &run, &timing, opts, &mut log);
     let bias = measure_bias(&m, timing.rest, timing.steady, &mut log);
     m.alpha = alpha_series(&m, &run.recon, bias, Some(timing.steady), &mut log)?;
-    let f1 = timing.speed.value / 60.0;
-    let gain = gain(&run.recon, f1, run.fs, &mut log);
+    let given_rpm = timing.speed.source.is_given();
+    let drive = fit_run_drive(
+        &m,
+        &timing,
+        direction.value,
+        &opts.params,
+        given_rpm,
+        &mut log,
+    )?;
     let (params, torque) = run_params(
         opts,
         &run.sidecar,
         &timing,
+        drive.as_ref(),
         &m,
         bias,
         direction.value,
-        f1,
         &mut log,
     )?;
-    let sim = simulate_aligned(
-        &m,
+    let f1 = params.N_rpm / 60.0;
+    let gain = gain(&run.recon, f1, run.fs, &mut log);
+    let ranges = super::likewise::ranges(
+        &run.recording,
+        opts.ingest.accel_range_g,
+        opts.ingest.gyro_range_dps,
+    );
+    let ctx = SimContext {
+        m: &m,
+        recon: &run.recon,
+        ranges,
+        timing: &timing,
+        rtol: opts.rtol,
+    };
+    let sim = simulate_aligned(&ctx, &params, direction.value, &mut log)?;
+    let t = m.t.clone();
+    let bias_simulated = simulated_bias(&t, &sim.model[2], timing.rest, timing.steady);
+    let implied = bias.and_then(|b| {
+        super::torque::static_compliance(&params, direction.value)
+            .map(|c| params.T_bias + (b.value_rad - bias_simulated) / (direction.value.sign() * c))
+    });
+    let windows = windows(&timing, t[t.len() - 1]);
+    let measured = [m.y, m.z, m.alpha];
+    let scored = compare_run(
+        &t,
+        &measured,
+        &sim,
         &params,
         direction.value,
-        timing.steady,
-        f1,
-        opts.rtol,
-        &mut log,
+        &windows,
+        run.fs,
     )?;
-    let t = m.t.clone();
-    let bias_simulated = simulated_bias(&t, &sim.series[2], timing.rest, timing.steady);
-    let measured = [m.y, m.z, m.alpha];
-    let comparison =
-        [0, 1, 2].map(|j| compare(&t, &measured[j], &sim.series[j], timing.steady, f1, sim.lag));
     let reliable = reliability(&run.recording, &mut log);
     Ok(Analysis {
         input: path.to_path_buf(),
@@ -577,19 +806,25 @@ pub fn analyze(path: &Path, opts: &AnalyzeOptions) -> Result<Analysis> {
         sidecar: run.sidecar,
         t,
         measured,
-        simulated: sim.series,
+        simulated: sim.seen.series,
+        model: sim.model,
         trajectory: sim.trajectory,
         track: timing.track,
         steady: timing.steady,
         rest: timing.rest,
+        windows,
         f1_hz: f1,
         direction,
         orbit,
         speed_rpm: timing.speed,
         spin_start_s: timing.spin_start,
+        drive,
         bias,
         bias_simulated,
-        comparison,
+        implied_torque_bias_nm: implied,
+        comparison: scored.comparison,
+        validation: scored.validation,
+        order_track: scored.order_track,
         params,
         torque,
         reliable,
@@ -647,12 +882,32 @@ fn metrics(a: &Analysis) -> Metrics {
             alpha_bias_rad: a.bias_simulated,
         },
         comparison: PerSignal::from_array(a.comparison),
+        windows: a.windows,
+        validation: a.validation,
+        order_track: a.order_track.clone(),
         gain: a.gain,
         excitation: ExcitationSummary {
             torque_amp_nm: a.torque[0],
             torque_omega_rad_s: a.torque[1],
             torque_bias_nm: a.torque[2],
             unbalance_mass_kg: a.params.m_u,
+            implied_torque_bias_nm: a.implied_torque_bias_nm,
+            drive: DriveSummary {
+                source: if a.drive.is_some() {
+                    Source::Fitted(
+                        "tracked speed and the phase of the mass-controlled acceleration",
+                    )
+                } else {
+                    Source::Config
+                },
+                t0_s: a.params.t0,
+                tau_s: a.params.tau,
+                speed_rpm: a.params.N_rpm,
+                p0_rad: a.params.p0,
+                t_down_s: a.params.t_down.is_finite().then_some(a.params.t_down),
+                tau_down_s: a.params.t_down.is_finite().then_some(a.params.tau_down),
+                fit: a.drive,
+            },
         },
         time_base: TimeBaseSummary {
             source: rec.timebase.source.clone(),

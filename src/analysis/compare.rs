@@ -4,9 +4,9 @@
 //!
 //! - Tub speed: the dominant frequency of the drum's acceleration, tracked
 //!   in 2 s frames (parabolic peak interpolation).
-//! - Steady window: from the time the tracked speed stays within 2 % of its
-//!   final value to the end, kept `max(3 s, 5/f_c)` clear of the log's ends
-//!   (the zero-phase chain rings there).
+//! - Steady window: the spin plateau, the longest stretch where the tracked
+//!   speed holds within 2 % of its own level, kept `max(3 s, 5/f_c)` clear
+//!   of the log's ends (the zero-phase chain rings there).
 //! - Direction: the sense of the (y, z) orbit, `sign Σ(y·z' − z·y')`; ccw is
 //!   positive (docs/model.md §1).
 //! - Alignment: the unbalance's initial angle is unknown, so the simulation
@@ -50,7 +50,11 @@ pub fn vibration_onset(t: &[f64], accel: &[f64], fs: f64) -> Option<f64> {
     Some(t[(i * block).min(t.len() - 1)])
 }
 
-/// The steady window in seconds, and the final speed in Hz.
+/// The steady window in seconds, and the plateau speed in Hz: the spin
+/// plateau (the longest stretch of frames within 2 % of their own median,
+/// [`super::drive::plateau`]), kept `margin` clear of the log's ends; where
+/// the plateau ends before the log (a run-down, another speed), the window
+/// ends with it.
 pub fn steady_window(
     track: &[(f64, f64)],
     t_first: f64,
@@ -60,21 +64,14 @@ pub fn steady_window(
     if track.len() < 4 {
         return None;
     }
-    let tail = &track[track.len() * 4 / 5..];
-    let mut fs: Vec<f64> = tail.iter().map(|x| x.1).collect();
-    fs.sort_by(f64::total_cmp);
-    let f_final = fs[fs.len() / 2];
-    let last_off = track
-        .iter()
-        .rposition(|&(_, f)| (f - f_final).abs() > 0.02 * f_final);
-    let start = match last_off {
-        Some(i) if i + 1 < track.len() => track[i + 1].0,
-        Some(_) => return None,
-        None => track[0].0,
+    let (first, last, level) = super::drive::plateau(track)?;
+    let end = if last + 1 == track.len() {
+        t_last - margin
+    } else {
+        track[last].0.min(t_last - margin)
     };
-    let a = start.max(t_first + margin);
-    let b = t_last - margin;
-    (b > a).then_some(((a, b), f_final))
+    let start = track[first].0.max(t_first + margin);
+    (end > start).then_some(((start, end), level))
 }
 
 /// The orbit's sense over a window: +1 ccw, −1 cw, with the normalised

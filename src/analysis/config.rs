@@ -137,6 +137,18 @@ impl Config {
     }
 }
 
+/// Whether the config's `[model]` table or a `KEY=VALUE` override gives
+/// each of the Eq. 47 torque's keys `T_amp`, `T_omega`, `T_bias` (a
+/// preset's values are no such statement about a run's motor).
+pub fn torque_given(config: &Config, sets: &[String]) -> [bool; 3] {
+    ["T_amp", "T_omega", "T_bias"].map(|k| {
+        config.model.contains_key(k)
+            || sets
+                .iter()
+                .any(|s| s.split_once('=').is_some_and(|(key, _)| key.trim() == k))
+    })
+}
+
 /// Parameters from a preset, a config and `KEY=VALUE` overrides, validated.
 pub fn resolve_params(preset: &str, config: &Config, sets: &[String]) -> Result<Params> {
     let mut p = config.params(Params::preset(preset)?)?;

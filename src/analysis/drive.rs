@@ -32,6 +32,13 @@ use crate::signal::{butter, Band, FiltFilt};
 /// A plateau: frames within this fraction of their median.
 pub const PLATEAU_TOLERANCE: f64 = 0.02;
 
+/// The weight of a tracked frame in the fits: its speed's spread, Hz (a 2 s
+/// frame of a ramp is a smeared peak).
+const SPEED_SIGMA_HZ: f64 = 0.5;
+
+/// The weight of a phase sample: its spread, rad.
+const PHASE_SIGMA_RAD: f64 = 0.05;
+
 /// What the drive fit starts from.
 #[derive(Debug, Clone)]
 pub struct DriveInputs<'a> {
@@ -49,6 +56,9 @@ pub struct DriveInputs<'a> {
     pub spin_start: f64,
     /// The tub direction's sign `s`.
     pub sign: f64,
+    /// Whether the spin start was given (a flag, the sidecar): then it is
+    /// held, not fitted.
+    pub spin_start_given: bool,
     /// The plateau speed given, rpm.
     pub given_rpm: Option<f64>,
     /// The highest natural frequency of the suspension, Hz.
@@ -134,35 +144,33 @@ pub fn plateau(frames: &[(f64, f64)]) -> Option<(usize, usize, f64)> {
     (b > a).then_some((a, b, median))
 }
 
-/// The parameters being fitted and how they map onto a drive.
+/// The parameters being fitted and how they map onto a drive: the start
+/// and the plateau speed are held where given.
 #[derive(Debug, Clone, Copy)]
 struct Layout {
-    fit_w: bool,
+    /// The start, where given, s.
+    t0: Option<f64>,
+    /// The plateau speed `W`, where given, rad/s (unsigned).
+    w: Option<f64>,
     run_down: bool,
-    /// `W` when given, rad/s (unsigned).
-    w_given: f64,
 }
 
 impl Layout {
-    fn len(&self) -> usize {
-        2 + self.fit_w as usize + 2 * self.run_down as usize
-    }
-
-    /// `(t0, τ, W, t_down, τ_down)` from the parameter vector.
+    /// `(t0, τ, W, t_down, τ_down)` from the parameter vector, which holds
+    /// (in order) `t0` unless given, `τ`, `W` unless given, and the
+    /// run-down's `t_down, τ_down` where there is one.
     fn unpack(&self, x: &[f64]) -> (f64, f64, f64, f64, f64) {
-        let mut k = 2;
-        let w = if self.fit_w {
-            k += 1;
-            x[2]
-        } else {
-            self.w_given
-        };
+        let mut it = x.iter().copied();
+        let mut next = || it.next().unwrap_or(f64::NAN);
+        let t0 = self.t0.unwrap_or_else(&mut next);
+        let tau = next();
+        let w = self.w.unwrap_or_else(&mut next);
         let (td, taud) = if self.run_down {
-            (x[k], x[k + 1])
+            (next(), next())
         } else {
             (f64::INFINITY, 5.0)
         };
-        (x[0], x[1], w, td, taud)
+        (t0, tau, w, td, taud)
     }
 
     fn drive(&self, x: &[f64], sign: f64) -> Drive {
@@ -175,6 +183,55 @@ impl Layout {
         q.tau_down = taud.max(1e-3);
         q.p0 = 0.0;
         Drive::new(&q, sign)
+    }
+
+    /// The parameters' first guesses, bounds and scales, in `unpack`'s
+    /// order: the start and time constant from the frames (the time the
+    /// speed reaches 63 % of the plateau), the run-down's from the time it
+    /// falls to 37 %.
+    fn start(
+        &self,
+        inp: &DriveInputs,
+        frames: &[(f64, f64)],
+        w: f64,
+        rd: Option<usize>,
+    ) -> (Vec<f64>, Vec<Bounds>, Vec<f64>) {
+        let f_plateau = w / (2.0 * std::f64::consts::PI);
+        let t63 = frames
+            .iter()
+            .find(|f| f.1 >= 0.632 * f_plateau)
+            .map_or(inp.spin_start + 2.0, |f| f.0);
+        let t_end = inp.t[inp.t.len() - 1];
+        let mut p: Vec<(f64, Bounds, f64)> = Vec::new();
+        if self.t0.is_none() {
+            p.push((
+                inp.spin_start,
+                Bounds::between(inp.t[0] - 5.0, inp.spin_start + 10.0),
+                1.0,
+            ));
+        }
+        p.push((
+            (t63 - inp.spin_start).max(0.3),
+            Bounds::between(0.05, 120.0),
+            1.0,
+        ));
+        if self.w.is_none() {
+            p.push((w, Bounds::between(0.5 * w, 1.5 * w), w));
+        }
+        if let Some(i) = rd.filter(|_| self.run_down) {
+            let td = frames[i].0;
+            let t37 = frames[i..]
+                .iter()
+                .find(|f| f.1 <= 0.368 * f_plateau)
+                .map_or(td + 5.0, |f| f.0);
+            p.push((td, Bounds::between(inp.t[0], t_end), 1.0));
+            p.push(((t37 - td).max(0.5), Bounds::between(0.05, 300.0), 1.0));
+        }
+        (
+            p.iter().map(|v| v.0).collect(),
+            p.iter().map(|v| v.1).collect(),
+            p.iter().map(|v| v.2).collect(),
+        )
     }
 }
 
@@ -189,42 +246,6 @@ fn frame_speed(d: &Drive, t: f64) -> f64 {
     sum / 24.0 / (2.0 * std::f64::consts::PI)
 }
 
-/// The first guess: start, time constant and run-down from the frames.
-fn first_guess(inp: &DriveInputs, frames: &[(f64, f64)], w: f64, rd: Option<usize>) -> Vec<f64> {
-    let f_plateau = w / (2.0 * std::f64::consts::PI);
-    let t63 = frames
-        .iter()
-        .find(|f| f.1 >= 0.632 * f_plateau)
-        .map_or(inp.spin_start + 2.0, |f| f.0);
-    let mut x = vec![inp.spin_start, (t63 - inp.spin_start).max(0.3)];
-    if inp.given_rpm.is_none() {
-        x.push(w);
-    }
-    if let Some(i) = rd {
-        let td = frames[i].0;
-        let t37 = frames[i..]
-            .iter()
-            .find(|f| f.1 <= 0.368 * f_plateau)
-            .map_or(td + 5.0, |f| f.0);
-        x.extend([td, (t37 - td).max(0.5)]);
-    }
-    x
-}
-
-fn bounds(inp: &DriveInputs, lay: &Layout, w: f64, t_end: f64) -> Vec<Bounds> {
-    let mut b = vec![
-        Bounds::between(inp.t[0] - 5.0, inp.spin_start + 10.0),
-        Bounds::between(0.05, 120.0),
-    ];
-    if lay.fit_w {
-        b.push(Bounds::between(0.5 * w, 1.5 * w));
-    }
-    if lay.run_down {
-        b.extend([Bounds::between(inp.t[0], t_end), Bounds::between(0.05, 300.0)]);
-    }
-    b
-}
-
 /// The index of the first frame of a run-down after the plateau's last
 /// frame `last`: frames below 80 % of the plateau, at least three.
 fn run_down_start(frames: &[(f64, f64)], last: usize, level: f64) -> Option<usize> {
@@ -235,10 +256,15 @@ fn run_down_start(frames: &[(f64, f64)], last: usize, level: f64) -> Option<usiz
 
 /// The measured phase of `a_y + i·a_z` relative to `reference` (a tub
 /// angle), low-passed and unwrapped, within each stretch where `keep`.
-fn measured_phase(inp: &DriveInputs, reference: &[f64], keep: &[bool]) -> Result<Vec<(usize, f64, usize)>> {
+fn measured_phase(
+    inp: &DriveInputs,
+    reference: &[f64],
+    keep: &[bool],
+) -> Result<Vec<(usize, f64, usize)>> {
     let (re, im): (Vec<f64>, Vec<f64>) = (0..inp.t.len())
         .map(|i| {
-            let z = Complex64::new(inp.ay[i], inp.az[i]) * Complex64::from_polar(1.0, -reference[i]);
+            let z =
+                Complex64::new(inp.ay[i], inp.az[i]) * Complex64::from_polar(1.0, -reference[i]);
             (z.re, z.im)
         })
         .unzip();
@@ -271,7 +297,12 @@ fn measured_phase(inp: &DriveInputs, reference: &[f64], keep: &[bool]) -> Result
 
 /// Fit the drive to the log.
 pub fn fit_drive(inp: &DriveInputs) -> Result<Option<DriveFit>> {
-    let frames: Vec<(f64, f64)> = inp.track.iter().copied().filter(|f| f.0 > inp.spin_start).collect();
+    let frames: Vec<(f64, f64)> = inp
+        .track
+        .iter()
+        .copied()
+        .filter(|f| f.0 > inp.spin_start)
+        .collect();
     let Some((a, b, level)) = plateau(&frames) else {
         return Ok(None);
     };
@@ -279,33 +310,48 @@ pub fn fit_drive(inp: &DriveInputs) -> Result<Option<DriveFit>> {
     let w = inp.given_rpm.map_or(level * two_pi, |r| r * two_pi / 60.0);
     let rd = run_down_start(&frames, b, level);
     let lay = Layout {
-        fit_w: inp.given_rpm.is_none(),
+        t0: inp.spin_start_given.then_some(inp.spin_start),
+        w: inp.given_rpm.map(|_| w),
         run_down: rd.is_some(),
-        w_given: w,
     };
-    let t_end = inp.t[inp.t.len() - 1];
-    let x0 = first_guess(inp, &frames, w, rd);
-    let bnds = bounds(inp, &lay, w, t_end);
-    let used: Vec<(f64, f64)> = frames.iter().copied().filter(|f| f.1 > 0.1 * w / two_pi).collect();
+    let (x0, bnds, scale) = lay.start(inp, &frames, w, rd);
+    let used: Vec<(f64, f64)> = frames
+        .iter()
+        .copied()
+        .filter(|f| f.1 > 0.1 * w / two_pi)
+        .collect();
     let speed_res = |x: &[f64]| -> Vec<f64> {
         let d = lay.drive(x, inp.sign);
-        used.iter().map(|(t, f)| (frame_speed(&d, *t) - f) / 0.05).collect()
+        used.iter()
+            .map(|(t, f)| (frame_speed(&d, *t) - f) / SPEED_SIGMA_HZ)
+            .collect()
     };
-    let mut scale = vec![1.0, 1.0];
-    if lay.fit_w {
-        scale.push(w);
-    }
-    if lay.run_down {
-        scale.extend([1.0, 1.0]);
-    }
     let opts = FitOptions::default();
-    let Some(speed_fit) = least_squares(&|x: &[f64]| Some(speed_res(x)), &x0, &bnds, &scale, &opts) else {
+    let Some(speed_fit) = least_squares(&|x: &[f64]| Some(speed_res(x)), &x0, &bnds, &scale, &opts)
+    else {
         return Ok(None);
     };
-    let phase = phase_fit(inp, &lay, &speed_fit.x, &bnds, &scale, &speed_res)?;
-    let (x, p0, phase_rms, n_phase) = phase.unwrap_or((speed_fit.x.clone(), 0.0, f64::NAN, 0));
+    let plateau_s = (frames[a].0, frames[b].0);
+    let start = coherent_start(inp, &lay, &speed_fit.x, &frames, plateau_s);
+    let phase = phase_fit(inp, &lay, &start, &bnds, &scale, &speed_res)?;
+    let PhaseFit {
+        x,
+        p0,
+        rms: phase_rms,
+        samples: n_phase,
+    } = phase.unwrap_or(PhaseFit {
+        x: speed_fit.x.clone(),
+        p0: 0.0,
+        rms: f64::NAN,
+        samples: 0,
+    });
     let (t0, tau, w_fit, td, taud) = lay.unpack(&x);
-    let srms = (speed_res(&x).iter().map(|r| (r * 0.05).powi(2)).sum::<f64>() / used.len().max(1) as f64).sqrt();
+    let srms = (speed_res(&x)
+        .iter()
+        .map(|r| (r * SPEED_SIGMA_HZ).powi(2))
+        .sum::<f64>()
+        / used.len().max(1) as f64)
+        .sqrt();
     Ok(Some(DriveFit {
         t0,
         tau,
@@ -321,6 +367,120 @@ pub fn fit_drive(inp: &DriveInputs) -> Result<Option<DriveFit>> {
     }))
 }
 
+/// `|Σ z_i·e^{−i·p(t_i)}| / Σ |z_i|` over the samples `idx`: how steadily
+/// the drive's angle `p` follows the acceleration's phasor
+/// `z = a_y + i·a_z` (1 when it follows it exactly).
+fn coherence(inp: &DriveInputs, idx: &[usize], d: &Drive) -> f64 {
+    let (mut acc, mut norm) = (Complex64::new(0.0, 0.0), 0.0);
+    for &k in idx {
+        let z = Complex64::new(inp.ay[k], inp.az[k]);
+        acc += z * Complex64::from_polar(1.0, -d.motion(inp.t[k]).0);
+        norm += z.norm();
+    }
+    acc.norm() / norm.max(1e-300)
+}
+
+/// The parameter vector `x` with the value in slot `slot` set to `v`.
+fn with(x: &[f64], slot: Option<usize>, v: f64) -> Vec<f64> {
+    let mut y = x.to_vec();
+    if let Some(i) = slot {
+        y[i] = v;
+    }
+    y
+}
+
+/// The best of `candidates` for slot `slot` by `score` (the largest).
+fn best_of(
+    x: &[f64],
+    slot: Option<usize>,
+    candidates: &[f64],
+    score: &dyn Fn(&[f64]) -> f64,
+) -> Vec<f64> {
+    let mut best = (f64::NEG_INFINITY, x.to_vec());
+    for &c in candidates {
+        let y = with(x, slot, c);
+        let s = score(&y);
+        if s > best.0 {
+            best = (s, y);
+        }
+    }
+    best.1
+}
+
+/// The step-4 fit's start: the plateau speed (unless given) and then the
+/// start and time constant (the start unless given) searched on grids for
+/// the drive whose angle the acceleration's phasor follows most steadily
+/// (the most [`coherence`]) where the drum is mass-controlled, so that the
+/// demodulation of step 4 starts within a fraction of a turn.
+fn coherent_start(
+    inp: &DriveInputs,
+    lay: &Layout,
+    x: &[f64],
+    frames: &[(f64, f64)],
+    plateau: (f64, f64),
+) -> Vec<f64> {
+    let step = ((0.005 * inp.fs).round() as usize).max(1);
+    let span = |a: f64, b: f64| -> Vec<usize> {
+        let (lo, hi) = super::statistics::index_range(inp.t, a, b);
+        (lo..hi).step_by(step).collect()
+    };
+    let score_on = |idx: Vec<usize>| move |y: &[f64]| coherence(inp, &idx, &lay.drive(y, inp.sign));
+    let t0_slot = lay.t0.is_none().then_some(0);
+    let tau_slot = t0_slot.map_or(0, |_| 1);
+    let w_slot = lay.w.is_none().then_some(tau_slot + 1);
+    let mut x = x.to_vec();
+    if let Some(i) = w_slot {
+        let w = x[i];
+        let grid: Vec<f64> = (0..=200)
+            .map(|k| w * (0.995 + 0.00005 * k as f64))
+            .collect();
+        x = best_of(
+            &x,
+            w_slot,
+            &grid,
+            &score_on(span(plateau.0, plateau.0.max(plateau.1 - 1.0))),
+        );
+    }
+    let threshold = 2.0 * inp.highest_mode_hz;
+    let from = frames
+        .iter()
+        .find(|f| f.1 > threshold)
+        .map_or(plateau.0, |f| f.0 - 1.0);
+    let score = score_on(span(from, plateau.0 + 3.0));
+    let taus: Vec<f64> = (0..80).map(|k| 0.1 * 1.1f64.powi(k)).collect();
+    let t0s: Vec<f64> = match t0_slot {
+        Some(_) => (-60..=60)
+            .map(|k| inp.spin_start + 0.05 * k as f64)
+            .collect(),
+        None => vec![f64::NAN],
+    };
+    let mut best = (f64::NEG_INFINITY, x.clone());
+    for &t0 in &t0s {
+        let y = if t0.is_nan() {
+            x.clone()
+        } else {
+            with(&x, t0_slot, t0)
+        };
+        let y = best_of(&y, Some(tau_slot), &taus, &score);
+        let s = score(&y);
+        if s > best.0 {
+            best = (s, y);
+        }
+    }
+    let tau = best.1[tau_slot];
+    let fine: Vec<f64> = (0..=40).map(|k| tau * (0.9 + 0.005 * k as f64)).collect();
+    best_of(&best.1, Some(tau_slot), &fine, &score)
+}
+
+/// What the phase fit found: the drive's parameters, the unbalance's start
+/// angle, the phase residual's RMS and the samples fitted.
+struct PhaseFit {
+    x: Vec<f64>,
+    p0: f64,
+    rms: f64,
+    samples: usize,
+}
+
 /// Step 4: the drive's angle fitted to the measured phase (with the
 /// speed's residuals beside it), from the speed fit `x`. `None` where the
 /// log has too few mass-controlled samples.
@@ -330,12 +490,16 @@ fn phase_fit(
     x: &[f64],
     bnds: &[Bounds],
     scale: &[f64],
-    speed_res: &dyn Fn(&[f64]) -> Vec<f64>,
-) -> Result<Option<(Vec<f64>, f64, f64, usize)>> {
+    speed_res: &(dyn Fn(&[f64]) -> Vec<f64> + Sync),
+) -> Result<Option<PhaseFit>> {
     let d0 = lay.drive(x, inp.sign);
     let reference: Vec<f64> = inp.t.iter().map(|&t| d0.motion(t).0).collect();
     let threshold = 2.0 * inp.highest_mode_hz * 2.0 * std::f64::consts::PI;
-    let keep: Vec<bool> = inp.t.iter().map(|&t| d0.motion(t).1.abs() > threshold).collect();
+    let keep: Vec<bool> = inp
+        .t
+        .iter()
+        .map(|&t| d0.motion(t).1.abs() > threshold)
+        .collect();
     let samples = measured_phase(inp, &reference, &keep)?;
     let stretches = samples.last().map_or(0, |s| s.2 + 1);
     if samples.len() < 50 {
@@ -346,7 +510,9 @@ fn phase_fit(
         let d = lay.drive(&v[..n], inp.sign);
         let mut r: Vec<f64> = samples
             .iter()
-            .map(|&(k, ph, s)| (d.motion(inp.t[k]).0 - reference[k] + v[n + s] - ph) / 0.05)
+            .map(|&(k, ph, s)| {
+                (d.motion(inp.t[k]).0 - reference[k] + v[n + s] - ph) / PHASE_SIGMA_RAD
+            })
             .collect();
         r.extend(speed_res(&v[..n]));
         Some(r)
@@ -363,9 +529,17 @@ fn phase_fit(
     let Some(fit) = least_squares(&res, &v0, &b, &sc, &FitOptions::default()) else {
         return Ok(None);
     };
-    let rms = (fit.residuals[..samples.len()].iter().map(|r| (r * 0.05).powi(2)).sum::<f64>()
+    let rms = (fit.residuals[..samples.len()]
+        .iter()
+        .map(|r| (r * PHASE_SIGMA_RAD).powi(2))
+        .sum::<f64>()
         / samples.len() as f64)
         .sqrt();
     let p0 = fit.x[n].rem_euclid(2.0 * std::f64::consts::PI);
-    Ok(Some((fit.x[..n].to_vec(), p0, rms, samples.len())))
+    Ok(Some(PhaseFit {
+        x: fit.x[..n].to_vec(),
+        p0,
+        rms,
+        samples: samples.len(),
+    }))
 }

@@ -150,7 +150,12 @@ where
                 up[j] += h;
                 dn[j] -= h;
                 let (rp, rm) = (self.eval(&up)?, self.eval(&dn)?);
-                Some(rp.iter().zip(&rm).map(|(a, b)| (a - b) / (2.0 * h)).collect())
+                Some(
+                    rp.iter()
+                        .zip(&rm)
+                        .map(|(a, b)| (a - b) / (2.0 * h))
+                        .collect(),
+                )
             })
             .collect()
     }
@@ -188,11 +193,21 @@ where
 /// parameter's typical size (for the difference step at `x = 0`). `f`
 /// returns `None` where the residuals cannot be computed (the solver then
 /// steps back).
-pub fn least_squares<F>(f: &F, x0: &[f64], bounds: &[Bounds], scale: &[f64], opts: &FitOptions) -> Option<Fit>
+pub fn least_squares<F>(
+    f: &F,
+    x0: &[f64],
+    bounds: &[Bounds],
+    scale: &[f64],
+    opts: &FitOptions,
+) -> Option<Fit>
 where
     F: Fn(&[f64]) -> Option<Vec<f64>> + Sync,
 {
-    let u0: Vec<f64> = x0.iter().zip(bounds).map(|(x, b)| b.to_internal(*x)).collect();
+    let u0: Vec<f64> = x0
+        .iter()
+        .zip(bounds)
+        .map(|(x, b)| b.to_internal(*x))
+        .collect();
     let problem = Problem {
         f,
         bounds,
@@ -232,11 +247,20 @@ where
             up[j] += h;
             dn[j] -= h;
             let (rp, rm) = (f(&up)?, f(&dn)?);
-            Some(rp.iter().zip(&rm).map(|(a, b)| (a - b) / (2.0 * h)).collect())
+            Some(
+                rp.iter()
+                    .zip(&rm)
+                    .map(|(a, b)| (a - b) / (2.0 * h))
+                    .collect(),
+            )
         })
         .collect::<Option<_>>()?;
     let m = cols.first().map_or(0, Vec::len);
-    Some((0..m).map(|i| cols.iter().map(|c| c[i]).collect()).collect())
+    Some(
+        (0..m)
+            .map(|i| cols.iter().map(|c| c[i]).collect())
+            .collect(),
+    )
 }
 
 #[cfg(test)]
@@ -257,14 +281,30 @@ mod tests {
                     .collect(),
             )
         };
-        let b = [Bounds::FREE, Bounds::at_least(0.01), Bounds::between(-1.0, 1.0)];
-        let fit = least_squares(&f, &[1.0, 1.0, 0.0], &b, &[1.0; 3], &FitOptions::default()).unwrap();
+        let b = [
+            Bounds::FREE,
+            Bounds::at_least(0.01),
+            Bounds::between(-1.0, 1.0),
+        ];
+        let fit =
+            least_squares(&f, &[1.0, 1.0, 0.0], &b, &[1.0; 3], &FitOptions::default()).unwrap();
         assert!(fit.converged, "{}", fit.termination);
         for (got, want) in fit.x.iter().zip([2.5, 1.7, 0.3]) {
             assert!((got - want).abs() < 1e-7, "{:?}", fit.x);
         }
-        let held = [Bounds::FREE, Bounds::at_least(0.01), Bounds::between(0.5, 1.0)];
-        let fit = least_squares(&f, &[1.0, 1.0, 0.7], &held, &[1.0; 3], &FitOptions::default()).unwrap();
+        let held = [
+            Bounds::FREE,
+            Bounds::at_least(0.01),
+            Bounds::between(0.5, 1.0),
+        ];
+        let fit = least_squares(
+            &f,
+            &[1.0, 1.0, 0.7],
+            &held,
+            &[1.0; 3],
+            &FitOptions::default(),
+        )
+        .unwrap();
         assert!(held[2].touches(fit.x[2], 1e-6), "{:?}", fit.x);
     }
 }

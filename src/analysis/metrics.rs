@@ -4,7 +4,10 @@
 use serde::Serialize;
 
 use super::compare::Comparison;
+use super::drive::DriveFit;
+use super::order::OrderTrack;
 use super::source::{Source, Sourced};
+use super::validate::{SignalValidation, Windows};
 use crate::model::Direction;
 use crate::processing::Step;
 use crate::signal::Method;
@@ -28,6 +31,13 @@ pub struct Metrics {
     pub simulated: SimulatedSummary,
     /// Measured against simulated, per signal, in the steady window.
     pub comparison: PerSignal<Comparison>,
+    /// The windows scored.
+    pub windows: Windows,
+    /// Every score of each signal and its rest in each window
+    /// (docs/model.md §9).
+    pub validation: PerSignal<SignalValidation>,
+    /// The 1× order tracks, measured and simulated, against the tub speed.
+    pub order_track: OrderTrack,
     /// The trapezoid's gain at 1× and the chain's settings.
     pub gain: Gain,
     /// The excitation the simulation ran with, each value with its source.
@@ -152,6 +162,32 @@ pub struct ExcitationSummary {
     pub torque_bias_nm: Sourced<f64>,
     /// The unbalance mass, kg.
     pub unbalance_mass_kg: f64,
+    /// The static bias torque `B` that explains the measured alpha bias
+    /// through the static compliance, N·m (an estimate).
+    pub implied_torque_bias_nm: Option<f64>,
+    /// The drive the model ran with.
+    pub drive: DriveSummary,
+}
+
+/// The drive the model ran with: fitted to the log, or Eq. 48 as configured.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct DriveSummary {
+    /// How the drive was found.
+    pub source: Source,
+    /// Eq. 48's start, s.
+    pub t0_s: f64,
+    /// Eq. 48's time constant, s.
+    pub tau_s: f64,
+    /// The plateau speed, rpm.
+    pub speed_rpm: f64,
+    /// The unbalance's angle at the start, rad.
+    pub p0_rad: f64,
+    /// The run-down's start, s, where there is one.
+    pub t_down_s: Option<f64>,
+    /// The run-down's time constant, s.
+    pub tau_down_s: Option<f64>,
+    /// The fit's details, where the drive was fitted.
+    pub fit: Option<DriveFit>,
 }
 
 /// How the time base was built.

@@ -52,7 +52,10 @@ pub fn component(c: &[Complex64], p: &[f64], order: f64) -> Vec<f64> {
 /// `x` with its 1× component taken out: the suspension's own motion.
 pub fn rest(x: &[f64], p: &[f64], fs: f64) -> Result<Vec<f64>> {
     let c = demodulate(x, p, 1.0, fs)?;
-    Ok(x.iter().zip(component(&c, p, 1.0)).map(|(x, o)| x - o).collect())
+    Ok(x.iter()
+        .zip(component(&c, p, 1.0))
+        .map(|(x, o)| x - o)
+        .collect())
 }
 
 /// The 1× amplitude and phase of a signal at the frame indices.
@@ -85,6 +88,92 @@ pub fn unwrap(phase: &mut [f64]) {
     }
 }
 
+/// One signal's 1× track, measured and simulated, on the frames.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct SignalTrack {
+    /// Measured 1× amplitude.
+    pub measured_amp: Vec<f64>,
+    /// Simulated 1× amplitude.
+    pub simulated_amp: Vec<f64>,
+    /// Measured 1× phase against `cos p`, rad, unwrapped.
+    pub measured_phase_rad: Vec<f64>,
+    /// Simulated 1× phase, rad, unwrapped.
+    pub simulated_phase_rad: Vec<f64>,
+}
+
+/// The 1× order tracks of y, z and α against the tub speed.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct OrderTrack {
+    /// How the order was tracked.
+    pub method: &'static str,
+    /// The demodulation's bandwidth, Hz.
+    pub bandwidth_hz: f64,
+    /// Frame times, s.
+    pub t_s: Vec<f64>,
+    /// The tub speed at each, rpm.
+    pub speed_rpm: Vec<f64>,
+    /// y's track.
+    pub y: SignalTrack,
+    /// z's track.
+    pub z: SignalTrack,
+    /// α's track.
+    pub alpha: SignalTrack,
+}
+
+/// The tub at every sample: its angle, rad, and speed, rpm.
+#[derive(Debug, Clone, Copy)]
+pub struct Tub<'a> {
+    /// The tub angle `p`, rad.
+    pub angle: &'a [f64],
+    /// The tub speed, rpm.
+    pub speed_rpm: &'a [f64],
+}
+
+/// The 1× tracks of `measured` and `simulated` (y, z, α) against the tub
+/// (at the sample times `t`, rate `fs`), on frames every `step_s` within
+/// `span` where the speed is above twice the bandwidth.
+pub fn order_track(
+    t: &[f64],
+    fs: f64,
+    tub: Tub,
+    measured: &[Vec<f64>; 3],
+    simulated: &[Vec<f64>; 3],
+    span: (f64, f64),
+    step_s: f64,
+) -> Result<OrderTrack> {
+    let (p, speed_rpm) = (tub.angle, tub.speed_rpm);
+    let (lo, hi) = super::statistics::index_range(t, span.0, span.1);
+    let stride = ((step_s * fs).round() as usize).max(1);
+    let min_rpm = 2.0 * BANDWIDTH_HZ * 60.0;
+    let at: Vec<usize> = (lo..hi)
+        .step_by(stride)
+        .filter(|&i| speed_rpm[i].abs() > min_rpm)
+        .collect();
+    let mut signals = Vec::with_capacity(3);
+    for j in 0..3 {
+        let m = track(&demodulate(&measured[j], p, 1.0, fs)?, &at);
+        let s = track(&demodulate(&simulated[j], p, 1.0, fs)?, &at);
+        signals.push(SignalTrack {
+            measured_amp: m.amp,
+            simulated_amp: s.amp,
+            measured_phase_rad: m.phase_rad,
+            simulated_phase_rad: s.phase_rad,
+        });
+    }
+    let alpha = signals.pop().unwrap_or_default();
+    let z = signals.pop().unwrap_or_default();
+    let y = signals.pop().unwrap_or_default();
+    Ok(OrderTrack {
+        method: "computed order tracking: demodulation by the model's tub angle, zero-phase Butterworth low-pass (order 4)",
+        bandwidth_hz: BANDWIDTH_HZ,
+        t_s: at.iter().map(|&i| t[i]).collect(),
+        speed_rpm: at.iter().map(|&i| speed_rpm[i].abs()).collect(),
+        y,
+        z,
+        alpha,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -95,18 +184,28 @@ mod tests {
     fn tracks_a_chirp_and_leaves_the_rest() {
         let fs = 200.0;
         let t: Vec<f64> = (0..12000).map(|i| i as f64 / fs).collect();
-        let p: Vec<f64> = t.iter().map(|t| 2.0 * std::f64::consts::PI * (5.0 * t + 0.1 * t * t)).collect();
+        let p: Vec<f64> = t
+            .iter()
+            .map(|t| 2.0 * std::f64::consts::PI * (5.0 * t + 0.1 * t * t))
+            .collect();
         let amp = |t: f64| 1.0 + 0.02 * t;
         let x: Vec<f64> = t
             .iter()
             .zip(&p)
-            .map(|(t, p)| amp(*t) * (p + 0.4).cos() + 0.3 * (2.0 * std::f64::consts::PI * 2.6 * t).sin())
+            .map(|(t, p)| {
+                amp(*t) * (p + 0.4).cos() + 0.3 * (2.0 * std::f64::consts::PI * 2.6 * t).sin()
+            })
             .collect();
         let c = demodulate(&x, &p, 1.0, fs).unwrap();
         let at: Vec<usize> = (2000..10000).step_by(500).collect();
         let tr = track(&c, &at);
         for (k, &i) in at.iter().enumerate() {
-            assert!((tr.amp[k] / amp(t[i]) - 1.0).abs() < 5e-3, "{} {}", tr.amp[k], amp(t[i]));
+            assert!(
+                (tr.amp[k] / amp(t[i]) - 1.0).abs() < 5e-3,
+                "{} {}",
+                tr.amp[k],
+                amp(t[i])
+            );
             assert!((tr.phase_rad[k] - 0.4).abs() < 1e-2, "{}", tr.phase_rad[k]);
         }
         let r = rest(&x, &p, fs).unwrap();

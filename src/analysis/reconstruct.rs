@@ -229,12 +229,17 @@ fn tilt_plain(fx: &[f64], fy: &[f64], lo: usize, hi: usize, block: usize) -> (f6
     (value, se)
 }
 
-/// The sensor's axes as the axis map takes them, in SI: the specific force
-/// along drum y and z (m/s²) and the rate about the drum axis (rad/s).
-struct SensorAxes {
-    fy: Vec<f64>,
-    fz: Vec<f64>,
-    rate: Vec<f64>,
+/// A sensor's readings along the drum's axes, in SI: the specific force
+/// along drum y and z (m/s², the sensor's frame) and the rate about the
+/// drum axis (rad/s).
+#[derive(Debug, Clone, Default)]
+pub struct Readings {
+    /// Specific force along drum y, m/s².
+    pub fy: Vec<f64>,
+    /// Specific force along drum z, m/s².
+    pub fz: Vec<f64>,
+    /// Rate about the drum axis, rad/s.
+    pub rate: Vec<f64>,
 }
 
 fn sign_of(s: f64) -> &'static str {
@@ -246,8 +251,8 @@ fn sign_of(s: f64) -> &'static str {
 }
 
 /// Read the three channels the axis map names.
-fn sensor_axes(rec: &Recording, axes: &AxisMap, log: &mut ProcessingLog) -> Result<SensorAxes> {
-    let out = SensorAxes {
+fn sensor_axes(rec: &Recording, axes: &AxisMap, log: &mut ProcessingLog) -> Result<Readings> {
+    let out = Readings {
         fy: channel(rec, axes.y)?,
         fz: channel(rec, axes.z)?,
         rate: channel(rec, axes.alpha_rate)?,
@@ -322,7 +327,7 @@ struct WorldFrame {
 /// arm `R(α)(α''·J − α'²)·r_s` (α'' by central differences of the rate)
 /// and gravity.
 fn world_frame(
-    axes: &SensorAxes,
+    axes: &Readings,
     alpha_osc: &[f64],
     cfg: &ReconConfig,
     fs: f64,
@@ -408,11 +413,24 @@ pub fn reconstruct(
 ) -> Result<Measured> {
     let fs = rec.require_rate()?;
     let axes = sensor_axes(rec, &cfg.axes, log)?;
+    reconstruct_readings(&rec.time, fs, &axes, cfg, log)
+}
+
+/// Reconstruct `y, z` and α's oscillation from readings along the drum's
+/// axes sampled at `t` (uniform, `fs`): the chain of [`reconstruct`]
+/// without the axis map, for a log's channels or a simulated sensor's.
+pub fn reconstruct_readings(
+    t: &[f64],
+    fs: f64,
+    axes: &Readings,
+    cfg: &ReconConfig,
+    log: &mut ProcessingLog,
+) -> Result<Measured> {
     let alpha_osc = alpha_oscillation(&axes.rate, cfg, fs, log)?;
-    let world = world_frame(&axes, &alpha_osc, cfg, fs, log);
+    let world = world_frame(axes, &alpha_osc, cfg, fs, log);
     let (y, z) = displacement(&world, cfg, fs, log)?;
     Ok(Measured {
-        t: rec.time.clone(),
+        t: t.to_vec(),
         y,
         z,
         alpha: alpha_osc.clone(),

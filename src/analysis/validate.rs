@@ -167,6 +167,62 @@ pub fn scores(measured: &[f64], simulated: &[f64]) -> Scores {
     }
 }
 
+/// The windows a run is scored in: `whole` (the spin start to the end
+/// margin), `runup` (the spin start to the steady window) and `steady`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Windows {
+    /// The spin start to the end margin, s.
+    pub whole: [f64; 2],
+    /// The spin start to the steady window, s.
+    pub runup: [f64; 2],
+    /// The steady window, s.
+    pub steady: [f64; 2],
+}
+
+/// The scores of a signal in a window, and of its rest (the signal with
+/// its 1× order taken out: the suspension's own motion).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct WindowScores {
+    /// The signal as it is.
+    #[serde(flatten)]
+    pub signal: Scores,
+    /// Its rest.
+    pub rest: Scores,
+}
+
+/// One signal's scores in each window; `None` for a window under 1 s.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SignalValidation {
+    /// The whole run.
+    pub whole: Option<WindowScores>,
+    /// The run-up.
+    pub runup: Option<WindowScores>,
+    /// The steady window.
+    pub steady: Option<WindowScores>,
+}
+
+/// The scores of one signal and its rest in each window.
+pub fn validate_signal(
+    t: &[f64],
+    measured: (&[f64], &[f64]),
+    simulated: (&[f64], &[f64]),
+    fs: f64,
+    w: &Windows,
+) -> SignalValidation {
+    let score = |[a, b]: [f64; 2]| {
+        let (lo, hi) = super::statistics::index_range(t, a, b);
+        ((hi - lo) as f64 >= fs).then(|| WindowScores {
+            signal: scores(&measured.0[lo..hi], &simulated.0[lo..hi]),
+            rest: scores(&measured.1[lo..hi], &simulated.1[lo..hi]),
+        })
+    };
+    SignalValidation {
+        whole: score(w.whole),
+        runup: score(w.runup),
+        steady: score(w.steady),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -15,8 +15,9 @@
 //! than the Arduino's resonator, whose rate error is reported in ppm.
 //!
 //! Dropped rows are filled from a local model of each channel: a
-//! least-squares fit of an offset and the 1×–3× harmonics of the channel's
-//! dominant frequency to the neighbouring samples (linear interpolation at
+//! least-squares fit of an offset and the 1×–3× harmonics of the tone's
+//! local frequency (searched from 0.2 to 1.1 times the channel's dominant
+//! frequency, for a run-up) to the neighbouring samples (linear interpolation at
 //! 100 Hz would put an impulse of up to the tone's amplitude into the
 //! acceleration).
 
@@ -298,8 +299,106 @@ fn fill_gaps(
     out
 }
 
-/// Least-squares fit of an offset and harmonics 1..=3 of `f` (cycles per
-/// sample) to the known samples around a gap; `None` when under-determined.
+/// The known samples `lo..hi` around a gap, and the gap `[start, end)`.
+struct Neighbourhood<'a> {
+    k: &'a [i64],
+    x: &'a [f64],
+    lo: usize,
+    hi: usize,
+    start: usize,
+    end: usize,
+}
+
+impl Neighbourhood<'_> {
+    /// The least-squares fit of an offset and `harmonics` (cycles per
+    /// sample) to the known samples: the coefficients and the residual sum
+    /// of squares; `None` when under-determined.
+    fn fit(&self, harmonics: &[f64]) -> Option<(nalgebra::DVector<f64>, f64)> {
+        let p = 1 + 2 * harmonics.len();
+        if self.hi - self.lo < 2 * p {
+            return None;
+        }
+        let mut ata = nalgebra::DMatrix::<f64>::zeros(p, p);
+        let mut atb = nalgebra::DVector::<f64>::zeros(p);
+        let mut r = vec![0.0; p];
+        for idx in self.lo..self.hi {
+            self.row(harmonics, self.k[idx] as f64, &mut r);
+            for a in 0..p {
+                atb[a] += r[a] * self.x[idx];
+                for b in 0..p {
+                    ata[(a, b)] += r[a] * r[b];
+                }
+            }
+        }
+        let coef = ata.cholesky()?.solve(&atb);
+        let rss = (self.lo..self.hi)
+            .map(|idx| {
+                self.row(harmonics, self.k[idx] as f64, &mut r);
+                let v: f64 = r.iter().zip(coef.iter()).map(|(a, b)| a * b).sum();
+                (v - self.x[idx]).powi(2)
+            })
+            .sum();
+        Some((coef, rss))
+    }
+
+    fn row(&self, harmonics: &[f64], k: f64, out: &mut [f64]) {
+        out[0] = 1.0;
+        for (j, &hf) in harmonics.iter().enumerate() {
+            let ph = 2.0 * std::f64::consts::PI * hf * (k - self.start as f64);
+            out[1 + 2 * j] = ph.cos();
+            out[2 + 2 * j] = ph.sin();
+        }
+    }
+
+    /// The neighbourhood of two periods of `f` (cycles per sample) each
+    /// side, at least 7 samples, at most 400.
+    fn around(&self, f: f64, before: usize, after: usize) -> Self {
+        let side = ((2.0 / f).ceil() as usize).clamp(7, 400);
+        Neighbourhood {
+            lo: (before + 1).saturating_sub(side),
+            hi: (after + side).min(self.k.len()),
+            ..*self
+        }
+    }
+
+    /// The part of the neighbourhood's variance one harmonic of `f` leaves
+    /// unexplained.
+    fn unexplained(&self, f: f64) -> f64 {
+        let n = (self.hi - self.lo) as f64;
+        let xs = &self.x[self.lo..self.hi];
+        let mean = xs.iter().sum::<f64>() / n;
+        let var: f64 = xs.iter().map(|v| (v - mean).powi(2)).sum();
+        self.fit(&[f])
+            .map_or(f64::INFINITY, |(_, r)| r / var.max(1e-300))
+    }
+}
+
+impl Clone for Neighbourhood<'_> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+impl Copy for Neighbourhood<'_> {}
+
+/// The tone's local frequency near a gap: of 0.2–1.1 times the channel's
+/// dominant `f` (a run-up's tone is slower than the plateau's), the one
+/// whose single harmonic explains most of two of its periods each side.
+fn local_frequency(hood: &Neighbourhood, f: f64, before: usize, after: usize) -> f64 {
+    let grid: Vec<f64> = (0..=90).map(|i| f * (0.2 + 0.01 * i as f64)).collect();
+    let left: Vec<f64> = grid
+        .iter()
+        .map(|&g| hood.around(g, before, after).unexplained(g))
+        .collect();
+    let best = (0..left.len())
+        .min_by(|&a, &b| left[a].total_cmp(&left[b]))
+        .unwrap_or(80);
+    grid[best]
+}
+
+/// Least-squares fit of an offset and harmonics 1..=3 of the tone's local
+/// frequency (near `f`, cycles per sample) to the known samples around a
+/// gap; `None` when under-determined.
 fn harmonic_fill(
     known_k: &[i64],
     x: &[f64],
@@ -309,47 +408,32 @@ fn harmonic_fill(
     end: usize,
     f: f64,
 ) -> Option<Vec<f64>> {
+    if after == 0 || f <= 0.0 {
+        return None;
+    }
+    let gap = Neighbourhood {
+        k: known_k,
+        x,
+        lo: 0,
+        hi: 0,
+        start,
+        end,
+    };
+    let f_local = local_frequency(&gap, f, before, after);
+    let hood = gap.around(f_local, before, after);
     let harmonics: Vec<f64> = (1..=3)
-        .map(|h| h as f64 * f)
+        .map(|h| h as f64 * f_local)
         .filter(|&hf| hf < 0.45)
         .collect();
     if harmonics.is_empty() {
         return None;
     }
-    let p = 1 + 2 * harmonics.len();
-    // Two periods of the fundamental each side, at least 3 unknowns' worth.
-    let side = ((2.0 / f).ceil() as usize).max(2 * p).min(400);
-    let lo = (before + 1).saturating_sub(side);
-    let hi = (after + side).min(known_k.len());
-    if hi - lo < 2 * p || after == 0 {
-        return None;
-    }
-    let centre = start as f64;
-    let row = |k: f64, out: &mut [f64]| {
-        out[0] = 1.0;
-        for (j, &hf) in harmonics.iter().enumerate() {
-            let ph = 2.0 * std::f64::consts::PI * hf * (k - centre);
-            out[1 + 2 * j] = ph.cos();
-            out[2 + 2 * j] = ph.sin();
-        }
-    };
-    let mut ata = nalgebra::DMatrix::<f64>::zeros(p, p);
-    let mut atb = nalgebra::DVector::<f64>::zeros(p);
-    let mut r = vec![0.0; p];
-    for idx in lo..hi {
-        row(known_k[idx] as f64, &mut r);
-        for a in 0..p {
-            atb[a] += r[a] * x[idx];
-            for b in 0..p {
-                ata[(a, b)] += r[a] * r[b];
-            }
-        }
-    }
-    let coef = ata.cholesky()?.solve(&atb);
+    let (coef, _) = hood.fit(&harmonics)?;
+    let mut r = vec![0.0; coef.len()];
     Some(
-        (start..end)
+        (hood.start..hood.end)
             .map(|k| {
-                row(k as f64, &mut r);
+                hood.row(&harmonics, k as f64, &mut r);
                 r.iter().zip(coef.iter()).map(|(a, b)| a * b).sum()
             })
             .collect(),
@@ -884,7 +968,7 @@ fn fill_columns(
         "by linear interpolation (no dominant tone found)".to_string()
     } else {
         format!(
-            "by a local least-squares fit of an offset and the 1x-3x harmonics of each channel's dominant frequency ({})",
+            "by a local least-squares fit of an offset and the 1x-3x harmonics of the tone's local frequency, searched below each channel's dominant frequency ({})",
             freqs.join(", ")
         )
     };

@@ -143,6 +143,12 @@ fn write_into(a: &Analysis, dir: &Path) -> Result<()> {
         &["t", "y", "z", "alpha"],
         &[&a.t, sy, sz, sa],
     )?;
+    let [ny, nz, na] = &a.model;
+    crate::output::write_csv(
+        &dir.join("model.csv"),
+        &["t", "y", "z", "alpha"],
+        &[&a.t, ny, nz, na],
+    )?;
     let shade = Some((a.steady.0, a.steady.1, "steady window".to_string()));
     let lag = |j: usize| a.comparison[j].lag_s;
     let mut panels = Vec::new();

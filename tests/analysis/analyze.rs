@@ -218,15 +218,35 @@ fn config_print_default_parses_back() {
     );
 }
 
+/// The motor log (off, 30 s on, off; ±2 g) holds a plateau between its
+/// ends: it is analysed, and marked unreliable for its clipping.
+#[test]
+fn a_real_motor_log_with_a_plateau_is_analysed_and_marked_unreliable() {
+    let p = common::data("realdata").join("mpu6050_motor_iso_timestamps_clipped.csv");
+    let out = std::env::temp_dir().join(format!("drumval-motor-{}", std::process::id()));
+    let (code, stdout, err) = common::drumval(&[
+        "analyze",
+        p.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("RESULTS UNRELIABLE"), "{stdout}");
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(m["reliable"], false);
+    let w = m["tub"]["steady_window_s"].as_array().unwrap();
+    let (a, b) = (w[0].as_f64().unwrap(), w[1].as_f64().unwrap());
+    // The motor runs from about 5 s to about 35 s of the log.
+    assert!(a > 5.0 && b < 35.0 && b > a, "steady window {a}-{b}");
+    std::fs::remove_dir_all(&out).ok();
+}
+
 #[test]
 fn real_logs_that_cannot_be_analyzed_fail_with_exit_2_and_a_reason() {
     let dir = common::data("realdata");
     let out = std::env::temp_dir().join(format!("drumval-anreal-{}", std::process::id()));
     for (file, part) in [
-        (
-            "mpu6050_motor_iso_timestamps_clipped.csv",
-            "no steady spin found",
-        ),
         (
             "mpu6050_machine_vibration_headerless.txt",
             "no gyro_z channel for the axis map",

@@ -2,7 +2,7 @@
 //! then the flags over it (the sidecar, read by the library, sits between
 //! the two for what it holds).
 
-use drumval::analysis::config::{resolve_params, Config};
+use drumval::analysis::config::{resolve_params, torque_given, Config};
 use drumval::analysis::AnalyzeOptions;
 use drumval::ingest::{parse_column_roles, IngestOptions};
 use drumval::model::Params;
@@ -46,6 +46,7 @@ pub fn analyze(
 ) -> anyhow::Result<AnalyzeOptions> {
     let (cfg, params) = model(model_args)?;
     let mut opts = AnalyzeOptions::from_settings(&cfg.analysis()?, params);
+    opts.torque_in_config = torque_given(&cfg, &model_args.sets);
     if let Some(i) = ingest_args {
         let given = ingest(i)?;
         opts.ingest = IngestOptions {
