@@ -4,6 +4,8 @@
 
 use std::path::Path;
 
+use plotters::coord::types::RangedCoordf64;
+use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use crate::analysis::batch::RunRow;
@@ -22,6 +24,128 @@ fn esc(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
+type BiasChart<'a, 'b> =
+    ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+fn plot_err(e: DrawingAreaErrorKind<std::io::Error>) -> Error {
+    Error::Internal(format!("bias plot: {e}"))
+}
+
+/// The y range of the bias plot: every measured bias, 95 % interval and
+/// simulated bias, padded by 10 %.
+fn bias_range(pts: &[(usize, &RunRow)]) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for (_, r) in pts {
+        let b = r.alpha_bias_measured_rad.unwrap_or(0.0);
+        let [a, c] = r.alpha_bias_ci95_rad.unwrap_or([b, b]);
+        lo = lo.min(a).min(b);
+        hi = hi.max(c).max(b);
+        if let Some(s) = r.alpha_bias_simulated_rad {
+            lo = lo.min(s);
+            hi = hi.max(s);
+        }
+    }
+    if !lo.is_finite() {
+        lo = -1e-3;
+        hi = 1e-3;
+    }
+    let pad = 0.1 * (hi - lo).max(1e-6);
+    (lo - pad, hi + pad)
+}
+
+/// One direction's runs: the 95 % intervals as bars, the measured biases as
+/// dots and the simulated ones as crosses, the last two in the legend.
+fn draw_direction(
+    chart: &mut BiasChart<'_, '_>,
+    pts: &[(usize, &RunRow)],
+    dir: Direction,
+    color: RGBColor,
+) -> Result<()> {
+    let mine: Vec<&(usize, &RunRow)> = pts
+        .iter()
+        .filter(|(_, r)| r.direction == Some(dir))
+        .collect();
+    for (i, r) in &mine {
+        if let Some([a, c]) = r.alpha_bias_ci95_rad {
+            let x = *i as f64;
+            chart
+                .draw_series(LineSeries::new(vec![(x, a), (x, c)], color.stroke_width(2)))
+                .map_err(plot_err)?;
+        }
+    }
+    chart
+        .draw_series(mine.iter().map(|(i, r)| {
+            Circle::new(
+                (*i as f64, r.alpha_bias_measured_rad.unwrap_or(0.0)),
+                5,
+                color.filled(),
+            )
+        }))
+        .map_err(plot_err)?
+        .label(format!("{dir} measured"))
+        .legend(move |(x, y)| Circle::new((x + 8, y), 5, color.filled()));
+    chart
+        .draw_series(mine.iter().filter_map(|(i, r)| {
+            r.alpha_bias_simulated_rad
+                .map(|s| Cross::new((*i as f64, s), 5, color.stroke_width(2)))
+        }))
+        .map_err(plot_err)?
+        .label(format!("{dir} simulated"))
+        .legend(move |(x, y)| Cross::new((x + 8, y), 5, color.stroke_width(2)));
+    Ok(())
+}
+
+/// The bias-per-run plot on `root`: the axes (runs by name), the zero line,
+/// each direction's runs and the legend.
+fn draw_bias_plot(
+    root: &DrawingArea<SVGBackend<'_>, Shift>,
+    pts: &[(usize, &RunRow)],
+) -> Result<()> {
+    root.fill(&WHITE).map_err(plot_err)?;
+    let (lo, hi) = bias_range(pts);
+    let n = pts.len().max(1);
+    let mut chart = ChartBuilder::on(root)
+        .caption("alpha bias per run (95 % intervals)", ("sans-serif", 18))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(80)
+        .build_cartesian_2d(-0.5f64..(n as f64 - 0.5), lo..hi)
+        .map_err(plot_err)?;
+    chart
+        .configure_mesh()
+        .x_desc("run")
+        .y_desc("alpha bias [rad]")
+        .x_labels(n.min(30))
+        .x_label_formatter(&|x| {
+            let i = x.round() as usize;
+            pts.get(i).map(|(_, r)| r.run.clone()).unwrap_or_default()
+        })
+        .y_label_formatter(&|v| format!("{v:.1e}"))
+        .label_style(("sans-serif", 12))
+        .draw()
+        .map_err(plot_err)?;
+    chart
+        .draw_series(LineSeries::new(
+            vec![(-0.5, 0.0), (n as f64 - 0.5, 0.0)],
+            BLACK.mix(0.5),
+        ))
+        .map_err(plot_err)?;
+    for (dir, color) in [
+        (Direction::Ccw, RGBColor(31, 119, 180)),
+        (Direction::Cw, RGBColor(214, 39, 40)),
+    ] {
+        draw_direction(&mut chart, pts, dir, color)?;
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 13))
+        .draw()
+        .map_err(plot_err)?;
+    root.present().map_err(plot_err)
+}
+
 /// The bias-per-run plot as SVG text.
 pub fn bias_plot_svg(rows: &[RunRow]) -> Result<String> {
     super::plots::register_fonts();
@@ -31,99 +155,10 @@ pub fn bias_plot_svg(rows: &[RunRow]) -> Result<String> {
         .enumerate()
         .collect();
     let mut svg = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg, (1000, 420)).into_drawing_area();
-        let e =
-            |e: DrawingAreaErrorKind<std::io::Error>| Error::Internal(format!("bias plot: {e}"));
-        root.fill(&WHITE).map_err(e)?;
-        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-        for (_, r) in &pts {
-            let b = r.alpha_bias_measured_rad.unwrap_or(0.0);
-            let [a, c] = r.alpha_bias_ci95_rad.unwrap_or([b, b]);
-            lo = lo.min(a).min(b);
-            hi = hi.max(c).max(b);
-            if let Some(s) = r.alpha_bias_simulated_rad {
-                lo = lo.min(s);
-                hi = hi.max(s);
-            }
-        }
-        if !lo.is_finite() {
-            lo = -1e-3;
-            hi = 1e-3;
-        }
-        let pad = 0.1 * (hi - lo).max(1e-6);
-        let n = pts.len().max(1);
-        let mut chart = ChartBuilder::on(&root)
-            .caption("alpha bias per run (95 % intervals)", ("sans-serif", 18))
-            .margin(10)
-            .x_label_area_size(40)
-            .y_label_area_size(80)
-            .build_cartesian_2d(-0.5f64..(n as f64 - 0.5), (lo - pad)..(hi + pad))
-            .map_err(e)?;
-        chart
-            .configure_mesh()
-            .x_desc("run")
-            .y_desc("alpha bias [rad]")
-            .x_labels(n.min(30))
-            .x_label_formatter(&|x| {
-                let i = x.round() as usize;
-                pts.get(i).map(|(_, r)| r.run.clone()).unwrap_or_default()
-            })
-            .y_label_formatter(&|v| format!("{v:.1e}"))
-            .label_style(("sans-serif", 12))
-            .draw()
-            .map_err(e)?;
-        chart
-            .draw_series(LineSeries::new(
-                vec![(-0.5, 0.0), (n as f64 - 0.5, 0.0)],
-                BLACK.mix(0.5),
-            ))
-            .map_err(e)?;
-        for (dir, color) in [
-            (Direction::Ccw, RGBColor(31, 119, 180)),
-            (Direction::Cw, RGBColor(214, 39, 40)),
-        ] {
-            let mine: Vec<&(usize, &RunRow)> = pts
-                .iter()
-                .filter(|(_, r)| r.direction == Some(dir))
-                .collect();
-            for (i, r) in &mine {
-                if let Some([a, c]) = r.alpha_bias_ci95_rad {
-                    let x = *i as f64;
-                    chart
-                        .draw_series(LineSeries::new(vec![(x, a), (x, c)], color.stroke_width(2)))
-                        .map_err(e)?;
-                }
-            }
-            chart
-                .draw_series(mine.iter().map(|(i, r)| {
-                    Circle::new(
-                        (*i as f64, r.alpha_bias_measured_rad.unwrap_or(0.0)),
-                        5,
-                        color.filled(),
-                    )
-                }))
-                .map_err(e)?
-                .label(format!("{dir} measured"))
-                .legend(move |(x, y)| Circle::new((x + 8, y), 5, color.filled()));
-            chart
-                .draw_series(mine.iter().filter_map(|(i, r)| {
-                    r.alpha_bias_simulated_rad
-                        .map(|s| Cross::new((*i as f64, s), 5, color.stroke_width(2)))
-                }))
-                .map_err(e)?
-                .label(format!("{dir} simulated"))
-                .legend(move |(x, y)| Cross::new((x + 8, y), 5, color.stroke_width(2)));
-        }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 13))
-            .draw()
-            .map_err(e)?;
-        root.present().map_err(e)?;
-    }
+    draw_bias_plot(
+        &SVGBackend::with_string(&mut svg, (1000, 420)).into_drawing_area(),
+        &pts,
+    )?;
     Ok(svg)
 }
 
