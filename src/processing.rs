@@ -26,6 +26,7 @@ pub enum StepKind {
 pub struct Step {
     /// Pipeline stage that took the step: `ingest`, `signal`, `reconstruct`, ...
     pub stage: &'static str,
+    /// What the step did.
     pub kind: StepKind,
     /// A one-line human description with the numbers that matter.
     pub message: String,
@@ -39,9 +40,11 @@ pub struct ProcessingLog {
 }
 
 impl ProcessingLog {
+    /// An empty log.
     pub fn new() -> Self {
         Self::default()
     }
+    /// Record a step of `kind` by `stage`.
     pub fn push(&mut self, stage: &'static str, kind: StepKind, message: impl Into<String>) {
         self.steps.push(Step {
             stage,
@@ -49,21 +52,27 @@ impl ProcessingLog {
             message: message.into(),
         });
     }
+    /// Record a [`StepKind::Repair`].
     pub fn repair(&mut self, stage: &'static str, message: impl Into<String>) {
         self.push(stage, StepKind::Repair, message)
     }
+    /// Record a [`StepKind::Detect`].
     pub fn detect(&mut self, stage: &'static str, message: impl Into<String>) {
         self.push(stage, StepKind::Detect, message)
     }
+    /// Record a [`StepKind::Estimate`].
     pub fn estimate(&mut self, stage: &'static str, message: impl Into<String>) {
         self.push(stage, StepKind::Estimate, message)
     }
+    /// Record a [`StepKind::Filter`].
     pub fn filter(&mut self, stage: &'static str, message: impl Into<String>) {
         self.push(stage, StepKind::Filter, message)
     }
+    /// Record a [`StepKind::Warning`].
     pub fn warn(&mut self, stage: &'static str, message: impl Into<String>) {
         self.push(stage, StepKind::Warning, message)
     }
+    /// The steps, in the order they were taken.
     pub fn steps(&self) -> &[Step] {
         &self.steps
     }
@@ -75,6 +84,7 @@ impl ProcessingLog {
             .map(|s| s.message.clone())
             .collect()
     }
+    /// Append a copy of `other`'s steps, in order.
     pub fn extend(&mut self, other: &ProcessingLog) {
         self.steps.extend(other.steps.iter().cloned());
     }

@@ -11,7 +11,14 @@ pub enum Location {
     /// 1-based line of a text file.
     Line(usize),
     /// 0-based row and column of a sheet; shown as an A1 reference.
-    Cell { sheet: String, row: u32, col: u32 },
+    Cell {
+        /// The sheet's name.
+        sheet: String,
+        /// 0-based row.
+        row: u32,
+        /// 0-based column.
+        col: u32,
+    },
 }
 
 impl Location {
@@ -62,57 +69,135 @@ impl fmt::Display for Location {
 /// and what was expected.
 #[derive(Debug, thiserror::Error)]
 pub enum IngestError {
+    /// The file could not be read.
     #[error("cannot read {path}: {source}")]
     Io {
+        /// The log.
         path: PathBuf,
+        /// The I/O failure.
         #[source]
         source: std::io::Error,
     },
+    /// The file has no content.
     #[error("{path}: the file is empty; expected a sensor log with at least two data rows")]
-    Empty { path: PathBuf },
+    Empty {
+        /// The log.
+        path: PathBuf,
+    },
+    /// A header line (or row) with no data rows below it.
     #[error("{path}: {loc}: found only a header ({header}) and no data rows; expected numeric rows below it")]
     HeaderOnly {
+        /// The log.
         path: PathBuf,
+        /// Where the header is.
         loc: Location,
+        /// The header's fields, joined by commas.
         header: String,
     },
+    /// Nothing in the file parses as a numeric data row.
     #[error("{path}: no numeric data found: {detail}")]
-    NoNumericData { path: PathBuf, detail: String },
+    NoNumericData {
+        /// The log.
+        path: PathBuf,
+        /// What was found instead.
+        detail: String,
+    },
+    /// A data cell that is not a value of its column.
     #[error("{path}: {loc}, column '{column}': found '{found}', expected {expected}")]
     BadCell {
+        /// The log.
         path: PathBuf,
+        /// The cell's line or sheet cell.
         loc: Location,
+        /// The column's name.
         column: String,
+        /// The cell as found, described (`an empty cell`, its text or its
+        /// value).
         found: String,
+        /// What the column holds.
         expected: String,
     },
+    /// Fewer data rows than a time base needs.
     #[error(
         "{path}: only {rows} data row(s) ({loc}); expected at least {min} to form a time base"
     )]
     TooFewRows {
+        /// The log.
         path: PathBuf,
+        /// The first data row (line 0 when there is none).
         loc: Location,
+        /// Data rows found.
         rows: usize,
+        /// Data rows needed.
         min: usize,
     },
+    /// A workbook none of whose sheets holds numeric data.
     #[error("{path}: no sheet holds numeric data; sheets: {sheets}")]
-    NoNumericSheet { path: PathBuf, sheets: String },
+    NoNumericSheet {
+        /// The workbook.
+        path: PathBuf,
+        /// The sheets, each described (or `none`).
+        sheets: String,
+    },
+    /// A sheet asked for by name that the workbook does not have.
     #[error("{path}: no sheet named '{sheet}'; sheets: {available}")]
     SheetNotFound {
+        /// The workbook.
         path: PathBuf,
+        /// The sheet asked for.
         sheet: String,
+        /// The workbook's sheet names.
         available: String,
     },
+    /// A file that looks like a workbook but cannot be opened as one.
     #[error("{path}: cannot open as a workbook: {detail}")]
-    Workbook { path: PathBuf, detail: String },
+    Workbook {
+        /// The workbook.
+        path: PathBuf,
+        /// The reader's complaint.
+        detail: String,
+    },
+    /// A column-roles specification that cannot be parsed.
     #[error("column roles '{spec}': {detail}")]
-    ColumnsSpec { spec: String, detail: String },
+    ColumnsSpec {
+        /// The specification as given.
+        spec: String,
+        /// What is wrong with it.
+        detail: String,
+    },
+    /// A column asked for (by role or name) that the log does not have.
     #[error("{path}: {detail}")]
-    Column { path: PathBuf, detail: String },
+    Column {
+        /// The log.
+        path: PathBuf,
+        /// The column asked for, and the columns the log has.
+        detail: String,
+    },
+    /// A log with no time column and no sample rate given.
     #[error("{path}: no time base: the log has no time column ({columns}); expected a sample rate for it ([sensor] sample_rate_hz in the config)")]
-    NoTimeBase { path: PathBuf, columns: String },
+    NoTimeBase {
+        /// The log.
+        path: PathBuf,
+        /// The log's columns.
+        columns: String,
+    },
+    /// A clock column or rate that gives no usable time base
+    /// (docs/model.md §7.2).
     #[error("{path}: {detail}")]
-    TimeBase { path: PathBuf, detail: String },
+    TimeBase {
+        /// The log.
+        path: PathBuf,
+        /// What is wrong with the clock or rate.
+        detail: String,
+    },
+    /// A file, sheet or row count beyond what ingest reads in memory
+    /// ([`MAX_FILE_BYTES`](crate::ingest::MAX_FILE_BYTES),
+    /// [`MAX_ROWS`](crate::ingest::MAX_ROWS)).
     #[error("{path}: refused, too large: {detail}")]
-    TooLarge { path: PathBuf, detail: String },
+    TooLarge {
+        /// The log.
+        path: PathBuf,
+        /// The size found and the limit.
+        detail: String,
+    },
 }

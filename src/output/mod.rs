@@ -1,4 +1,4 @@
-//! Atomic file output: write `name.tmp-<pid>-<n>` beside the target, flush,
+//! Atomic file output: write `.name.tmp-<pid>-<n>` beside the target, flush,
 //! then rename over the target (a rename within one directory is atomic on
 //! POSIX file systems). On any error the temporary file is removed.
 
