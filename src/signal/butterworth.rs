@@ -20,21 +20,27 @@ use rustfft::num_complex::Complex64 as C64;
 
 use super::SignalError;
 
-/// Filter band.
+/// Filter band; edges in Hz, each in `(0, fs/2)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Band {
+    /// Pass below the cutoff, Hz.
     Lowpass(f64),
+    /// Pass above the cutoff, Hz.
     Highpass(f64),
+    /// Pass between the lower and the upper edge, Hz.
     Bandpass(f64, f64),
 }
 
 /// Second-order sections, each `[b0, b1, b2, a0, a1, a2]` with `a0 = 1`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sos {
+    /// The sections in cascade order, as the rows of SciPy's `sos` array.
     pub sections: Vec<[f64; 6]>,
 }
 
 impl Sos {
+    /// The number of sections (`⌈order/2⌉` for a low- or high-pass,
+    /// `order` for a band-pass).
     pub fn n_sections(&self) -> usize {
         self.sections.len()
     }

@@ -3,9 +3,14 @@
 //!
 //! Each section is the transposed direct form II
 //! `y = b0·x + s0; s0 = b1·x − a1·y + s1; s1 = b2·x − a2·y`, run sample-major
-//! through all sections so that the signal is read once
-//! ([`super::sweep`], which also splits long signals into parallel chunks).
-//! The hot loops allocate nothing.
+//! through all sections so that the signal is read once. Signals of
+//! 4·2^16 samples or more, through a filter whose zero-input response dies
+//! out well within a chunk, are split into chunks that are filtered in parallel
+//! from the zero state and then corrected, in order, by the zero-input
+//! response from each chunk's true starting state; the result equals the
+//! serial recursion to rounding, and the chunk layout depends only on the
+//! signal's length, never on the thread count. The hot loops allocate
+//! nothing.
 
 use super::butterworth::Sos;
 use super::sweep::{sweep, Copied, Dir, InPlace};
@@ -13,8 +18,8 @@ use super::SignalError;
 
 /// Run `sos` over `x` in place from the state `zi` (one `[s0, s1]` per
 /// section), leaving the final state in `zi`. Long signals are swept in
-/// parallel chunks ([`super::sweep`]), equal to the serial recursion to
-/// rounding.
+/// parallel chunks (see the [module docs](crate::signal::filter)), equal to the serial
+/// recursion to rounding.
 pub fn sosfilt_inplace(sos: &Sos, x: &mut [f64], zi: &mut [[f64; 2]]) {
     sweep(sos, InPlace(x), zi, Dir::Forward);
 }
@@ -68,7 +73,9 @@ pub fn sosfilt_steady(sos: &Sos, x: &[f64]) -> Vec<f64> {
 /// A signal that [`FiltFilt`] can filter without it being a slice: its
 /// samples for the padding, and a forward sweep of the whole of it.
 pub trait Source: Sync {
+    /// Samples in the signal.
     fn len(&self) -> usize;
+    /// Whether the signal has no samples.
     fn is_empty(&self) -> bool {
         self.len() == 0
     }
@@ -119,9 +126,11 @@ impl FiltFilt {
             pads: Vec::new(),
         }
     }
+    /// The odd-reflection padding at each end, samples.
     pub fn padlen(&self) -> usize {
         self.padlen
     }
+    /// The filter design.
     pub fn sos(&self) -> &Sos {
         &self.sos
     }
@@ -185,6 +194,7 @@ impl FiltFilt {
         Ok(())
     }
 
+    /// [`FiltFilt::apply_into`] into a new vector.
     pub fn apply(&mut self, x: &[f64]) -> Result<Vec<f64>, SignalError> {
         let mut out = vec![0.0; x.len()];
         self.apply_into(x, &mut out)?;

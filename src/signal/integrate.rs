@@ -36,8 +36,9 @@ pub fn cumtrapz_into(x: &[f64], dx: f64, y: &mut [f64]) {
 /// signal that need not be written out: the integral at the start of every
 /// block of [`Cumtrapz::BLOCK`] samples is summed once (one parallel read
 /// of `x`); then any sample costs at most a block of additions, and a
-/// forward sweep one addition per sample ([`Integral`]). The chain filters
-/// it directly, which saves writing the integral and reading it back.
+/// forward sweep one addition per sample. The chain filters it directly
+/// (it is a [`Source`]), which saves writing the integral and reading it
+/// back.
 pub struct Cumtrapz<'a> {
     x: &'a [f64],
     h: f64,
@@ -46,8 +47,10 @@ pub struct Cumtrapz<'a> {
 }
 
 impl<'a> Cumtrapz<'a> {
+    /// Samples per block whose starting integral is stored.
     pub const BLOCK: usize = 4096;
 
+    /// The integral of `x` at step `dx` (in `x`'s time unit, usually s).
     pub fn new(x: &'a [f64], dx: f64) -> Self {
         use rayon::prelude::*;
         let h = 0.5 * dx;
@@ -85,9 +88,11 @@ impl<'a> Cumtrapz<'a> {
         Self { x, h, starts }
     }
 
+    /// Samples in the integral (as in `x`).
     pub fn len(&self) -> usize {
         self.x.len()
     }
+    /// Whether `x` is empty.
     pub fn is_empty(&self) -> bool {
         self.x.is_empty()
     }
@@ -104,7 +109,7 @@ impl<'a> Cumtrapz<'a> {
 
     /// The running-integral state before sample `i`, for a sweep that starts
     /// there. At 0 it is chosen so that the first step gives exactly 0.
-    pub fn state_at(&self, i: usize) -> Integral {
+    pub(crate) fn state_at(&self, i: usize) -> Integral {
         if i == 0 {
             let x0 = self.x.first().copied().unwrap_or(0.0);
             Integral {
@@ -229,13 +234,19 @@ crate::error::choice! {
     }
 }
 
-/// The paper's acceleration → velocity → displacement chain, configurable.
+/// The paper's acceleration → velocity → displacement chain, configurable
+/// (docs/model.md §7.4). The default is order 4 at 1 Hz, zero-phase,
+/// trapezoid.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ChainConfig {
+    /// Butterworth high-pass order, 1 to 10.
     pub order: usize,
+    /// High-pass cutoff, Hz (for the spectral method, the bins below it are
+    /// zeroed).
     pub cutoff_hz: f64,
     /// Zero-phase (`sosfiltfilt`) or causal (`sosfilt` from rest).
     pub zero_phase: bool,
+    /// How to integrate.
     pub method: Method,
     /// Tukey taper fraction for the spectral method.
     pub taper: f64,
@@ -269,7 +280,11 @@ fn fit(v: &mut Vec<f64>, n: usize) {
 /// after that stage's filter.
 #[derive(Debug, Clone, Default)]
 pub struct ChainOutput {
+    /// The filtered first integral, in the input's unit times s (m/s for an
+    /// acceleration in m/s²).
     pub velocity: Vec<f64>,
+    /// The filtered second integral, in the input's unit times s² (m for
+    /// m/s²); empty when only one integration was asked for.
     pub displacement: Vec<f64>,
 }
 
@@ -283,6 +298,8 @@ pub struct Chain {
 }
 
 impl Chain {
+    /// Plan the chain for sample rate `fs` (Hz): designs the high-pass for
+    /// the trapezoid method. Fails on a bad rate, order or cutoff.
     pub fn new(cfg: ChainConfig, fs: f64) -> Result<Self, SignalError> {
         if !(fs.is_finite() && fs > 0.0) {
             return Err(SignalError::Rate(fs));
@@ -306,6 +323,7 @@ impl Chain {
         Ok(Self { cfg, fs, hp, sos })
     }
 
+    /// The configuration it was planned with.
     pub fn config(&self) -> &ChainConfig {
         &self.cfg
     }

@@ -150,8 +150,12 @@ pub fn welch(
 /// `|FFT(hann · frame)|` per frame (frames × bins), each frame zero-padded
 /// to `nfft`.
 pub struct Spectrogram {
+    /// The centre of each frame, s from the first sample.
     pub times: Vec<f64>,
+    /// The bins' frequencies, `k·fs/nfft` Hz for `k = 0..=nfft/2`.
     pub freqs: Vec<f64>,
+    /// `|FFT|` of each frame (one row per entry of `times`, one column per
+    /// entry of `freqs`), in the signal's unit.
     pub mags: Vec<Vec<f64>>,
 }
 

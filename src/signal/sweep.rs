@@ -31,6 +31,7 @@ use super::butterworth::Sos;
 /// Which way a sweep runs through the signal.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Dir {
+    /// From the first sample to the last.
     Forward,
     /// From the last sample to the first (the second pass of `sosfiltfilt`).
     Backward,
@@ -50,15 +51,16 @@ const DECAY: f64 = 8.470329472543003e-22;
 /// A signal being swept: read sample `i`, write its filtered value. In place
 /// or from a source into a separate output.
 pub trait Stream: Send + Sized {
+    /// Samples in the signal.
     fn len(&self) -> usize;
+    /// Input sample `i`.
     fn read(&self, i: usize) -> f64;
+    /// Set output sample `i`.
     fn write(&mut self, i: usize, v: f64);
     /// The output written so far (for the zero-input correction).
     fn out(&mut self) -> &mut [f64];
+    /// The samples before `mid` and from `mid` on, as two streams.
     fn split_at(self, mid: usize) -> (Self, Self);
-    fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
 }
 
 /// Filter a buffer in place.
@@ -88,7 +90,9 @@ impl Stream for InPlace<'_> {
 /// Filter `src` into `dst` (equal lengths), saving the copy a separate
 /// pass would take.
 pub struct Copied<'a> {
+    /// The input.
     pub src: &'a [f64],
+    /// The output.
     pub dst: &'a mut [f64],
 }
 
@@ -118,6 +122,7 @@ impl Stream for Copied<'_> {
 /// per chunk in registers, so that a running integral costs one addition
 /// and no pass of its own.
 pub trait Pre: Copy + Send + Sync {
+    /// The value to filter for the next input sample `x`.
     fn apply(&mut self, x: f64) -> f64;
 }
 
@@ -136,6 +141,7 @@ impl Pre for Identity {
 /// of the samples: the state before the next sample.
 #[derive(Debug, Clone, Copy)]
 pub struct Integral {
+    /// Half the sample step, in the input's time unit.
     pub h: f64,
     /// `v[i−1]`.
     pub acc: f64,
@@ -528,4 +534,138 @@ fn add_zero_input<const N: usize>(
         }
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    //! The sweeps themselves against the plain serial recursion, on signals
+    //! long enough to take the parallel path, from a non-zero state, in both
+    //! directions, in place and copied. The public paths over them are
+    //! tested in tests/signal/parallel.rs (same tolerance: 1e-12 of the
+    //! output's peak).
+
+    use super::*;
+    use crate::signal::butterworth::{butter, Band};
+    use crate::signal::filter::sosfilt_zi;
+
+    fn signal(n: usize, seed: u64) -> Vec<f64> {
+        let mut s = seed;
+        (0..n)
+            .map(|i| {
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let noise = ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5;
+                let t = i as f64 / 200.0;
+                (2.0 * std::f64::consts::PI * 17.55 * t).sin() + 0.4 + 3e-5 * t + noise
+            })
+            .collect()
+    }
+
+    /// The textbook recursion, one sample at a time, in either direction.
+    fn textbook(sos: &Sos, x: &[f64], zi: &mut [[f64; 2]], backward: bool) -> Vec<f64> {
+        let n = x.len();
+        let mut y = vec![0.0; n];
+        for k in 0..n {
+            let i = if backward { n - 1 - k } else { k };
+            let mut u = x[i];
+            for (q, s) in sos.sections.iter().zip(zi.iter_mut()) {
+                let v = q[0] * u + s[0];
+                s[0] = q[1] * u - q[4] * v + s[1];
+                s[1] = q[2] * u - q[5] * v;
+                u = v;
+            }
+            y[i] = u;
+        }
+        y
+    }
+
+    fn max_rel(a: &[f64], b: &[f64]) -> f64 {
+        let peak = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        a.iter()
+            .zip(b)
+            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+            / peak
+    }
+
+    fn designs() -> Vec<(String, Sos)> {
+        let mut v = Vec::new();
+        for order in 1..=10 {
+            v.push((
+                format!("hp{order}"),
+                butter(order, Band::Highpass(4.0), 200.0).unwrap(),
+            ));
+        }
+        v.push(("lp3".into(), butter(3, Band::Lowpass(20.0), 200.0).unwrap()));
+        v.push((
+            "bp4".into(),
+            butter(4, Band::Bandpass(2.0, 30.0), 200.0).unwrap(),
+        ));
+        // A pole so slow that its response outlives a chunk: swept serially.
+        v.push((
+            "hp4-slow".into(),
+            butter(4, Band::Highpass(0.0005), 200.0).unwrap(),
+        ));
+        v
+    }
+
+    #[test]
+    fn parallel_sweeps_equal_the_serial_recursion() {
+        let n = (1 << 20) + 12_345;
+        let x = signal(n, 7);
+        for (name, sos) in designs() {
+            let chunks = parallel_chunks(&sos, n);
+            assert_eq!(chunks == 0, name == "hp4-slow", "{name}: {chunks} chunks");
+            let zi0: Vec<[f64; 2]> = sosfilt_zi(&sos)
+                .into_iter()
+                .map(|[a, b]| [a * 0.3, b * 0.3])
+                .collect();
+            for backward in [false, true] {
+                let dir = if backward {
+                    Dir::Backward
+                } else {
+                    Dir::Forward
+                };
+                let mut z_ref = zi0.clone();
+                let want = textbook(&sos, &x, &mut z_ref, backward);
+
+                let mut z = zi0.clone();
+                let mut got = vec![0.0; n];
+                sweep(
+                    &sos,
+                    Copied {
+                        src: &x,
+                        dst: &mut got,
+                    },
+                    &mut z,
+                    dir,
+                );
+                let e = max_rel(&got, &want);
+                assert!(e < 1e-12, "{name} backward={backward}: {e:e} of peak");
+                let es = z
+                    .iter()
+                    .flatten()
+                    .zip(z_ref.iter().flatten())
+                    .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+                assert!(es < 1e-10, "{name}: final state off by {es:e}");
+
+                let mut inplace = x.clone();
+                let mut z2 = zi0.clone();
+                sweep(&sos, InPlace(&mut inplace), &mut z2, dir);
+                assert_eq!(inplace, got, "{name}: in place and copied differ");
+            }
+        }
+    }
+
+    /// The lengths of tests/signal/parallel.rs's long sosfilt, filtfilt and
+    /// chain take the widest layout.
+    #[test]
+    fn the_integration_tests_lengths_run_in_sixteen_chunks() {
+        let sos = butter(6, Band::Highpass(2.0), 200.0).unwrap();
+        assert_eq!(parallel_chunks(&sos, 3 * (1 << 19) + 1), 16);
+        assert_eq!(parallel_chunks(&sos, 5 * (1 << 18) + 77), 16);
+        // Below four chunks of 2^16 samples: serial.
+        assert_eq!(parallel_chunks(&sos, 4 * (1 << 16) - 1), 0);
+        assert_eq!(parallel_chunks(&sos, 4 * (1 << 16)), 4);
+    }
 }

@@ -1,15 +1,17 @@
-//! The block-parallel sweeps (src/signal/sweep.rs) and the chunked cumtrapz
-//! against the plain serial recursions written out here, on signals long
-//! enough to take the parallel path (more than 4·2^16 samples).
+//! The public filters and integrals on signals long enough to take the
+//! parallel path (4·2^16 samples or more: block-parallel sweeps and the
+//! chunked cumtrapz), against the plain serial recursions written out here.
+//! Only the public API is used; the sweeps themselves (both directions, in
+//! place and copied, their final states, the chunk counts of the lengths
+//! used here) are tested inside src/signal/sweep.rs.
 //!
 //! Tolerance: 1e-12 of the output's peak (1e-11 for the whole chain, whose
 //! integrals are summed in blocks). The two differ only by the
 //! rounding of the superposed zero-input responses (measured ~1e-15).
 
-use drumval::signal::butterworth::{butter, Band, Sos};
-use drumval::signal::filter::{sosfilt_inplace, sosfilt_zi, FiltFilt};
-use drumval::signal::integrate::{cumtrapz_into, Chain, ChainConfig, ChainOutput};
-use drumval::signal::sweep::{parallel_chunks, sweep, Copied, Dir, InPlace};
+use drumval::signal::{
+    butter, cumtrapz, sosfilt, sosfilt_zi, sosfiltfilt, Band, Chain, ChainConfig, FiltFilt, Sos,
+};
 
 fn signal(n: usize, seed: u64) -> Vec<f64> {
     let mut s = seed;
@@ -72,72 +74,49 @@ fn designs() -> Vec<(String, Sos)> {
     v
 }
 
+/// `sosfilt` (forward, from rest) and `sosfiltfilt` (forward and backward,
+/// each from the steady state `zi` scaled by the padded signal's end) for
+/// every design; all but the slow pole are swept in parallel chunks.
 #[test]
 fn parallel_sweeps_equal_the_serial_recursion() {
     let n = (1 << 20) + 12_345;
     let x = signal(n, 7);
     for (name, sos) in designs() {
-        let chunks = parallel_chunks(&sos, n);
-        assert_eq!(chunks == 0, name == "hp4-slow", "{name}: {chunks} chunks");
-        let zi0: Vec<[f64; 2]> = sosfilt_zi(&sos)
-            .into_iter()
-            .map(|[a, b]| [a * 0.3, b * 0.3])
-            .collect();
-        for backward in [false, true] {
-            let dir = if backward {
-                Dir::Backward
-            } else {
-                Dir::Forward
-            };
-            let mut z_ref = zi0.clone();
-            let want = serial(&sos, &x, &mut z_ref, backward);
+        let mut zeros = vec![[0.0; 2]; sos.n_sections()];
+        let want = serial(&sos, &x, &mut zeros, false);
+        let got = sosfilt(&sos, &x);
+        let e = max_rel(&got, &want);
+        println!("{name} sosfilt: {e:.1e} of peak");
+        assert!(e < 1e-12, "{name} sosfilt: {e:e} of peak");
 
-            let mut z = zi0.clone();
-            let mut got = vec![0.0; n];
-            sweep(
-                &sos,
-                Copied {
-                    src: &x,
-                    dst: &mut got,
-                },
-                &mut z,
-                dir,
-            );
-            let e = max_rel(&got, &want);
-            println!("{name} backward={backward}: {e:.1e} of peak");
-            assert!(e < 1e-12, "{name} backward={backward}: {e:e} of peak");
-            let es = z
-                .iter()
-                .flatten()
-                .zip(z_ref.iter().flatten())
-                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-            assert!(es < 1e-10, "{name}: final state off by {es:e}");
-
-            let mut inplace = x.clone();
-            let mut z2 = zi0.clone();
-            sweep(&sos, InPlace(&mut inplace), &mut z2, dir);
-            assert_eq!(inplace, got, "{name}: in place and copied differ");
-        }
+        let want = serial_filtfilt(&sos, &x);
+        let got = sosfiltfilt(&sos, &x, None).unwrap();
+        let e = max_rel(&got, &want);
+        println!("{name} sosfiltfilt: {e:.1e} of peak");
+        assert!(e < 1e-12, "{name} sosfiltfilt: {e:e} of peak");
     }
 }
 
 #[test]
 fn long_sosfilt_and_filtfilt_match_the_serial_forms() {
+    // 16 parallel chunks (held in src/signal/sweep.rs).
     let n = 3 * (1 << 19) + 1;
     let x = signal(n, 11);
     let sos = butter(6, Band::Highpass(2.0), 200.0).unwrap();
-    assert_eq!(parallel_chunks(&sos, n), 16);
-    let mut y = x.clone();
-    let mut zi = vec![[0.0; 2]; 3];
-    sosfilt_inplace(&sos, &mut y, &mut zi);
+    let y = sosfilt(&sos, &x);
     let want = serial(&sos, &x, &mut [[0.0; 2]; 3], false);
     assert!(max_rel(&y, &want) < 1e-12);
 
     let want = serial_filtfilt(&sos, &x);
-    let got = FiltFilt::new(sos, None).apply(&x).unwrap();
+    let mut ff = FiltFilt::new(sos, None);
+    let got = ff.apply(&x).unwrap();
     let e = max_rel(&got, &want);
     println!("filtfilt: {e:.1e} of peak");
     assert!(e < 1e-12, "filtfilt {e:e} of peak");
+    // Planned once, run again into a caller's buffer: the same numbers.
+    let mut again = vec![0.0; n];
+    ff.apply_into(&x, &mut again).unwrap();
+    assert_eq!(again, got);
 }
 
 /// sosfiltfilt written out serially: odd pad, zi·x_ext[0], reverse.
@@ -168,11 +147,11 @@ fn running_cumtrapz(x: &[f64], dx: f64) -> Vec<f64> {
 /// it must equal the chain built from the serial pieces.
 #[test]
 fn long_chain_equals_the_serial_chain() {
+    // 16 parallel chunks (held in src/signal/sweep.rs).
     let n = 5 * (1 << 18) + 77;
     let fs = 200.0;
     let x = signal(n, 3);
     let sos = butter(6, Band::Highpass(2.0), fs).unwrap();
-    assert_eq!(parallel_chunks(&sos, n), 16);
     let a = serial_filtfilt(&sos, &x);
     let v = serial_filtfilt(&sos, &running_cumtrapz(&a, 1.0 / fs));
     let d = serial_filtfilt(&sos, &running_cumtrapz(&v, 1.0 / fs));
@@ -182,8 +161,7 @@ fn long_chain_equals_the_serial_chain() {
         ..Default::default()
     };
     let mut chain = Chain::new(cfg, fs).unwrap();
-    let mut out = ChainOutput::default();
-    chain.run_into(&x, 2, &mut out).unwrap();
+    let mut out = chain.run(&x, 2).unwrap();
     let (ev, ed) = (max_rel(&out.velocity, &v), max_rel(&out.displacement, &d));
     println!("chain: velocity {ev:.1e}, displacement {ed:.1e} of peak");
     assert!(
@@ -204,8 +182,7 @@ fn long_chain_equals_the_serial_chain() {
 fn chunked_cumtrapz_equals_the_running_sum() {
     let n = (1 << 21) + 3;
     let x = signal(n, 5);
-    let mut got = vec![0.0; n];
-    cumtrapz_into(&x, 0.005, &mut got);
+    let got = cumtrapz(&x, 0.005);
     let want = running_cumtrapz(&x, 0.005);
     assert_eq!(got[0], 0.0);
     let e = max_rel(&got, &want);
