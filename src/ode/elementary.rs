@@ -158,12 +158,6 @@ pub fn sin_cos_quarter(x: f64) -> (f64, f64) {
     (kernel_sin(x, 0.0, false), kernel_cos(x, 0.0))
 }
 
-/// `sin x`.
-#[inline(always)]
-pub fn sin(x: f64) -> f64 {
-    sin_cos(x).0
-}
-
 /// `atan(x)` for `x ≥ 0` (and `+∞`), fdlibm's `s_atan`: the argument
 /// reduced by `atan(x) = atan(c) + atan((x − c)/(1 + c·x))` with
 /// `c ∈ {½, 1, 3/2, ∞}` to `|t| < 7/16`, then an odd polynomial of degree
@@ -307,7 +301,7 @@ mod tests {
         assert!(sin_cos(f64::INFINITY).1.is_nan());
         let x = 1e7;
         assert_eq!(sin_cos(x), x.sin_cos());
-        assert_eq!(sin(1.0), 1.0f64.sin());
+        assert_eq!(sin_cos(1.0).0, 1.0f64.sin());
     }
 
     #[test]

@@ -2,8 +2,9 @@
 //! Dormand–Prince 5(4) (`dp54.rs`), DOP853 (`dop853.rs`) and
 //! Adams–Bashforth–Moulton PECE (`adams.rs`), driven by [`solve_at`]
 //! (`solve.rs`), which integrates across the right-hand side's breaks and
-//! serves the states at requested times. [`elementary`] holds the inlined
-//! `sin_cos` and `atan` that right-hand sides run on.
+//! serves the states at requested times. The crate-internal `elementary`
+//! holds the inlined `sin_cos` and `atan` that the drum's right-hand side
+//! runs on (docs/model.md §3, §5).
 //!
 //! This layer knows nothing of the drum: a system implements [`OdeSystem`]
 //! (or [`Rhs`]). Every buffer is a fixed-size array; the stepping loops
@@ -16,7 +17,7 @@
 mod adams;
 mod dop853;
 mod dp54;
-pub mod elementary;
+pub(crate) mod elementary;
 mod solve;
 
 pub use solve::{solve_at, Method, OdeSystem, Rhs, SolverOptions, SolverStats};

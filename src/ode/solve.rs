@@ -42,6 +42,7 @@ pub trait OdeSystem<const N: usize> {
 
 /// A plain system `x' = f(t, x)`, with nothing to share between stages.
 pub trait Rhs<const N: usize> {
+    /// `dx = f(t, x)`.
     fn rhs(&self, t: f64, x: &[f64; N], dx: &mut [f64; N]);
 }
 
@@ -79,15 +80,21 @@ crate::error::choice! {
     }
 }
 
-/// Tolerances and limits.
+/// Tolerances and limits. The default is Dormand–Prince 5(4) at rtol 1e-9,
+/// atol 1e-12, no step limit and a budget of 5·10^7 steps.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SolverOptions {
+    /// The integration method.
     pub method: Method,
+    /// Relative tolerance of the local error estimate, per state (> 0).
     pub rtol: f64,
+    /// Absolute tolerance of the local error estimate, per state, in each
+    /// state's unit (≥ 0). A state's error is scaled by
+    /// `atol + rtol·max(|x_n|, |x_n+1|)` over the step.
     pub atol: f64,
-    /// Largest step; 0 for none.
+    /// Largest step, s; 0 for none.
     pub h_max: f64,
-    /// Give up after this many steps.
+    /// Give up after this many attempted (accepted or rejected) steps.
     pub max_steps: usize,
 }
 
@@ -118,8 +125,11 @@ impl Default for SolverOptions {
 /// Counters of a solve.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct SolverStats {
+    /// Accepted steps.
     pub steps: usize,
+    /// Rejected steps (error estimate above tolerance).
     pub rejected: usize,
+    /// Evaluations of the right-hand side.
     pub evaluations: usize,
 }
 
