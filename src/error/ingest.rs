@@ -191,8 +191,8 @@ pub enum IngestError {
         detail: String,
     },
     /// A file, sheet or row count beyond what ingest reads in memory
-    /// ([`MAX_FILE_BYTES`](crate::ingest::MAX_FILE_BYTES),
-    /// [`MAX_ROWS`](crate::ingest::MAX_ROWS)).
+    /// (`ingest::MAX_FILE_BYTES`, `ingest::MAX_ROWS`,
+    /// `ingest::excel::MAX_SHEET_CELLS`).
     #[error("{path}: refused, too large: {detail}")]
     TooLarge {
         /// The log.
