@@ -34,13 +34,22 @@ pub enum TimeKind {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, PartialOrd, Ord)]
 #[serde(rename_all = "snake_case")]
 pub enum Role {
+    /// Accelerometer X (drum y under the default axis map, docs/model.md
+    /// §7.1).
     AccelX,
+    /// Accelerometer Y (drum z under the default axis map).
     AccelY,
+    /// Accelerometer Z (along the drum axis: noise and bias only, §6).
     AccelZ,
+    /// Gyro X.
     GyroX,
+    /// Gyro Y.
     GyroY,
+    /// Gyro Z (`α'` under the default axis map).
     GyroZ,
+    /// A clock of the given kind (docs/model.md §7.2).
     Time(TimeKind),
+    /// The sensor's temperature, °C.
     Temperature,
     /// A numeric column with no known role; kept, not used.
     Other,
@@ -59,12 +68,15 @@ impl Role {
         Role::GyroZ,
     ];
 
+    /// Whether it is an accelerometer axis.
     pub fn is_accel(self) -> bool {
         matches!(self, Role::AccelX | Role::AccelY | Role::AccelZ)
     }
+    /// Whether it is a gyro axis.
     pub fn is_gyro(self) -> bool {
         matches!(self, Role::GyroX | Role::GyroY | Role::GyroZ)
     }
+    /// The role's name in reports and JSON (`accel_x`, `time_millis`, …).
     pub fn name(self) -> &'static str {
         match self {
             Role::AccelX => "accel_x",
@@ -219,7 +231,10 @@ fn role_from_name(name: &str) -> Option<Role> {
 pub struct ColumnSpec {
     /// Field index in the table rows.
     pub index: usize,
+    /// The column's name as in the header (trimmed), or `colN` without
+    /// one.
     pub name: String,
+    /// What the column holds.
     pub role: Role,
     /// How the role was decided.
     pub source: &'static str,
@@ -280,7 +295,7 @@ fn monotone_nondecreasing(v: &[f64]) -> bool {
 }
 
 /// Give every column a role.
-pub fn assign(
+pub(crate) fn assign(
     path: &Path,
     table: &RawTable,
     overrides: &[(Role, String)],
@@ -566,7 +581,7 @@ fn gravity_run(free: &[FreeColumn]) -> Option<usize> {
 /// a finite number in a numeric column is an error that names it. The
 /// columns are taken out of the table and converted where they lie, so no
 /// second copy of the data is made.
-pub fn extract(
+pub(crate) fn extract(
     path: &Path,
     table: &mut RawTable,
     cols: &[ColumnSpec],

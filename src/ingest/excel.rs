@@ -137,8 +137,8 @@ fn quiet_panics_in_reader() {
     });
 }
 
-/// Read the data sheet of a workbook into a [`RawTable`].
-pub fn read_workbook(
+/// Read the data sheet of a workbook into the raw cell table.
+pub(crate) fn read_workbook(
     path: &Path,
     bytes: &[u8],
     fmt: Format,
@@ -216,7 +216,6 @@ fn read_workbook_inner(
         sheet: Some(name),
         dialect,
         header: shaped.header.as_ref().map(|(_, h)| h.clone()),
-        header_loc: shaped.header.as_ref().map(|(l, _)| l.clone()),
         rows: data,
         skipped: shaped.skipped,
     })

@@ -1,16 +1,38 @@
 //! Ingest: sensor logs to a [`Recording`].
 //!
 //! Stage one of the pipeline (ingest → signal → model → compare → report).
-//! A log is read into a [`table::RawTable`] (text sniffing in [`text`], Excel
-//! through calamine in [`excel`]), its columns are given roles and units
-//! ([`columns`], [`units`]), and one uniform time base is built
-//! ([`timebase`], docs/model.md §7.2). Every repair is recorded in the
-//! recording's processing log.
+//! A log is read into a table of cells (text sniffing for delimited text,
+//! Excel and OpenDocument through calamine in [`excel`]), its columns are
+//! given roles and units ([`columns`], [`units`]; docs/model.md §7.1), and
+//! one uniform time base is built ([`timebase`], docs/model.md §7.2). Every
+//! repair is recorded in the recording's processing log.
+//!
+//! # Example
+//!
+//! ```
+//! use std::path::Path;
+//!
+//! use drumval::ingest::{IngestOptions, Role};
+//! # fn main() -> Result<(), Box<dyn std::error::Error>> {
+//! let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/data/run1.csv"));
+//! let rec = drumval::ingest::load(path, &IngestOptions::default())?;
+//! let fs = rec.require_rate()?; // Hz, from the log's own clock
+//! println!("{} samples at {fs:.3} Hz", rec.len());
+//! for c in &rec.channels {
+//!     // AcX accel_x counts (±8 g, 4096 LSB/g), ...
+//!     println!("{} {} {}", c.name, c.role.name(), c.unit.label());
+//! }
+//! assert!(rec.channel(Role::AccelX).is_some());
+//! # Ok(())
+//! # }
+//! ```
 
 pub mod columns;
 pub mod excel;
-pub mod table;
-pub mod text;
+// The cell table every reader fills, and the text reader: no API (the
+// cell type is re-exported as [`Cell`]).
+mod table;
+mod text;
 pub mod timebase;
 pub mod units;
 
@@ -51,25 +73,35 @@ pub struct IngestOptions {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Format {
+    /// Delimited text (comma, semicolon, tab or spaces).
     Csv,
+    /// Excel 2007+ workbook.
     Xlsx,
+    /// Excel 2007+ workbook with macros.
     Xlsm,
+    /// Excel 97–2003 workbook.
     Xls,
+    /// OpenDocument spreadsheet.
     Ods,
 }
 
 /// Where the recording came from.
 #[derive(Debug, Clone, Serialize)]
 pub struct Provenance {
+    /// The log, as given.
     pub file: PathBuf,
+    /// The file's format.
     pub format: Format,
     /// Human description: delimiter, decimal mark, encoding, PLX-DAQ traits.
     pub dialect: String,
+    /// The workbook sheet read (`None` for text).
     pub sheet: Option<String>,
     /// Data rows read from the file (before time-base repairs).
     pub rows_read: usize,
     /// Rows skipped, by reason.
     pub rows_skipped: BTreeMap<String, usize>,
+    /// Whether the log has no header row (its columns are then named
+    /// `col1`, `col2`, …).
     pub headerless: bool,
 }
 
@@ -78,11 +110,13 @@ pub struct Provenance {
 pub struct Channel {
     /// Column name as in the file (trimmed).
     pub name: String,
+    /// What the column holds (a sensor axis, a clock, other data).
     pub role: Role,
     /// Unit of `data` as read. [`Channel::si`] converts.
     pub unit: Unit,
     /// How the unit was decided: `configured`, `detected: ...`, `assumed: ...`.
     pub unit_source: String,
+    /// One sample per entry of [`Recording::time`], in `unit`.
     #[serde(skip)]
     pub data: Vec<f64>,
     /// Samples at the sensor's full scale (int16 limits or the range).
@@ -104,40 +138,56 @@ pub struct TimeBaseInfo {
     pub source: String,
     /// `None` when the log has no clock and no rate was given.
     pub sample_rate_hz: Option<f64>,
+    /// Time from the first sample to the last, s; `None` without a rate.
     pub duration_s: Option<f64>,
     /// |raw stamp − fitted time|, p50 and p99, in ms.
     pub jitter_ms: Option<[f64; 2]>,
     /// Gaps (dropped rows) found: (time of the gap start in s, missing rows).
     pub gaps: Vec<(f64, usize)>,
+    /// Dropped rows filled from the local harmonic model (docs/model.md
+    /// §7.2).
     pub filled_rows: usize,
+    /// Rows put back in time order (a PLX-DAQ `ROW,SET` ring buffer).
     pub reordered_rows: usize,
+    /// Duplicated rows dropped (same stamp, same values).
     pub duplicate_rows: usize,
+    /// Device clock resets and interrupted logs, each closed up to one
+    /// sample period.
     pub resets: usize,
 }
 
 /// A sensor log on one uniform time base.
 #[derive(Debug, Clone, Serialize)]
 pub struct Recording {
+    /// Where it came from and how it was read.
     pub provenance: Provenance,
     /// Sample times in seconds, uniform (`t[0] + k / fs`), starting at the
     /// log's own clock origin.
     #[serde(skip)]
     pub time: Vec<f64>,
+    /// How the time base was built, and its repairs.
     pub timebase: TimeBaseInfo,
+    /// The numeric data columns (not the clocks or text), in file order.
     pub channels: Vec<Channel>,
+    /// Every repair, detection, estimate and warning of ingest, in order.
     pub log: ProcessingLog,
 }
 
 impl Recording {
+    /// Samples on the time base.
     pub fn len(&self) -> usize {
         self.time.len()
     }
+    /// Whether there are no samples.
     pub fn is_empty(&self) -> bool {
         self.time.is_empty()
     }
+    /// The first channel with `role`.
     pub fn channel(&self, role: Role) -> Option<&Channel> {
         self.channels.iter().find(|c| c.role == role)
     }
+    /// The channel named `name`, exactly or after normalisation (case,
+    /// spaces and punctuation ignored).
     pub fn channel_by_name(&self, name: &str) -> Option<&Channel> {
         let key = columns::normalize(name);
         self.channels

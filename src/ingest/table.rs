@@ -8,10 +8,12 @@ use super::Format;
 
 pub use crate::error::{column_letters, Location};
 
-/// One typed cell.
+/// One typed cell of a log, as read from text or a workbook.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Cell {
+    /// No content.
     Empty,
+    /// A number, in the column's unit.
     Num(f64),
     /// Boxed so a cell stays 24 bytes: a million-row log holds millions.
     Text(Box<str>),
@@ -22,6 +24,7 @@ pub enum Cell {
 }
 
 impl Cell {
+    /// Whether the cell has no content.
     pub fn is_empty(&self) -> bool {
         matches!(self, Cell::Empty)
     }
@@ -29,6 +32,7 @@ impl Cell {
     pub fn is_data(&self) -> bool {
         matches!(self, Cell::Num(_) | Cell::TimeOfDay(_) | Cell::DateTime(_))
     }
+    /// The cell for a message: `an empty cell`, its text or its value.
     pub fn describe(&self) -> String {
         match self {
             Cell::Empty => "an empty cell".into(),
@@ -43,14 +47,20 @@ impl Cell {
 /// A borrowed view of one cell of a [`DataBlock`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum CellRef<'a> {
+    /// No content.
     Empty,
+    /// A number.
     Num(f64),
+    /// Text.
     Text(&'a str),
+    /// Seconds since midnight.
     TimeOfDay(f64),
+    /// Seconds since the Unix epoch.
     DateTime(f64),
 }
 
 impl CellRef<'_> {
+    /// The owned cell.
     pub fn to_cell(self) -> Cell {
         match self {
             CellRef::Empty => Cell::Empty,
@@ -65,7 +75,9 @@ impl CellRef<'_> {
 /// A row of cells as read (text and workbook readers), before [`shape`].
 #[derive(Debug, Clone)]
 pub struct RawRow {
+    /// Where the row starts.
     pub loc: Location,
+    /// Its cells, left to right.
     pub cells: Vec<Cell>,
 }
 
@@ -81,6 +93,7 @@ pub struct RowInfo {
 }
 
 impl RowInfo {
+    /// The description of a row of `cells`.
     pub fn of(cells: &[Cell]) -> Self {
         Self {
             width: width(cells) as u32,
@@ -148,13 +161,11 @@ impl DataColumn {
         self.values.push(f64::from_bits(bits));
     }
 
+    /// Rows in the column.
     pub fn len(&self) -> usize {
         self.values.len()
     }
-    pub fn is_empty(&self) -> bool {
-        self.values.is_empty()
-    }
-
+    /// The cell of row `i`.
     pub fn get(&self, i: usize) -> CellRef<'_> {
         decode_cell(self.values[i], self.kind(i), &self.texts)
     }
@@ -163,6 +174,7 @@ impl DataColumn {
         self.kinds.as_ref().map_or(KIND_VALUE, |k| k[i])
     }
 
+    /// The cells, top to bottom.
     pub fn iter(&self) -> impl Iterator<Item = CellRef<'_>> + '_ {
         (0..self.len()).map(move |i| self.get(i))
     }
@@ -252,15 +264,18 @@ impl DataBlock {
         debug_assert!(it.next().is_none(), "a row wider than the block");
     }
 
+    /// Rows in the block.
     pub fn len(&self) -> usize {
         match &self.locs {
             RowLocs::Lines(v) => v.len(),
             RowLocs::Sheet { rows, .. } => rows.len(),
         }
     }
+    /// Whether the block has no rows.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
+    /// Columns in the block.
     pub fn width(&self) -> usize {
         self.cols.len()
     }
@@ -289,6 +304,7 @@ impl DataBlock {
         }
     }
 
+    /// Column `j`, if the block is that wide.
     pub fn column(&self, j: usize) -> Option<&DataColumn> {
         self.cols.get(j)
     }
@@ -302,13 +318,15 @@ impl DataBlock {
 /// The table as read, before roles and units.
 #[derive(Debug, Clone)]
 pub struct RawTable {
+    /// The file's format.
     pub format: Format,
+    /// The workbook sheet read (`None` for text).
     pub sheet: Option<String>,
     /// Delimiter, decimal mark, encoding and such, for the provenance.
     pub dialect: String,
     /// Column names; `None` for a headerless file.
     pub header: Option<Vec<String>>,
-    pub header_loc: Option<Location>,
+    /// The data rows.
     pub rows: DataBlock,
     /// Skipped rows, counted by reason.
     pub skipped: BTreeMap<String, usize>,
@@ -340,11 +358,13 @@ fn text_like(cells: &[Cell]) -> bool {
 /// What [`shape`] found: the header, which rows are data, and why the
 /// others were skipped.
 pub struct Shaped {
+    /// The header row's location and cell texts, if there is one.
     pub header: Option<(Location, Vec<String>)>,
     /// Indices of the data rows, ascending.
     pub keep: Vec<u32>,
     /// The widest data row.
     pub width: usize,
+    /// Skipped rows, counted by reason.
     pub skipped: BTreeMap<String, usize>,
 }
 
@@ -584,7 +604,8 @@ pub fn shape_rows(
 }
 
 impl Cell {
-    pub fn as_ref(&self) -> CellRef<'_> {
+    /// The borrowed view of the cell.
+    pub(crate) fn as_ref(&self) -> CellRef<'_> {
         match self {
             Cell::Empty => CellRef::Empty,
             Cell::Num(v) => CellRef::Num(*v),

@@ -609,13 +609,11 @@ pub fn read_text(
     let dialect = dialect_name(dialect, &notes, &stats);
     log.detect("ingest", format!("text log: {dialect}"));
     let header = shaped.header.as_ref().map(|(_, h)| h.clone());
-    let header_loc = shaped.header.as_ref().map(|(l, _)| l.clone());
     Ok(RawTable {
         format: Format::Csv,
         sheet: None,
         dialect,
         header,
-        header_loc,
         rows,
         skipped: shaped.skipped,
     })

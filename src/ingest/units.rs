@@ -22,20 +22,31 @@ pub const G: f64 = 9.81;
 pub enum Unit {
     /// Raw accelerometer counts at a range of ±`range_g` g.
     AccelCounts {
+        /// The full scale, g (2, 4, 8 or 16).
         range_g: f64,
     },
+    /// Standard gravities (1 g = [`G`] m/s²).
     G,
+    /// m/s².
     MPerS2,
     /// Raw gyro counts at a range of ±`range_dps` °/s.
     GyroCounts {
+        /// The full scale, °/s (250, 500, 1000 or 2000).
         range_dps: f64,
     },
+    /// Degrees per second.
     DegPerS,
+    /// Radians per second.
     RadPerS,
+    /// Seconds.
     Seconds,
+    /// Milliseconds.
     Millis,
+    /// Microseconds.
     Micros,
+    /// Degrees Celsius (the MPU6050's temperature).
     Celsius,
+    /// Not known; the values are used as read.
     Unknown,
 }
 
@@ -159,6 +170,8 @@ impl Unit {
             _ => None,
         }
     }
+    /// A short label for reports (`g`, `m/s^2`, `counts (±8 g, 4096
+    /// LSB/g)`, …).
     pub fn label(self) -> String {
         match self {
             Unit::AccelCounts { range_g } => {
