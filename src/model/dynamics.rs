@@ -15,14 +15,19 @@ use super::geometry::{Geometry, IS_SPRING};
 use super::params::{Params, GRAVITY};
 use crate::ode::elementary::{atan_nonneg, sin_cos};
 
-/// State `(y, z, α, y', z', α')`.
+/// State `(y, z, α, y', z', α')`: m, m, rad, m/s, m/s, rad/s, about the
+/// static state (docs/model.md §1).
 pub type State = [f64; 6];
 
 /// Per-element quantities at a state.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Elements {
+    /// Element length `l_i = |A_i − P_i|`, m.
     pub length: [f64; 4],
+    /// Rate of change of the length `l_i' = u_i·A_i'`, m/s.
     pub rate: [f64; 4],
+    /// Tension `T_i`, N (positive pulls the drum towards `P_i`; a spring's
+    /// includes its preload).
     pub tension: [f64; 4],
     /// Inclination from the horizontal, `atan(|e_z| / |e_y|)`, rad (Fig. 27).
     pub theta: [f64; 4],
@@ -80,11 +85,15 @@ fn sum_lanes(v: [f64; 4], extra: f64) -> f64 {
 /// The drum model, ready to evaluate: parameters, geometry, preload, direction.
 #[derive(Debug, Clone, Copy)]
 pub struct Drum {
+    /// The parameters it was built from.
     pub params: Params,
+    /// The elements' geometry from `params` (docs/model.md §2).
     pub geometry: Geometry,
-    /// Static preload per element (springs only, with gravity on).
+    /// Static preload per element, N (springs only, with gravity on;
+    /// docs/model.md §3).
     pub preload: [f64; 4],
-    /// Direction sign `s`.
+    /// Direction sign `s`: +1 counterclockwise, −1 clockwise
+    /// (docs/model.md §1).
     pub s: f64,
     /// Excitation on (false: free response, for modes and energy checks).
     pub forced: bool,
@@ -98,6 +107,9 @@ pub struct Drum {
 }
 
 impl Drum {
+    /// The drum for `params`, turning in the direction `s` (+1
+    /// counterclockwise, −1 clockwise), forced; with gravity on, the springs
+    /// carry the weight as preload (docs/model.md §3).
     pub fn new(params: Params, s: f64) -> Self {
         let geometry = Geometry::new(&params);
         let mut preload = [0.0; 4];

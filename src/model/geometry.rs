@@ -19,15 +19,18 @@ pub const IS_SPRING: [bool; 4] = [true, true, false, false];
 /// The four elements' geometry.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Geometry {
-    /// Fixed (cabinet) ends.
+    /// Fixed (cabinet) ends `P_i`, `(y, z)` from C, m.
     pub p: [[f64; 2]; 4],
-    /// Drum-side ends, as offsets from the drum centre C in the static state.
+    /// Drum-side ends `r_i`, as `(y, z)` offsets from the drum centre C in
+    /// the static state, m.
     pub r: [[f64; 2]; 4],
-    /// Static element lengths.
+    /// Static element lengths `L_i`, m (Eqs. 14–15).
     pub l0: [f64; 4],
 }
 
 impl Geometry {
+    /// The four elements' ends and static lengths from Table I's extents
+    /// and distances.
     pub fn new(q: &Params) -> Self {
         let p = [[-q.d1, q.d2], [q.d1, q.d2], [q.d4, -q.d3], [-q.d4, -q.d3]];
         let pa = [[q.H1, -q.V1], [-q.H1, -q.V1], [-q.H2, q.V2], [q.H2, q.V2]];

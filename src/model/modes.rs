@@ -17,6 +17,7 @@ use super::dynamics::{Drum, State};
 /// One mode.
 #[derive(Debug, Clone, Serialize)]
 pub struct Mode {
+    /// Undamped natural frequency, Hz.
     pub frequency_hz: f64,
     /// `None` for a rigid-body (zero-frequency) mode.
     pub damping_ratio: Option<f64>,
@@ -27,7 +28,11 @@ pub struct Mode {
 /// The linearised system and its modes.
 #[derive(Debug, Clone, Serialize)]
 pub struct Modes {
+    /// Stiffness `K = −∂F/∂q` about the static state: rows `(F_y, F_z, τ)`,
+    /// columns `(y, z, α)`, in N/m, N/rad, N·m/m and N·m/rad.
     pub stiffness: [[f64; 3]; 3],
+    /// Damping `C = −∂F/∂q'`, laid out as `stiffness`, per unit rate
+    /// (N·s/m, N·s/rad, N·m·s/m, N·m·s/rad).
     pub damping: [[f64; 3]; 3],
     /// Largest |K − Kᵀ| relative to max |K| (0 for a conservative suspension).
     pub stiffness_asymmetry: f64,

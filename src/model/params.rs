@@ -18,35 +18,43 @@ pub const GRAVITY: f64 = 9.81;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Params {
-    /// Mass of drum and motor, kg.
+    /// Mass of drum and motor, kg (Table I).
     pub M: f64,
-    /// Moment of inertia of drum and motor about the drum axis, kg·m².
+    /// Moment of inertia of drum and motor about the drum axis `x`, kg·m²
+    /// (Table I).
     pub I: f64,
-    /// Drum radius, m (used by the paper's trigonometric form).
+    /// Drum radius, m (Table I; used by the paper's trigonometric form,
+    /// docs/model.md §4).
     pub a: f64,
-    /// Radius of the unbalance mass, m.
+    /// Radius of the unbalance mass `ā`, m (Table I).
     pub abar: f64,
-    /// Final tub speed, rpm.
+    /// Final tub speed `N`, rpm (Table I, Eq. 48).
     pub N_rpm: f64,
-    /// Unbalance mass, kg.
+    /// Unbalance mass, kg (Table I).
     pub m_u: f64,
-    /// Spring stiffness, N/m.
+    /// Spring stiffness, N/m (Table I).
     pub k: f64,
-    /// Damper coefficient, N·s/m.
+    /// Damper coefficient, N·s/m (Table I).
     pub c: f64,
-    /// Spring vertical and horizontal extent, m.
+    /// Spring vertical extent, m (Table I; docs/model.md §2).
     pub V1: f64,
+    /// Spring horizontal extent, m (Table I; docs/model.md §2).
     pub H1: f64,
-    /// Damper vertical and horizontal extent, m.
+    /// Damper vertical extent, m (Table I; docs/model.md §2).
     pub V2: f64,
+    /// Damper horizontal extent, m (Table I; docs/model.md §2).
     pub H2: f64,
-    /// Horizontal and vertical distance of the upper suspension points from C, m.
+    /// Horizontal distance of the upper suspension points from C, m
+    /// (Table I; docs/model.md §2).
     pub d1: f64,
+    /// Vertical distance of the upper suspension points from C, m (Table I).
     pub d2: f64,
-    /// Vertical and horizontal distance of the lower suspension points from C, m.
+    /// Vertical distance of the lower suspension points from C, m (Table I).
     pub d3: f64,
+    /// Horizontal distance of the lower suspension points from C, m
+    /// (Table I).
     pub d4: f64,
-    /// Run-up time constant of Eq. 48, s.
+    /// Run-up time constant of Eq. 48, s (docs/model.md §5).
     pub tau: f64,
     /// Time the tub starts, s.
     pub t0: f64,
@@ -58,11 +66,12 @@ pub struct Params {
     /// Run-down time constant, s: after `t_down` the speed decays as
     /// `e^{−(t−t_down)/tau_down}`.
     pub tau_down: f64,
-    /// Eq. 47 torque amplitude A, N·m.
+    /// Eq. 47 torque amplitude A, N·m (docs/model.md §5).
     pub T_amp: f64,
-    /// Eq. 47 torque frequency Ω, rad/s.
+    /// Eq. 47 torque frequency Ω, rad/s (docs/model.md §5).
     pub T_omega: f64,
-    /// Eq. 47 bias torque B for counterclockwise rotation, N·m (the run's is s·B).
+    /// Eq. 47 bias torque B for counterclockwise rotation, N·m (the run's is
+    /// s·B; docs/model.md §5).
     pub T_bias: f64,
     /// Gravity and the springs' static preload on (docs/model.md §3), or the
     /// paper's literal model without them.
@@ -113,7 +122,7 @@ impl Params {
         }
     }
 
-    /// A named preset: `paper` (or `table1`, the same).
+    /// A named preset: `paper` (or `table1` or `table-i`, the same).
     pub fn preset(name: &str) -> Result<Self, ModelError> {
         match name {
             "paper" | "table1" | "table-i" => Ok(Self::paper()),

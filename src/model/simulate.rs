@@ -15,23 +15,29 @@ use crate::ode::{solve_at, SolverOptions, SolverStats};
 /// Model output at each requested time.
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct Trajectory {
+    /// The requested times, s.
     pub t: Vec<f64>,
-    /// `(y, z, α, y', z', α')`.
+    /// `(y, z, α, y', z', α')` at each time: m, m, rad, m/s, m/s, rad/s.
     #[serde(skip)]
     pub states: Vec<State>,
-    /// `(y'', z'', α'')`.
+    /// `(y'', z'', α'')` at each time: m/s², m/s², rad/s².
     #[serde(skip)]
     pub accel: Vec<[f64; 3]>,
+    /// Each element's length, rate, tension and inclination at each time.
     #[serde(skip)]
     pub elements: Vec<Elements>,
+    /// The solve's counters.
     pub stats: SolverStatsOut,
 }
 
 /// Solver counters, serialisable.
 #[derive(Debug, Clone, Copy, Default, Serialize)]
 pub struct SolverStatsOut {
+    /// Accepted steps.
     pub steps: usize,
+    /// Rejected steps.
     pub rejected: usize,
+    /// Evaluations of the right-hand side.
     pub evaluations: usize,
 }
 
@@ -46,15 +52,19 @@ impl From<SolverStats> for SolverStatsOut {
 }
 
 impl Trajectory {
+    /// State component `j` (0–5, in the order of `states`) at every time.
     pub fn column(&self, j: usize) -> Vec<f64> {
         self.states.iter().map(|s| s[j]).collect()
     }
+    /// Horizontal displacement `y`, m.
     pub fn y(&self) -> Vec<f64> {
         self.column(0)
     }
+    /// Vertical displacement `z`, m.
     pub fn z(&self) -> Vec<f64> {
         self.column(1)
     }
+    /// Drum rotation `α`, rad, counterclockwise positive.
     pub fn alpha(&self) -> Vec<f64> {
         self.column(2)
     }
