@@ -6,6 +6,8 @@
 
 pub mod analysis;
 pub mod batch;
+pub mod figures;
+pub mod html;
 pub mod plots;
 pub mod simulation;
 

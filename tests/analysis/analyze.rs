@@ -146,11 +146,12 @@ fn the_report_has_every_file_and_the_html_is_self_contained() {
         "metrics.json",
         "measured.csv",
         "simulated.csv",
+        "model.csv",
         "report.html",
     ] {
         assert!(out.join(f).is_file(), "{f}");
     }
-    for p in ["comparison", "orbit", "spectrum", "tub_speed", "theta"] {
+    for p in drumval::report::figures::STEMS {
         for ext in ["png", "svg"] {
             assert!(
                 std::fs::metadata(out.join(format!("{p}.{ext}")))
@@ -163,19 +164,29 @@ fn the_report_has_every_file_and_the_html_is_self_contained() {
     }
     let (h, c) = common::read_csv(&out.join("measured.csv"));
     let (hs, cs) = common::read_csv(&out.join("simulated.csv"));
+    let (hm, cm) = common::read_csv(&out.join("model.csv"));
     assert_eq!(h, ["t", "y", "z", "alpha"]);
     assert_eq!(hs, ["t", "y", "z", "alpha"]);
+    assert_eq!(hm, ["t", "y", "z", "alpha"]);
     assert_eq!(c[0], cs[0], "same times");
+    assert_eq!(c[0], cm[0], "same times");
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
-    assert_eq!(html.matches("<svg").count(), 5, "five inline plots");
+    assert_eq!(
+        html.matches("src=\"data:image/png;base64,").count(),
+        drumval::report::figures::STEMS.len(),
+        "every figure embedded"
+    );
+    for part in ["Validation scores", "Excitation", "sprague", "runup"] {
+        assert!(html.to_lowercase().contains(&part.to_lowercase()), "{part}");
+    }
     assert!(
         !html.contains("src=\"http") && !html.contains("<script src"),
         "works offline"
     );
     assert!(html.contains("Processing log") && html.contains("steady window"));
-    let svg = std::fs::read_to_string(out.join("comparison.svg")).unwrap();
+    let svg = std::fs::read_to_string(out.join("comparison_y.svg")).unwrap();
     assert!(
-        svg.contains("y measured") && svg.contains("t [s]") && svg.contains("steady window"),
+        svg.contains("measured") && svg.contains("t [s]") && svg.contains("steady window"),
         "legend, labels, shading"
     );
     // Rerunning replaces the report whole, leaving no temporary directory.
