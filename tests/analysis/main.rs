@@ -8,3 +8,4 @@ mod analyze;
 mod batch;
 mod reconstruct;
 mod synth;
+mod validation;
