@@ -20,9 +20,8 @@
 // Errors carry their context (file, line or cell, found, expected) by value;
 // they are built once per failed run, never in a hot loop.
 #![allow(clippy::result_large_err)]
-// Every public item is documented; warn, not deny, while the modules
-// still being written catch up.
-#![warn(missing_docs)]
+// Every public item is documented.
+#![deny(missing_docs)]
 
 pub mod analysis;
 pub mod error;

@@ -38,8 +38,13 @@ crate::error::choice! {
 /// Everything that defines a synthetic run.
 #[derive(Debug, Clone)]
 pub struct SynthConfig {
+    /// Model parameters (docs/model.md §2–§5); their `t0` is replaced by
+    /// `rest_s`.
     pub params: Params,
+    /// Tub direction.
     pub direction: Direction,
+    /// Seed of the generator behind the noise, the biases, the TIMER
+    /// latency and the dropped rows.
     pub seed: u64,
     /// Nominal sample rate (by the device's clock), Hz.
     pub fs: f64,
@@ -47,8 +52,13 @@ pub struct SynthConfig {
     pub duration_s: f64,
     /// Rest before the tub starts, s (the model's `t0`).
     pub rest_s: f64,
+    /// The MPU6050's mounting, ranges and error model (docs/model.md §6).
     pub sensor: SensorModel,
+    /// Output format of the log.
     pub format: LogFormat,
+    /// Write the rows in PLX-DAQ's `ROW,SET` ring-buffer order: the oldest
+    /// rows (2 s, at most a quarter of the log) overwritten, the newest rows
+    /// first, then the older ones.
     pub ring_buffer: bool,
     /// The Arduino clock's rate error, ppm (positive: its millis runs fast).
     pub clock_ppm: f64,
@@ -105,42 +115,62 @@ pub struct Row {
     pub k: usize,
     /// PC time of day, whole seconds since midnight.
     pub time_of_day: u32,
-    /// PLX-DAQ TIMER, s, 3 decimals.
+    /// PLX-DAQ TIMER, whole ms on the PC's clock, latency included
+    /// (written as seconds with 3 decimals).
     pub timer_ms: u64,
+    /// The Arduino's `millis()` at the sample, ms since boot, on the
+    /// device's clock.
     pub millis: u64,
+    /// Raw counts `AcX, AcY, AcZ, GyX, GyY, GyZ` (a
+    /// [`RawSample`](crate::model::sensor::RawSample)).
     pub raw: [i16; 6],
 }
 
-/// The truth of a run, for checking reconstruction.
+/// The truth of a run, for checking reconstruction (`<stem>.truth.json`).
 #[derive(Debug, Clone, Serialize)]
 pub struct Truth {
+    /// Mean of α over the steady window minus its mean at rest, rad.
     pub alpha_bias_rad: f64,
+    /// RMS of y about its steady-window mean, m.
     pub y_rms_m: f64,
+    /// RMS of z about its steady-window mean, m.
     pub z_rms_m: f64,
+    /// RMS of α about its steady-window mean, rad.
     pub alpha_rms_rad: f64,
+    /// The steady window `[t0 + τ·ln 50, end of log]`, s: from the time the
+    /// tub speed is within 2 % of its final value.
     pub steady_window_s: [f64; 2],
+    /// The rest window `[0, t0]`, s.
     pub rest_window_s: [f64; 2],
+    /// These definitions in words, for the JSON file.
     pub definition: &'static str,
 }
 
 /// A generated run.
 pub struct Run {
+    /// The configuration the run was made from.
     pub config: SynthConfig,
-    /// True sample instants (on the PC's clock, which is taken as true).
+    /// True sample instants, s (on the PC's clock, which is taken as true).
     pub t: Vec<f64>,
+    /// True horizontal displacement of the drum centre at `t`, m.
     pub y: Vec<f64>,
+    /// True vertical displacement of the drum centre at `t`, m.
     pub z: Vec<f64>,
+    /// True drum rotation at `t`, rad.
     pub alpha: Vec<f64>,
     /// Rows in file order.
     pub rows: Vec<Row>,
+    /// Rows lost on the serial link (not counting those a ring buffer
+    /// overwrote).
     pub dropped: usize,
+    /// The run's steady-state truth.
     pub truth: Truth,
 }
 
 const START_TOD: u32 = 10 * 3600 + 15 * 60; // 10:15:00
 const BOOT_MS: f64 = 1234.0;
 
-/// Generate a run in memory.
+/// Generate a run in memory: the simulated truth and the rows of its log.
 pub fn generate(cfg: &SynthConfig) -> Result<Run> {
     if !(cfg.fs.is_finite() && cfg.fs > 0.0 && cfg.duration_s > cfg.rest_s && cfg.rest_s >= 0.0) {
         return Err(Error::Model(crate::model::ModelError::Param(format!(
@@ -272,13 +302,19 @@ fn timer_text(ms: u64, comma: bool) -> String {
 
 /// The files a run is written to.
 pub struct RunFiles {
+    /// The log itself.
     pub log: PathBuf,
+    /// The sidecar `<stem>.toml`.
     pub sidecar: PathBuf,
+    /// The truth series `<stem>.truth.csv` (`t,y,z,alpha`).
     pub truth_csv: PathBuf,
+    /// The truth's steady-state numbers `<stem>.truth.json`.
     pub truth_json: PathBuf,
 }
 
 impl RunFiles {
+    /// The files of a run whose log is `log`: the others beside it, named
+    /// by its stem (`run` where it has none).
     pub fn for_log(log: &Path) -> Self {
         let stem = log
             .file_stem()

@@ -1,16 +1,16 @@
 //! `drumval analyze`: the main job (docs/model.md §7–§9), in named steps.
 //!
-//! 1. [`load`]: the log and its sidecar;
+//! 1. `load`: the log and its sidecar;
 //! 2. reconstruct y, z, α ([`super::reconstruct`]);
-//! 3. [`timing`]: the spin start, the tracked tub speed and the steady
+//! 3. `timing`: the spin start, the tracked tub speed and the steady
 //!    window (the spin plateau);
-//! 4. [`tub_direction`]: the orbit's sense against the given direction;
+//! 4. `tub_direction`: the orbit's sense against the given direction;
 //! 5. the alpha bias and the fused alpha series;
-//! 6. [`fit_run_drive`]: the drive fitted to the log ([`super::drive`]);
-//! 7. [`run_params`]: the model parameters of this run (drive, unbalance,
+//! 6. `fit_run_drive`: the drive fitted to the log ([`super::drive`]);
+//! 7. `run_params`: the model parameters of this run (drive, unbalance,
 //!    torque), each value with its source;
-//! 8. [`simulate_aligned`]: the run simulated at the log's own times;
-//! 9. [`compare_run`]: the simulation seen like the log
+//! 8. `simulate_aligned`: the run simulated at the log's own times;
+//! 9. `compare_run`: the simulation seen like the log
 //!    ([`super::likewise`]), compared in the steady window, scored in every
 //!    window ([`super::validate`]) and order-tracked ([`super::order`]).
 

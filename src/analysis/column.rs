@@ -12,14 +12,19 @@ use crate::signal::{butter, Band, Chain, ChainConfig, FiltFilt};
 
 /// A column and its sample rate, read from a file.
 pub struct Column {
+    /// The whole recording the column was read from.
     pub recording: Recording,
+    /// The column's name as in the file.
     pub name: String,
+    /// The samples as read, in the column's own unit (not converted to SI).
     pub data: Vec<f64>,
+    /// The sample rate used, Hz.
     pub fs: f64,
 }
 
 /// Read column `name` from `path`; the rate is `fs` if given, else the file's
-/// time base (a `t` column, a clock, or `--rate`).
+/// time base (a `t` column, a clock, or `--rate`). Returns the column, or an
+/// error that names the columns the file has.
 pub fn read_column(
     path: &Path,
     name: &str,
@@ -57,16 +62,24 @@ pub fn read_column(
 
 /// What `filter` does.
 pub struct FilterJob {
+    /// The log or CSV to read.
     pub input: PathBuf,
+    /// The column to filter, by name.
     pub column: String,
+    /// The sample rate, Hz; `None` for the file's time base.
     pub fs: Option<f64>,
+    /// The pass band, edges in Hz.
     pub band: Band,
+    /// The Butterworth order.
     pub order: usize,
+    /// Filter causally (`sosfilt` from rest) instead of zero-phase
+    /// (`sosfiltfilt`).
     pub causal: bool,
+    /// The CSV file to write.
     pub out: PathBuf,
 }
 
-/// Filter one column and write `t,filtered`.
+/// Filter one column and write `t,filtered`; returns the column as read.
 pub fn filter(job: &FilterJob, opts: &IngestOptions) -> Result<Column> {
     let col = read_column(&job.input, &job.column, job.fs, opts)?;
     let sos = butter(job.order, job.band, col.fs)?;
@@ -82,16 +95,23 @@ pub fn filter(job: &FilterJob, opts: &IngestOptions) -> Result<Column> {
 
 /// What `integrate` does.
 pub struct IntegrateJob {
+    /// The log or CSV to read.
     pub input: PathBuf,
+    /// The column to integrate, by name.
     pub column: String,
+    /// The sample rate, Hz; `None` for the file's time base.
     pub fs: Option<f64>,
+    /// The high-pass and the integrator (docs/model.md §7.4).
     pub chain: ChainConfig,
+    /// How many integrations: 1 (velocity) or 2 (velocity and
+    /// displacement).
     pub times: u32,
+    /// The CSV file to write.
     pub out: PathBuf,
 }
 
 /// Run the paper's chain (or the spectral integrator) on one column and
-/// write `t,input,velocity[,displacement]`.
+/// write `t,input,velocity[,displacement]`; returns the column as read.
 pub fn integrate(job: &IntegrateJob, opts: &IngestOptions) -> Result<Column> {
     if !(1..=2).contains(&job.times) {
         return Err(Error::Signal(crate::signal::SignalError::Invalid(format!(

@@ -87,23 +87,41 @@ pub fn orbit_direction(y: &[f64], z: &[f64], lo: usize, hi: usize) -> (f64, f64)
     (s.signum(), s / norm.max(1e-300))
 }
 
-/// One signal, measured against simulated, in a window.
+/// One signal, measured against simulated, in a window: the scores of
+/// docs/model.md §9. Each signal `m` (measured) and `s` (simulated) has its
+/// window mean removed first; amplitudes and RMS values are in the signal's
+/// unit (m for y and z, rad for α).
 #[derive(Debug, Clone, Copy, Default, Serialize)]
 pub struct Comparison {
+    /// `RMS(m)`.
     pub rms_measured: f64,
+    /// `RMS(s)`.
     pub rms_simulated: f64,
+    /// `RMS(s) / RMS(m)`.
     pub rms_ratio: f64,
+    /// `RMS(m − s)`.
     pub rms_error: f64,
+    /// `RMS(m − s) / RMS(m)`.
     pub nrmse: f64,
+    /// Pearson correlation of `m` and `s`.
     pub correlation: f64,
+    /// The alignment shift applied to the simulation, s (§8).
     pub lag_s: f64,
+    /// Amplitude of the measured 1× component.
     pub amp_1x_measured: f64,
+    /// Amplitude of the simulated 1× component.
     pub amp_1x_simulated: f64,
+    /// Phase of the measured 1× component, rad, time origin at the window's
+    /// start.
     pub phase_1x_measured_rad: f64,
+    /// Phase of the simulated 1× component, rad, time origin at the window's
+    /// start.
     pub phase_1x_simulated_rad: f64,
 }
 
-/// Amplitude and phase of the `f` Hz component (least squares on cos, sin).
+/// Amplitude and phase (rad) of the `f` Hz component, least squares on cos
+/// and sin with the time origin at `t[0]`: `x ≈ amp·cos(2πf(t − t[0]) +
+/// phase)`; `(0, 0)` where the fit is singular.
 pub fn component(t: &[f64], x: &[f64], f: f64) -> (f64, f64) {
     let w = 2.0 * std::f64::consts::PI * f;
     let (mut cc, mut ss, mut cs, mut xc, mut xs) = (0.0, 0.0, 0.0, 0.0, 0.0);

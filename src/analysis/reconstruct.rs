@@ -43,11 +43,14 @@ crate::error::choice! {
     }
 }
 
-/// Which sensor axis feeds a drum axis, with its sign.
+/// Which sensor axis feeds a drum axis, with its sign (docs/model.md §7.1).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct AxisMap {
+    /// The accelerometer axis read as drum y, and its sign (±1).
     pub y: (Role, f64),
+    /// The accelerometer axis read as drum z, and its sign (±1).
     pub z: (Role, f64),
+    /// The gyro axis read as α', and its sign (±1).
     pub alpha_rate: (Role, f64),
 }
 
@@ -63,7 +66,8 @@ impl Default for AxisMap {
 
 impl AxisMap {
     /// Parse `"+x,+y,+z"`: drum y, drum z from accelerometer axes, α' from a
-    /// gyro axis, each with a sign.
+    /// gyro axis, each with a sign (`+` where none is given); `None` for
+    /// anything else.
     pub fn parse(s: &str) -> Option<Self> {
         let parts: Vec<&str> = s.split(',').map(str::trim).collect();
         if parts.len() != 3 {
@@ -97,11 +101,19 @@ impl AxisMap {
 /// Reconstruction settings.
 #[derive(Debug, Clone)]
 pub struct ReconConfig {
+    /// The displacement chain (docs/model.md §7.4); its first stage, always
+    /// by trapezoid, also gives α's oscillation (§7.5).
     pub chain: ChainConfig,
+    /// Divide each frequency bin up to 0.4·fs by the trapezoids' response
+    /// at its own frequency (§7.4): squared for y and z (trapezoid method
+    /// only), single for α's oscillation.
     pub correct_gain: bool,
-    /// Sensor mount position on the drum `[y, z]`, m.
+    /// Sensor mount position on the drum `[y, z]`, m, for the lever arm
+    /// (§7.3).
     pub sensor_position_m: [f64; 2],
+    /// Which sensor axes feed drum y, z and α' (§7.1).
     pub axes: AxisMap,
+    /// How the α series is built (§7.5).
     pub alpha_method: AlphaMethod,
 }
 
@@ -121,31 +133,50 @@ impl Default for ReconConfig {
     }
 }
 
-/// The alpha bias with its 95 % interval.
+/// The alpha bias with its 95 % interval (docs/model.md §7.5).
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct Bias {
+    /// The bias, `steady_tilt_rad − rest_tilt_rad`, rad.
     pub value_rad: f64,
+    /// The 95 % interval `[low, high]`, rad:
+    /// `value ± 1.96·sqrt(se_rest² + se_steady²)`.
     pub ci95_rad: [f64; 2],
+    /// Tilt of the Hann-weighted mean specific force over the steady
+    /// window, rad.
     pub steady_tilt_rad: f64,
+    /// Tilt of the plain mean specific force at rest, rad.
     pub rest_tilt_rad: f64,
 }
 
-/// Measured motion on the recording's time base.
+/// Measured motion on the recording's time base (docs/model.md §7).
 #[derive(Debug, Clone)]
 pub struct Measured {
+    /// Sample times, s.
     pub t: Vec<f64>,
+    /// Horizontal displacement of the drum centre, m (high-passed: no mean).
     pub y: Vec<f64>,
+    /// Vertical displacement of the drum centre, m (high-passed: no mean).
     pub z: Vec<f64>,
+    /// The α series, rad: the gyro oscillation as reconstructed, then the
+    /// series of the configured [`AlphaMethod`] ([`alpha_series`]).
     pub alpha: Vec<f64>,
-    /// The gyro-derived oscillation alone.
+    /// The gyro-derived oscillation alone, rad.
     pub alpha_osc: Vec<f64>,
-    /// Drum-centre acceleration in the world frame, gravity removed (m/s²).
+    /// Drum-centre acceleration in the world frame along y, m/s².
     pub ay: Vec<f64>,
+    /// Drum-centre acceleration in the world frame along z, gravity
+    /// removed, m/s².
     pub az: Vec<f64>,
-    /// De-rotated, lever-arm-free specific force (gravity kept), for the tilt.
+    /// De-rotated, lever-arm-free specific force along world y, m/s², for
+    /// the tilt.
     pub fwx: Vec<f64>,
+    /// De-rotated, lever-arm-free specific force along world z (gravity
+    /// kept), m/s², for the tilt.
     pub fwy: Vec<f64>,
+    /// The alpha bias; [`reconstruct`] leaves it `None`, and
+    /// [`measure_bias`] returns the bias instead of setting it.
     pub bias: Option<Bias>,
+    /// Sample rate, Hz.
     pub fs: f64,
 }
 
@@ -166,7 +197,8 @@ fn channel(rec: &Recording, (role, sign): (Role, f64)) -> Result<Vec<f64>> {
 }
 
 /// Divide each frequency bin by the response of `integrations` trapezoids,
-/// `((x/2)/tan(x/2))^integrations`, up to 0.4·fs (beyond, left alone).
+/// `((x/2)/tan(x/2))^integrations`, up to 0.4·fs (beyond, left alone);
+/// returns the corrected signal (docs/model.md §7.4).
 pub fn correct_trapezoid_gain(x: &[f64], fs: f64, integrations: i32) -> Vec<f64> {
     if x.len() < 2 {
         return x.to_vec();
@@ -405,7 +437,8 @@ fn displacement(
 
 /// Reconstruct `y, z` and the gyro's α oscillation from a recording; the
 /// bias and the fused α series follow from [`measure_bias`] and
-/// [`alpha_series`] once the windows are known.
+/// [`alpha_series`] once the windows are known. Returns the [`Measured`]
+/// motion with `alpha` the gyro oscillation.
 pub fn reconstruct(
     rec: &Recording,
     cfg: &ReconConfig,
@@ -444,7 +477,9 @@ pub fn reconstruct_readings(
     })
 }
 
-/// The alpha bias (docs/model.md §7.5) over the rest and steady windows (s).
+/// The alpha bias (docs/model.md §7.5) over the rest and steady windows (s);
+/// `None`, with a warning in the log, where either window has fewer than 16
+/// samples.
 pub fn measure_bias(
     m: &Measured,
     rest_s: (f64, f64),

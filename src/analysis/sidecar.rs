@@ -14,16 +14,30 @@ use crate::model::Direction;
 /// What a sidecar says.
 #[derive(Debug, Clone, Default)]
 pub struct Sidecar {
+    /// The file read; `None` where the log has no sidecar.
     pub path: Option<PathBuf>,
+    /// `direction`: the tub direction.
     pub direction: Option<Direction>,
+    /// `rpm`: the plateau tub speed, rpm (positive).
     pub rpm: Option<f64>,
+    /// `unbalance_mass_kg`: the unbalance mass `m_u`, kg.
     pub unbalance_mass_kg: Option<f64>,
+    /// `spin_start_s`: the time the tub starts, s on the TIMER clock where
+    /// the log has one.
     pub spin_start_s: Option<f64>,
+    /// `accel_range_g`: the accelerometer full scale, g.
     pub accel_range_g: Option<f64>,
+    /// `gyro_range_dps`: the gyro full scale, °/s.
     pub gyro_range_dps: Option<f64>,
+    /// `sensor_position_m`: the sensor's mount position on the drum
+    /// `[y, z]`, m from the drum centre.
     pub sensor_position_m: Option<[f64; 2]>,
+    /// `torque_amp_nm`: the Eq. 47 amplitude `A`, N·m.
     pub torque_amp_nm: Option<f64>,
+    /// `torque_omega_rad_s`: the Eq. 47 frequency `Ω`, rad/s.
     pub torque_omega_rad_s: Option<f64>,
+    /// `torque_bias_nm`: the Eq. 47 bias `B` for ccw, N·m (the run's bias is
+    /// `s·B`).
     pub torque_bias_nm: Option<f64>,
     /// Keys the sidecar has that drumval does not read.
     pub unknown_keys: Vec<String>,
@@ -38,7 +52,8 @@ pub fn path_for(log: &Path) -> PathBuf {
     log.with_file_name(format!("{stem}.toml"))
 }
 
-/// Read the sidecar beside `log`, if there is one.
+/// Read the sidecar beside `log`: its contents, an empty [`Sidecar`] where
+/// there is none, or an error naming the file.
 pub fn load_for(log: &Path) -> Result<Sidecar, ConfigError> {
     let p = path_for(log);
     if !p.is_file() {
@@ -56,7 +71,9 @@ pub fn load_for(log: &Path) -> Result<Sidecar, ConfigError> {
         .map_err(|detail| ConfigError { path: p, detail })
 }
 
-/// Parse sidecar text.
+/// Parse sidecar text, or say in one line what is wrong: the TOML error, or
+/// the key and what was expected. Keys drumval does not read go to
+/// `unknown_keys`.
 pub fn parse(text: &str) -> Result<Sidecar, String> {
     let doc: toml::Table = text
         .parse()

@@ -22,9 +22,11 @@ use crate::ingest::units::{accel_lsb_per_g, gyro_lsb_per_dps, G};
 pub struct Rng(u64);
 
 impl Rng {
+    /// A generator started from `seed`.
     pub fn new(seed: u64) -> Self {
         Rng(seed ^ 0x9E37_79B9_7F4A_7C15)
     }
+    /// The next 64 uniformly distributed bits.
     pub fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
@@ -127,11 +129,15 @@ pub type RawSample = [i16; 6];
 /// Per-run constant errors, drawn once from the generator.
 #[derive(Debug, Clone, Copy)]
 pub struct Biases {
+    /// Accelerometer bias of axes X, Y, Z, g.
     pub accel_g: [f64; 3],
+    /// Gyro bias of axes X, Y, Z, °/s.
     pub gyro_dps: [f64; 3],
 }
 
 impl Biases {
+    /// Draw each axis's bias uniformly within ±`accel_bias_g` or
+    /// ±`gyro_bias_dps` of the model (docs/model.md §6).
     pub fn draw(m: &SensorModel, rng: &mut Rng) -> Self {
         let mut u = |s: f64| s * (2.0 * rng.uniform() - 1.0);
         Self {
@@ -141,7 +147,9 @@ impl Biases {
     }
 }
 
-/// The forward model for one sample at sample rate `fs`.
+/// The forward model for one sample at sample rate `fs` (docs/model.md §6):
+/// the raw counts of the six channels, with biases `b` and white noise from
+/// `rng`.
 pub fn read(
     m: &SensorModel,
     b: &Biases,

@@ -9,19 +9,27 @@ use crate::error::{Error, Result};
 
 /// What `simulate` does.
 pub struct SimulateJob {
+    /// Model parameters (docs/model.md §2–§5).
     pub params: crate::model::Params,
+    /// Tub direction.
     pub direction: crate::model::Direction,
+    /// Length of the run from `t = 0`, s.
     pub duration_s: f64,
+    /// Output sample rate, Hz: rows at `0, 1/fs, …`.
     pub fs: f64,
+    /// The solver's relative tolerance; the absolute one is `rtol·1e-3`.
     pub rtol: f64,
+    /// The ODE solver.
     pub method: crate::model::Method,
+    /// The CSV file to write.
     pub out: PathBuf,
+    /// The directory for the figures; `None` for none.
     pub plots: Option<PathBuf>,
 }
 
 /// Simulate a run from rest and write the CSV (`t,y,z,alpha`, the rates,
 /// the accelerations, `theta1..theta4`, then element lengths and tensions),
-/// and with `plots`, the paper's Figs. 20–23 and 27.
+/// and with `plots`, the paper's Figs. 20–23 and 27. Returns the trajectory.
 pub fn simulate(job: &SimulateJob) -> Result<crate::model::Trajectory> {
     use crate::model::simulate::{simulate, uniform_times};
     let times = uniform_times(job.duration_s, job.fs)?;
@@ -80,7 +88,8 @@ pub fn simulate(job: &SimulateJob) -> Result<crate::model::Trajectory> {
     Ok(tr)
 }
 
-/// Figs. 20–22 (y, z, α against time), Fig. 23 (the orbit) and Fig. 27 (θ_i).
+/// Figs. 20–22 (y, z, α against time), Fig. 23 (the orbit) and Fig. 27 (θ_i),
+/// written into `dir`; returns the files written.
 pub fn simulation_plots(dir: &Path, tr: &crate::model::Trajectory) -> Result<Vec<PathBuf>> {
     use crate::report::plots::{write_figure, Panel, Series};
     let (y, z, a) = (tr.y(), tr.z(), tr.alpha());
