@@ -190,7 +190,10 @@ pub fn generate(cfg: &SynthConfig) -> Result<Run> {
     let rate = 1.0 + cfg.clock_ppm * 1e-6;
     let n = (cfg.duration_s * cfg.fs).round() as usize + 1;
     let t: Vec<f64> = (0..n).map(|k| k as f64 / (cfg.fs * rate)).collect();
+    // The truth is made with Dormand-Prince 5(4) at 1e-10, the method the
+    // shipped data/ was made with, whatever the solvers' default.
     let opts = SolverOptions {
+        method: crate::model::Method::Dp54,
         rtol: 1e-10,
         atol: 1e-13,
         ..Default::default()
@@ -333,6 +336,9 @@ impl RunFiles {
 /// Write the log, sidecar and truth of a run (each file atomically).
 pub fn write(run: &Run, log: &Path) -> Result<RunFiles> {
     let files = RunFiles::for_log(log);
+    if let Some(dir) = log.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| Error::output(dir, e))?;
+    }
     let cfg = &run.config;
     match cfg.format {
         LogFormat::Csv | LogFormat::CsvSemicolon => {

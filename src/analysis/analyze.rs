@@ -38,6 +38,7 @@ use crate::model::simulate::simulate;
 use crate::model::{Direction, Params, SolverOptions, Trajectory};
 use crate::processing::ProcessingLog;
 use crate::signal::integrate::{trapezoid_gain, Method};
+use rustfft::num_complex::Complex64;
 
 /// Values given on the command line, which win over the sidecar.
 #[derive(Debug, Clone, Default)]
@@ -612,7 +613,13 @@ fn simulate_aligned(
     let first = simulate(params, direction, t, &sopts)?;
     log.estimate(
         "analyze",
-        format!("simulated the run at the log's {} sample times (Dormand-Prince 5(4), rtol {:e}, {} steps)", t.len(), ctx.rtol, first.stats.steps),
+        format!(
+            "simulated the run at the log's {} sample times ({} solver, rtol {:e}, {} steps)",
+            t.len(),
+            sopts.method,
+            ctx.rtol,
+            first.stats.steps
+        ),
     );
     let seen0 = see(&first, &mut ProcessingLog::new())?;
     let lag = align(
@@ -692,19 +699,25 @@ fn compare_run(
     let steady = (w.steady[0], w.steady[1]);
     let s = &sim.seen.series;
     let comparison = [0, 1, 2].map(|j| compare(t, &measured[j], &s[j], steady, f1, sim.lag));
-    let mut v = Vec::with_capacity(3);
-    for j in 0..3 {
-        let (mr, sr) = (
-            order::rest(&measured[j], &p, fs)?,
-            order::rest(&s[j], &p, fs)?,
-        );
-        v.push(validate_signal(t, (&measured[j], &mr), (&s[j], &sr), fs, w));
-    }
-    let tub = order::Tub {
-        angle: &p,
-        speed_rpm: &rpm,
+    let angle = order::Angle::new(&p);
+    let demod = |x: &[Vec<f64>; 3]| -> Result<[Vec<Complex64>; 3]> {
+        Ok([
+            order::demodulate(&x[0], &angle, fs)?,
+            order::demodulate(&x[1], &angle, fs)?,
+            order::demodulate(&x[2], &angle, fs)?,
+        ])
     };
-    let order_track = order::order_track(t, fs, tub, measured, s, (w.whole[0], w.whole[1]), 0.25)?;
+    let (cm, cs) = (demod(measured)?, demod(s)?);
+    let v: Vec<SignalValidation> = (0..3)
+        .map(|j| {
+            let (mr, sr) = (
+                order::rest(&measured[j], &cm[j], &angle),
+                order::rest(&s[j], &cs[j], &angle),
+            );
+            validate_signal(t, (&measured[j], &mr), (&s[j], &sr), fs, w)
+        })
+        .collect();
+    let order_track = order::order_track(t, fs, &rpm, &cm, &cs, (w.whole[0], w.whole[1]), 0.25);
     Ok(Scored {
         comparison,
         validation: PerSignal::from_array([v[0], v[1], v[2]]),

@@ -16,21 +16,30 @@ use crate::signal::{butter, Band, FiltFilt};
 /// The demodulation's low-pass bandwidth, Hz.
 pub const BANDWIDTH_HZ: f64 = 0.5;
 
-/// The complex amplitude `c(t)` of the `order`× component of `x` against
-/// the tub angle `p`, sampled at `fs`.
-pub fn demodulate(x: &[f64], p: &[f64], order: f64, fs: f64) -> Result<Vec<Complex64>> {
-    let (mut re, mut im): (Vec<f64>, Vec<f64>) = x
-        .iter()
-        .zip(p)
-        .map(|(x, p)| {
-            let (s, c) = (order * p).sin_cos();
-            (x * c, -x * s)
-        })
-        .unzip();
+/// The tub angle's phasor `e^{ip}` at every sample, worked out once for
+/// every signal demodulated on it.
+#[derive(Debug, Clone, Default)]
+pub struct Angle {
+    cos: Vec<f64>,
+    sin: Vec<f64>,
+}
+
+impl Angle {
+    /// The phasor of the tub angle `p` (rad) at each sample.
+    pub fn new(p: &[f64]) -> Self {
+        let (sin, cos) = p.iter().map(|p| p.sin_cos()).unzip();
+        Self { cos, sin }
+    }
+}
+
+/// The complex amplitude `c(t)` of the 1× component of `x` against the tub
+/// angle, sampled at `fs`.
+pub fn demodulate(x: &[f64], angle: &Angle, fs: f64) -> Result<Vec<Complex64>> {
+    let re: Vec<f64> = x.iter().zip(&angle.cos).map(|(x, c)| x * c).collect();
+    let im: Vec<f64> = x.iter().zip(&angle.sin).map(|(x, s)| -x * s).collect();
     let sos = butter(4, Band::Lowpass(BANDWIDTH_HZ), fs)?;
     let mut f = FiltFilt::new(sos, None);
-    re = f.apply(&re)?;
-    im = f.apply(&im)?;
+    let (re, im) = (f.apply(&re)?, f.apply(&im)?);
     Ok(re
         .into_iter()
         .zip(im)
@@ -38,24 +47,21 @@ pub fn demodulate(x: &[f64], p: &[f64], order: f64, fs: f64) -> Result<Vec<Compl
         .collect())
 }
 
-/// The `order`× component of a signal from its complex amplitude.
-pub fn component(c: &[Complex64], p: &[f64], order: f64) -> Vec<f64> {
+/// The 1× component of a signal from its complex amplitude.
+pub fn component(c: &[Complex64], angle: &Angle) -> Vec<f64> {
     c.iter()
-        .zip(p)
-        .map(|(c, p)| {
-            let (s, co) = (order * p).sin_cos();
-            2.0 * (c.re * co - c.im * s)
-        })
+        .zip(angle.cos.iter().zip(&angle.sin))
+        .map(|(c, (co, s))| 2.0 * (c.re * co - c.im * s))
         .collect()
 }
 
-/// `x` with its 1× component taken out: the suspension's own motion.
-pub fn rest(x: &[f64], p: &[f64], fs: f64) -> Result<Vec<f64>> {
-    let c = demodulate(x, p, 1.0, fs)?;
-    Ok(x.iter()
-        .zip(component(&c, p, 1.0))
+/// `x` with its 1× component (of complex amplitude `c`) taken out: the
+/// suspension's own motion.
+pub fn rest(x: &[f64], c: &[Complex64], angle: &Angle) -> Vec<f64> {
+    x.iter()
+        .zip(component(c, angle))
         .map(|(x, o)| x - o)
-        .collect())
+        .collect()
 }
 
 /// The 1× amplitude and phase of a signal at the frame indices.
@@ -120,28 +126,19 @@ pub struct OrderTrack {
     pub alpha: SignalTrack,
 }
 
-/// The tub at every sample: its angle, rad, and speed, rpm.
-#[derive(Debug, Clone, Copy)]
-pub struct Tub<'a> {
-    /// The tub angle `p`, rad.
-    pub angle: &'a [f64],
-    /// The tub speed, rpm.
-    pub speed_rpm: &'a [f64],
-}
-
-/// The 1× tracks of `measured` and `simulated` (y, z, α) against the tub
-/// (at the sample times `t`, rate `fs`), on frames every `step_s` within
-/// `span` where the speed is above twice the bandwidth.
+/// The 1× tracks of y, z and α from their complex amplitudes, measured and
+/// simulated, against the tub's speed (at the sample times `t`, rate `fs`),
+/// on frames every `step_s` within `span` where the speed is above twice
+/// the bandwidth.
 pub fn order_track(
     t: &[f64],
     fs: f64,
-    tub: Tub,
-    measured: &[Vec<f64>; 3],
-    simulated: &[Vec<f64>; 3],
+    speed_rpm: &[f64],
+    measured: &[Vec<Complex64>; 3],
+    simulated: &[Vec<Complex64>; 3],
     span: (f64, f64),
     step_s: f64,
-) -> Result<OrderTrack> {
-    let (p, speed_rpm) = (tub.angle, tub.speed_rpm);
+) -> OrderTrack {
     let (lo, hi) = super::statistics::index_range(t, span.0, span.1);
     let stride = ((step_s * fs).round() as usize).max(1);
     let min_rpm = 2.0 * BANDWIDTH_HZ * 60.0;
@@ -151,8 +148,8 @@ pub fn order_track(
         .collect();
     let mut signals = Vec::with_capacity(3);
     for j in 0..3 {
-        let m = track(&demodulate(&measured[j], p, 1.0, fs)?, &at);
-        let s = track(&demodulate(&simulated[j], p, 1.0, fs)?, &at);
+        let m = track(&measured[j], &at);
+        let s = track(&simulated[j], &at);
         signals.push(SignalTrack {
             measured_amp: m.amp,
             simulated_amp: s.amp,
@@ -163,7 +160,7 @@ pub fn order_track(
     let alpha = signals.pop().unwrap_or_default();
     let z = signals.pop().unwrap_or_default();
     let y = signals.pop().unwrap_or_default();
-    Ok(OrderTrack {
+    OrderTrack {
         method: "computed order tracking: demodulation by the model's tub angle, zero-phase Butterworth low-pass (order 4)",
         bandwidth_hz: BANDWIDTH_HZ,
         t_s: at.iter().map(|&i| t[i]).collect(),
@@ -171,7 +168,7 @@ pub fn order_track(
         y,
         z,
         alpha,
-    })
+    }
 }
 
 #[cfg(test)]
@@ -196,7 +193,8 @@ mod tests {
                 amp(*t) * (p + 0.4).cos() + 0.3 * (2.0 * std::f64::consts::PI * 2.6 * t).sin()
             })
             .collect();
-        let c = demodulate(&x, &p, 1.0, fs).unwrap();
+        let angle = Angle::new(&p);
+        let c = demodulate(&x, &angle, fs).unwrap();
         let at: Vec<usize> = (2000..10000).step_by(500).collect();
         let tr = track(&c, &at);
         for (k, &i) in at.iter().enumerate() {
@@ -208,7 +206,7 @@ mod tests {
             );
             assert!((tr.phase_rad[k] - 0.4).abs() < 1e-2, "{}", tr.phase_rad[k]);
         }
-        let r = rest(&x, &p, fs).unwrap();
+        let r = rest(&x, &c, &angle);
         let err = (2000..10000)
             .map(|i| (r[i] - 0.3 * (2.0 * std::f64::consts::PI * 2.6 * t[i]).sin()).abs())
             .fold(0.0f64, f64::max);

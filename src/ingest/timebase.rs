@@ -321,32 +321,43 @@ impl Neighbourhood<'_> {
         let mut ata = nalgebra::DMatrix::<f64>::zeros(p, p);
         let mut atb = nalgebra::DVector::<f64>::zeros(p);
         let mut r = vec![0.0; p];
+        let mut xx = 0.0;
         for idx in self.lo..self.hi {
             self.row(harmonics, self.k[idx] as f64, &mut r);
+            let x = self.x[idx];
+            xx += x * x;
             for a in 0..p {
-                atb[a] += r[a] * self.x[idx];
-                for b in 0..p {
+                atb[a] += r[a] * x;
+                for b in a..p {
                     ata[(a, b)] += r[a] * r[b];
                 }
             }
         }
+        for a in 0..p {
+            for b in 0..a {
+                ata[(a, b)] = ata[(b, a)];
+            }
+        }
         let coef = ata.cholesky()?.solve(&atb);
-        let rss = (self.lo..self.hi)
-            .map(|idx| {
-                self.row(harmonics, self.k[idx] as f64, &mut r);
-                let v: f64 = r.iter().zip(coef.iter()).map(|(a, b)| a * b).sum();
-                (v - self.x[idx]).powi(2)
-            })
-            .sum();
+        // The least-squares residual: Σx² − cᵀAᵀx.
+        let rss = (xx - coef.dot(&atb)).max(0.0);
         Some((coef, rss))
     }
 
+    /// One row of the design: 1, then `cos`, `sin` of each harmonic, the
+    /// harmonics `h·f` by angle multiplication from the first (they are the
+    /// 1×, 2×, 3× of one tone).
     fn row(&self, harmonics: &[f64], k: f64, out: &mut [f64]) {
         out[0] = 1.0;
-        for (j, &hf) in harmonics.iter().enumerate() {
-            let ph = 2.0 * std::f64::consts::PI * hf * (k - self.start as f64);
-            out[1 + 2 * j] = ph.cos();
-            out[2 + 2 * j] = ph.sin();
+        let Some(&f) = harmonics.first() else {
+            return;
+        };
+        let (s1, c1) = (2.0 * std::f64::consts::PI * f * (k - self.start as f64)).sin_cos();
+        let (mut s, mut c) = (s1, c1);
+        for j in 0..harmonics.len() {
+            out[1 + 2 * j] = c;
+            out[2 + 2 * j] = s;
+            (s, c) = (s * c1 + c * s1, c * c1 - s * s1);
         }
     }
 
@@ -383,17 +394,19 @@ impl Copy for Neighbourhood<'_> {}
 
 /// The tone's local frequency near a gap: of 0.2–1.1 times the channel's
 /// dominant `f` (a run-up's tone is slower than the plateau's), the one
-/// whose single harmonic explains most of two of its periods each side.
+/// whose single harmonic explains most of two of its periods each side: a
+/// grid of 0.05·f, then of 0.005·f about its best.
 fn local_frequency(hood: &Neighbourhood, f: f64, before: usize, after: usize) -> f64 {
-    let grid: Vec<f64> = (0..=90).map(|i| f * (0.2 + 0.01 * i as f64)).collect();
-    let left: Vec<f64> = grid
-        .iter()
-        .map(|&g| hood.around(g, before, after).unexplained(g))
-        .collect();
-    let best = (0..left.len())
-        .min_by(|&a, &b| left[a].total_cmp(&left[b]))
-        .unwrap_or(80);
-    grid[best]
+    let best_of = |grid: &[f64]| -> f64 {
+        grid.iter()
+            .map(|&g| (g, hood.around(g, before, after).unexplained(g)))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map_or(f, |(g, _)| g)
+    };
+    let coarse: Vec<f64> = (0..=18).map(|i| f * (0.2 + 0.05 * i as f64)).collect();
+    let g = best_of(&coarse);
+    let fine: Vec<f64> = (-10..=10).map(|i| g + f * 0.005 * i as f64).collect();
+    best_of(&fine)
 }
 
 /// Least-squares fit of an offset and harmonics 1..=3 of the tone's local

@@ -68,7 +68,6 @@ crate::error::choice! {
     #[derive(Default)]
     pub enum Method("solver method") {
         /// Dormand–Prince 5(4) (`dp54.rs`).
-        #[default]
         Dp54 = "dp54" | "dopri5" | "rk45",
         /// DOP853 (`dop853.rs`): order 8, fewer steps at tight
         /// tolerances.
@@ -76,6 +75,7 @@ crate::error::choice! {
         /// Adams–Bashforth–Moulton PECE of variable step, order 11
         /// predicting and 12 correcting (`adams.rs`): two evaluations
         /// a step.
+        #[default]
         Adams = "adams" | "abm",
     }
 }
@@ -113,7 +113,7 @@ impl SolverOptions {
 impl Default for SolverOptions {
     fn default() -> Self {
         Self {
-            method: Method::Dp54,
+            method: Method::Adams,
             rtol: 1e-9,
             atol: 1e-12,
             h_max: 0.0,

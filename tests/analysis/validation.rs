@@ -17,7 +17,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use drumval::analysis::order::demodulate;
+use drumval::analysis::order::{demodulate, Angle};
 use drumval::analysis::statistics::index_range;
 use drumval::analysis::{analyze, Analysis, AnalyzeOptions};
 use drumval::model::excitation::Drive;
@@ -27,12 +27,21 @@ use crate::common;
 
 /// The shipped runs that do not clip (run8 is the ±2 g one).
 const RUNS: [&str; 9] = [
-    "run1.csv", "run2.csv", "run3.csv", "run4.csv", "run5.csv", "run6.csv", "run7.csv",
-    "run9.xlsx", "run10.csv",
+    "run1.csv",
+    "run2.csv",
+    "run3.csv",
+    "run4.csv",
+    "run5.csv",
+    "run6.csv",
+    "run7.csv",
+    "run9.xlsx",
+    "run10.csv",
 ];
 
 fn data(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("data").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("data")
+        .join(name)
 }
 
 fn tmp(tag: &str) -> PathBuf {
@@ -71,7 +80,11 @@ fn untold() -> &'static Vec<(String, Analysis)> {
         let out = RUNS
             .iter()
             .map(|name| {
-                let a = analyze(&without_torque(&data(name), &dir), &AnalyzeOptions::default()).unwrap();
+                let a = analyze(
+                    &without_torque(&data(name), &dir),
+                    &AnalyzeOptions::default(),
+                )
+                .unwrap();
                 (name.to_string(), a)
             })
             .collect();
@@ -83,7 +96,10 @@ fn untold() -> &'static Vec<(String, Analysis)> {
 #[test]
 fn shipped_runs_without_torque_keys_agree_over_the_whole_run() {
     for (name, a) in untold() {
-        let c = [whole(a, 0).signal.sprague_geers.C, whole(a, 1).signal.sprague_geers.C];
+        let c = [
+            whole(a, 0).signal.sprague_geers.C,
+            whole(a, 1).signal.sprague_geers.C,
+        ];
         println!(
             "{name}: steady NRMSE y {:.4} z {:.4}; whole-run C y {:.4} z {:.4}; rest C y {:.4} z {:.4}",
             a.comparison[0].nrmse,
@@ -93,16 +109,28 @@ fn shipped_runs_without_torque_keys_agree_over_the_whole_run() {
             whole(a, 0).rest.sprague_geers.C,
             whole(a, 1).rest.sprague_geers.C
         );
-        assert!(a.comparison[0].nrmse <= 0.05 && a.comparison[1].nrmse <= 0.05, "{name}");
-        assert!(c[0] <= 0.10 && c[1] <= 0.10, "{name}: whole-run C {c:?}");
         assert!(
-            a.torque.iter().all(|t| t.source.to_string() == "none given, none assumed"),
+            a.comparison[0].nrmse <= 0.05 && a.comparison[1].nrmse <= 0.05,
             "{name}"
         );
-        assert!(a.log.steps().iter().any(|s| s.message == "torque: none given, none assumed"));
+        assert!(c[0] <= 0.10 && c[1] <= 0.10, "{name}: whole-run C {c:?}");
+        assert!(
+            a.torque
+                .iter()
+                .all(|t| t.source.to_string() == "none given, none assumed"),
+            "{name}"
+        );
+        assert!(a
+            .log
+            .steps()
+            .iter()
+            .any(|s| s.message == "torque: none given, none assumed"));
         let implied = a.implied_torque_bias_nm.unwrap();
         println!("{name}: implied bias torque {implied:.3} N m (truth ±1 N m as s·B)");
-        assert!((implied.abs() - 1.0).abs() < 0.25, "{name}: implied {implied}");
+        assert!(
+            (implied.abs() - 1.0).abs() < 0.25,
+            "{name}: implied {implied}"
+        );
     }
 }
 
@@ -121,16 +149,30 @@ fn a_slow_drive_is_matched_without_being_told_tau() {
     let dir = tmp("tau6");
     let log = dir.join("slow.csv");
     let (code, _, err) = common::drumval(&[
-        "synth", "--out", log.to_str().unwrap(), "--set", "tau=6", "--seed", "11", "--duration", "70",
+        "synth",
+        "--out",
+        log.to_str().unwrap(),
+        "--set",
+        "tau=6",
+        "--seed",
+        "11",
+        "--duration",
+        "70",
     ]);
     assert_eq!(code, 0, "{err}");
     let side = std::fs::read_to_string(dir.join("slow.toml")).unwrap();
     assert!(!side.contains("tau"), "the sidecar does not say tau");
     let a = analyze(&log, &AnalyzeOptions::default()).unwrap();
     let tau = a.params.tau;
-    let c = [whole(&a, 0).signal.sprague_geers.C, whole(&a, 1).signal.sprague_geers.C];
+    let c = [
+        whole(&a, 0).signal.sprague_geers.C,
+        whole(&a, 1).signal.sprague_geers.C,
+    ];
     let runup = a.validation.y.runup.unwrap().signal.sprague_geers.C;
-    println!("tau 6 s: fitted {tau:.4} s; whole-run C y {:.4} z {:.4}; run-up C y {runup:.4}", c[0], c[1]);
+    println!(
+        "tau 6 s: fitted {tau:.4} s; whole-run C y {:.4} z {:.4}; run-up C y {runup:.4}",
+        c[0], c[1]
+    );
     assert!((tau / 6.0 - 1.0).abs() < 0.02, "tau {tau}");
     assert!(c[0] <= 0.10 && c[1] <= 0.10, "{c:?}");
     assert!(runup <= 0.10, "run-up C {runup}");
@@ -143,7 +185,7 @@ fn truth_amplitude(t: &[f64], x: &[f64], p: &Params, window: (f64, f64)) -> f64 
     let drive = Drive::new(p, 1.0);
     let angle: Vec<f64> = t.iter().map(|&t| drive.motion(t).0).collect();
     let fs = (t.len() - 1) as f64 / (t[t.len() - 1] - t[0]);
-    let c = demodulate(x, &angle, 1.0, fs).unwrap();
+    let c = demodulate(x, &Angle::new(&angle), fs).unwrap();
     let (lo, hi) = index_range(t, window.0, window.1);
     c[lo..hi].iter().map(|c| 2.0 * c.norm()).sum::<f64>() / (hi - lo) as f64
 }
@@ -151,7 +193,11 @@ fn truth_amplitude(t: &[f64], x: &[f64], p: &Params, window: (f64, f64)) -> f64 
 #[test]
 fn the_order_track_matches_the_truth() {
     for (name, a) in untold() {
-        let stem = Path::new(name).file_stem().unwrap().to_string_lossy().into_owned();
+        let stem = Path::new(name)
+            .file_stem()
+            .unwrap()
+            .to_string_lossy()
+            .into_owned();
         let (h, cols) = common::read_csv(&data(&format!("{stem}.truth.csv")));
         let t = common::col(&h, &cols, "t");
         let mut p = Params::paper();
@@ -161,10 +207,17 @@ fn the_order_track_matches_the_truth() {
             .filter(|&i| o.t_s[i] > a.steady.0 && o.t_s[i] < a.steady.1)
             .collect();
         for (j, (sig, track)) in [("y", &o.y), ("z", &o.z)].iter().enumerate() {
-            let measured = frames.iter().map(|&i| track.measured_amp[i]).sum::<f64>() / frames.len() as f64;
+            let measured =
+                frames.iter().map(|&i| track.measured_amp[i]).sum::<f64>() / frames.len() as f64;
             let truth = truth_amplitude(t, common::col(&h, &cols, sig), &p, a.steady);
-            println!("{name} {sig}: 1x {measured:.5e} vs truth {truth:.5e} ({:+.2} %)", 100.0 * (measured / truth - 1.0));
-            assert!((measured / truth - 1.0).abs() < 0.02, "{name} {sig} (signal {j})");
+            println!(
+                "{name} {sig}: 1x {measured:.5e} vs truth {truth:.5e} ({:+.2} %)",
+                100.0 * (measured / truth - 1.0)
+            );
+            assert!(
+                (measured / truth - 1.0).abs() < 0.02,
+                "{name} {sig} (signal {j})"
+            );
         }
     }
 }
@@ -176,14 +229,29 @@ fn an_off_table_suspension_shows_in_the_rest() {
     let k = format!("k={}", 3297.3 * 1.18);
     let c = format!("c={}", 55.32 * 0.75);
     let (code, _, err) = common::drumval(&[
-        "synth", "--out", log.to_str().unwrap(), "--set", &k, "--set", &c, "--seed", "12",
+        "synth",
+        "--out",
+        log.to_str().unwrap(),
+        "--set",
+        &k,
+        "--set",
+        &c,
+        "--seed",
+        "12",
     ]);
     assert_eq!(code, 0, "{err}");
     let untold_dir = dir.join("untold");
     std::fs::create_dir_all(&untold_dir).unwrap();
-    let off = analyze(&without_torque(&log, &untold_dir), &AnalyzeOptions::default()).unwrap();
+    let off = analyze(
+        &without_torque(&log, &untold_dir),
+        &AnalyzeOptions::default(),
+    )
+    .unwrap();
     for j in 0..2 {
-        let mut rest: Vec<f64> = untold().iter().map(|(_, a)| whole(a, j).rest.sprague_geers.C).collect();
+        let mut rest: Vec<f64> = untold()
+            .iter()
+            .map(|(_, a)| whole(a, j).rest.sprague_geers.C)
+            .collect();
         rest.sort_by(f64::total_cmp);
         let median = rest[rest.len() / 2];
         let got = whole(&off, j).rest.sprague_geers.C;

@@ -338,10 +338,11 @@ pub struct SimulateArgs {
     /// Relative tolerance of the solver (absolute: rtol x 1e-3).
     #[arg(long, default_value_t = 1e-9, value_parser = positive)]
     pub rtol: f64,
-    /// Solver: dp54 (Dormand-Prince 5(4)), dop853 (order 8, fewer steps at
-    /// tight tolerances) or adams (Adams-Bashforth-Moulton PECE to order 12,
-    /// two evaluations a step: the fastest at tight tolerances).
-    #[arg(long, default_value = "dp54", value_parser = choice::<SolverMethod>(SolverMethod::NAMES))]
+    /// Solver: adams (Adams-Bashforth-Moulton PECE, order 11/12, two
+    /// evaluations a step: the default, the fastest on the drum at every
+    /// tolerance from 1e-6 to 1e-10), dop853 (order 8) or dp54
+    /// (Dormand-Prince 5(4)).
+    #[arg(long, default_value = "adams", value_parser = choice::<SolverMethod>(SolverMethod::NAMES))]
     pub method: SolverMethod,
     /// The CSV to write.
     #[arg(long)]

@@ -66,9 +66,24 @@ fn hint(err: &anyhow::Error) -> Option<&'static str> {
     }
 }
 
+/// The error and its causes, each cause left out where the message before
+/// it already says it (the library's messages quote their I/O causes).
+fn message(err: &anyhow::Error) -> String {
+    let mut text = String::new();
+    for cause in err.chain() {
+        let c = cause.to_string();
+        if text.is_empty() {
+            text = c;
+        } else if !text.contains(&c) {
+            text = format!("{text}: {c}");
+        }
+    }
+    text
+}
+
 /// Print the error (with the flag that would fix it) and give its code.
 pub fn report(err: &anyhow::Error) -> ExitCode {
-    eprintln!("drumval: error: {err:#}");
+    eprintln!("drumval: error: {}", message(err));
     if let Some(h) = hint(err) {
         eprintln!("drumval: hint: {h}");
     }
