@@ -752,6 +752,45 @@ fn reliability(rec: &Recording, log: &mut ProcessingLog) -> bool {
     clipped.is_empty()
 }
 
+/// The drive fitted to the log and the run's parameters and torque.
+#[allow(clippy::too_many_arguments)]
+fn the_run(
+    opts: &AnalyzeOptions,
+    run: &Loaded,
+    m: &Measured,
+    timing: &Timing,
+    bias: Option<Bias>,
+    direction: Direction,
+    log: &mut ProcessingLog,
+) -> Result<(Option<DriveFit>, Params, [Sourced<f64>; 3])> {
+    let given_rpm = timing.speed.source.is_given();
+    let drive = fit_run_drive(m, timing, direction, &opts.params, given_rpm, log)?;
+    let (params, torque) = run_params(
+        opts,
+        &run.sidecar,
+        timing,
+        drive.as_ref(),
+        m,
+        bias,
+        direction,
+        log,
+    )?;
+    Ok((drive, params, torque))
+}
+
+/// The static bias torque `B` that would explain the measured alpha bias:
+/// the one simulated plus the difference through the static compliance,
+/// `B + (α_meas − α_sim)/(s·(K⁻¹)_αα)` (linear in `B`).
+fn implied_bias_torque(
+    params: &Params,
+    direction: Direction,
+    bias: Option<Bias>,
+    simulated: f64,
+) -> Option<f64> {
+    let c = super::torque::static_compliance(params, direction)?;
+    bias.map(|b| params.T_bias + (b.value_rad - simulated) / (direction.sign() * c))
+}
+
 /// Run the analysis of one log (no files written).
 pub fn analyze(path: &Path, opts: &AnalyzeOptions) -> Result<Analysis> {
     let run = load(path, opts)?;
@@ -761,25 +800,8 @@ pub fn analyze(path: &Path, opts: &AnalyzeOptions) -> Result<Analysis> {
     let (orbit, direction) = tub_direction(&m, &run, &timing, opts, &mut log);
     let bias = measure_bias(&m, timing.rest, timing.steady, &mut log);
     m.alpha = alpha_series(&m, &run.recon, bias, Some(timing.steady), &mut log)?;
-    let given_rpm = timing.speed.source.is_given();
-    let drive = fit_run_drive(
-        &m,
-        &timing,
-        direction.value,
-        &opts.params,
-        given_rpm,
-        &mut log,
-    )?;
-    let (params, torque) = run_params(
-        opts,
-        &run.sidecar,
-        &timing,
-        drive.as_ref(),
-        &m,
-        bias,
-        direction.value,
-        &mut log,
-    )?;
+    let (drive, params, torque) =
+        the_run(opts, &run, &m, &timing, bias, direction.value, &mut log)?;
     let f1 = params.N_rpm / 60.0;
     let gain = gain(&run.recon, f1, run.fs, &mut log);
     let ranges = super::likewise::ranges(
@@ -797,10 +819,7 @@ pub fn analyze(path: &Path, opts: &AnalyzeOptions) -> Result<Analysis> {
     let sim = simulate_aligned(&ctx, &params, direction.value, &mut log)?;
     let t = m.t.clone();
     let bias_simulated = simulated_bias(&t, &sim.model[2], timing.rest, timing.steady);
-    let implied = bias.and_then(|b| {
-        super::torque::static_compliance(&params, direction.value)
-            .map(|c| params.T_bias + (b.value_rad - bias_simulated) / (direction.value.sign() * c))
-    });
+    let implied = implied_bias_torque(&params, direction.value, bias, bias_simulated);
     let windows = windows(&timing, t[t.len() - 1]);
     let measured = [m.y, m.z, m.alpha];
     let scored = compare_run(
