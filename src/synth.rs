@@ -35,6 +35,19 @@ crate::error::choice! {
     }
 }
 
+crate::error::choice! {
+    /// How the rows of a log are laid out.
+    pub enum Layout("log layout") {
+        /// PLX-DAQ's: one row a sample, `Time,Timer,millis,AcX..GyZ` in raw
+        /// counts.
+        Plxdaq = "plxdaq",
+        /// One row a sensor's sample, `Millis,Sensor,X,Y,Z`, tagged `A`
+        /// (accelerometer, g), `G` (gyro, °/s) and `M` (magnetometer, µT,
+        /// every fourth loop), as serial loggers of several sensors write.
+        Tagged = "tagged",
+    }
+}
+
 /// Everything that defines a synthetic run.
 #[derive(Debug, Clone)]
 pub struct SynthConfig {
@@ -66,6 +79,17 @@ pub struct SynthConfig {
     pub timer_jitter_s: f64,
     /// Probability that a row is lost on the serial link.
     pub drop_rate: f64,
+    /// Whether the log has the gyro's columns (or rows).
+    pub gyro: bool,
+    /// How the rows are laid out.
+    pub layout: Layout,
+    /// The device loop's wandering period, ms: the period drifts within
+    /// ±half of this about `1/fs`, and the rows are stamped by the device's
+    /// own `millis`. `None`: a steady sample clock.
+    pub loop_jitter_ms: Option<f64>,
+    /// The drive coasts down over the log's last seconds (`t_down` there,
+    /// `tau_down` a quarter of it). `None`: the log ends at full speed.
+    pub run_down_s: Option<f64>,
 }
 
 impl SynthConfig {
@@ -89,6 +113,10 @@ impl SynthConfig {
             clock_ppm: 300.0,
             timer_jitter_s: 0.004,
             drop_rate: 0.002,
+            gyro: true,
+            layout: Layout::Plxdaq,
+            loop_jitter_ms: None,
+            run_down_s: None,
         }
     }
 
@@ -170,26 +198,84 @@ pub struct Run {
 const START_TOD: u32 = 10 * 3600 + 15 * 60; // 10:15:00
 const BOOT_MS: f64 = 1234.0;
 
-/// Generate a run in memory: the simulated truth and the rows of its log.
-pub fn generate(cfg: &SynthConfig) -> Result<Run> {
+/// Check a configuration's numbers.
+fn check(cfg: &SynthConfig) -> Result<()> {
+    let bad = |m: String| Err(Error::Model(crate::model::ModelError::Param(m)));
     if !(cfg.fs.is_finite() && cfg.fs > 0.0 && cfg.duration_s > cfg.rest_s && cfg.rest_s >= 0.0) {
-        return Err(Error::Model(crate::model::ModelError::Param(format!(
+        return bad(format!(
             "synth: fs {} Hz, duration {} s, rest {} s: expected fs > 0 and duration > rest ≥ 0",
             cfg.fs, cfg.duration_s, cfg.rest_s
-        ))));
+        ));
     }
     if !(0.0..0.5).contains(&cfg.drop_rate) {
-        return Err(Error::Model(crate::model::ModelError::Param(format!(
+        return bad(format!(
             "synth: drop rate {}: expected 0 ≤ rate < 0.5",
             cfg.drop_rate
-        ))));
+        ));
     }
+    if let Some(j) = cfg.loop_jitter_ms {
+        if !(j >= 0.0 && j < 1000.0 / cfg.fs) {
+            return bad(format!(
+                "synth: loop jitter {j} ms: expected 0 ≤ jitter < the period {} ms",
+                1000.0 / cfg.fs
+            ));
+        }
+    }
+    if let Some(r) = cfg.run_down_s {
+        if !(r > 0.0 && r < cfg.duration_s - cfg.rest_s) {
+            return bad(format!(
+                "synth: run-down {r} s: expected 0 < run-down < the spin ({} s)",
+                cfg.duration_s - cfg.rest_s
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The true sample instants (on the PC's clock, which is taken as true),
+/// s, and the device's own time of each, ms: every `1/fs` by the device's
+/// clock (which runs fast by `clock_ppm`), or, with a wandering loop, every
+/// loop period, which drifts within its jitter.
+fn sample_times(cfg: &SynthConfig, rng: &mut Rng) -> (Vec<f64>, Vec<f64>) {
+    let rate = 1.0 + cfg.clock_ppm * 1e-6;
+    let Some(j) = cfg.loop_jitter_ms else {
+        let n = (cfg.duration_s * cfg.fs).round() as usize + 1;
+        let t = (0..n).map(|k| k as f64 / (cfg.fs * rate)).collect();
+        let ms = (0..n).map(|k| k as f64 * 1000.0 / cfg.fs).collect();
+        return (t, ms);
+    };
+    let (period, half) = (1000.0 / cfg.fs, 0.5 * j);
+    let (mut d, mut off, mut ms) = (0.0, 0.0f64, Vec::new());
+    while d <= cfg.duration_s * 1000.0 * rate {
+        ms.push(d);
+        off = (off + 0.2 * half * (2.0 * rng.uniform() - 1.0)).clamp(-half, half);
+        d += period + off;
+    }
+    (ms.iter().map(|d| d / 1000.0 / rate).collect(), ms)
+}
+
+/// The run's parameters: the spin starts after the rest, and a run-down
+/// takes the log's last seconds.
+fn run_params(cfg: &SynthConfig) -> Params {
     let mut params = cfg.params;
     params.t0 = cfg.rest_s;
-    // The device samples every 1/fs by its own clock, which runs fast.
-    let rate = 1.0 + cfg.clock_ppm * 1e-6;
-    let n = (cfg.duration_s * cfg.fs).round() as usize + 1;
-    let t: Vec<f64> = (0..n).map(|k| k as f64 / (cfg.fs * rate)).collect();
+    if let Some(r) = cfg.run_down_s {
+        params.t_down = cfg.duration_s - r;
+        params.tau_down = r / 4.0;
+    }
+    params
+}
+
+/// Generate a run in memory: the simulated truth and the rows of its log.
+pub fn generate(cfg: &SynthConfig) -> Result<Run> {
+    check(cfg)?;
+    let params = run_params(cfg);
+    let mut rng = Rng::new(cfg.seed);
+    let (t, device) = if cfg.loop_jitter_ms.is_some() {
+        sample_times(cfg, &mut Rng::new(cfg.seed ^ 0x5eed))
+    } else {
+        sample_times(cfg, &mut rng)
+    };
     // The truth is made with Dormand-Prince 5(4) at 1e-10, the method the
     // shipped data/ was made with, whatever the solvers' default.
     let opts = SolverOptions {
@@ -199,46 +285,10 @@ pub fn generate(cfg: &SynthConfig) -> Result<Run> {
         ..Default::default()
     };
     let tr = simulate(&params, cfg.direction, &t, &opts)?;
-    let mut rng = Rng::new(cfg.seed);
     let biases = Biases::draw(&cfg.sensor, &mut rng);
-    let mut rows = Vec::with_capacity(n);
-    let mut dropped = 0;
-    let mut last_pc = 0.0f64;
-    for (k, &tk) in t.iter().enumerate() {
-        let raw = read(
-            &cfg.sensor,
-            &biases,
-            &tr.states[k],
-            &tr.accel[k],
-            cfg.fs,
-            &mut rng,
-        );
-        let latency = cfg.timer_jitter_s * rng.uniform();
-        let lost = k > 0 && rng.uniform() < cfg.drop_rate;
-        if lost {
-            dropped += 1;
-            continue;
-        }
-        // Lines reach the PC in order: a line that is late holds up the next.
-        let pc = (tk + latency).max(last_pc);
-        last_pc = pc;
-        rows.push(Row {
-            k,
-            time_of_day: START_TOD + pc.floor() as u32,
-            timer_ms: (pc * 1000.0).round() as u64,
-            millis: (BOOT_MS + k as f64 * 1000.0 / cfg.fs).floor() as u64,
-            raw,
-        });
-    }
+    let (mut rows, dropped) = log_rows(cfg, &t, &device, &tr, &biases, &mut rng);
     if cfg.ring_buffer {
-        // PLX-DAQ's ROW,SET,2 sends the write position back to the top after
-        // `cap` rows: the oldest 2 s are overwritten, and the sheet holds the
-        // newest rows first, then the older ones.
-        let lost = ((2.0 * cfg.fs).round() as usize).min(rows.len() / 4);
-        let cap = rows.len() - lost;
-        let newest = rows[cap..].to_vec();
-        let older = rows[lost..cap].to_vec();
-        rows = newest.into_iter().chain(older).collect();
+        rows = ring_buffer_order(rows, cfg.fs);
     }
     let (y, z, alpha) = (tr.y(), tr.z(), tr.alpha());
     let truth = truth_of(&t, &y, &z, &alpha, &params);
@@ -254,15 +304,69 @@ pub fn generate(cfg: &SynthConfig) -> Result<Run> {
     })
 }
 
+/// The log's rows in time order, with the dropped ones left out.
+fn log_rows(
+    cfg: &SynthConfig,
+    t: &[f64],
+    device: &[f64],
+    tr: &crate::model::Trajectory,
+    biases: &Biases,
+    rng: &mut Rng,
+) -> (Vec<Row>, usize) {
+    let mut rows = Vec::with_capacity(t.len());
+    let mut dropped = 0;
+    let mut last_pc = 0.0f64;
+    for (k, &tk) in t.iter().enumerate() {
+        let raw = read(
+            &cfg.sensor,
+            biases,
+            &tr.states[k],
+            &tr.accel[k],
+            cfg.fs,
+            rng,
+        );
+        let latency = cfg.timer_jitter_s * rng.uniform();
+        let lost = k > 0 && rng.uniform() < cfg.drop_rate;
+        if lost {
+            dropped += 1;
+            continue;
+        }
+        // Lines reach the PC in order: a line that is late holds up the next.
+        let pc = (tk + latency).max(last_pc);
+        last_pc = pc;
+        rows.push(Row {
+            k,
+            time_of_day: START_TOD + pc.floor() as u32,
+            timer_ms: (pc * 1000.0).round() as u64,
+            millis: (BOOT_MS + device[k]).floor() as u64,
+            raw,
+        });
+    }
+    (rows, dropped)
+}
+
+/// PLX-DAQ's `ROW,SET,2` sends the write position back to the top after
+/// `cap` rows: the oldest 2 s are overwritten, and the sheet holds the
+/// newest rows first, then the older ones.
+fn ring_buffer_order(rows: Vec<Row>, fs: f64) -> Vec<Row> {
+    let lost = ((2.0 * fs).round() as usize).min(rows.len() / 4);
+    let cap = rows.len() - lost;
+    let newest = rows[cap..].to_vec();
+    let older = rows[lost..cap].to_vec();
+    newest.into_iter().chain(older).collect()
+}
+
 /// The truth's steady-state numbers: over the window from the time the tub
 /// speed is within 2 % of its final value (`t0 + τ·ln 50`) to the end, the
 /// mean of alpha minus its rest mean (the bias), and the RMS of each signal
 /// about its window mean (the oscillation, as a high-passed measurement
 /// shows it).
 fn truth_of(t: &[f64], y: &[f64], z: &[f64], a: &[f64], p: &Params) -> Truth {
-    let t_end = *t.last().unwrap_or(&0.0);
+    let t_end = t.last().copied().unwrap_or(0.0).min(p.t_down);
     let w0 = p.t0 + p.tau * 50f64.ln();
-    let idx: Vec<usize> = (0..t.len()).filter(|&i| t[i] >= w0).collect();
+    let idx: Vec<usize> = (0..t.len())
+        .filter(|&i| t[i] >= w0 && t[i] <= t_end)
+        .collect();
     let rest: Vec<usize> = (0..t.len()).filter(|&i| t[i] < p.t0).collect();
     let mean = |v: &[f64], ix: &[usize]| {
         if ix.is_empty() {
@@ -282,7 +386,7 @@ fn truth_of(t: &[f64], y: &[f64], z: &[f64], a: &[f64], p: &Params) -> Truth {
         alpha_rms_rad: rms(a),
         steady_window_s: [w0, t_end],
         rest_window_s: [0.0, p.t0],
-        definition: "steady window from t0 + tau*ln(50) (tub speed within 2 % of final) to the end; bias = mean(alpha) there minus at rest; RMS about the window mean",
+        definition: "steady window from t0 + tau*ln(50) (tub speed within 2 % of final) to the end or the run-down's start; bias = mean(alpha) there minus at rest; RMS about the window mean",
     }
 }
 
@@ -333,6 +437,16 @@ impl RunFiles {
     }
 }
 
+/// The spin start on the log's own clock, s: the PC's TIMER for a PLX-DAQ
+/// export (the truth's clock), the device's millis for a tagged capture
+/// (its boot offset and rate error included).
+fn spin_start_on_log_clock(cfg: &SynthConfig) -> f64 {
+    match cfg.layout {
+        Layout::Plxdaq => cfg.rest_s,
+        Layout::Tagged => (BOOT_MS + cfg.rest_s * 1000.0 * (1.0 + cfg.clock_ppm * 1e-6)) / 1000.0,
+    }
+}
+
 /// Write the log, sidecar and truth of a run (each file atomically).
 pub fn write(run: &Run, log: &Path) -> Result<RunFiles> {
     let files = RunFiles::for_log(log);
@@ -340,29 +454,12 @@ pub fn write(run: &Run, log: &Path) -> Result<RunFiles> {
         std::fs::create_dir_all(dir).map_err(|e| Error::output(dir, e))?;
     }
     let cfg = &run.config;
-    match cfg.format {
-        LogFormat::Csv | LogFormat::CsvSemicolon => {
-            let semi = cfg.format == LogFormat::CsvSemicolon;
-            let sep = if semi { ";" } else { "," };
-            write_atomic(&files.log, |w| {
-                writeln!(w, "{}", HEADER.join(sep))?;
-                for r in &run.rows {
-                    write!(
-                        w,
-                        "{}{sep}{}{sep}{}",
-                        tod(r.time_of_day),
-                        timer_text(r.timer_ms, semi),
-                        r.millis
-                    )?;
-                    for v in r.raw {
-                        write!(w, "{sep}{v}")?;
-                    }
-                    writeln!(w)?;
-                }
-                Ok(())
-            })?;
+    match (cfg.layout, cfg.format) {
+        (Layout::Tagged, _) => write_atomic(&files.log, |w| write_tagged(run, w))?,
+        (Layout::Plxdaq, LogFormat::Csv | LogFormat::CsvSemicolon) => {
+            write_atomic(&files.log, |w| write_plxdaq(run, w))?
         }
-        LogFormat::Xlsx => {
+        (Layout::Plxdaq, LogFormat::Xlsx) => {
             let bytes = xlsx_bytes(run)
                 .map_err(|e| Error::Internal(format!("writing {}: {e}", files.log.display())))?;
             write_atomic(&files.log, |w| w.write_all(&bytes))?;
@@ -371,7 +468,7 @@ pub fn write(run: &Run, log: &Path) -> Result<RunFiles> {
     let p = &cfg.params;
     let sidecar = format!(
         "# Lab notebook of a synthetic run, written by drumval synth (seed {seed}).\n\
-         # spin_start_s is on the TIMER column's clock.\n\
+         # spin_start_s is on the {clock} column's clock.\n\
          direction = \"{dir}\"\n\
          rpm = {rpm}\n\
          unbalance_mass_kg = {mu}\n\
@@ -385,10 +482,14 @@ pub fn write(run: &Run, log: &Path) -> Result<RunFiles> {
          torque_omega_rad_s = {tw}\n\
          torque_bias_nm = {tb}\n",
         seed = cfg.seed,
+        clock = match cfg.layout {
+            Layout::Plxdaq => "TIMER",
+            Layout::Tagged => "Millis",
+        },
         dir = cfg.direction.name(),
         rpm = p.N_rpm,
         mu = p.m_u,
-        t0 = cfg.rest_s,
+        t0 = spin_start_on_log_clock(cfg),
         ar = cfg.sensor.accel_range_g,
         gr = cfg.sensor.gyro_range_dps,
         sy = cfg.sensor.position_m[0],
@@ -409,6 +510,84 @@ pub fn write(run: &Run, log: &Path) -> Result<RunFiles> {
     Ok(files)
 }
 
+/// The columns a PLX-DAQ row holds: the nine of [`HEADER`], or six without
+/// the gyro.
+fn columns(cfg: &SynthConfig) -> usize {
+    if cfg.gyro {
+        HEADER.len()
+    } else {
+        HEADER.len() - 3
+    }
+}
+
+/// The PLX-DAQ CSV export (comma, or semicolon with decimal comma).
+fn write_plxdaq(run: &Run, w: &mut dyn std::io::Write) -> std::io::Result<()> {
+    let cfg = &run.config;
+    let semi = cfg.format == LogFormat::CsvSemicolon;
+    let sep = if semi { ";" } else { "," };
+    let raw = columns(cfg) - 3;
+    writeln!(w, "{}", HEADER[..columns(cfg)].join(sep))?;
+    for r in &run.rows {
+        write!(
+            w,
+            "{}{sep}{}{sep}{}",
+            tod(r.time_of_day),
+            timer_text(r.timer_ms, semi),
+            r.millis
+        )?;
+        for v in &r.raw[..raw] {
+            write!(w, "{sep}{v}")?;
+        }
+        writeln!(w)?;
+    }
+    Ok(())
+}
+
+/// A serial logger's capture of several sensors, one row a sensor's
+/// sample: `Millis,Sensor,X,Y,Z`, the accelerometer (`A`) in g, the gyro
+/// (`G`) in °/s, and every fourth loop a magnetometer (`M`) in µT: the
+/// Earth's field, (20, −40, 30) µT in the world's (y, z, x), turned with
+/// the drum.
+fn write_tagged(run: &Run, w: &mut dyn std::io::Write) -> std::io::Result<()> {
+    let cfg = &run.config;
+    let la = crate::ingest::units::accel_lsb_per_g(cfg.sensor.accel_range_g);
+    let lg = crate::ingest::units::gyro_lsb_per_dps(cfg.sensor.gyro_range_dps);
+    writeln!(w, "Millis,Sensor,X,Y,Z")?;
+    for (i, r) in run.rows.iter().enumerate() {
+        let a = r.raw.map(f64::from);
+        writeln!(
+            w,
+            "{},A,{:.4},{:.4},{:.4}",
+            r.millis,
+            a[0] / la,
+            a[1] / la,
+            a[2] / la
+        )?;
+        if cfg.gyro {
+            writeln!(
+                w,
+                "{},G,{:.3},{:.3},{:.3}",
+                r.millis,
+                a[3] / lg,
+                a[4] / lg,
+                a[5] / lg
+            )?;
+        }
+        if i % 4 == 0 {
+            let (s, c) = run.alpha[r.k].sin_cos();
+            let (by, bz) = (20.0, -40.0);
+            writeln!(
+                w,
+                "{},M,{:.2},{:.2},30.00",
+                r.millis,
+                c * by + s * bz,
+                -s * by + c * bz
+            )?;
+        }
+    }
+    Ok(())
+}
+
 fn xlsx_bytes(run: &Run) -> std::result::Result<Vec<u8>, rust_xlsxwriter::XlsxError> {
     use rust_xlsxwriter::{DocProperties, ExcelDateTime, Workbook};
     let mut wb = Workbook::new();
@@ -420,7 +599,8 @@ fn xlsx_bytes(run: &Run) -> std::result::Result<Vec<u8>, rust_xlsxwriter::XlsxEr
             .set_author("drumval synth"),
     );
     let ws = wb.add_worksheet().set_name("Simple Data")?;
-    for (j, h) in HEADER.iter().enumerate() {
+    let ncol = columns(&run.config);
+    for (j, h) in HEADER[..ncol].iter().enumerate() {
         ws.write_string(0, j as u16, *h)?;
     }
     for (i, r) in run.rows.iter().enumerate() {
@@ -428,7 +608,7 @@ fn xlsx_bytes(run: &Run) -> std::result::Result<Vec<u8>, rust_xlsxwriter::XlsxEr
         ws.write_string(row, 0, tod(r.time_of_day))?;
         ws.write_number(row, 1, r.timer_ms as f64 / 1000.0)?;
         ws.write_number(row, 2, r.millis as f64)?;
-        for (j, v) in r.raw.iter().enumerate() {
+        for (j, v) in r.raw[..ncol - 3].iter().enumerate() {
             ws.write_number(row, 3 + j as u16, *v as f64)?;
         }
     }

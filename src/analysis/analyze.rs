@@ -608,7 +608,9 @@ fn simulate_aligned(
     };
     let (rest, steady, f1) = (ctx.timing.rest, ctx.timing.steady, params.N_rpm / 60.0);
     let see = |tr: &Trajectory, log: &mut ProcessingLog| {
-        like_with_like(tr, t, m.fs, ctx.recon, ctx.ranges, rest, steady, log)
+        like_with_like(
+            tr, t, m.fs, ctx.recon, ctx.ranges, rest, steady, m.gyro, log,
+        )
     };
     let first = simulate(params, direction, t, &sopts)?;
     log.estimate(
@@ -669,6 +671,67 @@ struct Scored {
     comparison: [Comparison; 3],
     validation: PerSignal<SignalValidation>,
     order_track: OrderTrack,
+}
+
+impl Scored {
+    /// Without a gyro α's oscillation is not measured: its comparison, its
+    /// scores and its order track are left out (null).
+    fn alpha_unavailable(&mut self) {
+        self.comparison[2] = Comparison::unavailable(self.comparison[2].lag_s);
+        self.validation.alpha = SignalValidation {
+            whole: None,
+            runup: None,
+            steady: None,
+        };
+        self.order_track.alpha = Default::default();
+    }
+}
+
+/// Without a gyro the specific force cannot be de-rotated before its
+/// mean is taken, and the tilt's mean takes in the product of α's 1×
+/// oscillation and the 1× specific force (a 6 g tone). The simulation seen
+/// like the log, without its gyro, makes the same error: it is the
+/// difference between its bias and the model's own, and it is taken out of
+/// the measured one (a correction by the model: the bias is then not
+/// independent of it, and the report says so). Where the log reports the
+/// mount point off the centre, the lever arm's share of y and z is stated.
+fn without_gyro(
+    bias: Option<Bias>,
+    sim: &Simulated,
+    own: f64,
+    recon: &ReconConfig,
+    timing: &Timing,
+    log: &mut ProcessingLog,
+) -> Option<Bias> {
+    let [ry, rz] = recon.sensor_position_m;
+    let r = ry.hypot(rz);
+    if r > 0.0 {
+        let (lo, hi) = index_range(&sim.trajectory.t, timing.steady.0, timing.steady.1);
+        let alpha = rms_about_mean(&sim.model[2][lo..hi]);
+        let y = rms_about_mean(&sim.model[0][lo..hi]);
+        log.warn(
+            "analyze",
+            format!(
+                "without a gyro the lever arm is not removed: at the mount point ({ry}, {rz}) m, y and z carry about alpha's RMS times the arm, {:.2e} m ({:.1} % of y's RMS, by the model's alpha)",
+                alpha * r,
+                100.0 * alpha * r / y
+            ),
+        );
+    }
+    let (b, seen) = (bias?, sim.seen.bias?);
+    let err = seen.value_rad - own;
+    log.estimate(
+        "analyze",
+        format!(
+            "without a gyro the alpha bias by tilt takes in alpha's 1x oscillation times the 1x specific force: the model puts that at {err:+.4e} rad, taken out of the measured {:.4e} rad (the bias is corrected by the model, so it is not independent of it)",
+            b.value_rad
+        ),
+    );
+    Some(Bias {
+        value_rad: b.value_rad - err,
+        ci95_rad: [b.ci95_rad[0] - err, b.ci95_rad[1] - err],
+        ..b
+    })
 }
 
 /// Compare in the steady window (as [`compare`]), score every window and
@@ -819,10 +882,15 @@ pub fn analyze(path: &Path, opts: &AnalyzeOptions) -> Result<Analysis> {
     let sim = simulate_aligned(&ctx, &params, direction.value, &mut log)?;
     let t = m.t.clone();
     let bias_simulated = simulated_bias(&t, &sim.model[2], timing.rest, timing.steady);
+    let bias = if m.gyro {
+        bias
+    } else {
+        without_gyro(bias, &sim, bias_simulated, &run.recon, &timing, &mut log)
+    };
     let implied = implied_bias_torque(&params, direction.value, bias, bias_simulated);
     let windows = windows(&timing, t[t.len() - 1]);
     let measured = [m.y, m.z, m.alpha];
-    let scored = compare_run(
+    let mut scored = compare_run(
         &t,
         &measured,
         &sim,
@@ -831,6 +899,9 @@ pub fn analyze(path: &Path, opts: &AnalyzeOptions) -> Result<Analysis> {
         &windows,
         run.fs,
     )?;
+    if !m.gyro {
+        scored.alpha_unavailable();
+    }
     let reliable = reliability(&run.recording, &mut log);
     Ok(Analysis {
         input: path.to_path_buf(),

@@ -162,6 +162,27 @@ pub fn best_lag(meas: &[f64], sim: &[f64], lo: usize, hi: usize, max_lag: usize)
     best.1
 }
 
+impl Comparison {
+    /// A comparison that could not be made (a signal not measured): every
+    /// score NaN (null in JSON), the alignment kept for the record.
+    pub fn unavailable(lag_s: f64) -> Self {
+        let nan = f64::NAN;
+        Self {
+            rms_measured: nan,
+            rms_simulated: nan,
+            rms_ratio: nan,
+            rms_error: nan,
+            nrmse: nan,
+            correlation: nan,
+            lag_s,
+            amp_1x_measured: nan,
+            amp_1x_simulated: nan,
+            phase_1x_measured_rad: nan,
+            phase_1x_simulated_rad: nan,
+        }
+    }
+}
+
 /// The lag (s, fractional) by which the simulation must be shifted to match
 /// the measurement, `sim(t + lag) ≈ meas(t)`: the largest joint
 /// cross-correlation of the pairs within half a revolution either way,

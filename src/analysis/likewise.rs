@@ -47,7 +47,8 @@ pub fn ranges(
 
 /// Read the simulated run `tr` (at the times `t`, uniform at `fs`) with an
 /// ideal sensor and reconstruct it with `recon`, the bias measured over
-/// the same `rest` and `steady` windows.
+/// the same `rest` and `steady` windows; without `gyro` the sensor's rate
+/// is left out, as the log's was.
 #[allow(clippy::too_many_arguments)]
 pub fn like_with_like(
     tr: &Trajectory,
@@ -57,6 +58,7 @@ pub fn like_with_like(
     ranges: (Option<f64>, Option<f64>),
     rest: (f64, f64),
     steady: (f64, f64),
+    gyro: bool,
     log: &mut ProcessingLog,
 ) -> Result<LikeWithLike> {
     let seen = observe(
@@ -70,7 +72,7 @@ pub fn like_with_like(
     let readings = Readings {
         fy: seen.fx,
         fz: seen.fy,
-        rate: seen.gz,
+        rate: gyro.then_some(seen.gz),
     };
     let mut inner = ProcessingLog::new();
     let mut m = reconstruct_readings(t, fs, &readings, recon, &mut inner)?;

@@ -173,9 +173,10 @@ pub struct Measured {
     /// De-rotated, lever-arm-free specific force along world z (gravity
     /// kept), m/s², for the tilt.
     pub fwy: Vec<f64>,
-    /// The alpha bias; [`reconstruct`] leaves it `None`, and
-    /// [`measure_bias`] returns the bias instead of setting it.
-    pub bias: Option<Bias>,
+    /// Whether a gyro was read: without one α's oscillation is zero (not
+    /// measured), and the frame's rotation and the lever arm could not be
+    /// removed, so `y` and `z` are at the mount point.
+    pub gyro: bool,
     /// Sample rate, Hz.
     pub fs: f64,
 }
@@ -270,8 +271,8 @@ pub struct Readings {
     pub fy: Vec<f64>,
     /// Specific force along drum z, m/s².
     pub fz: Vec<f64>,
-    /// Rate about the drum axis, rad/s.
-    pub rate: Vec<f64>,
+    /// Rate about the drum axis, rad/s; `None` without a gyro.
+    pub rate: Option<Vec<f64>>,
 }
 
 fn sign_of(s: f64) -> &'static str {
@@ -282,13 +283,22 @@ fn sign_of(s: f64) -> &'static str {
     }
 }
 
-/// Read the three channels the axis map names.
+/// Read the three channels the axis map names; a log without any gyro
+/// channel is read without the rate (an accelerometer-only logger).
 fn sensor_axes(rec: &Recording, axes: &AxisMap, log: &mut ProcessingLog) -> Result<Readings> {
+    let no_gyro = !rec.channels.iter().any(|c| c.role.is_gyro());
     let out = Readings {
         fy: channel(rec, axes.y)?,
         fz: channel(rec, axes.z)?,
-        rate: channel(rec, axes.alpha_rate)?,
+        rate: if no_gyro {
+            None
+        } else {
+            Some(channel(rec, axes.alpha_rate)?)
+        },
     };
+    if no_gyro {
+        log.warn("reconstruct", "no gyro in the log: alpha's oscillation is unavailable (the series is the accelerometer's slow tilt alone), and the frame's rotation and the lever arm cannot be removed, so y and z are those of the mount point");
+    }
     log.detect(
         "reconstruct",
         format!(
@@ -365,8 +375,9 @@ fn world_frame(
     fs: f64,
     log: &mut ProcessingLog,
 ) -> WorldFrame {
-    let (fsx, fsy, wz) = (&axes.fy, &axes.fz, &axes.rate);
-    let n = fsx.len();
+    let n = axes.fy.len();
+    let zeros = vec![0.0; n];
+    let (fsx, fsy, wz) = (&axes.fy, &axes.fz, axes.rate.as_ref().unwrap_or(&zeros));
     let dt = 1.0 / fs;
     let mut wdot = vec![0.0; n];
     for i in 1..n.saturating_sub(1) {
@@ -388,13 +399,17 @@ fn world_frame(
         fwx[i] = f[0] - lever[0];
         fwy[i] = f[1] - lever[1];
     }
-    if rx != 0.0 || rz != 0.0 {
+    if axes.rate.is_some() && (rx != 0.0 || rz != 0.0) {
         log.repair(
             "reconstruct",
             format!("removed the lever-arm terms for the sensor at ({rx}, {rz}) m on the drum"),
         );
     }
-    log.repair("reconstruct", "rotated the specific force to the world frame by the gyro-derived alpha and removed gravity");
+    if axes.rate.is_some() {
+        log.repair("reconstruct", "rotated the specific force to the world frame by the gyro-derived alpha and removed gravity");
+    } else {
+        log.repair("reconstruct", "removed gravity from the specific force in the sensor's frame (no gyro to rotate it by)");
+    }
     WorldFrame { ay, az, fwx, fwy }
 }
 
@@ -459,7 +474,10 @@ pub fn reconstruct_readings(
     cfg: &ReconConfig,
     log: &mut ProcessingLog,
 ) -> Result<Measured> {
-    let alpha_osc = alpha_oscillation(&axes.rate, cfg, fs, log)?;
+    let alpha_osc = match &axes.rate {
+        Some(rate) => alpha_oscillation(rate, cfg, fs, log)?,
+        None => vec![0.0; t.len()],
+    };
     let world = world_frame(axes, &alpha_osc, cfg, fs, log);
     let (y, z) = displacement(&world, cfg, fs, log)?;
     Ok(Measured {
@@ -472,7 +490,7 @@ pub fn reconstruct_readings(
         az: world.az,
         fwx: world.fwx,
         fwy: world.fwy,
-        bias: None,
+        gyro: axes.rate.is_some(),
         fs,
     })
 }
@@ -519,6 +537,73 @@ pub fn measure_bias(
     })
 }
 
+/// The slow tilt's weight against the steady window's constant bias at
+/// `t`: 1 inside the window, a raised-cosine fade to 0 over
+/// [`FADE_S`] on either side.
+fn steady_weight(t: f64, (s0, s1): (f64, f64)) -> f64 {
+    let d = if t < s0 {
+        s0 - t
+    } else if t > s1 {
+        t - s1
+    } else {
+        0.0
+    };
+    if d >= FADE_S {
+        0.0
+    } else {
+        0.5 + 0.5 * (std::f64::consts::PI * d / FADE_S).cos()
+    }
+}
+
+/// The fade between the low-passed tilt and the steady window's bias, s.
+pub const FADE_S: f64 = 2.0;
+
+/// α by complementary fusion: the gyro's oscillation above the chain's
+/// cutoff, and below it the accelerometer's small-angle tilt relative to
+/// rest, `f_x/g − sin(rest tilt)` (linear, so the 6 g tone averages out),
+/// low-passed at [`COMPLEMENTARY_HZ`] (zero-phase, padded by three time
+/// constants so that the log's ends do not ring into it). In the steady
+/// window the drum's mean tilt is constant by definition, and its best
+/// estimate is the window's bias (docs/model.md §7.5): there the slow part
+/// is that constant, faded in and out over [`FADE_S`], so that the
+/// low-pass's slow response to the tilt's step at the spin start and its
+/// noise (400 µg/√Hz is 4e-4 rad/√Hz of tilt) do not wander through the
+/// window.
+fn complementary(
+    m: &Measured,
+    cfg: &ReconConfig,
+    b: Bias,
+    window: (f64, f64),
+    log: &mut ProcessingLog,
+) -> Result<Vec<f64>> {
+    let tilt: Vec<f64> = m
+        .fwx
+        .iter()
+        .map(|x| x / G - b.rest_tilt_rad.sin())
+        .collect();
+    let lp_hz = COMPLEMENTARY_HZ.min(0.4 * cfg.chain.cutoff_hz);
+    let sos = crate::signal::butter(2, crate::signal::Band::Lowpass(lp_hz), m.fs)?;
+    let padlen = ((3.0 * m.fs / (2.0 * std::f64::consts::PI * lp_hz)) as usize)
+        .min(tilt.len().saturating_sub(2));
+    let low = crate::signal::FiltFilt::new(sos, Some(padlen)).apply(&tilt)?;
+    log.filter(
+        "reconstruct",
+        format!(
+            "alpha by complementary fusion: the gyro above {} Hz, the accelerometer tilt below {lp_hz} Hz (Butterworth low-pass, order 2, zero-phase), and in the steady window its bias {:.4e} rad (faded over {FADE_S} s)",
+            cfg.chain.cutoff_hz, b.value_rad
+        ),
+    );
+    Ok(m.t
+        .iter()
+        .zip(&m.alpha_osc)
+        .zip(&low)
+        .map(|((&t, a), l)| {
+            let w = steady_weight(t, window);
+            a + (1.0 - w) * l + w * b.value_rad
+        })
+        .collect())
+}
+
 /// The α series by the configured method: the gyro oscillation, plus the
 /// tilt bias over the steady window (`tilt`), or plus the accelerometer's
 /// small-angle tilt below the cutoff (`complementary`).
@@ -529,7 +614,7 @@ pub fn alpha_series(
     steady_s: Option<(f64, f64)>,
     log: &mut ProcessingLog,
 ) -> Result<Vec<f64>> {
-    let (t, fs, fwx, fwy, alpha_osc) = (&m.t, m.fs, &m.fwx, &m.fwy, &m.alpha_osc);
+    let (t, alpha_osc) = (&m.t, &m.alpha_osc);
     Ok(match (cfg.alpha_method, bias, steady_s) {
         (AlphaMethod::Gyro, _, _) | (_, None, _) | (_, _, None) => alpha_osc.clone(),
         (AlphaMethod::Tilt, Some(b), Some((s0, _))) => t
@@ -537,26 +622,8 @@ pub fn alpha_series(
             .zip(alpha_osc)
             .map(|(&ti, &a)| if ti >= s0 { a + b.value_rad } else { a })
             .collect(),
-        (AlphaMethod::Complementary, Some(b), _) => {
-            // The gyro above the chain's cutoff; the accelerometer's
-            // small-angle tilt relative to rest, f_x/g − sin(rest tilt)
-            // (linear, so the 6 g tone averages out), low-passed at 0.05 Hz
-            // (zero-phase): the slow tilt without the accelerometer's noise
-            // (400 µg/√Hz is 4e-4 rad/√Hz of tilt). Between the two lies
-            // nothing of the drum's steady motion (2.2 Hz torque, 17.5 Hz 1×).
-            let _ = fwy;
-            let tilt_lin: Vec<f64> = fwx.iter().map(|x| x / G - b.rest_tilt_rad.sin()).collect();
-            let lp_hz = COMPLEMENTARY_HZ.min(0.4 * cfg.chain.cutoff_hz);
-            let sos = crate::signal::butter(2, crate::signal::Band::Lowpass(lp_hz), fs)?;
-            let low = crate::signal::FiltFilt::new(sos, None).apply(&tilt_lin)?;
-            log.filter(
-                "reconstruct",
-                format!(
-                    "alpha by complementary fusion: the gyro above {} Hz, the accelerometer tilt below {lp_hz} Hz (Butterworth low-pass, order 2, zero-phase)",
-                    cfg.chain.cutoff_hz
-                ),
-            );
-            alpha_osc.iter().zip(&low).map(|(a, l)| a + l).collect()
+        (AlphaMethod::Complementary, Some(b), Some(window)) => {
+            complementary(m, cfg, b, window, log)?
         }
     })
 }

@@ -259,8 +259,10 @@ fn real_logs_that_cannot_be_analyzed_fail_with_exit_2_and_a_reason() {
     let out = std::env::temp_dir().join(format!("drumval-anreal-{}", std::process::id()));
     for (file, part) in [
         (
+            // Accelerometer only, and vibrating from its first row: it is
+            // read without a gyro, and there is no rest to start from.
             "mpu6050_machine_vibration_headerless.txt",
-            "no gyro_z channel for the axis map",
+            "no onset of vibration found",
         ),
         (
             "plxdaq1_imu_roll_timeofday.xlsx",

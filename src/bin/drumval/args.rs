@@ -12,7 +12,7 @@ use drumval::ingest::units::{AccelUnit, GyroUnit};
 use drumval::model::Direction;
 use drumval::ode::Method as SolverMethod;
 use drumval::signal::Method as IntegrationMethod;
-use drumval::synth::LogFormat;
+use drumval::synth::{Layout, LogFormat};
 
 /// The parser of a choice flag: one of `names`, turned into the library's
 /// enum by its `FromStr`.
@@ -399,6 +399,20 @@ pub struct SynthArgs {
     /// Probability of a dropped row.
     #[arg(long, value_parser = finite)]
     pub drop_rate: Option<f64>,
+    /// Leave the gyro out of the log (an accelerometer-only logger).
+    #[arg(long)]
+    pub no_gyro: bool,
+    /// How the rows are laid out: plxdaq (one row a sample) or tagged (one
+    /// row a sensor's sample: accelerometer, gyro and magnetometer rows).
+    #[arg(long, default_value = "plxdaq", value_parser = choice::<Layout>(Layout::NAMES))]
+    pub layout: Layout,
+    /// A wandering loop period, ms: the period drifts within ±half of this
+    /// about 1/fs, and the rows are stamped by the device's own millis.
+    #[arg(long, value_name = "MS", value_parser = positive)]
+    pub loop_jitter: Option<f64>,
+    /// Let the tub coast down over the log's last S seconds.
+    #[arg(long, value_name = "S", value_parser = positive)]
+    pub run_down: Option<f64>,
 }
 
 /// `drumval modes`.

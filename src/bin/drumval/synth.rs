@@ -35,6 +35,10 @@ pub fn run(args: SynthArgs) -> anyhow::Result<ExitCode> {
     if let Some(d) = args.drop_rate {
         cfg.drop_rate = d;
     }
+    cfg.gyro = !args.no_gyro;
+    cfg.layout = args.layout;
+    cfg.loop_jitter_ms = args.loop_jitter;
+    cfg.run_down_s = args.run_down;
     let run = generate(&cfg)?;
     let files = write(&run, &args.out)?;
     eprintln!(
