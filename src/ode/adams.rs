@@ -36,7 +36,7 @@
 //! `G_j(θ) = ∫_0^θ B_j`, continuous at both ends of the step. Fixed-size
 //! arrays only: the stepping loop allocates nothing.
 
-use super::solve::{check_step, initial_step, serve_outputs, OdeSystem, Run};
+use super::solve::{clip_step, first_step, serve_outputs, OdeSystem, Run, SolverStats};
 use crate::error::OdeError;
 
 /// The predictor's highest order; the corrector is one higher. Order 11
@@ -104,6 +104,18 @@ impl Coefficients {
             bt: [[0.0; KS]; KS + 1],
             g: [0.0; KS],
             beta: [0.0; KS],
+        }
+    }
+
+    /// Make them those of order `k`, step `h` after the steps `past` (the
+    /// newest first), computing them only where they may differ.
+    #[inline(always)]
+    fn update(&mut self, k: usize, h: f64, past: &[f64; KS]) {
+        // Every step of another size recomputes them, so if they were
+        // computed for this order and size after steps of this size, every
+        // step since was this size too.
+        if !(self.uniform && self.k == k && self.h == h) {
+            self.compute(k, h, past);
         }
     }
 
@@ -202,136 +214,204 @@ fn segment_to_order<const N: usize, S: OdeSystem<N>>(
     out: &mut impl FnMut(usize, &[f64; N]),
 ) -> Result<([f64; N], f64), OdeError> {
     let max_order = max_order.clamp(1, MAX_ORDER);
-    let (times, opts) = (run.times, run.opts);
-    let (next, stats) = (&mut run.next, &mut run.stats);
     // Φ_j(n) (valid for j ≤ k), Φ*_j(n) (zero for j ≥ k), and the steps
     // before this one, the newest first.
     let mut phi = [[0.0; N]; KS];
     let mut star = [[0.0; N]; KS];
     let mut past = [0.0; KS];
-    sys.rhs(t, &y, &mut phi[0]);
-    stats.evaluations += 1;
-    let span = t_end - t;
-    let h_max = opts.step_limit(span);
-    let mut h = initial_step(sys, t, &y, &phi[0], opts, 1, stats)
-        .min(h_max)
-        .min(span);
-    let mut k = 1;
-    let mut fails = 0;
+    // f(t, y) via a local: into Φ_0 directly, a step compiles ~28 instructions longer.
+    let mut f0 = [0.0; N];
+    let (mut h, h_max) = first_step(sys, t, &y, t_end, 0.0, 1, run, &mut f0);
+    phi[0] = f0;
+    let (times, opts) = (run.times, run.opts);
+    let (next, stats) = (&mut run.next, &mut run.stats);
+    // The order, and the rejections in a row.
+    let (mut k, mut fails) = (1, 0);
     let mut co = Coefficients::empty();
     // The drive's state at t, stepped with the solution.
     let mut carry = sys.carry(t);
     loop {
-        let last = t + h >= t_end;
-        if last {
-            h = t_end - t;
-        }
-        check_step(stats, opts, t, h)?;
-        let tn = if last { t_end } else { t + h };
-        // Every step of another size recomputes them, so if they were
-        // computed for this order and size after steps of this size, every
-        // step since was this size too.
-        if !(co.uniform && co.k == k && co.h == h) {
-            co.compute(k, h, &past);
-        }
-        // Φ*_j = β_j Φ_j, the predictor Σ g_j Φ*_j and Σ Φ*_j, the
-        // smallest terms first.
-        let (mut pred, mut sum) = ([0.0; N], [0.0; N]);
-        for j in 0..MAX_ORDER {
-            star[j] = scaled(co.beta[j], &phi[j]);
-        }
-        for j in (0..MAX_ORDER).rev() {
-            axpy(&mut pred, co.g[j], &star[j]);
-            add(&mut sum, &star[j]);
-        }
-        let mut p = [0.0; N];
-        for i in 0..N {
-            p[i] = y[i] + h * pred[i];
-        }
+        let (tn, last) = clip_step(stats, opts, t, &mut h, t_end)?;
+        co.update(k, h, &past);
+        let (p, sum) = predict(&co, &phi, &mut star, &y, h);
         let (drive, carry_next) = sys.drive_after(&carry, t, tn - t);
-        let mut fp = [0.0; N];
-        sys.rhs_driven(tn, &p, &drive, &mut fp);
-        stats.evaluations += 1;
-        // Correct: Φ^p_k = f(p) − Σ_{j<k} Φ*_j, y_{n+1} = p + h g_k Φ^p_k.
-        let (mut top, mut yn) = ([0.0; N], [0.0; N]);
-        let (hg, he) = (h * co.g[k], h * (co.g[k] - co.g[k - 1]));
-        let mut err = 0.0;
-        for i in 0..N {
-            top[i] = fp[i] - sum[i];
-            yn[i] = p[i] + hg * top[i];
-            let (a, b) = (y[i].abs(), yn[i].abs());
-            let sc = opts.atol + opts.rtol * if a > b { a } else { b };
-            let e = he * top[i] / sc;
-            err += e * e;
-        }
-        let err = (err / N as f64).sqrt();
+        let fp = evaluate(sys, tn, &p, &drive, stats);
+        let (top, yn, err) = correct(&co, k, h, &y, &p, &fp, &sum, opts.atol, opts.rtol);
         let power = 1.0 / (k as f64 + 1.0);
         if err.is_nan() || err > 1.0 {
             stats.rejected += 1;
             fails += 1;
-            let r = if err.is_finite() {
-                (0.2 / err).powf(power).clamp(0.25, 0.9)
-            } else {
-                0.25
-            };
-            h *= r;
-            if fails >= 3 {
-                // Repeated failure: the differences mislead; start again
-                // from the first order on what is known.
-                k = 1;
-            }
+            (h, k) = after_rejection(h, k, fails, err, power);
             continue;
         }
         fails = 0;
         stats.steps += 1;
-        let mut fnew = [0.0; N];
-        sys.rhs_driven(tn, &yn, &drive, &mut fnew);
-        stats.evaluations += 1;
+        let fnew = evaluate(sys, tn, &yn, &drive, stats);
         carry = carry_next;
         if *next < times.len() && times[*next] <= tn {
-            // y_n + h (Σ_{j<k} G_j(θ) Φ*_j + G_k(θ) Φ^p_k); the Φ*_j are
-            // zero from k on, and so is G_j past k.
-            let at = |theta: f64| {
-                let (mut big, mut x) = ([0.0; KS], theta);
-                for m in 0..=KS {
-                    axpy(&mut big, x, &co.bt[m]);
-                    x *= theta;
-                }
-                let mut v = scaled(big[k], &top);
-                for j in (0..MAX_ORDER).rev() {
-                    axpy(&mut v, big[j], &star[j]);
-                }
-                for i in 0..N {
-                    v[i] = y[i] + h * v[i];
-                }
-                v
-            };
+            let at = |theta: f64| dense_at(&co, k, &top, &star, &y, h, theta);
             serve_outputs(times, next, t, h, tn, &yn, at, out);
         }
-        // Φ_0(n+1) = f_{n+1}, Φ_{j+1}(n+1) = Φ_j(n+1) − Φ*_j(n).
-        let mut cur = fnew;
-        for j in 0..KS {
-            phi[j] = cur;
-            sub(&mut cur, &star[j]);
-        }
-        past.copy_within(0..KS - 1, 1);
-        past[0] = h;
+        update_differences(&mut phi, &star, fnew, &mut past, h);
         t = tn;
         y = yn;
         if last {
             return Ok((y, h));
         }
-        // Doubling multiplies the error by about 2^{k+1}.
-        if err * DOUBLING[k] <= 0.25 {
-            h *= 2.0;
-        } else if err > 0.5 {
-            h *= (0.4 / err).powf(power).max(0.5);
-        }
-        h = h.min(h_max);
+        h = accepted_step(h, err, k, power).min(h_max);
         if k < max_order {
             k += 1;
         }
     }
+}
+
+/// Predict: `Φ*_j = β_j Φ_j` into `star`; returns the predictor
+/// `p = y_n + h Σ g_j Φ*_j` and `Σ Φ*_j`.
+#[inline(always)]
+fn predict<const N: usize>(
+    co: &Coefficients,
+    phi: &[[f64; N]; KS],
+    star: &mut [[f64; N]; KS],
+    y: &[f64; N],
+    h: f64,
+) -> ([f64; N], [f64; N]) {
+    // Φ*_j = β_j Φ_j, the predictor Σ g_j Φ*_j and Σ Φ*_j, the
+    // smallest terms first.
+    let (mut pred, mut sum) = ([0.0; N], [0.0; N]);
+    for j in 0..MAX_ORDER {
+        star[j] = scaled(co.beta[j], &phi[j]);
+    }
+    for j in (0..MAX_ORDER).rev() {
+        axpy(&mut pred, co.g[j], &star[j]);
+        add(&mut sum, &star[j]);
+    }
+    let mut p = [0.0; N];
+    for i in 0..N {
+        p[i] = y[i] + h * pred[i];
+    }
+    (p, sum)
+}
+
+/// Correct at order `k` from the predictor `p` and `fp = f(t_{n+1}, p)`:
+/// returns `Φ^p_k`, `y_{n+1}` and the error estimate in SciPy's norm.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn correct<const N: usize>(
+    co: &Coefficients,
+    k: usize,
+    h: f64,
+    y: &[f64; N],
+    p: &[f64; N],
+    fp: &[f64; N],
+    sum: &[f64; N],
+    atol: f64,
+    rtol: f64,
+) -> ([f64; N], [f64; N], f64) {
+    // Correct: Φ^p_k = f(p) − Σ_{j<k} Φ*_j, y_{n+1} = p + h g_k Φ^p_k.
+    let (mut top, mut yn) = ([0.0; N], [0.0; N]);
+    let (hg, he) = (h * co.g[k], h * (co.g[k] - co.g[k - 1]));
+    let mut err = 0.0;
+    for i in 0..N {
+        top[i] = fp[i] - sum[i];
+        yn[i] = p[i] + hg * top[i];
+        let (a, b) = (y[i].abs(), yn[i].abs());
+        let sc = atol + rtol * if a > b { a } else { b };
+        let e = he * top[i] / sc;
+        err += e * e;
+    }
+    (top, yn, (err / N as f64).sqrt())
+}
+
+/// The step and order after the `fails`-th rejection in a row of a step
+/// `h` at order `k`, with error `err` (NaN or above 1) and
+/// `power = 1/(k + 1)`.
+#[inline(always)]
+fn after_rejection(h: f64, k: usize, fails: u32, err: f64, power: f64) -> (f64, usize) {
+    let r = if err.is_finite() {
+        (0.2 / err).powf(power).clamp(0.25, 0.9)
+    } else {
+        0.25
+    };
+    // Repeated failure: the differences mislead; start again from the
+    // first order on what is known.
+    (h * r, if fails >= 3 { 1 } else { k })
+}
+
+/// `f(t, x)` with the drive at `t` given, counted.
+#[inline(always)]
+fn evaluate<const N: usize, S: OdeSystem<N>>(
+    sys: &S,
+    t: f64,
+    x: &[f64; N],
+    drive: &S::Drive,
+    stats: &mut SolverStats,
+) -> [f64; N] {
+    let mut dx = [0.0; N];
+    sys.rhs_driven(t, x, drive, &mut dx);
+    stats.evaluations += 1;
+    dx
+}
+
+/// The step after an accepted step `h` with error `err` at order `k`
+/// (`power = 1/(k + 1)`): kept, doubled or shrunk, before the step limit.
+#[inline(always)]
+fn accepted_step(mut h: f64, err: f64, k: usize, power: f64) -> f64 {
+    // Doubling multiplies the error by about 2^{k+1}.
+    if err * DOUBLING[k] <= 0.25 {
+        h *= 2.0;
+    } else if err > 0.5 {
+        h *= (0.4 / err).powf(power).max(0.5);
+    }
+    h
+}
+
+/// The dense output at `θ` in the step of `h` from `y_n`: the corrector's
+/// polynomial integrated to `θh`.
+#[inline(always)]
+fn dense_at<const N: usize>(
+    co: &Coefficients,
+    k: usize,
+    top: &[f64; N],
+    star: &[[f64; N]; KS],
+    y: &[f64; N],
+    h: f64,
+    theta: f64,
+) -> [f64; N] {
+    // y_n + h (Σ_{j<k} G_j(θ) Φ*_j + G_k(θ) Φ^p_k); the Φ*_j are
+    // zero from k on, and so is G_j past k.
+    let (mut big, mut x) = ([0.0; KS], theta);
+    for m in 0..=KS {
+        axpy(&mut big, x, &co.bt[m]);
+        x *= theta;
+    }
+    let mut v = scaled(big[k], top);
+    for j in (0..MAX_ORDER).rev() {
+        axpy(&mut v, big[j], &star[j]);
+    }
+    for i in 0..N {
+        v[i] = y[i] + h * v[i];
+    }
+    v
+}
+
+/// After an accepted step `h` with `fnew = f_{n+1}`: the differences at
+/// `n + 1` into `phi`, and `h` onto the past steps.
+#[inline(always)]
+fn update_differences<const N: usize>(
+    phi: &mut [[f64; N]; KS],
+    star: &[[f64; N]; KS],
+    fnew: [f64; N],
+    past: &mut [f64; KS],
+    h: f64,
+) {
+    // Φ_0(n+1) = f_{n+1}, Φ_{j+1}(n+1) = Φ_j(n+1) − Φ*_j(n).
+    let mut cur = fnew;
+    for j in 0..KS {
+        phi[j] = cur;
+        sub(&mut cur, &star[j]);
+    }
+    past.copy_within(0..KS - 1, 1);
+    past[0] = h;
 }
 
 #[cfg(test)]

@@ -11,7 +11,7 @@
 //! default; both are checked against the same references. Fixed-size
 //! arrays only: the stepping loop allocates nothing.
 
-use super::solve::{check_step, initial_step, serve_outputs, OdeSystem, Run, SolverStats};
+use super::solve::{clip_step, first_step, serve_outputs, OdeSystem, Run, SolverStats};
 use crate::error::OdeError;
 
 #[rustfmt::skip]
@@ -113,63 +113,16 @@ pub(super) fn segment<const N: usize, S: OdeSystem<N>>(
     run: &mut Run,
     out: &mut impl FnMut(usize, &[f64; N]),
 ) -> Result<([f64; N], f64), OdeError> {
+    let mut k = [[0.0; N]; N_EXT];
+    let (mut h, h_max) = first_step(sys, t, &y, t_end, h_prev, 8, run, &mut k[0]);
     let (times, opts) = (run.times, run.opts);
     let (next, stats) = (&mut run.next, &mut run.stats);
-    let mut k = [[0.0; N]; N_EXT];
-    sys.rhs(t, &y, &mut k[0]);
-    stats.evaluations += 1;
-    let span = t_end - t;
-    let h_max = opts.step_limit(span);
-    let mut h = if h_prev > 0.0 {
-        h_prev
-    } else {
-        initial_step(sys, t, &y, &k[0], opts, 8, stats)
-    };
-    h = h.min(h_max).min(span);
     let mut rejected_before = false;
     loop {
-        let last = t + h >= t_end;
-        if last {
-            h = t_end - t;
-        }
-        check_step(stats, opts, t, h)?;
-        let tn = if last { t_end } else { t + h };
-        let mut dt = [0.0; N_STAGES + 1];
-        for s in 1..N_STAGES {
-            dt[s] = C[s] * h;
-        }
-        dt[N_STAGES] = tn - t;
-        let mut drive = [S::Drive::default(); N_STAGES + 1];
-        sys.drive(t, &dt[1..], &mut drive[1..]);
-        macro_rules! stages {
-            ($($s:literal)*) => {$(
-                let ys = stage_state::<N, $s>(&y, h, &A[$s], &k);
-                sys.rhs_driven(t + dt[$s], &ys, &drive[$s], &mut k[$s]);
-            )*};
-        }
-        stages!(1 2 3 4 5 6 7 8 9 10 11);
-        let yn = stage_state::<N, N_STAGES>(&y, h, &B_EXT, &k);
-        sys.rhs_driven(tn, &yn, &drive[N_STAGES], &mut k[N_STAGES]);
+        let (tn, last) = clip_step(stats, opts, t, &mut h, t_end)?;
+        let yn = stages(sys, t, h, tn, &y, &mut k);
         stats.evaluations += N_STAGES;
-        // The error norm of SciPy's DOP853.
-        let (mut e5, mut e3) = ([0.0; N], [0.0; N]);
-        for j in 0..=N_STAGES {
-            for i in 0..N {
-                e5[i] += E5[j] * k[j][i];
-                e3[i] += E3[j] * k[j][i];
-            }
-        }
-        let (mut e5n, mut e3n) = (0.0, 0.0);
-        for i in 0..N {
-            let sc = opts.atol + opts.rtol * y[i].abs().max(yn[i].abs());
-            e5n += (e5[i] / sc) * (e5[i] / sc);
-            e3n += (e3[i] / sc) * (e3[i] / sc);
-        }
-        let err = if e5n == 0.0 && e3n == 0.0 {
-            0.0
-        } else {
-            h.abs() * e5n / ((e5n + 0.01 * e3n) * N as f64).sqrt()
-        };
+        let err = error_norm(h, &y, &yn, &k, opts.atol, opts.rtol);
         if !err.is_finite() {
             stats.rejected += 1;
             h *= MIN_FACTOR;
@@ -183,14 +136,7 @@ pub(super) fn segment<const N: usize, S: OdeSystem<N>>(
             continue;
         }
         stats.steps += 1;
-        let mut factor = if err == 0.0 {
-            MAX_FACTOR
-        } else {
-            MAX_FACTOR.min(SAFETY * step_power(err))
-        };
-        if rejected_before {
-            factor = factor.min(1.0);
-        }
+        let factor = accepted_factor(err, rejected_before);
         rejected_before = false;
         if *next < times.len() && times[*next] <= tn {
             dense(sys, t, &y, h, &mut k, stats);
@@ -204,6 +150,84 @@ pub(super) fn segment<const N: usize, S: OdeSystem<N>>(
             return Ok((y, h));
         }
         h = (h * factor).min(h_max);
+    }
+}
+
+/// The eleven stages after `k[0]` of a step of `h` from `(t, y)` to `tn`,
+/// and the FSAL stage at the new solution, into `k[1..=N_STAGES]`; returns
+/// the 8th-order solution at `tn`.
+#[inline(always)]
+fn stages<const N: usize, S: OdeSystem<N>>(
+    sys: &S,
+    t: f64,
+    h: f64,
+    tn: f64,
+    y: &[f64; N],
+    k: &mut [[f64; N]; N_EXT],
+) -> [f64; N] {
+    let mut dt = [0.0; N_STAGES + 1];
+    for s in 1..N_STAGES {
+        dt[s] = C[s] * h;
+    }
+    dt[N_STAGES] = tn - t;
+    let mut drive = [S::Drive::default(); N_STAGES + 1];
+    sys.drive(t, &dt[1..], &mut drive[1..]);
+    macro_rules! stages {
+        ($($s:literal)*) => {$(
+            let ys = stage_state::<N, $s>(y, h, &A[$s], k);
+            sys.rhs_driven(t + dt[$s], &ys, &drive[$s], &mut k[$s]);
+        )*};
+    }
+    stages!(1 2 3 4 5 6 7 8 9 10 11);
+    let yn = stage_state::<N, N_STAGES>(y, h, &B_EXT, k);
+    sys.rhs_driven(tn, &yn, &drive[N_STAGES], &mut k[N_STAGES]);
+    yn
+}
+
+/// The error norm of SciPy's DOP853, from the stages of a step of `h`
+/// from `y` to `yn`.
+#[inline(always)]
+fn error_norm<const N: usize>(
+    h: f64,
+    y: &[f64; N],
+    yn: &[f64; N],
+    k: &[[f64; N]; N_EXT],
+    atol: f64,
+    rtol: f64,
+) -> f64 {
+    let (mut e5, mut e3) = ([0.0; N], [0.0; N]);
+    for j in 0..=N_STAGES {
+        for i in 0..N {
+            e5[i] += E5[j] * k[j][i];
+            e3[i] += E3[j] * k[j][i];
+        }
+    }
+    let (mut e5n, mut e3n) = (0.0, 0.0);
+    for i in 0..N {
+        let sc = atol + rtol * y[i].abs().max(yn[i].abs());
+        e5n += (e5[i] / sc) * (e5[i] / sc);
+        e3n += (e3[i] / sc) * (e3[i] / sc);
+    }
+    if e5n == 0.0 && e3n == 0.0 {
+        0.0
+    } else {
+        h.abs() * e5n / ((e5n + 0.01 * e3n) * N as f64).sqrt()
+    }
+}
+
+/// The factor on the next step after one accepted with error `err < 1`:
+/// at most [`MAX_FACTOR`], and no growth right after a rejection.
+#[inline(always)]
+fn accepted_factor(err: f64, rejected_before: bool) -> f64 {
+    let factor = if err == 0.0 {
+        MAX_FACTOR
+    } else {
+        MAX_FACTOR.min(SAFETY * step_power(err))
+    };
+    if rejected_before {
+        factor.min(1.0)
+    } else {
+        factor
     }
 }
 

@@ -11,7 +11,7 @@
 //! off). Every buffer is a fixed-size array: the stepping loop allocates
 //! nothing.
 
-use super::solve::{check_step, combo, initial_step, serve_outputs, OdeSystem, Run};
+use super::solve::{check_step, combo, first_step, serve_outputs, OdeSystem, Run};
 use crate::error::OdeError;
 
 const C2: f64 = 1.0 / 5.0;
@@ -62,22 +62,12 @@ pub(super) fn segment<const N: usize, S: OdeSystem<N>>(
     run: &mut Run,
     out: &mut impl FnMut(usize, &[f64; N]),
 ) -> Result<([f64; N], f64), OdeError> {
+    // k[0] is k1, the FSAL stage, … k[6] is k7.
+    let mut k = [[0.0; N]; 7];
+    let (mut h, h_max) = first_step(sys, t, &y, t_end, h_prev, 5, run, &mut k[0]);
     let (times, opts) = (run.times, run.opts);
     let (next, stats) = (&mut run.next, &mut run.stats);
-    let mut k1 = [0.0; N];
-    sys.rhs(t, &y, &mut k1);
-    stats.evaluations += 1;
-    let span = t_end - t;
-    let h_max = opts.step_limit(span);
-    let mut h = if h_prev > 0.0 {
-        h_prev
-    } else {
-        initial_step(sys, t, &y, &k1, opts, 5, stats)
-    };
-    h = h.min(h_max).min(span);
     let mut fac_old = 1e-4f64;
-    let (mut k2, mut k3, mut k4, mut k5, mut k6, mut k7) =
-        ([0.0; N], [0.0; N], [0.0; N], [0.0; N], [0.0; N], [0.0; N]);
     let mut last = false;
     loop {
         if t + 1.1 * h >= t_end {
@@ -86,81 +76,26 @@ pub(super) fn segment<const N: usize, S: OdeSystem<N>>(
         }
         check_step(stats, opts, t, h)?;
         let tn = if last { t_end } else { t + h };
-        let mut d = [S::Drive::default(); 5];
-        sys.drive(t, &[C2 * h, C3 * h, C4 * h, C5 * h, tn - t], &mut d);
-        let y2 = combo(&y, h, &[(A21, &k1)]);
-        sys.rhs_driven(t + C2 * h, &y2, &d[0], &mut k2);
-        let y3 = combo(&y, h, &[(A31, &k1), (A32, &k2)]);
-        sys.rhs_driven(t + C3 * h, &y3, &d[1], &mut k3);
-        let y4 = combo(&y, h, &[(A41, &k1), (A42, &k2), (A43, &k3)]);
-        sys.rhs_driven(t + C4 * h, &y4, &d[2], &mut k4);
-        let y5 = combo(&y, h, &[(A51, &k1), (A52, &k2), (A53, &k3), (A54, &k4)]);
-        sys.rhs_driven(t + C5 * h, &y5, &d[3], &mut k5);
-        let y6 = combo(
-            &y,
-            h,
-            &[(A61, &k1), (A62, &k2), (A63, &k3), (A64, &k4), (A65, &k5)],
-        );
-        sys.rhs_driven(tn, &y6, &d[4], &mut k6);
-        let yn = combo(
-            &y,
-            h,
-            &[(A71, &k1), (A73, &k3), (A74, &k4), (A75, &k5), (A76, &k6)],
-        );
-        sys.rhs_driven(tn, &yn, &d[4], &mut k7);
+        let yn = stages(sys, t, h, tn, &y, &mut k);
         stats.evaluations += 6;
-        let mut err = 0.0;
-        for i in 0..N {
-            let e =
-                h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-            let sc = opts.atol + opts.rtol * y[i].abs().max(yn[i].abs());
-            err += (e / sc) * (e / sc);
-        }
-        let err = (err / N as f64).sqrt();
+        let err = error_norm(h, &y, &yn, &k, opts.atol, opts.rtol);
         if !err.is_finite() {
             stats.rejected += 1;
             h *= 0.1;
             last = false;
             continue;
         }
-        // Hairer's PI step control.
-        let fac11 = err.powf(0.2 - 0.04 * 0.75);
-        let mut fac = fac11 / fac_old.powf(0.04) / 0.9;
-        fac = fac.clamp(0.1, 5.0);
+        let (fac11, fac) = pi_factor(err, fac_old);
         if err <= 1.0 {
             fac_old = err.max(1e-4);
             stats.steps += 1;
             // Dense output over [t, tn].
             if *next < times.len() && times[*next] <= tn {
-                let mut r = [[0.0; N]; 5];
-                for i in 0..N {
-                    let ydiff = yn[i] - y[i];
-                    let bspl = h * k1[i] - ydiff;
-                    r[0][i] = y[i];
-                    r[1][i] = ydiff;
-                    r[2][i] = bspl;
-                    r[3][i] = ydiff - h * k7[i] - bspl;
-                    r[4][i] = h
-                        * (D1 * k1[i]
-                            + D3 * k3[i]
-                            + D4 * k4[i]
-                            + D5 * k5[i]
-                            + D6 * k6[i]
-                            + D7 * k7[i]);
-                }
-                let dense = |th: f64| {
-                    let th1 = 1.0 - th;
-                    let mut v = [0.0; N];
-                    for i in 0..N {
-                        v[i] = r[0][i]
-                            + th * (r[1][i] + th1 * (r[2][i] + th * (r[3][i] + th1 * r[4][i])));
-                    }
-                    v
-                };
-                serve_outputs(times, next, t, h, tn, &yn, dense, out);
+                let r = dense_coefficients(h, &y, &yn, &k);
+                serve_outputs(times, next, t, h, tn, &yn, |th| dense_at(&r, th), out);
             }
             y = yn;
-            k1 = k7;
+            k[0] = k[6];
             t = tn;
             if last {
                 return Ok((y, h));
@@ -172,4 +107,131 @@ pub(super) fn segment<const N: usize, S: OdeSystem<N>>(
             last = false;
         }
     }
+}
+
+/// The six stages after `k1` of a step of `h` from `(t, y)` to `tn`, into
+/// `k[1..]`; returns the 5th-order solution at `tn`.
+#[inline(always)]
+fn stages<const N: usize, S: OdeSystem<N>>(
+    sys: &S,
+    t: f64,
+    h: f64,
+    tn: f64,
+    y: &[f64; N],
+    k: &mut [[f64; N]; 7],
+) -> [f64; N] {
+    let mut d = [S::Drive::default(); 5];
+    sys.drive(t, &[C2 * h, C3 * h, C4 * h, C5 * h, tn - t], &mut d);
+    let y2 = combo(y, h, &[(A21, &k[0])]);
+    sys.rhs_driven(t + C2 * h, &y2, &d[0], &mut k[1]);
+    let y3 = combo(y, h, &[(A31, &k[0]), (A32, &k[1])]);
+    sys.rhs_driven(t + C3 * h, &y3, &d[1], &mut k[2]);
+    let y4 = combo(y, h, &[(A41, &k[0]), (A42, &k[1]), (A43, &k[2])]);
+    sys.rhs_driven(t + C4 * h, &y4, &d[2], &mut k[3]);
+    let y5 = combo(
+        y,
+        h,
+        &[(A51, &k[0]), (A52, &k[1]), (A53, &k[2]), (A54, &k[3])],
+    );
+    sys.rhs_driven(t + C5 * h, &y5, &d[3], &mut k[4]);
+    let y6 = combo(
+        y,
+        h,
+        &[
+            (A61, &k[0]),
+            (A62, &k[1]),
+            (A63, &k[2]),
+            (A64, &k[3]),
+            (A65, &k[4]),
+        ],
+    );
+    sys.rhs_driven(tn, &y6, &d[4], &mut k[5]);
+    let yn = combo(
+        y,
+        h,
+        &[
+            (A71, &k[0]),
+            (A73, &k[2]),
+            (A74, &k[3]),
+            (A75, &k[4]),
+            (A76, &k[5]),
+        ],
+    );
+    sys.rhs_driven(tn, &yn, &d[4], &mut k[6]);
+    yn
+}
+
+/// The RMS of the 4th-order estimate's error, scaled per state by
+/// `atol + rtol·max(|y|, |yn|)`.
+#[inline(always)]
+fn error_norm<const N: usize>(
+    h: f64,
+    y: &[f64; N],
+    yn: &[f64; N],
+    k: &[[f64; N]; 7],
+    atol: f64,
+    rtol: f64,
+) -> f64 {
+    let mut err = 0.0;
+    for i in 0..N {
+        let e = h
+            * (E1 * k[0][i]
+                + E3 * k[2][i]
+                + E4 * k[3][i]
+                + E5 * k[4][i]
+                + E6 * k[5][i]
+                + E7 * k[6][i]);
+        let sc = atol + rtol * y[i].abs().max(yn[i].abs());
+        err += (e / sc) * (e / sc);
+    }
+    (err / N as f64).sqrt()
+}
+
+/// Hairer's PI step control: `(fac11, fac)`, the error's own factor and
+/// the step's divisor after an accepted step, from the error and the
+/// previous accepted step's.
+#[inline(always)]
+fn pi_factor(err: f64, fac_old: f64) -> (f64, f64) {
+    let fac11 = err.powf(0.2 - 0.04 * 0.75);
+    let mut fac = fac11 / fac_old.powf(0.04) / 0.9;
+    fac = fac.clamp(0.1, 5.0);
+    (fac11, fac)
+}
+
+/// The continuous extension's `r1 … r5` over an accepted step.
+#[inline(always)]
+fn dense_coefficients<const N: usize>(
+    h: f64,
+    y: &[f64; N],
+    yn: &[f64; N],
+    k: &[[f64; N]; 7],
+) -> [[f64; N]; 5] {
+    let mut r = [[0.0; N]; 5];
+    for i in 0..N {
+        let ydiff = yn[i] - y[i];
+        let bspl = h * k[0][i] - ydiff;
+        r[0][i] = y[i];
+        r[1][i] = ydiff;
+        r[2][i] = bspl;
+        r[3][i] = ydiff - h * k[6][i] - bspl;
+        r[4][i] = h
+            * (D1 * k[0][i]
+                + D3 * k[2][i]
+                + D4 * k[3][i]
+                + D5 * k[4][i]
+                + D6 * k[5][i]
+                + D7 * k[6][i]);
+    }
+    r
+}
+
+/// The continuous extension at `θ` in the step.
+#[inline(always)]
+fn dense_at<const N: usize>(r: &[[f64; N]; 5], th: f64) -> [f64; N] {
+    let th1 = 1.0 - th;
+    let mut v = [0.0; N];
+    for i in 0..N {
+        v[i] = r[0][i] + th * (r[1][i] + th1 * (r[2][i] + th * (r[3][i] + th1 * r[4][i])));
+    }
+    v
 }

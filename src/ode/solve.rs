@@ -167,6 +167,53 @@ pub(super) fn check_step(
     Ok(())
 }
 
+/// The start of a segment from `(t, y)` to `t_end`: `f(t, y)` into `f0`,
+/// and the first step (`h_prev` where the segment before left one, else
+/// Hairer's guess for a method of order `order`) within the step limit,
+/// and the limit.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(super) fn first_step<const N: usize, S: OdeSystem<N>>(
+    sys: &S,
+    t: f64,
+    y: &[f64; N],
+    t_end: f64,
+    h_prev: f64,
+    order: i32,
+    run: &mut Run,
+    f0: &mut [f64; N],
+) -> (f64, f64) {
+    sys.rhs(t, y, f0);
+    run.stats.evaluations += 1;
+    let span = t_end - t;
+    let h_max = run.opts.step_limit(span);
+    let h = if h_prev > 0.0 {
+        h_prev
+    } else {
+        initial_step(sys, t, y, f0, run.opts, order, &mut run.stats)
+    };
+    (h.min(h_max).min(span), h_max)
+}
+
+/// The step `h` from `t`, cut to end on `t_end` where it would reach it,
+/// then checked ([`check_step`]): the step's end, and whether it is the
+/// segment's last.
+#[inline(always)]
+pub(super) fn clip_step(
+    stats: &SolverStats,
+    opts: &SolverOptions,
+    t: f64,
+    h: &mut f64,
+    t_end: f64,
+) -> Result<(f64, bool), OdeError> {
+    let last = t + *h >= t_end;
+    if last {
+        *h = t_end - t;
+    }
+    check_step(stats, opts, t, *h)?;
+    Ok((if last { t_end } else { t + *h }, last))
+}
+
 /// Report every output time up to `tn` (the end of an accepted step from
 /// `t` of size `h`): the step's end state exactly at `tn`, else the dense
 /// output `at(θ)` with `θ = (t_out − t)/h`.

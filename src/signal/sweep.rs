@@ -249,6 +249,8 @@ pub fn parallel_chunks(sos: &Sos, n: usize) -> usize {
     }
 }
 
+/// [`sweep_with`] for a cascade of `N` sections: serially, or in the
+/// chunks of [`parallel_chunks`] with the zero-input correction.
 fn sweep_n<const N: usize, S: Stream, P: Pre>(
     sos: &Sos,
     io: S,
@@ -272,59 +274,101 @@ fn sweep_n<const N: usize, S: Stream, P: Pre>(
         return;
     }
     let m = n / k_chunks;
-    let head = n - k_chunks * m;
-    // Pieces in processing order: the head, then chunk 0, 1, ...
-    let mut pieces: Vec<S> = Vec::with_capacity(k_chunks + 1);
-    let rest = io;
-    match dir {
-        Dir::Forward => {
-            let (h, mut r) = rest.split_at(head);
-            pieces.push(h);
-            for _ in 0..k_chunks - 1 {
-                let (a, b) = r.split_at(m);
-                pieces.push(a);
-                r = b;
-            }
-            pieces.push(r);
-        }
-        Dir::Backward => {
-            let (mut r, h) = rest.split_at(n - head);
-            pieces.push(h);
-            for _ in 0..k_chunks - 1 {
-                let at = r.len() - m;
-                let (a, b) = r.split_at(at);
-                pieces.push(b);
-                r = a;
-            }
-            pieces.push(r);
-        }
-    }
-    // The first sample (in sweep order) of piece p (0 = the head).
-    let first_index = |p: usize| match dir {
-        Dir::Forward => {
-            if p == 0 {
-                0
-            } else {
-                head + (p - 1) * m
-            }
-        }
-        Dir::Backward => {
-            if p == 0 {
-                n - 1
-            } else {
-                n - head - (p - 1) * m - 1
-            }
-        }
+    let layout = Layout {
+        dir,
+        n,
+        head: n - k_chunks * m,
+        m,
+        chunks: k_chunks,
     };
-    let mut it = pieces.into_iter();
+    let mut it = layout.split(io).into_iter();
     let head_io = it.next().expect("head piece");
     let mut chunks: Vec<S> = it.collect();
-    serial::<N, S, P>(&c, head_io, &mut state, dir, pre_at(first_index(0)));
+    serial::<N, S, P>(&c, head_io, &mut state, dir, pre_at(layout.first_index(0)));
+    let ends = zero_state_sweeps::<N, S, P>(&c, &mut chunks, state, &layout, pre_at);
+    let truth = correct_chunks::<N, S>(&c, &mut chunks, &ends, dir);
+    zi.copy_from_slice(&truth);
+}
 
+/// How a parallel sweep cuts `n` samples: a head of `head` samples swept
+/// first, then `chunks` chunks of `m`, all in sweep order.
+#[derive(Clone, Copy)]
+struct Layout {
+    dir: Dir,
+    n: usize,
+    head: usize,
+    m: usize,
+    chunks: usize,
+}
+
+impl Layout {
+    /// The pieces in processing order: the head, then chunk 0, 1, ...
+    #[inline(always)]
+    fn split<S: Stream>(&self, io: S) -> Vec<S> {
+        let (n, head, m) = (self.n, self.head, self.m);
+        let mut pieces: Vec<S> = Vec::with_capacity(self.chunks + 1);
+        match self.dir {
+            Dir::Forward => {
+                let (h, mut r) = io.split_at(head);
+                pieces.push(h);
+                for _ in 0..self.chunks - 1 {
+                    let (a, b) = r.split_at(m);
+                    pieces.push(a);
+                    r = b;
+                }
+                pieces.push(r);
+            }
+            Dir::Backward => {
+                let (mut r, h) = io.split_at(n - head);
+                pieces.push(h);
+                for _ in 0..self.chunks - 1 {
+                    let at = r.len() - m;
+                    let (a, b) = r.split_at(at);
+                    pieces.push(b);
+                    r = a;
+                }
+                pieces.push(r);
+            }
+        }
+        pieces
+    }
+
+    /// The first sample (in sweep order) of piece p (0 = the head).
+    #[inline(always)]
+    fn first_index(&self, p: usize) -> usize {
+        let (n, head, m) = (self.n, self.head, self.m);
+        match self.dir {
+            Dir::Forward => {
+                if p == 0 {
+                    0
+                } else {
+                    head + (p - 1) * m
+                }
+            }
+            Dir::Backward => {
+                if p == 0 {
+                    n - 1
+                } else {
+                    n - head - (p - 1) * m - 1
+                }
+            }
+        }
+    }
+}
+
+/// The chunks swept from the zero state, side by side; returns each
+/// chunk's end state.
+#[inline(always)]
+fn zero_state_sweeps<const N: usize, S: Stream, P: Pre>(
+    c: &Coefs<N>,
+    chunks: &mut [S],
+    start0: [[f64; 2]; N],
+    layout: &Layout,
+    pre_at: &(dyn Fn(usize) -> P + Sync),
+) -> Vec<[[f64; 2]; N]> {
     // Zero-state sweeps, four chunks per loop; chunk 0 starts from the true
     // state, so its end state is already exact.
-    let mut ends = vec![[[0.0; 2]; N]; k_chunks];
-    let start0 = state;
+    let mut ends = vec![[[0.0; 2]; N]; layout.chunks];
     chunks
         .par_chunks_mut(LANES)
         .zip(ends.par_chunks_mut(LANES))
@@ -337,24 +381,36 @@ fn sweep_n<const N: usize, S: Stream, P: Pre>(
                     st[j][1][0] = start0[j][1];
                 }
             }
-            let pre: [P; LANES] = std::array::from_fn(|l| pre_at(first_index(1 + g * LANES + l)));
-            lanes::<N, S, P>(&c, ios, &mut st, m, dir, pre);
+            let pre: [P; LANES] =
+                std::array::from_fn(|l| pre_at(layout.first_index(1 + g * LANES + l)));
+            lanes::<N, S, P>(c, ios, &mut st, layout.m, layout.dir, pre);
             for (l, e) in ends.iter_mut().enumerate() {
                 for j in 0..N {
                     e[j] = [st[j][0][l], st[j][1][l]];
                 }
             }
         });
+    ends
+}
 
+/// Each chunk after the first corrected by its zero-input response from
+/// its true start, in order; returns the true state at the end.
+#[inline(always)]
+fn correct_chunks<const N: usize, S: Stream>(
+    c: &Coefs<N>,
+    chunks: &mut [S],
+    ends: &[[[f64; 2]; N]],
+    dir: Dir,
+) -> [[f64; 2]; N] {
     // In order: add each chunk's zero-input response from its true start.
     let mut truth = ends[0];
-    for (chunk, end) in chunks.iter_mut().zip(&ends).skip(1) {
-        let residual = add_zero_input::<N>(&c, chunk.out(), truth, dir);
+    for (chunk, end) in chunks.iter_mut().zip(ends).skip(1) {
+        let residual = add_zero_input::<N>(c, chunk.out(), truth, dir);
         for j in 0..N {
             truth[j] = [end[j][0] + residual[j][0], end[j][1] + residual[j][1]];
         }
     }
-    zi.copy_from_slice(&truth);
+    truth
 }
 
 /// One section step of the transposed direct form II.
