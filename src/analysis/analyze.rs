@@ -81,6 +81,8 @@ pub struct AnalyzeOptions {
     pub sensor_position_given: bool,
     /// The simulation's relative tolerance.
     pub rtol: f64,
+    /// Rebuild the spans where the sensor clipped (docs/model.md §7.6).
+    pub declip: bool,
 }
 
 impl Default for AnalyzeOptions {
@@ -94,6 +96,7 @@ impl Default for AnalyzeOptions {
             torque_in_config: [false; 3],
             sensor_position_given: false,
             rtol: 1e-8,
+            declip: true,
         }
     }
 }
@@ -185,8 +188,10 @@ pub struct Analysis {
     pub params: Params,
     /// The Eq. 47 torque `[A, Ω, B]` with sources.
     pub torque: [Sourced<f64>; 3],
-    /// False when the sensor clipped.
+    /// False when the sensor clipped and de-clipping could not rebuild it.
     pub reliable: bool,
+    /// False when the alpha bias rests on clipped accelerometer samples.
+    pub alpha_bias_reliable: bool,
     /// The trapezoid's gain at 1× and the chain's settings.
     pub gain: Gain,
     /// Every step taken.
@@ -195,6 +200,8 @@ pub struct Analysis {
 
 /// The log, its sidecar and the reconstruction settings they give.
 struct Loaded {
+    accel_range_g: Option<f64>,
+    gyro_range_dps: Option<f64>,
     sidecar: Sidecar,
     recording: Recording,
     recon: ReconConfig,
@@ -228,6 +235,8 @@ fn load(path: &Path, opts: &AnalyzeOptions) -> Result<Loaded> {
         }
     }
     Ok(Loaded {
+        accel_range_g: ingest.accel_range_g,
+        gyro_range_dps: ingest.gyro_range_dps,
         sidecar,
         recording,
         recon,
@@ -582,6 +591,7 @@ struct Simulated {
 
 /// What the simulation needs of the run beside its parameters.
 struct SimContext<'a> {
+    declip: bool,
     m: &'a Measured,
     recon: &'a ReconConfig,
     ranges: (Option<f64>, Option<f64>),
@@ -609,7 +619,7 @@ fn simulate_aligned(
     let (rest, steady, f1) = (ctx.timing.rest, ctx.timing.steady, params.N_rpm / 60.0);
     let see = |tr: &Trajectory, log: &mut ProcessingLog| {
         like_with_like(
-            tr, t, m.fs, ctx.recon, ctx.ranges, rest, steady, m.gyro, log,
+            tr, t, m.fs, ctx.recon, ctx.ranges, rest, steady, m.gyro, ctx.declip, log,
         )
     };
     let first = simulate(params, direction, t, &sopts)?;
@@ -801,18 +811,100 @@ pub fn simulated_bias(t: &[f64], alpha: &[f64], rest: (f64, f64), steady: (f64, 
     hann_mean(alpha, lo, hi) - at_rest
 }
 
-/// Whether the sensor clipped on a channel the reconstruction uses.
-fn reliability(rec: &Recording, log: &mut ProcessingLog) -> bool {
-    let clipped: Vec<String> = rec
+/// Where the sensor clipped, and what de-clipping left of it.
+#[derive(Debug, Default)]
+struct Clipping {
+    /// `name (N samples)` of each clipped accelerometer or gyro channel.
+    channels: Vec<String>,
+    /// The indices of the accelerometer's samples on a rail (any axis).
+    accel_at: Vec<usize>,
+    /// Spans left on the rail (every span when de-clipping is off).
+    left: usize,
+}
+
+/// Find where each accelerometer and gyro channel clipped, at its full
+/// scale in its unit, and de-clip it ([`super::declip`]) when `declip`.
+fn declip_recording(
+    rec: &mut Recording,
+    ranges: (Option<f64>, Option<f64>),
+    declip: bool,
+    log: &mut ProcessingLog,
+) -> Clipping {
+    let (accel, gyro) = (ranges.0.unwrap_or(2.0), ranges.1.unwrap_or(250.0));
+    let filled = filled_rows(rec);
+    let mut out = Clipping::default();
+    for c in rec
         .channels
-        .iter()
+        .iter_mut()
         .filter(|c| (c.role.is_accel() || c.role.is_gyro()) && c.clipped > 0)
-        .map(|c| format!("{} ({} samples)", c.name, c.clipped))
-        .collect();
-    if !clipped.is_empty() {
-        log.warn("analyze", format!("RESULTS UNRELIABLE: the sensor clipped on {}; displacement and bias from clipped channels are wrong", clipped.join(", ")));
+    {
+        out.channels
+            .push(format!("{} ({} samples)", c.name, c.clipped));
+        let Some(rail) = c.unit.full_scale(accel, gyro) else {
+            out.left += 1;
+            continue;
+        };
+        if c.role.is_accel() {
+            out.accel_at
+                .extend(super::declip::clipped_samples(&c.data, rail));
+        }
+        if !declip {
+            out.left += 1;
+            continue;
+        }
+        let d = super::declip::declip(&mut c.data, rail, &filled);
+        out.left += d.left;
+        super::declip::record(&c.name, d, log);
     }
-    clipped.is_empty()
+    out
+}
+
+/// The index ranges `[start, end)` of the rows ingest filled (dropped rows).
+fn filled_rows(rec: &Recording) -> Vec<(usize, usize)> {
+    let (Some(&t0), Some(fs)) = (rec.time.first(), rec.timebase.sample_rate_hz) else {
+        return Vec::new();
+    };
+    rec.timebase
+        .gaps
+        .iter()
+        .map(|&(t, n)| {
+            let a = ((t - t0) * fs).round().max(0.0) as usize;
+            (a, a + n)
+        })
+        .collect()
+}
+
+/// Whether the results hold where the sensor clipped: the displacement
+/// and alpha's oscillation when every span was de-clipped; the alpha bias
+/// only when the accelerometer stayed off its rails in the rest and steady
+/// windows (the bias is the tilt of the accelerometer's mean, which needs
+/// a thousandth of g that a rebuilt peak does not give).
+fn reliability(
+    clip: &Clipping,
+    t: &[f64],
+    timing: &Timing,
+    log: &mut ProcessingLog,
+) -> (bool, bool) {
+    if clip.channels.is_empty() {
+        return (true, true);
+    }
+    let inside = |w: (f64, f64)| {
+        clip.accel_at
+            .iter()
+            .filter(|&&i| t[i] >= w.0 && t[i] <= w.1)
+            .count()
+    };
+    let in_windows = inside(timing.rest) + inside(timing.steady);
+    let which = clip.channels.join(", ");
+    let reliable = clip.left == 0;
+    if !reliable {
+        log.warn("analyze", format!("RESULTS UNRELIABLE: the sensor clipped on {which} and {} span(s) stay on the rail; displacement and bias from clipped channels are wrong", clip.left));
+    } else if in_windows > 0 {
+        log.warn("analyze", format!("the sensor clipped on {which}: displacement and alpha's oscillation come from the de-clipped signal (docs/model.md §7.6), but the alpha bias is UNRELIABLE ({in_windows} accelerometer samples on the rail in the rest and steady windows; the bias needs the accelerometer's mean to a thousandth of g) and is left out of the tub-direction claim"));
+    } else {
+        log.warn("analyze", format!("the sensor clipped on {which} outside the rest and steady windows; de-clipped there (docs/model.md §7.6)"));
+    }
+    (reliable, reliable && in_windows == 0)
 }
 
 /// The drive fitted to the log and the run's parameters and torque.
@@ -856,8 +948,10 @@ fn implied_bias_torque(
 
 /// Run the analysis of one log (no files written).
 pub fn analyze(path: &Path, opts: &AnalyzeOptions) -> Result<Analysis> {
-    let run = load(path, opts)?;
+    let mut run = load(path, opts)?;
     let mut log = run.log.clone();
+    let ranges = super::likewise::ranges(&run.recording, run.accel_range_g, run.gyro_range_dps);
+    let clipping = declip_recording(&mut run.recording, ranges, opts.declip, &mut log);
     let mut m = reconstruct(&run.recording, &run.recon, &mut log)?;
     let timing = timing(path, &m, &run, opts, &mut log)?;
     let (orbit, direction) = tub_direction(&m, &run, &timing, opts, &mut log);
@@ -867,12 +961,8 @@ pub fn analyze(path: &Path, opts: &AnalyzeOptions) -> Result<Analysis> {
         the_run(opts, &run, &m, &timing, bias, direction.value, &mut log)?;
     let f1 = params.N_rpm / 60.0;
     let gain = gain(&run.recon, f1, run.fs, &mut log);
-    let ranges = super::likewise::ranges(
-        &run.recording,
-        opts.ingest.accel_range_g,
-        opts.ingest.gyro_range_dps,
-    );
     let ctx = SimContext {
+        declip: opts.declip,
         m: &m,
         recon: &run.recon,
         ranges,
@@ -902,7 +992,7 @@ pub fn analyze(path: &Path, opts: &AnalyzeOptions) -> Result<Analysis> {
     if !m.gyro {
         scored.alpha_unavailable();
     }
-    let reliable = reliability(&run.recording, &mut log);
+    let (reliable, alpha_bias_reliable) = reliability(&clipping, &t, &timing, &mut log);
     Ok(Analysis {
         input: path.to_path_buf(),
         recording: run.recording,
@@ -931,6 +1021,7 @@ pub fn analyze(path: &Path, opts: &AnalyzeOptions) -> Result<Analysis> {
         params,
         torque,
         reliable,
+        alpha_bias_reliable,
         gain,
         log,
     })
@@ -977,6 +1068,7 @@ fn metrics(a: &Analysis) -> Metrics {
             alpha_rms_rad: r(&a.measured[2]),
             alpha_bias_rad: a.bias.map(|b| b.value_rad),
             alpha_bias_ci95_rad: a.bias.map(|b| b.ci95_rad),
+            alpha_bias_reliable: a.alpha_bias_reliable,
         },
         simulated: SimulatedSummary {
             y_rms_m: r(&a.simulated[0]),

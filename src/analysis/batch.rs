@@ -119,7 +119,9 @@ pub struct RunRow {
     pub status: RunStatus,
     /// The error of a failed run.
     pub error: String,
-    /// False when the sensor clipped.
+    /// False when the sensor clipped beyond what de-clipping rebuilds, or
+    /// the alpha bias rests on clipped samples: such a run stays out of the
+    /// claim.
     pub reliable: bool,
     /// The tub direction the model ran with.
     pub direction: Option<Direction>,
@@ -183,7 +185,7 @@ impl RunRow {
             input: a.input.display().to_string(),
             status: RunStatus::Ok,
             error: String::new(),
-            reliable: a.reliable,
+            reliable: a.reliable && a.alpha_bias_reliable,
             direction: Some(a.direction.value),
             direction_source: Some(a.direction.source),
             orbit_direction: Some(a.orbit.0),

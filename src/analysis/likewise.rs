@@ -59,6 +59,7 @@ pub fn like_with_like(
     rest: (f64, f64),
     steady: (f64, f64),
     gyro: bool,
+    declip: bool,
     log: &mut ProcessingLog,
 ) -> Result<LikeWithLike> {
     let seen = observe(
@@ -69,11 +70,20 @@ pub fn like_with_like(
         ranges.0,
         ranges.1,
     );
-    let readings = Readings {
+    let mut readings = Readings {
         fy: seen.fx,
         fz: seen.fy,
         rate: gyro.then_some(seen.gz),
     };
+    if seen.clipped > 0 && declip {
+        if let Some(a) = ranges.0 {
+            super::declip::declip(&mut readings.fy, a * crate::ingest::units::G, &[]);
+            super::declip::declip(&mut readings.fz, a * crate::ingest::units::G, &[]);
+        }
+        if let (Some(g), Some(r)) = (ranges.1, readings.rate.as_mut()) {
+            super::declip::declip(r, g.to_radians(), &[]);
+        }
+    }
     let mut inner = ProcessingLog::new();
     let mut m = reconstruct_readings(t, fs, &readings, recon, &mut inner)?;
     let bias = measure_bias(&m, rest, steady, &mut inner);

@@ -21,7 +21,8 @@ pub struct Metrics {
     pub samples: usize,
     /// The log's sample rate, Hz.
     pub sample_rate_hz: f64,
-    /// False when the sensor clipped: the numbers of clipped channels are wrong.
+    /// False when the sensor clipped beyond what de-clipping rebuilds: the
+    /// numbers of clipped channels are wrong.
     pub reliable: bool,
     /// The tub: direction, speed, spin start and windows.
     pub tub: Tub,
@@ -108,6 +109,11 @@ pub struct MeasuredSummary {
     pub alpha_bias_rad: Option<f64>,
     /// Its 95 % interval, rad.
     pub alpha_bias_ci95_rad: Option<[f64; 2]>,
+    /// False when the accelerometer clipped in the rest or steady window:
+    /// the bias is the tilt of its mean, which needs a thousandth of g
+    /// that de-clipped peaks do not give; such a bias is left out of the
+    /// tub-direction claim.
+    pub alpha_bias_reliable: bool,
 }
 
 /// The simulated motion in the steady window.

@@ -13,6 +13,7 @@ pub mod claim;
 pub mod column;
 pub mod compare;
 pub mod config;
+pub mod declip;
 pub mod drive;
 pub mod fit;
 pub mod likewise;

@@ -113,8 +113,16 @@ pub fn summary_text(a: &crate::analysis::Analysis) -> String {
         Some(b) => {
             let _ = writeln!(
                 s,
-                "alpha bias: measured {:.4e} rad [{:.4e}, {:.4e}], simulated {:.4e} rad",
-                b.value_rad, b.ci95_rad[0], b.ci95_rad[1], a.bias_simulated
+                "alpha bias: measured {:.4e} rad [{:.4e}, {:.4e}], simulated {:.4e} rad{}",
+                b.value_rad,
+                b.ci95_rad[0],
+                b.ci95_rad[1],
+                a.bias_simulated,
+                if a.alpha_bias_reliable {
+                    ""
+                } else {
+                    " (UNRELIABLE: the accelerometer clipped)"
+                }
             );
         }
         None => {

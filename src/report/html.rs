@@ -178,8 +178,12 @@ fn bias_and_warnings(h: &mut String, a: &Analysis) {
         Some(b) => {
             let _ = write!(
                 h,
-                "<p>Alpha bias: measured {:.4e} rad (95 % interval {:.4e} to {:.4e}), simulated {:.4e} rad.</p>",
-                b.value_rad, b.ci95_rad[0], b.ci95_rad[1], a.bias_simulated
+                "<p>Alpha bias: measured {:.4e} rad (95 % interval {:.4e} to {:.4e}), simulated {:.4e} rad.{}</p>",
+                b.value_rad,
+                b.ci95_rad[0],
+                b.ci95_rad[1],
+                a.bias_simulated,
+                if a.alpha_bias_reliable { "" } else { " <b class=\"warn\">Unreliable: the accelerometer clipped in the rest or steady window.</b>" }
             );
         }
         None => h.push_str("<p>Alpha bias: not measured (no rest or steady window).</p>"),

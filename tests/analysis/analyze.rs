@@ -2,7 +2,7 @@
 //! y and z RMS within 3 % (≥ 200 Hz) and 5 % (100 Hz) with the default gain
 //! correction; the alpha bias within 10 % or 2e-4 rad; its 95 % interval
 //! holds the truth on nearly every run; the orbit direction is right on
-//! every run; the clipped run warns and is marked unreliable; the report,
+//! every run; the clipped run is de-clipped and its bias marked unreliable; the report,
 //! plots and HTML exist.
 
 use crate::common;
@@ -42,6 +42,7 @@ const RUNS: &[(&str, &str, f64, &str)] = &[
     ("run7.csv", "run7", 300.0, "ccw"),
     ("run9.xlsx", "run9", 400.0, "ccw"),
     ("run10.csv", "run10", 400.0, "cw"),
+    ("run14.csv", "run14", 200.0, "cw"),
 ];
 
 #[test]
@@ -65,6 +66,13 @@ fn analyze_recovers_the_truth_of_the_shipped_runs() {
                 "{stem} {k}: {got} vs {want}"
             );
         }
+        let a = m["measured"]["alpha_rms_rad"].as_f64().unwrap();
+        let at = tr["alpha_rms_rad"].as_f64().unwrap();
+        println!(
+            "{stem} alpha_rms_rad: {a:.5e} vs truth {at:.5e} ({:+.2} %)",
+            100.0 * (a / at - 1.0)
+        );
+        assert!((a / at - 1.0).abs() < 0.03, "{stem} alpha RMS {a} vs {at}");
         let b = m["measured"]["alpha_bias_rad"].as_f64().unwrap();
         let bt = tr["alpha_bias_rad"].as_f64().unwrap();
         let btol = (0.1 * bt.abs()).max(2e-4);
@@ -112,27 +120,118 @@ fn analyze_recovers_the_truth_of_the_shipped_runs() {
             "{stem}"
         );
     }
-    // "Nearly every run": at most one of nine 95 % intervals may miss.
+    // "Nearly every run": at most one of ten 95 % intervals may miss.
     assert!(ci_misses <= 1, "{ci_misses} intervals miss the truth");
     std::fs::remove_dir_all(&tmp).ok();
 }
 
-#[test]
-fn the_clipped_run_warns_and_is_unreliable() {
-    let out = std::env::temp_dir().join(format!("drumval-an8-{}", std::process::id()));
-    let m = analyze("run8.csv", &out);
-    assert_eq!(m["reliable"], false);
-    let w: Vec<String> = m["warnings"]
+fn warnings(m: &serde_json::Value) -> Vec<String> {
+    m["warnings"]
         .as_array()
         .unwrap()
         .iter()
         .map(|x| x.as_str().unwrap().to_string())
-        .collect();
-    assert!(
-        w.iter()
-            .any(|x| x.starts_with("RESULTS UNRELIABLE: the sensor clipped on AcX")),
-        "{w:?}"
+        .collect()
+}
+
+/// run8 clips at ±2 g and run13 at ±4 g (a 6 g drum): de-clipped, y and z
+/// come back within 5 % of the truth, and the bias, which rests on the
+/// accelerometer's mean, is marked unreliable with its criterion.
+#[test]
+fn the_clipped_runs_are_declipped_and_their_bias_marked_unreliable() {
+    for stem in ["run8", "run13"] {
+        let out = std::env::temp_dir().join(format!("drumval-an-{stem}-{}", std::process::id()));
+        let m = analyze(&format!("{stem}.csv"), &out);
+        let tr = truth(stem);
+        for k in ["y_rms_m", "z_rms_m"] {
+            let (got, want) = (m["measured"][k].as_f64().unwrap(), tr[k].as_f64().unwrap());
+            println!(
+                "{stem} {k}: {got:.5e} vs truth {want:.5e} ({:+.2} %)",
+                100.0 * (got / want - 1.0)
+            );
+            assert!(
+                (got / want - 1.0).abs() < 0.05,
+                "{stem} {k}: {got} vs {want}"
+            );
+        }
+        assert_eq!(m["reliable"], true);
+        assert_eq!(m["measured"]["alpha_bias_reliable"], false);
+        let w = warnings(&m);
+        assert!(
+            w.iter().any(|x| x.starts_with("the sensor clipped on AcX")
+                && x.contains("the alpha bias is UNRELIABLE")
+                && x.contains("left out of the tub-direction claim")),
+            "{w:?}"
+        );
+        let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+        assert!(html.contains("Unreliable: the accelerometer clipped"));
+        let log = m["processing"].as_array().unwrap();
+        assert!(log.iter().any(|s| s["message"]
+            .as_str()
+            .unwrap()
+            .starts_with("de-clipped 'AcX'")));
+        std::fs::remove_dir_all(&out).ok();
+    }
+}
+
+/// run11 has no gyro: y and z within 6 % of the truth (at the mount point,
+/// which is the centre here), the orbit's sense right, alpha's oscillation
+/// null, and the bias by tilt within 10 %, 2e-4 rad or three of its
+/// standard errors (its noise: 400 µg/√Hz over a 10 s rest is 1e-4 rad).
+#[test]
+fn the_accelerometer_only_run_gives_y_z_and_the_bias() {
+    let out = std::env::temp_dir().join(format!("drumval-an11-{}", std::process::id()));
+    let m = analyze("run11.csv", &out);
+    let tr = truth("run11");
+    for k in ["y_rms_m", "z_rms_m"] {
+        let (got, want) = (m["measured"][k].as_f64().unwrap(), tr[k].as_f64().unwrap());
+        println!(
+            "run11 {k}: {got:.5e} vs truth {want:.5e} ({:+.2} %)",
+            100.0 * (got / want - 1.0)
+        );
+        assert!((got / want - 1.0).abs() < 0.06, "{k}: {got} vs {want}");
+    }
+    assert_eq!(m["tub"]["orbit_direction"], "ccw");
+    assert!(m["comparison"]["alpha"]["nrmse"].is_null());
+    let b = m["measured"]["alpha_bias_rad"].as_f64().unwrap();
+    let bt = tr["alpha_bias_rad"].as_f64().unwrap();
+    let ci = m["measured"]["alpha_bias_ci95_rad"].as_array().unwrap();
+    let se = (ci[1].as_f64().unwrap() - ci[0].as_f64().unwrap()) / (2.0 * 1.96);
+    let tol = (0.1 * bt.abs()).max(2e-4).max(3.0 * se);
+    println!(
+        "run11 bias {b:.4e} vs truth {bt:.4e} (error {:.2e}, se {se:.2e})",
+        b - bt
     );
+    assert!((b - bt).abs() <= tol, "bias {b} vs {bt}");
+    assert_eq!(m["measured"]["alpha_bias_reliable"], true);
+    assert!(warnings(&m)
+        .iter()
+        .any(|w| w.starts_with("no gyro in the log")));
+    std::fs::remove_dir_all(&out).ok();
+}
+
+/// `--no-declip` leaves the rails alone: the run is unreliable as a whole.
+#[test]
+fn without_declipping_the_clipped_run_is_unreliable() {
+    let out = std::env::temp_dir().join(format!("drumval-an8n-{}", std::process::id()));
+    let (code, stdout, err) = common::drumval(&[
+        "analyze",
+        data("run8.csv").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--no-declip",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        stdout.contains("RESULTS UNRELIABLE: the sensor clipped on AcX"),
+        "{stdout}"
+    );
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(m["reliable"], false);
+    assert_eq!(m["measured"]["alpha_bias_reliable"], false);
+    let y = m["measured"]["y_rms_m"].as_f64().unwrap() / truth("run8")["y_rms_m"].as_f64().unwrap();
+    assert!(y < 0.6, "clipped y reads {y} of the truth");
     let html = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert!(html.contains("RESULTS UNRELIABLE"));
     std::fs::remove_dir_all(&out).ok();
@@ -230,9 +329,9 @@ fn config_print_default_parses_back() {
 }
 
 /// The motor log (off, 30 s on, off; ±2 g) holds a plateau between its
-/// ends: it is analysed, and marked unreliable for its clipping.
+/// ends: it is analysed, de-clipped, and its bias marked unreliable.
 #[test]
-fn a_real_motor_log_with_a_plateau_is_analysed_and_marked_unreliable() {
+fn a_real_motor_log_with_a_plateau_is_analysed_and_its_bias_marked_unreliable() {
     let p = common::data("realdata").join("mpu6050_motor_iso_timestamps_clipped.csv");
     let out = std::env::temp_dir().join(format!("drumval-motor-{}", std::process::id()));
     let (code, stdout, err) = common::drumval(&[
@@ -242,10 +341,13 @@ fn a_real_motor_log_with_a_plateau_is_analysed_and_marked_unreliable() {
         out.to_str().unwrap(),
     ]);
     assert_eq!(code, 0, "{err}");
-    assert!(stdout.contains("RESULTS UNRELIABLE"), "{stdout}");
+    assert!(
+        stdout.contains("(UNRELIABLE: the accelerometer clipped)"),
+        "{stdout}"
+    );
     let m: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
-    assert_eq!(m["reliable"], false);
+    assert_eq!(m["measured"]["alpha_bias_reliable"], false);
     let w = m["tub"]["steady_window_s"].as_array().unwrap();
     let (a, b) = (w[0].as_f64().unwrap(), w[1].as_f64().unwrap());
     // The motor runs from about 5 s to about 35 s of the log.

@@ -211,6 +211,9 @@ pub struct AnalyzeFlags {
     /// Sensor position on the drum `Y,Z`, m (default: the config's, else the sidecar's, else 0,0).
     #[arg(long, value_parser = pair, allow_hyphen_values = true)]
     pub sensor_position: Option<[f64; 2]>,
+    /// Leave clipped samples on the rail (de-clipping is on by default; docs/model.md §7.6).
+    #[arg(long)]
+    pub no_declip: bool,
 }
 
 /// `drumval batch`.

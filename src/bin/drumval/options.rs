@@ -85,4 +85,5 @@ fn apply_flags(opts: &mut AnalyzeOptions, f: &AnalyzeFlags) {
     o.torque_omega_rad_s = f.torque_omega;
     o.torque_bias_nm = f.torque_bias;
     opts.fit_torque = f.fit_torque || opts.fit_torque;
+    opts.declip = opts.declip && !f.no_declip;
 }
