@@ -40,23 +40,24 @@ use crate::processing::ProcessingLog;
 use crate::signal::integrate::{trapezoid_gain, Method};
 use rustfft::num_complex::Complex64;
 
-/// Values given on the command line, which win over the sidecar.
+/// Values given for the run, which win over the sidecar: each carries
+/// where it came from (a flag, or a batch's run manifest).
 #[derive(Debug, Clone, Default)]
 pub struct Overrides {
     /// The tub direction.
-    pub direction: Option<Direction>,
+    pub direction: Option<Sourced<Direction>>,
     /// The plateau speed, rpm.
-    pub speed_rpm: Option<f64>,
+    pub speed_rpm: Option<Sourced<f64>>,
     /// The spin start, s on the log's clock.
-    pub spin_start_s: Option<f64>,
+    pub spin_start_s: Option<Sourced<f64>>,
     /// The unbalance mass, kg.
-    pub unbalance_kg: Option<f64>,
+    pub unbalance_kg: Option<Sourced<f64>>,
     /// Eq. 47 amplitude A, N·m.
-    pub torque_amp_nm: Option<f64>,
+    pub torque_amp_nm: Option<Sourced<f64>>,
     /// Eq. 47 frequency Ω, rad/s.
-    pub torque_omega_rad_s: Option<f64>,
+    pub torque_omega_rad_s: Option<Sourced<f64>>,
     /// Eq. 47 bias B for ccw, N·m.
-    pub torque_bias_nm: Option<f64>,
+    pub torque_bias_nm: Option<Sourced<f64>>,
 }
 
 /// Everything `analyze` needs.
@@ -459,7 +460,8 @@ fn run_params(
     if let Some(d) = drive {
         d.apply(&mut params);
     }
-    if let Some(mu) = opts.overrides.unbalance_kg.or(sidecar.unbalance_mass_kg) {
+    let given_mu = opts.overrides.unbalance_kg.map(|v| v.value);
+    if let Some(mu) = given_mu.or(sidecar.unbalance_mass_kg) {
         params.m_u = mu;
     }
     let mut torque = torque_given(opts, sidecar, &params);

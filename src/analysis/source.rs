@@ -69,14 +69,15 @@ impl<T> Sourced<T> {
     }
 }
 
-/// The first of: the flag, the sidecar, then `fallback` (an estimate or
-/// the config), each with its source.
+/// The first of: the value given for the run (a flag or a manifest, with
+/// its own source), the sidecar, then `fallback` (an estimate or the
+/// config), each with its source.
 pub fn pick<T: Copy>(
-    flag: Option<T>,
+    given: Option<Sourced<T>>,
     sidecar: Option<T>,
     fallback: impl FnOnce() -> Option<Sourced<T>>,
 ) -> Option<Sourced<T>> {
-    flag.map(|v| Sourced::new(v, Source::Flag))
+    given
         .or_else(|| sidecar.map(|v| Sourced::new(v, Source::Sidecar)))
         .or_else(fallback)
 }

@@ -3,6 +3,7 @@
 //! the two for what it holds).
 
 use drumval::analysis::config::{resolve_params, torque_given, Config};
+use drumval::analysis::source::{Source, Sourced};
 use drumval::analysis::AnalyzeOptions;
 use drumval::ingest::{parse_column_roles, IngestOptions};
 use drumval::model::Params;
@@ -77,12 +78,13 @@ fn apply_flags(opts: &mut AnalyzeOptions, f: &AnalyzeFlags) {
         opts.sensor_position_given = true;
     }
     let o = &mut opts.overrides;
-    o.direction = f.direction;
-    o.speed_rpm = f.rpm;
-    o.spin_start_s = f.spin_start;
-    o.unbalance_kg = f.unbalance;
-    o.torque_amp_nm = f.torque_amp;
-    o.torque_omega_rad_s = f.torque_omega;
-    o.torque_bias_nm = f.torque_bias;
+    let flag = |v: Option<f64>| v.map(|v| Sourced::new(v, Source::Flag));
+    o.direction = f.direction.map(|d| Sourced::new(d, Source::Flag));
+    o.speed_rpm = flag(f.rpm);
+    o.spin_start_s = flag(f.spin_start);
+    o.unbalance_kg = flag(f.unbalance);
+    o.torque_amp_nm = flag(f.torque_amp);
+    o.torque_omega_rad_s = flag(f.torque_omega);
+    o.torque_bias_nm = flag(f.torque_bias);
     opts.fit_torque = f.fit_torque || opts.fit_torque;
 }
