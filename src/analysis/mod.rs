@@ -16,6 +16,7 @@ pub mod config;
 pub mod drive;
 pub mod fit;
 pub mod likewise;
+pub mod manifest;
 pub mod metrics;
 pub mod order;
 pub mod reconstruct;

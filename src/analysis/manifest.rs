@@ -1,0 +1,525 @@
+//! The run manifest: a lab's table of its runs, one row a run, read from
+//! CSV (through polars), a workbook (`.xlsx`, `.xlsm`, `.xls`, `.ods`,
+//! through calamine as ingest reads logs) or Parquet (polars).
+//!
+//! Columns ([`COLUMNS`]): `file` (required: the log, a relative path
+//! resolved against the manifest's folder), `machine` (a label carried into
+//! the summary, for the per-machine claim), `config` (a per-run config
+//! file, resolved the same way), and the sidecar's keys
+//! ([`super::sidecar`]): `direction`, `rpm`, `unbalance_mass_kg`,
+//! `spin_start_s`, `accel_range_g`, `gyro_range_dps`,
+//! `sensor_position_y_m` and `sensor_position_z_m` (both or neither),
+//! `torque_amp_nm`, `torque_omega_rad_s`, `torque_bias_nm`. A blank cell
+//! is not given. A value given wins over the sidecar's and is recorded with
+//! the source `manifest`.
+//!
+//! Rows are numbered as a spreadsheet shows them, the header being row 1,
+//! in every format. A row's problems (a value in an unknown column, a
+//! missing file, a bad value) are that row's error, naming the row and the
+//! column; its run fails and the batch goes on. A table that cannot be read
+//! at all, or has no `file` column, is an error of the whole manifest.
+
+use std::path::{Path, PathBuf};
+
+use polars::prelude::{AnyValue, CsvReadOptions, DataFrame, DataType, ParquetReader, SerReader};
+
+use super::analyze::AnalyzeOptions;
+use super::source::{Source, Sourced};
+use crate::error::ConfigError;
+use crate::model::Direction;
+
+/// The columns a manifest may have; only `file` is required.
+pub const COLUMNS: &[&str] = &[
+    "file",
+    "machine",
+    "config",
+    "direction",
+    "rpm",
+    "unbalance_mass_kg",
+    "spin_start_s",
+    "accel_range_g",
+    "gyro_range_dps",
+    "sensor_position_y_m",
+    "sensor_position_z_m",
+    "torque_amp_nm",
+    "torque_omega_rad_s",
+    "torque_bias_nm",
+];
+
+/// One cell of a manifest, as read.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Value {
+    /// Empty: not given.
+    Blank,
+    /// A number (a numeric cell; text cells stay text until a column asks).
+    Number(f64),
+    /// Text, trimmed.
+    Text(String),
+}
+
+impl Value {
+    fn text(s: &str) -> Self {
+        match s.trim() {
+            "" => Value::Blank,
+            t => Value::Text(t.to_string()),
+        }
+    }
+
+    /// The cell as the fingerprint sees it: numbers in their shortest
+    /// round-trip form, text as it is.
+    fn normal(&self) -> String {
+        match self {
+            Value::Blank => String::new(),
+            Value::Number(v) => format!("{v}"),
+            Value::Text(s) => s.clone(),
+        }
+    }
+}
+
+/// A manifest's cells: the header and the rows, each with its number.
+#[derive(Debug, Clone, Default)]
+pub struct Table {
+    /// The column names, trimmed.
+    pub columns: Vec<String>,
+    /// The rows: their number (the header is row 1) and their cells.
+    pub rows: Vec<(usize, Vec<Value>)>,
+}
+
+/// What a manifest row gives for its run, each value optional.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RunValues {
+    /// The tub direction.
+    pub direction: Option<Direction>,
+    /// The plateau speed, rpm.
+    pub rpm: Option<f64>,
+    /// The unbalance mass, kg.
+    pub unbalance_mass_kg: Option<f64>,
+    /// The spin start, s on the log's clock.
+    pub spin_start_s: Option<f64>,
+    /// The accelerometer full scale, g.
+    pub accel_range_g: Option<f64>,
+    /// The gyro full scale, °/s.
+    pub gyro_range_dps: Option<f64>,
+    /// The sensor's mount position `[y, z]`, m.
+    pub sensor_position_m: Option<[f64; 2]>,
+    /// Eq. 47 amplitude A, N·m.
+    pub torque_amp_nm: Option<f64>,
+    /// Eq. 47 frequency Ω, rad/s.
+    pub torque_omega_rad_s: Option<f64>,
+    /// Eq. 47 bias B for ccw, N·m.
+    pub torque_bias_nm: Option<f64>,
+}
+
+impl RunValues {
+    /// Put these values into a run's options, each with the manifest as
+    /// its source: they win over the sidecar and the config.
+    pub fn apply(&self, opts: &mut AnalyzeOptions) {
+        let m = |v: Option<f64>| v.map(|v| Sourced::new(v, Source::Manifest));
+        let o = &mut opts.overrides;
+        if let Some(d) = self.direction {
+            o.direction = Some(Sourced::new(d, Source::Manifest));
+        }
+        o.speed_rpm = m(self.rpm).or(o.speed_rpm);
+        o.spin_start_s = m(self.spin_start_s).or(o.spin_start_s);
+        o.unbalance_kg = m(self.unbalance_mass_kg).or(o.unbalance_kg);
+        o.torque_amp_nm = m(self.torque_amp_nm).or(o.torque_amp_nm);
+        o.torque_omega_rad_s = m(self.torque_omega_rad_s).or(o.torque_omega_rad_s);
+        o.torque_bias_nm = m(self.torque_bias_nm).or(o.torque_bias_nm);
+        let i = &mut opts.ingest;
+        i.accel_range_g = self.accel_range_g.or(i.accel_range_g);
+        i.gyro_range_dps = self.gyro_range_dps.or(i.gyro_range_dps);
+        if let Some(p) = self.sensor_position_m {
+            opts.recon.sensor_position_m = p;
+            opts.sensor_position_given = true;
+        }
+    }
+}
+
+/// One row of a manifest: its run.
+#[derive(Debug, Clone)]
+pub struct ManifestRow {
+    /// The row's number (the header is row 1).
+    pub row: usize,
+    /// The `file` cell as written.
+    pub file_cell: String,
+    /// The log, resolved against the manifest's folder; `None` when blank.
+    pub file: Option<PathBuf>,
+    /// The machine label.
+    pub machine: Option<String>,
+    /// The per-run config file, resolved like `file`.
+    pub config: Option<PathBuf>,
+    /// The values given.
+    pub values: RunValues,
+    /// What is wrong with the row, naming the row and each column; `None`
+    /// for a good row.
+    pub problem: Option<String>,
+}
+
+/// A manifest read.
+#[derive(Debug, Clone)]
+pub struct Manifest {
+    /// The file.
+    pub path: PathBuf,
+    /// Its columns.
+    pub columns: Vec<String>,
+    /// Its rows, in order.
+    pub rows: Vec<ManifestRow>,
+    /// The normalized content (columns and cells), one string per row
+    /// after the header's, for the batch's fingerprint.
+    pub normalized: Vec<String>,
+}
+
+impl Manifest {
+    /// The error of a row's problem, naming the manifest.
+    pub fn row_error(&self, row: &ManifestRow) -> Option<ConfigError> {
+        row.problem
+            .as_ref()
+            .map(|p| ConfigError::new(&self.path, p.clone()))
+    }
+}
+
+/// A manifest's format, by extension, else by its first bytes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Csv,
+    Workbook,
+    Parquet,
+}
+
+fn kind(path: &Path, head: &[u8]) -> Kind {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase())
+        .unwrap_or_default();
+    match ext.as_str() {
+        "parquet" | "pq" => Kind::Parquet,
+        "xlsx" | "xlsm" | "xls" | "ods" => Kind::Workbook,
+        "csv" | "txt" | "tsv" => Kind::Csv,
+        _ if head.starts_with(b"PAR1") => Kind::Parquet,
+        _ if crate::ingest::excel::workbook_format(path, head).is_some() => Kind::Workbook,
+        _ => Kind::Csv,
+    }
+}
+
+/// Read a manifest and check each row: a row's problems stay with the
+/// row; a table that cannot be read, or has no `file` column, is an error.
+pub fn load(path: &Path) -> Result<Manifest, ConfigError> {
+    let err = |d: String| ConfigError::new(path, d);
+    let bytes = std::fs::read(path).map_err(|e| err(format!("cannot read: {e}")))?;
+    let table = match kind(path, &bytes[..bytes.len().min(8)]) {
+        Kind::Csv => read_csv(path),
+        Kind::Parquet => read_parquet(path),
+        Kind::Workbook => read_workbook(path, bytes),
+    }
+    .map_err(err)?;
+    from_table(path, table)
+}
+
+/// The table's rows checked into a manifest.
+pub fn from_table(path: &Path, table: Table) -> Result<Manifest, ConfigError> {
+    let err = |d: String| ConfigError::new(path, d);
+    for (i, c) in table.columns.iter().enumerate() {
+        if table.columns[..i].contains(c) {
+            return Err(err(format!("column {c} appears twice in the header")));
+        }
+    }
+    if !table.columns.iter().any(|c| c == "file") {
+        return Err(err(format!(
+            "no file column; the header (row 1) has {}; expected file and any of: {}",
+            if table.columns.is_empty() {
+                "no columns".to_string()
+            } else {
+                table.columns.join(", ")
+            },
+            COLUMNS[1..].join(", ")
+        )));
+    }
+    let folder = path.parent().unwrap_or(Path::new(""));
+    let rows = table
+        .rows
+        .iter()
+        .map(|(n, cells)| parse_row(folder, &table.columns, *n, cells))
+        .collect();
+    let mut normalized = vec![table.columns.join("\u{1f}")];
+    normalized.extend(table.rows.iter().map(|(_, cells)| {
+        cells
+            .iter()
+            .map(Value::normal)
+            .collect::<Vec<_>>()
+            .join("\u{1f}")
+    }));
+    Ok(Manifest {
+        path: path.to_path_buf(),
+        columns: table.columns,
+        rows,
+        normalized,
+    })
+}
+
+/// A number cell, or what is wrong with it.
+fn number(col: &str, v: &Value) -> Result<Option<f64>, String> {
+    let bad = |s: &str| format!("column {col}: '{s}': expected a number");
+    match v {
+        Value::Blank => Ok(None),
+        Value::Number(x) if x.is_finite() => Ok(Some(*x)),
+        Value::Number(x) => Err(bad(&x.to_string())),
+        Value::Text(s) => match s.parse::<f64>() {
+            Ok(x) if x.is_finite() => Ok(Some(x)),
+            _ => Err(bad(s)),
+        },
+    }
+}
+
+/// A number that must be positive.
+fn positive(col: &str, v: &Value) -> Result<Option<f64>, String> {
+    match number(col, v)? {
+        Some(x) if x <= 0.0 => Err(format!("column {col}: {x}: expected a positive number")),
+        x => Ok(x),
+    }
+}
+
+/// A label cell (text, or a number written as text).
+fn label(v: &Value) -> Option<String> {
+    match v {
+        Value::Blank => None,
+        Value::Number(x) => Some(format!("{x}")),
+        Value::Text(s) => Some(s.clone()),
+    }
+}
+
+/// A path cell resolved against the manifest's folder, and whether the
+/// file exists.
+fn resolve(folder: &Path, col: &str, v: &Value) -> Result<Option<PathBuf>, String> {
+    let Some(s) = label(v) else { return Ok(None) };
+    let p = folder.join(&s);
+    if p.is_file() {
+        Ok(Some(p))
+    } else {
+        Err(format!("column {col}: {}: no such file", p.display()))
+    }
+}
+
+/// One column's cell into the row's values.
+fn take(values: &mut RunValues, col: &str, v: &Value) -> Result<(), String> {
+    match col {
+        "direction" => {
+            values.direction = match v {
+                Value::Blank => None,
+                other => Some(
+                    label(other)
+                        .unwrap_or_default()
+                        .parse::<Direction>()
+                        .map_err(|e| format!("column {col}: {e}"))?,
+                ),
+            }
+        }
+        "rpm" => values.rpm = positive(col, v)?,
+        "unbalance_mass_kg" => values.unbalance_mass_kg = positive(col, v)?,
+        "spin_start_s" => values.spin_start_s = number(col, v)?,
+        "accel_range_g" => {
+            values.accel_range_g = number(col, v)?
+                .map(crate::ingest::units::accel_range)
+                .transpose()
+                .map_err(|e| format!("column {col}: {e}"))?
+        }
+        "gyro_range_dps" => {
+            values.gyro_range_dps = number(col, v)?
+                .map(crate::ingest::units::gyro_range)
+                .transpose()
+                .map_err(|e| format!("column {col}: {e}"))?
+        }
+        "torque_amp_nm" => values.torque_amp_nm = number(col, v)?,
+        "torque_omega_rad_s" => values.torque_omega_rad_s = number(col, v)?,
+        "torque_bias_nm" => values.torque_bias_nm = number(col, v)?,
+        _ => {}
+    }
+    Ok(())
+}
+
+/// The sensor position from its two columns: both or neither.
+fn position(columns: &[String], cells: &[Value]) -> Result<Option<[f64; 2]>, String> {
+    let get = |name: &str| -> Result<Option<f64>, String> {
+        match columns.iter().position(|c| c == name) {
+            Some(j) => number(name, cells.get(j).unwrap_or(&Value::Blank)),
+            None => Ok(None),
+        }
+    };
+    let (y, z) = (get("sensor_position_y_m")?, get("sensor_position_z_m")?);
+    match (y, z) {
+        (Some(y), Some(z)) => Ok(Some([y, z])),
+        (None, None) => Ok(None),
+        (Some(_), None) => Err("column sensor_position_z_m: blank, but sensor_position_y_m is given; expected both or neither".into()),
+        (None, Some(_)) => Err("column sensor_position_y_m: blank, but sensor_position_z_m is given; expected both or neither".into()),
+    }
+}
+
+/// One row checked: its values, and every problem it has.
+fn parse_row(folder: &Path, columns: &[String], n: usize, cells: &[Value]) -> ManifestRow {
+    let mut row = ManifestRow {
+        row: n,
+        file_cell: String::new(),
+        file: None,
+        machine: None,
+        config: None,
+        values: RunValues::default(),
+        problem: None,
+    };
+    let mut problems = Vec::new();
+    for (j, col) in columns.iter().enumerate() {
+        let v = cells.get(j).unwrap_or(&Value::Blank);
+        let res = match col.as_str() {
+            "file" => {
+                row.file_cell = label(v).unwrap_or_default();
+                match v {
+                    Value::Blank => Err("column file: blank; every row needs its log".into()),
+                    _ => resolve(folder, col, v).map(|p| row.file = p),
+                }
+            }
+            "machine" => {
+                row.machine = label(v);
+                Ok(())
+            }
+            "config" => resolve(folder, col, v).map(|p| row.config = p),
+            "sensor_position_y_m" | "sensor_position_z_m" => Ok(()),
+            c if COLUMNS.contains(&c) => take(&mut row.values, c, v),
+            _ if *v == Value::Blank => Ok(()),
+            c => Err(format!(
+                "column {c}: unknown column; expected file and any of: {}",
+                COLUMNS[1..].join(", ")
+            )),
+        };
+        if let Err(p) = res {
+            problems.push(p);
+        }
+    }
+    match position(columns, cells) {
+        Ok(p) => row.values.sensor_position_m = p,
+        Err(p) => problems.push(p),
+    }
+    if !problems.is_empty() {
+        row.problem = Some(format!("row {n}, {}", problems.join("; ")));
+    }
+    row
+}
+
+/// A polars frame (every column of it) as manifest cells.
+fn frame_table(df: &DataFrame) -> Result<Table, String> {
+    let columns: Vec<String> = df
+        .get_column_names()
+        .iter()
+        .map(|c| c.trim().to_string())
+        .collect();
+    let mut rows: Vec<(usize, Vec<Value>)> = (0..df.height())
+        .map(|i| (i + 2, Vec::with_capacity(columns.len())))
+        .collect();
+    for col in df.get_columns() {
+        for (i, row) in rows.iter_mut().enumerate() {
+            let v = col.get(i).map_err(|e| e.to_string())?;
+            row.1.push(cell(&v));
+        }
+    }
+    Ok(Table { columns, rows })
+}
+
+/// One polars value as a manifest cell.
+fn cell(v: &AnyValue) -> Value {
+    match v {
+        AnyValue::Null => Value::Blank,
+        AnyValue::String(s) => Value::text(s),
+        AnyValue::StringOwned(s) => Value::text(s),
+        AnyValue::Boolean(b) => Value::Text(b.to_string()),
+        other if other.dtype().is_primitive_numeric() => {
+            other.extract::<f64>().map_or(Value::Blank, Value::Number)
+        }
+        other => Value::text(&other.to_string()),
+    }
+}
+
+/// A CSV manifest, every cell read as text (`#` starts a comment line).
+fn read_csv(path: &Path) -> Result<Table, String> {
+    let df = CsvReadOptions::default()
+        .with_has_header(true)
+        .with_infer_schema_length(Some(0))
+        .map_parse_options(|o| o.with_comment_prefix(Some("#")))
+        .try_into_reader_with_file_path(Some(path.to_path_buf()))
+        .and_then(|r| r.finish())
+        .map_err(|e| format!("not a readable CSV table: {e}"))?;
+    debug_assert!(df
+        .get_columns()
+        .iter()
+        .all(|c| c.dtype() == &DataType::String));
+    frame_table(&df)
+}
+
+/// A Parquet manifest.
+fn read_parquet(path: &Path) -> Result<Table, String> {
+    let f = std::fs::File::open(path).map_err(|e| format!("cannot read: {e}"))?;
+    let df = ParquetReader::new(f)
+        .finish()
+        .map_err(|e| format!("not a readable Parquet table: {e}"))?;
+    frame_table(&df)
+}
+
+/// A workbook manifest: its first sheet, the first non-empty row the
+/// header, rows numbered as the sheet numbers them.
+fn read_workbook(path: &Path, bytes: Vec<u8>) -> Result<Table, String> {
+    use calamine::{Data, Reader};
+    // A panic inside the workbook reader (calamine is built with overflow
+    // checks) is a malformed file, as ingest treats it.
+    let read = std::panic::catch_unwind(move || {
+        let mut wb = calamine::open_workbook_auto_from_rs(std::io::Cursor::new(bytes))
+            .map_err(|e| format!("not a readable workbook: {e}"))?;
+        let range = wb
+            .worksheet_range_at(0)
+            .ok_or("the workbook has no sheet")?
+            .map_err(|e| format!("not a readable workbook: {e}"))?;
+        let (h, w) = range.get_size();
+        if h.saturating_mul(w) > crate::ingest::excel::MAX_SHEET_CELLS {
+            return Err(format!("the sheet spans {h} x {w} cells; too large"));
+        }
+        let r0 = range.start().map_or(0, |(r, _)| r as usize);
+        let to_value = |d: &Data| match d {
+            Data::Empty => Value::Blank,
+            Data::Int(i) => Value::Number(*i as f64),
+            Data::Float(f) => Value::Number(*f),
+            Data::String(s) => Value::text(s),
+            other => Value::text(&other.to_string()),
+        };
+        let mut rows = range
+            .rows()
+            .enumerate()
+            .map(|(i, r)| (r0 + i + 1, r.iter().map(to_value).collect::<Vec<_>>()))
+            .filter(|(_, r)| r.iter().any(|v| *v != Value::Blank));
+        let Some((_, header)) = rows.next() else {
+            return Ok(Table::default());
+        };
+        let columns = header.iter().map(Value::normal).collect();
+        Ok(Table {
+            columns,
+            rows: rows.collect(),
+        })
+    });
+    read.unwrap_or_else(|_| {
+        Err(format!(
+            "{}: the workbook reader failed on malformed content",
+            path.display()
+        ))
+    })
+}
+
+/// The options of a run with its own config file: that config's
+/// `[sensor]`, `[filter]`, `[analysis]` and `[model]` tables over the
+/// preset, then the batch's `KEY=VALUE` overrides, as the batch's own
+/// config would give them.
+pub fn options_for_config(
+    config: &Path,
+    preset: &str,
+    sets: &[String],
+) -> crate::error::Result<AnalyzeOptions> {
+    let cfg = super::config::Config::load(config)?;
+    let params = super::config::resolve_params(preset, &cfg, sets)?;
+    let mut o = AnalyzeOptions::from_settings(&cfg.analysis()?, params);
+    o.torque_in_config = super::config::torque_given(&cfg, sets);
+    Ok(o)
+}
