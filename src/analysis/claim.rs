@@ -1,26 +1,41 @@
 //! The paper's claim (Discussion 2; Conclusion 3) that the sign of the
 //! alpha bias follows the tub direction, tested over a batch's runs with
-//! the strength of the evidence (docs/model.md §8).
+//! the strength of the evidence (docs/model.md §8), over all the runs and
+//! per machine.
 //!
 //! The test: a 2×2 table of tub direction (ccw, cw) against the sign of the
 //! measured bias, over the reliable runs, and Fisher's exact test
 //! (two-sided) of independence. The flip is supported when p < 0.05 and the
 //! two directions' mean biases have opposite signs; not supported when
 //! p ≥ 0.05; undecided (`None`) when either direction has fewer than two
-//! runs. The model is checked the same way on the simulated biases, and
-//! again with the bias torque off (`B = 0`), which asks whether the
-//! suspension's nonlinearity alone flips the sign (docs/model.md §5: it
-//! does, by about 2.5e-4 rad on Table I).
+//! runs.
+//!
+//! The model is checked on the simulated biases, and again with the bias
+//! torque off (`B = 0`), which asks whether the suspension's nonlinearity
+//! alone flips the sign (docs/model.md §5: it does, by about 2.5e-4 rad on
+//! Table I). It *reproduces the sign* when its biases flip the same way by
+//! the same test; it *reproduces* the flip when, besides, each direction's
+//! measured 95 % interval holds the simulated mean. The simulated flip is
+//! also given as a fraction of the measured one,
+//! `(s_ccw − s_cw)/(m_ccw − m_cw)`, with the interval that the measured
+//! difference's 95 % (Welch) interval gives it; the simulated biases are
+//! taken as exact, since the model is deterministic given the run.
+//!
+//! The grouping is done on the summary's DataFrame: the runs in the test
+//! are a filter, the directions and the machines partitions of it (stable,
+//! so the numbers come out in the run list's order, the same for a batch
+//! and for the merge of its shards).
 
+use polars::prelude::{BooleanChunked, ChunkCompareEq, DataFrame};
 use serde::Serialize;
 
-use super::batch::RunRow;
-use super::source::Source;
 use super::statistics::{fisher_exact, t975};
+use super::summary::Summary;
+use crate::error::{Error, Result};
 use crate::model::Direction;
 
 /// The biases of one direction's runs.
-#[derive(Debug, Clone, Copy, Serialize)]
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
 pub struct Group {
     /// Runs.
     pub n: usize,
@@ -35,7 +50,7 @@ pub struct Group {
 }
 
 /// One value for each tub direction.
-#[derive(Debug, Clone, Copy, Serialize)]
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
 pub struct ByDirection<T> {
     /// Counterclockwise runs.
     pub ccw: T,
@@ -44,7 +59,7 @@ pub struct ByDirection<T> {
 }
 
 /// How often the given direction agrees with the orbit's sense.
-#[derive(Debug, Clone, Copy, Serialize)]
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
 pub struct LabelAgreement {
     /// Runs whose direction was given, not estimated.
     pub labelled: usize,
@@ -54,13 +69,23 @@ pub struct LabelAgreement {
     pub disagree: usize,
 }
 
-/// `claim.json`: the evidence that the alpha bias follows the tub direction.
-#[derive(Debug, Clone, Serialize)]
-pub struct Claim {
-    /// Runs in the batch.
-    pub runs: usize,
-    /// Runs analysed.
-    pub runs_ok: usize,
+/// The simulated bias as a fraction of the measured one.
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct Fraction {
+    /// `(s_ccw − s_cw)/(m_ccw − m_cw)`: the simulated flip over the
+    /// measured one.
+    pub value: Option<f64>,
+    /// Its 95 % interval, from the measured difference's Welch interval;
+    /// `None` where that interval holds zero (the fraction is unbounded).
+    pub ci95: Option<[f64; 2]>,
+    /// Whether each direction's measured 95 % interval holds the simulated
+    /// mean.
+    pub within_measured_ci95: ByDirection<Option<bool>>,
+}
+
+/// The evidence of a set of runs (all of a batch's, or one machine's).
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Evidence {
     /// Runs in the test: analysed, reliable, with a measured bias.
     pub runs_in_test: usize,
     /// The measured biases of the ccw runs.
@@ -71,39 +96,127 @@ pub struct Claim {
     pub sign_flip_supported: Option<bool>,
     /// Fisher's exact test's p-value.
     pub p_value: Option<f64>,
-    /// How the test decides.
-    pub method: &'static str,
-    /// Whether the simulated biases flip too.
+    /// Whether the model reproduces the flip: its sign, and each
+    /// direction's measured interval holds the simulated mean.
     pub model_reproduces: Option<bool>,
-    /// Whether they flip with the bias torque off.
+    /// Whether the simulated biases flip the same way (the same test).
+    pub model_reproduces_sign: Option<bool>,
+    /// The simulated bias as a fraction of the measured.
+    pub simulated_fraction_of_measured: Fraction,
+    /// As `model_reproduces`, with the bias torque off.
     pub model_reproduces_without_bias_torque: Option<bool>,
+    /// As `model_reproduces_sign`, with the bias torque off.
+    pub model_reproduces_sign_without_bias_torque: Option<bool>,
+    /// The simulated bias with `B = 0` as a fraction of the measured.
+    pub simulated_without_bias_torque_fraction_of_measured: Fraction,
     /// The simulated biases by direction.
     pub simulated: ByDirection<Group>,
     /// The simulated biases with `B = 0`, by direction.
     pub simulated_without_bias_torque: ByDirection<Group>,
+}
+
+/// The claim on one machine's runs.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct MachineClaim {
+    /// The machine's label.
+    pub machine: String,
+    /// Its runs in the batch.
+    pub runs: usize,
+    /// Of those, analysed.
+    pub runs_ok: usize,
+    /// The evidence of its runs.
+    #[serde(flatten)]
+    pub evidence: Evidence,
+}
+
+/// `claim.json`: the evidence that the alpha bias follows the tub direction.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Claim {
+    /// Runs in the batch.
+    pub runs: usize,
+    /// Runs analysed.
+    pub runs_ok: usize,
+    /// The evidence of all the runs.
+    #[serde(flatten)]
+    pub evidence: Evidence,
+    /// How the test decides.
+    pub method: &'static str,
     /// The given directions against the orbits.
     pub direction_label_agreement: LabelAgreement,
+    /// The claim per machine, where the runs carry a machine label (in
+    /// the order the machines first appear).
+    pub machines: Vec<MachineClaim>,
+    /// The machines whose runs support the claim.
+    pub machines_supporting: Vec<String>,
     /// What limits the evidence.
     pub notes: Vec<String>,
 }
 
-/// A run's bias of one kind (measured, simulated, simulated with `B = 0`).
-type BiasOf = dyn Fn(&RunRow) -> Option<f64>;
+const METHOD: &str = "Fisher's exact test (two-sided) of tub direction against the sign of the measured alpha bias, reliable runs only; supported when p < 0.05 and the mean biases of the two directions have opposite signs. The model reproduces the sign when its biases pass the same test with the measured signs, and reproduces the flip when each direction's measured 95 % interval also holds the simulated mean";
 
-fn biases(rows: &[&RunRow], d: Direction, get: &BiasOf) -> Vec<f64> {
-    rows.iter()
-        .filter(|r| r.direction == Some(d))
-        .filter_map(|r| get(r))
-        .collect()
+fn pe(e: polars::error::PolarsError) -> Error {
+    Error::Internal(format!("claim: {e}"))
 }
 
-fn group(rows: &[&RunRow], d: Direction, get: &BiasOf) -> Group {
-    let v = biases(rows, d, get);
+/// A number column's values, nulls left out, in row order.
+fn values(df: &DataFrame, col: &str) -> Result<Vec<f64>> {
+    Ok(df
+        .column(col)
+        .and_then(|c| c.f64())
+        .map_err(pe)?
+        .into_iter()
+        .flatten()
+        .collect())
+}
+
+/// The rows whose text column `col` equals `v`.
+fn rows_where(df: &DataFrame, col: &str, v: &str) -> Result<DataFrame> {
+    let mask: BooleanChunked = df.column(col).and_then(|c| c.str()).map_err(pe)?.equal(v);
+    df.filter(&mask).map_err(pe)
+}
+
+/// The analysed runs, and those in the test (reliable, with a measured
+/// bias).
+fn tested(df: &DataFrame) -> Result<(DataFrame, DataFrame)> {
+    let ok = rows_where(df, "status", "ok")?;
+    let reliable = ok.column("reliable").and_then(|c| c.bool()).map_err(pe)?;
+    let measured = ok
+        .column("alpha_bias_measured_rad")
+        .map_err(pe)?
+        .is_not_null();
+    let test = ok.filter(&(reliable & &measured)).map_err(pe)?;
+    Ok((ok, test))
+}
+
+/// The runs of each direction: a stable partition by `direction`.
+fn by_direction_frames(df: &DataFrame) -> Result<ByDirection<DataFrame>> {
+    let mut out = ByDirection {
+        ccw: df.clear(),
+        cw: df.clear(),
+    };
+    if df.height() == 0 {
+        return Ok(out);
+    }
+    for part in df.partition_by_stable(["direction"], true).map_err(pe)? {
+        let d = part
+            .column("direction")
+            .and_then(|c| c.str())
+            .map_err(pe)?
+            .get(0);
+        match d.and_then(|d| d.parse::<Direction>().ok()) {
+            Some(Direction::Ccw) => out.ccw = part,
+            Some(Direction::Cw) => out.cw = part,
+            None => {}
+        }
+    }
+    Ok(out)
+}
+
+fn group(v: &[f64]) -> Group {
     let n = v.len();
     let mean = v.iter().sum::<f64>() / n as f64;
     let ci = (n >= 2).then(|| {
-        let sd = (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt();
-        let h = t975(n - 1) * sd / (n as f64).sqrt();
+        let h = t975(n - 1) * sd(v, mean) / (n as f64).sqrt();
         [mean - h, mean + h]
     });
     Group {
@@ -115,18 +228,14 @@ fn group(rows: &[&RunRow], d: Direction, get: &BiasOf) -> Group {
     }
 }
 
-fn by_direction(rows: &[&RunRow], get: &BiasOf) -> ByDirection<Group> {
-    ByDirection {
-        ccw: group(rows, Direction::Ccw, get),
-        cw: group(rows, Direction::Cw, get),
-    }
+/// The sample standard deviation about `mean`.
+fn sd(v: &[f64], mean: f64) -> f64 {
+    (v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
 }
 
 /// Whether a set of biases flips sign with direction, and the p-value;
 /// `None` with fewer than two runs a direction.
-fn flips(rows: &[&RunRow], get: &BiasOf) -> (Option<bool>, Option<f64>) {
-    let ccw = biases(rows, Direction::Ccw, get);
-    let cw = biases(rows, Direction::Cw, get);
+fn flips(ccw: &[f64], cw: &[f64]) -> (Option<bool>, Option<f64>) {
     if ccw.len() < 2 || cw.len() < 2 {
         return (None, None);
     }
@@ -138,92 +247,314 @@ fn flips(rows: &[&RunRow], get: &BiasOf) -> (Option<bool>, Option<f64>) {
     (Some(p < 0.05 && mc.signum() != mw.signum()), Some(p))
 }
 
+/// The measured difference of the direction means, `m_ccw − m_cw`, and its
+/// 95 % Welch interval (Welch–Satterthwaite degrees of freedom, rounded
+/// down).
+fn welch(ccw: &[f64], cw: &[f64]) -> Option<(f64, [f64; 2])> {
+    if ccw.len() < 2 || cw.len() < 2 {
+        return None;
+    }
+    let (n1, n2) = (ccw.len() as f64, cw.len() as f64);
+    let (m1, m2) = (ccw.iter().sum::<f64>() / n1, cw.iter().sum::<f64>() / n2);
+    let (v1, v2) = (sd(ccw, m1).powi(2) / n1, sd(cw, m2).powi(2) / n2);
+    let se = (v1 + v2).sqrt();
+    let df = (v1 + v2).powi(2) / (v1 * v1 / (n1 - 1.0) + v2 * v2 / (n2 - 1.0));
+    let df = if df.is_finite() {
+        (df.floor() as usize).max(1)
+    } else {
+        ccw.len() + cw.len() - 2
+    };
+    let d = m1 - m2;
+    let h = t975(df) * se;
+    Some((d, [d - h, d + h]))
+}
+
+/// The model against the measurement: sign, fraction, intervals.
+fn model_check(
+    measured: &ByDirection<Vec<f64>>,
+    simulated: &ByDirection<Vec<f64>>,
+) -> (Option<bool>, Option<bool>, Fraction) {
+    let (m, s) = (
+        ByDirection {
+            ccw: group(&measured.ccw),
+            cw: group(&measured.cw),
+        },
+        ByDirection {
+            ccw: group(&simulated.ccw),
+            cw: group(&simulated.cw),
+        },
+    );
+    let within = |g: &Group, s: &Group| match (g.bias_ci95_rad, s.bias_mean_rad) {
+        (Some([lo, hi]), Some(v)) => Some(lo <= v && v <= hi),
+        _ => None,
+    };
+    let within = ByDirection {
+        ccw: within(&m.ccw, &s.ccw),
+        cw: within(&m.cw, &s.cw),
+    };
+    let same = |g: &Group, s: &Group| match (g.bias_mean_rad, s.bias_mean_rad) {
+        (Some(a), Some(b)) => a.signum() == b.signum(),
+        _ => false,
+    };
+    let sign = flips(&simulated.ccw, &simulated.cw)
+        .0
+        .map(|f| f && same(&m.ccw, &s.ccw) && same(&m.cw, &s.cw));
+    let reproduces = sign.map(|ok| ok && within.ccw == Some(true) && within.cw == Some(true));
+    let sd = match (s.ccw.bias_mean_rad, s.cw.bias_mean_rad) {
+        (Some(a), Some(b)) => Some(a - b),
+        _ => None,
+    };
+    let w = welch(&measured.ccw, &measured.cw);
+    let value = sd.zip(w).map(|(s, (d, _))| s / d);
+    let ci95 = sd.zip(w).and_then(|(s, (_, [lo, hi]))| {
+        (lo * hi > 0.0).then(|| {
+            let (a, b) = (s / lo, s / hi);
+            [a.min(b), a.max(b)]
+        })
+    });
+    (
+        reproduces,
+        sign,
+        Fraction {
+            value,
+            ci95,
+            within_measured_ci95: within,
+        },
+    )
+}
+
+/// One bias column of the test's runs, by direction.
+fn split(dirs: &ByDirection<DataFrame>, col: &str) -> Result<ByDirection<Vec<f64>>> {
+    Ok(ByDirection {
+        ccw: values(&dirs.ccw, col)?,
+        cw: values(&dirs.cw, col)?,
+    })
+}
+
+/// The evidence of the runs in a test.
+fn evidence(test: &DataFrame) -> Result<Evidence> {
+    let dirs = by_direction_frames(test)?;
+    let meas = split(&dirs, "alpha_bias_measured_rad")?;
+    let sim = split(&dirs, "alpha_bias_simulated_rad")?;
+    let sim0 = split(&dirs, "alpha_bias_simulated_no_bias_torque_rad")?;
+    let (supported, p) = flips(&meas.ccw, &meas.cw);
+    let (repro, sign, fraction) = model_check(&meas, &sim);
+    let (repro0, sign0, fraction0) = model_check(&meas, &sim0);
+    let groups = |v: &ByDirection<Vec<f64>>| ByDirection {
+        ccw: group(&v.ccw),
+        cw: group(&v.cw),
+    };
+    let m = groups(&meas);
+    Ok(Evidence {
+        runs_in_test: test.height(),
+        ccw: m.ccw,
+        cw: m.cw,
+        sign_flip_supported: supported,
+        p_value: p,
+        model_reproduces: repro,
+        model_reproduces_sign: sign,
+        simulated_fraction_of_measured: fraction,
+        model_reproduces_without_bias_torque: repro0,
+        model_reproduces_sign_without_bias_torque: sign0,
+        simulated_without_bias_torque_fraction_of_measured: fraction0,
+        simulated: groups(&sim),
+        simulated_without_bias_torque: groups(&sim0),
+    })
+}
+
+/// The claim per machine: a stable partition of the batch by `machine`,
+/// unlabelled runs left out.
+fn per_machine(df: &DataFrame) -> Result<Vec<MachineClaim>> {
+    let labelled = df
+        .filter(&df.column("machine").map_err(pe)?.is_not_null())
+        .map_err(pe)?;
+    if labelled.height() == 0 {
+        return Ok(Vec::new());
+    }
+    let mut out = Vec::new();
+    for part in labelled
+        .partition_by_stable(["machine"], true)
+        .map_err(pe)?
+    {
+        let name = part
+            .column("machine")
+            .and_then(|c| c.str())
+            .map_err(pe)?
+            .get(0);
+        let (ok, test) = tested(&part)?;
+        out.push(MachineClaim {
+            machine: name.unwrap_or_default().to_string(),
+            runs: part.height(),
+            runs_ok: ok.height(),
+            evidence: evidence(&test)?,
+        });
+    }
+    Ok(out)
+}
+
+/// How often the given directions (not estimated) agree with the orbits.
+fn label_agreement(ok: &DataFrame) -> Result<LabelAgreement> {
+    let src = ok
+        .column("direction_source")
+        .and_then(|c| c.str())
+        .map_err(pe)?;
+    let dir = ok.column("direction").and_then(|c| c.str()).map_err(pe)?;
+    let orbit = ok
+        .column("orbit_direction")
+        .and_then(|c| c.str())
+        .map_err(pe)?;
+    let (mut labelled, mut agree) = (0, 0);
+    for i in 0..ok.height() {
+        if src.get(i).is_some_and(|s| s.starts_with("estimated")) {
+            continue;
+        }
+        labelled += 1;
+        agree += usize::from(dir.get(i) == orbit.get(i));
+    }
+    Ok(LabelAgreement {
+        labelled,
+        agree,
+        disagree: labelled - agree,
+    })
+}
+
 /// The notes that say what limits the evidence.
 fn notes(
-    rows: &[RunRow],
-    ok: &[&RunRow],
-    reliable: &[&RunRow],
-    supported: Option<bool>,
+    runs: usize,
+    ok: usize,
+    e: &Evidence,
+    estimated: bool,
+    machines: &[MachineClaim],
+    unlabelled: usize,
 ) -> Vec<String> {
     let mut notes = Vec::new();
-    let excluded = ok.len() - reliable.len();
+    let excluded = ok - e.runs_in_test;
     if excluded > 0 {
         notes.push(format!("{excluded} run(s) left out of the test: clipped (unreliable) or without a measured bias"));
     }
-    let failed = rows.len() - ok.len();
-    if failed > 0 {
-        notes.push(format!("{failed} run(s) failed and are not counted"));
+    if runs > ok {
+        notes.push(format!("{} run(s) failed and are not counted", runs - ok));
     }
-    if supported.is_none() {
-        let n = |d| reliable.iter().filter(|r| r.direction == Some(d)).count();
+    if e.sign_flip_supported.is_none() {
         notes.push(format!(
             "too little evidence to test the claim: {} ccw and {} cw reliable run(s); at least two of each are needed",
-            n(Direction::Ccw),
-            n(Direction::Cw)
+            e.ccw.n, e.cw.n
         ));
     }
-    if ok.iter().any(|r| estimated(r)) {
+    if estimated {
         notes.push("some directions were estimated from the orbit, not given: their agreement is not evidence".into());
+    }
+    if !machines.is_empty() && unlabelled > 0 {
+        notes.push(format!("{unlabelled} run(s) carry no machine label: they count over all the runs, not for any machine"));
     }
     notes.push("the measured bias depends on the assumed torque only through the comparison; a torque fitted to the log makes the simulated bias no independent test".into());
     notes
 }
 
-fn estimated(r: &RunRow) -> bool {
-    matches!(r.direction_source, Some(Source::Estimated(_)))
+/// The claim tested over a batch's summary, over all its runs and per
+/// machine.
+pub fn claim(summary: &Summary) -> Result<Claim> {
+    let df = summary.frame();
+    let (ok, test) = tested(df)?;
+    let evidence = evidence(&test)?;
+    let machines = per_machine(df)?;
+    let estimated = ok
+        .column("direction_source")
+        .and_then(|c| c.str())
+        .map_err(pe)?
+        .into_iter()
+        .any(|s| s.is_some_and(|s| s.starts_with("estimated")));
+    let unlabelled = df.column("machine").map_err(pe)?.null_count();
+    let notes = notes(
+        df.height(),
+        ok.height(),
+        &evidence,
+        estimated,
+        &machines,
+        unlabelled,
+    );
+    Ok(Claim {
+        runs: df.height(),
+        runs_ok: ok.height(),
+        method: METHOD,
+        direction_label_agreement: label_agreement(&ok)?,
+        machines_supporting: machines
+            .iter()
+            .filter(|m| m.evidence.sign_flip_supported == Some(true))
+            .map(|m| m.machine.clone())
+            .collect(),
+        machines,
+        evidence,
+        notes,
+    })
 }
 
-/// The claim tested over a batch's rows.
-pub fn claim(rows: &[RunRow]) -> Claim {
-    let ok: Vec<&RunRow> = rows.iter().filter(|r| r.is_ok()).collect();
-    let reliable: Vec<&RunRow> = ok
-        .iter()
-        .copied()
-        .filter(|r| r.reliable && r.alpha_bias_measured_rad.is_some())
-        .collect();
-    let meas: &BiasOf = &|r| r.alpha_bias_measured_rad;
-    let sim: &BiasOf = &|r| r.alpha_bias_simulated_rad;
-    let sim0: &BiasOf = &|r| r.alpha_bias_simulated_no_bias_torque_rad;
-    let (supported, p) = flips(&reliable, meas);
-    let labelled: Vec<&&RunRow> = ok.iter().filter(|r| !estimated(r)).collect();
-    let agree = labelled
-        .iter()
-        .filter(|r| r.direction == r.orbit_direction)
-        .count();
-    let measured = by_direction(&reliable, meas);
-    Claim {
-        runs: rows.len(),
-        runs_ok: ok.len(),
-        runs_in_test: reliable.len(),
-        ccw: measured.ccw,
-        cw: measured.cw,
-        sign_flip_supported: supported,
-        p_value: p,
-        method: "Fisher's exact test (two-sided) of tub direction against the sign of the measured alpha bias, reliable runs only; supported when p < 0.05 and the mean biases of the two directions have opposite signs",
-        model_reproduces: flips(&reliable, sim).0,
-        model_reproduces_without_bias_torque: flips(&reliable, sim0).0,
-        simulated: by_direction(&reliable, sim),
-        simulated_without_bias_torque: by_direction(&reliable, sim0),
-        direction_label_agreement: LabelAgreement {
-            labelled: labelled.len(),
-            agree,
-            disagree: labelled.len() - agree,
-        },
-        notes: notes(rows, &ok, &reliable, supported),
+/// A fraction in words: `7.3 % of the measured (95 % interval 6.1–9.0 %)`.
+fn fraction_words(f: &Fraction) -> String {
+    match (f.value, f.ci95) {
+        (Some(v), Some([a, b])) => format!(
+            "{:.1} % of the measured (95 % interval {:.1}–{:.1} %)",
+            100.0 * v,
+            100.0 * a,
+            100.0 * b
+        ),
+        (Some(v), None) => format!("{:.1} % of the measured (interval unbounded)", 100.0 * v),
+        _ => "not comparable".into(),
+    }
+}
+
+/// What the model does with the flip, in words.
+fn model_words(repro: Option<bool>, sign: Option<bool>) -> &'static str {
+    match (repro, sign) {
+        (Some(true), _) => "reproduces the flip",
+        (_, Some(true)) => "reproduces the sign only",
+        (_, Some(false)) => "does not reproduce the flip",
+        _ => "cannot be checked",
     }
 }
 
 /// The verdict in words.
 pub fn verdict(c: &Claim) -> String {
-    match (c.sign_flip_supported, c.p_value) {
+    let e = &c.evidence;
+    let mut v = match (e.sign_flip_supported, e.p_value) {
         (Some(true), Some(p)) => format!(
-            "Supported: the alpha bias has opposite signs for the two tub directions (ccw mean {:.3e} rad, cw mean {:.3e} rad; Fisher's exact test p = {p:.3e}). The model {} the flip{}.",
-            c.ccw.bias_mean_rad.unwrap_or(f64::NAN),
-            c.cw.bias_mean_rad.unwrap_or(f64::NAN),
-            if c.model_reproduces == Some(true) { "reproduces" } else { "does not reproduce" },
-            if c.model_reproduces_without_bias_torque == Some(true) { ", even without the bias torque (the suspension's nonlinearity alone)" } else { "" }
+            "Supported: the alpha bias has opposite signs for the two tub directions (ccw mean {:.3e} rad, cw mean {:.3e} rad; Fisher's exact test p = {p:.3e}). The model {}: its bias is {}; without the bias torque (the suspension's nonlinearity alone) it {}: {}.",
+            e.ccw.bias_mean_rad.unwrap_or(f64::NAN),
+            e.cw.bias_mean_rad.unwrap_or(f64::NAN),
+            model_words(e.model_reproduces, e.model_reproduces_sign),
+            fraction_words(&e.simulated_fraction_of_measured),
+            model_words(e.model_reproduces_without_bias_torque, e.model_reproduces_sign_without_bias_torque),
+            fraction_words(&e.simulated_without_bias_torque_fraction_of_measured),
         ),
         (Some(false), Some(p)) => format!("Not supported by these runs: the sign of the bias does not separate the directions (Fisher's exact test p = {p:.3e})."),
         _ => "Undecided: too little evidence (at least two reliable runs of each direction are needed).".to_string(),
+    };
+    if !c.machines.is_empty() {
+        v.push_str(&format!(" {}", machines_words(c)));
     }
+    v
+}
+
+/// Which machines support the claim, in words.
+pub fn machines_words(c: &Claim) -> String {
+    let pick = |want: Option<bool>| -> Vec<&str> {
+        c.machines
+            .iter()
+            .filter(|m| m.evidence.sign_flip_supported == want)
+            .map(|m| m.machine.as_str())
+            .collect()
+    };
+    let list = |v: Vec<&str>| {
+        if v.is_empty() {
+            "none".to_string()
+        } else {
+            v.join(", ")
+        }
+    };
+    format!(
+        "Per machine: supported on {}; not supported on {}; undecided on {}.",
+        list(pick(Some(true))),
+        list(pick(Some(false))),
+        list(pick(None))
+    )
 }

@@ -17,12 +17,14 @@ pub mod drive;
 pub mod fit;
 pub mod likewise;
 pub mod manifest;
+pub mod merge;
 pub mod metrics;
 pub mod order;
 pub mod reconstruct;
 pub mod sidecar;
 pub mod source;
 pub mod statistics;
+pub mod summary;
 pub mod torque;
 pub mod validate;
 

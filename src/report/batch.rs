@@ -1,6 +1,10 @@
-//! The batch report: `index.html` with the summary table (each run linked
-//! to its report), the claim's verdict in words, and a plot of the alpha
-//! bias per run, coloured by direction, with the 95 % intervals.
+//! The batch report: the summary frame written as `summary.csv` and
+//! `summary.parquet`, `claim.json`, `batch.json` (which part of which
+//! batch), and `index.html` with the summary table (each run linked to its
+//! report), the claim's verdict in words (over all the runs and per
+//! machine), and a plot of the alpha bias per run, coloured by direction,
+//! with the 95 % intervals. Each run's report can carry its series as
+//! Parquet as well ([`write_run`]).
 
 use std::path::Path;
 
@@ -8,8 +12,12 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::analysis::batch::RunRow;
+use polars::prelude::{AnyValue, Column, DataFrame, ParquetWriter};
+
+use crate::analysis::batch::{PartInfo, RunRow};
 use crate::analysis::claim::Claim;
+use crate::analysis::summary::Summary;
+use crate::analysis::Analysis;
 use crate::error::{Error, Result};
 use crate::model::Direction;
 
@@ -162,13 +170,42 @@ pub fn bias_plot_svg(rows: &[RunRow]) -> Result<String> {
     Ok(svg)
 }
 
-/// Write the batch's tables into `dir`: `summary.csv`, `claim.json`, and
-/// `index.html` with `bias.svg`, each atomically.
-pub fn write_outputs(dir: &Path, rows: &[RunRow], claim: &Claim) -> Result<()> {
-    write_summary(rows, &dir.join("summary.csv"))?;
-    let text = serde_json::to_string_pretty(claim).map_err(|e| Error::Internal(e.to_string()))?;
-    crate::output::write_atomic(&dir.join("claim.json"), |w| writeln!(w, "{text}"))?;
-    write_index(dir, rows, claim)
+crate::error::choice! {
+    /// The format of a batch run's series (`measured`, `simulated`,
+    /// `model`): CSV always, Parquet as well on request.
+    pub enum SeriesFormat("series format") {
+        /// `*.csv` only.
+        Csv = "csv",
+        /// `*.csv` and `*.parquet`.
+        Parquet = "parquet",
+    }
+}
+
+/// The href of a run's report directory, relative to `index.html`.
+pub type RunLink = dyn Fn(&RunRow) -> String;
+
+/// Write the batch's tables into `dir`: `summary.csv`, `summary.parquet`,
+/// `claim.json`, `index.html` with `bias.svg`, and last `batch.json`, so
+/// that a directory with `batch.json` is a finished part. Each file is
+/// written atomically.
+pub fn write_outputs(
+    dir: &Path,
+    summary: &Summary,
+    claim: &Claim,
+    part: &PartInfo,
+    link: &RunLink,
+) -> Result<()> {
+    write_summary_csv(summary.frame(), &dir.join("summary.csv"))?;
+    write_parquet(summary.frame(), &dir.join("summary.parquet"))?;
+    write_json(&dir.join("claim.json"), claim)?;
+    let rows = summary.rows().map_err(Error::Internal)?;
+    write_index(dir, &rows, claim, part, link)?;
+    write_json(&dir.join("batch.json"), part)
+}
+
+fn write_json(path: &Path, v: &impl serde::Serialize) -> Result<()> {
+    let text = serde_json::to_string_pretty(v).map_err(|e| Error::Internal(e.to_string()))?;
+    crate::output::write_atomic(path, |w| writeln!(w, "{text}"))
 }
 
 fn csv_field(s: &str) -> String {
@@ -179,94 +216,226 @@ fn csv_field(s: &str) -> String {
     }
 }
 
-fn opt(v: Option<f64>) -> String {
-    v.map(|x| format!("{x}")).unwrap_or_default()
+/// One cell as CSV: empty for null, numbers in Rust's shortest round-trip
+/// form, text quoted where it must be.
+fn csv_cell(v: &AnyValue) -> String {
+    match v {
+        AnyValue::Null => String::new(),
+        AnyValue::Float64(x) => format!("{x}"),
+        AnyValue::Int64(i) => i.to_string(),
+        AnyValue::Boolean(b) => b.to_string(),
+        AnyValue::String(s) => csv_field(s),
+        AnyValue::StringOwned(s) => csv_field(s),
+        other => csv_field(&other.to_string()),
+    }
 }
 
-/// `summary.csv`, one row per run, written atomically.
-pub fn write_summary(rows: &[RunRow], path: &Path) -> Result<()> {
+/// A frame as CSV: its header, then one line a row, written atomically.
+pub fn write_summary_csv(df: &DataFrame, path: &Path) -> Result<()> {
+    let names: Vec<String> = df
+        .get_column_names()
+        .iter()
+        .map(|c| c.to_string())
+        .collect();
+    let mut lines = Vec::with_capacity(df.height());
+    for i in 0..df.height() {
+        let cells: Vec<String> = df
+            .get_columns()
+            .iter()
+            .map(|c| c.get(i).map(|v| csv_cell(&v)))
+            .collect::<std::result::Result<_, _>>()
+            .map_err(|e| Error::Internal(format!("summary row {i}: {e}")))?;
+        lines.push(cells.join(","));
+    }
     crate::output::write_atomic(path, |w| {
-        writeln!(w, "run,status,error,direction,direction_source,orbit_direction,speed_rpm,alpha_bias_measured_rad,alpha_bias_simulated_rad,y_rms_m,z_rms_m,alpha_rms_rad,y_nrmse,z_nrmse,alpha_nrmse")?;
-        for r in rows {
-            let f = [
-                csv_field(&r.run),
-                r.status.to_string(),
-                csv_field(&r.error),
-                name_or_empty(r.direction),
-                csv_field(
-                    &r.direction_source
-                        .map(|s| s.to_string())
-                        .unwrap_or_default(),
-                ),
-                name_or_empty(r.orbit_direction),
-                opt(r.speed_rpm),
-                opt(r.alpha_bias_measured_rad),
-                opt(r.alpha_bias_simulated_rad),
-                opt(r.y_rms_m),
-                opt(r.z_rms_m),
-                opt(r.alpha_rms_rad),
-                opt(r.y_nrmse),
-                opt(r.z_nrmse),
-                opt(r.alpha_nrmse),
-            ];
-            writeln!(w, "{}", f.join(","))?;
+        writeln!(w, "{}", names.join(","))?;
+        for l in &lines {
+            writeln!(w, "{l}")?;
         }
         Ok(())
     })
 }
 
-/// Write `index.html` (and `bias.svg`) into `dir`, atomically.
-pub fn write_index(dir: &Path, rows: &[RunRow], claim: &Claim) -> Result<()> {
-    let svg = bias_plot_svg(rows)?;
-    crate::output::write_atomic(&dir.join("bias.svg"), |w| w.write_all(svg.as_bytes()))?;
-    let mut h = String::from("<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>drumval batch</title><style>body{font-family:DejaVu Sans,Arial,sans-serif;max-width:1200px;margin:2em auto}table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:3px 7px;text-align:right}th{background:#eee}.err{color:#a00;text-align:left}svg{max-width:100%;height:auto}</style></head><body>");
-    h.push_str("<h1>drumval batch</h1><h2>Does the alpha bias follow the tub direction?</h2>");
+/// A frame as Parquet, written atomically.
+pub fn write_parquet(df: &DataFrame, path: &Path) -> Result<()> {
+    let mut df = df.clone();
+    crate::output::write_atomic(path, |w| {
+        ParquetWriter::new(w)
+            .finish(&mut df)
+            .map(|_| ())
+            .map_err(std::io::Error::other)
+    })
+}
+
+/// The run's series as Parquet: `measured.parquet`, `simulated.parquet`
+/// and `model.parquet` with the columns `t, y, z, alpha`, as the CSVs.
+fn write_series_parquet(a: &Analysis, dir: &Path) -> Result<()> {
+    for (name, [y, z, al]) in [
+        ("measured.parquet", &a.measured),
+        ("simulated.parquet", &a.simulated),
+        ("model.parquet", &a.model),
+    ] {
+        let df = DataFrame::new(vec![
+            Column::new("t".into(), &a.t),
+            Column::new("y".into(), y),
+            Column::new("z".into(), z),
+            Column::new("alpha".into(), al),
+        ])
+        .map_err(|e| Error::Internal(format!("{name}: {e}")))?;
+        write_parquet(&df, &dir.join(name))?;
+    }
+    Ok(())
+}
+
+/// Write one batch run's report into `out`: the analyze report, and with
+/// [`SeriesFormat::Parquet`] its series as Parquet too. Either way the
+/// directory appears whole: the Parquet report is finished under a hidden
+/// name beside `out` and renamed into place.
+pub fn write_run(a: &Analysis, out: &Path, format: SeriesFormat) -> Result<()> {
+    if format == SeriesFormat::Csv {
+        return super::write_report(a, out).map(|_| ());
+    }
+    let name = out
+        .file_name()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "run".into());
+    let pid = std::process::id();
+    let staging = out.with_file_name(format!(".{name}.staging-{pid}"));
+    let done = super::write_report(a, &staging).and_then(|_| write_series_parquet(a, &staging));
+    if let Err(e) = done {
+        let _ = std::fs::remove_dir_all(&staging);
+        return Err(e);
+    }
+    let old = out.with_file_name(format!(".{name}.old-{pid}"));
+    if out.exists() {
+        std::fs::rename(out, &old).map_err(|e| Error::output(out, e))?;
+    }
+    std::fs::rename(&staging, out).map_err(|e| Error::output(out, e))?;
+    if old.exists() {
+        let _ = std::fs::remove_dir_all(&old);
+    }
+    Ok(())
+}
+
+const STYLE: &str = "body{font-family:DejaVu Sans,Arial,sans-serif;max-width:1200px;margin:2em auto}table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:3px 7px;text-align:right}th{background:#eee}.err{color:#a00;text-align:left}svg{max-width:100%;height:auto}";
+
+/// The verdict, the notes, and the claim per machine.
+fn verdict_html(claim: &Claim, part: &PartInfo) -> String {
+    let mut h = String::from("<h2>Does the alpha bias follow the tub direction?</h2>");
+    if part.shard.n > 1 {
+        h.push_str(&format!(
+            "<p><i>Part {} of a batch of {} runs: the claim below is this part's runs only; <code>drumval merge</code> joins the parts.</i></p>",
+            part.shard, part.runs_in_batch
+        ));
+    }
     h.push_str(&format!(
-        "<p><b>{}</b></p>",
+        "<p><b>{}</b></p><ul>",
         esc(&crate::analysis::claim::verdict(claim))
     ));
-    h.push_str("<ul>");
     for n in &claim.notes {
         h.push_str(&format!("<li>{}</li>", esc(n)));
     }
     h.push_str("</ul>");
+    if claim.machines.is_empty() {
+        return h;
+    }
+    h.push_str("<h3>Per machine</h3><table><tr><th>machine</th><th>runs</th><th>in test</th><th>ccw mean</th><th>cw mean</th><th>p</th><th>supported</th><th>model</th><th>simulated / measured</th></tr>");
+    let e = |v: Option<f64>| v.map(|x| format!("{x:.3e}")).unwrap_or_default();
+    let yn = |v: Option<bool>| match v {
+        Some(true) => "yes",
+        Some(false) => "no",
+        None => "undecided",
+    };
+    for m in &claim.machines {
+        let ev = &m.evidence;
+        h.push_str(&format!(
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            esc(&m.machine),
+            m.runs,
+            ev.runs_in_test,
+            e(ev.ccw.bias_mean_rad),
+            e(ev.cw.bias_mean_rad),
+            e(ev.p_value),
+            yn(ev.sign_flip_supported),
+            match (ev.model_reproduces, ev.model_reproduces_sign) {
+                (Some(true), _) => "reproduces",
+                (_, Some(true)) => "sign only",
+                (_, Some(false)) => "no",
+                _ => "undecided",
+            },
+            ev.simulated_fraction_of_measured
+                .value
+                .map(|v| format!("{:.1} %", 100.0 * v))
+                .unwrap_or_default()
+        ));
+    }
+    h.push_str("</table>");
+    h
+}
+
+/// One run's row of the table.
+fn run_html(r: &RunRow, href: &str, machines: bool) -> String {
+    let name = if r.is_ok() {
+        format!("<a href=\"{}/report.html\">{}</a>", esc(href), esc(&r.run))
+    } else {
+        esc(&r.run)
+    };
+    let machine = if machines {
+        format!("<td>{}</td>", esc(r.machine.as_deref().unwrap_or("")))
+    } else {
+        String::new()
+    };
+    if !r.is_ok() {
+        return format!(
+            "<tr><td>{name}</td>{machine}<td>error</td><td class=\"err\" colspan=\"12\">{}</td></tr>",
+            esc(&r.error)
+        );
+    }
+    let f = |v: Option<f64>| v.map(|x| format!("{x:.4e}")).unwrap_or_default();
+    format!(
+        "<tr><td>{name}</td>{machine}<td>{}{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.1}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.3}</td><td>{:.3}</td><td>{:.3}</td></tr>",
+        r.status,
+        if r.reliable { "" } else { " (unreliable)" },
+        name_or_empty(r.direction),
+        esc(&r.direction_source.map(|s| s.to_string()).unwrap_or_default()),
+        name_or_empty(r.orbit_direction),
+        r.speed_rpm.unwrap_or(f64::NAN),
+        f(r.alpha_bias_measured_rad),
+        r.alpha_bias_ci95_rad.map(|[a, b]| format!("[{a:.3e}, {b:.3e}]")).unwrap_or_default(),
+        f(r.alpha_bias_simulated_rad),
+        f(r.y_rms_m),
+        f(r.z_rms_m),
+        r.y_nrmse.unwrap_or(f64::NAN),
+        r.z_nrmse.unwrap_or(f64::NAN),
+        r.alpha_nrmse.unwrap_or(f64::NAN)
+    )
+}
+
+/// Write `index.html` (and `bias.svg`) into `dir`, atomically; `link`
+/// gives each run's report directory relative to `dir`.
+pub fn write_index(
+    dir: &Path,
+    rows: &[RunRow],
+    claim: &Claim,
+    part: &PartInfo,
+    link: &RunLink,
+) -> Result<()> {
+    let svg = bias_plot_svg(rows)?;
+    crate::output::write_atomic(&dir.join("bias.svg"), |w| w.write_all(svg.as_bytes()))?;
+    let mut h = format!("<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>drumval batch</title><style>{STYLE}</style></head><body><h1>drumval batch</h1>");
+    h.push_str(&verdict_html(claim, part));
     h.push_str(&format!(
         "<div>{}</div>",
         svg.trim_start_matches(|c| c != '<')
     ));
-    h.push_str("<h2>Runs</h2><table><tr><th>run</th><th>status</th><th>direction</th><th>source</th><th>orbit</th><th>rpm</th><th>bias measured</th><th>95 % interval</th><th>bias simulated</th><th>y RMS</th><th>z RMS</th><th>y NRMSE</th><th>z NRMSE</th><th>alpha NRMSE</th></tr>");
-    let f = |v: Option<f64>| v.map(|x| format!("{x:.4e}")).unwrap_or_default();
+    let machines = rows.iter().any(|r| r.machine.is_some());
+    h.push_str(&format!(
+        "<h2>Runs</h2><table><tr><th>run</th>{}<th>status</th><th>direction</th><th>source</th><th>orbit</th><th>rpm</th><th>bias measured</th><th>95 % interval</th><th>bias simulated</th><th>y RMS</th><th>z RMS</th><th>y NRMSE</th><th>z NRMSE</th><th>alpha NRMSE</th></tr>",
+        if machines { "<th>machine</th>" } else { "" }
+    ));
     for r in rows {
-        let name = if r.is_ok() {
-            format!("<a href=\"{0}/report.html\">{0}</a>", esc(&r.run))
-        } else {
-            esc(&r.run)
-        };
-        if !r.is_ok() {
-            h.push_str(&format!(
-                "<tr><td>{name}</td><td>error</td><td class=\"err\" colspan=\"12\">{}</td></tr>",
-                esc(&r.error)
-            ));
-            continue;
-        }
-        h.push_str(&format!(
-            "<tr><td>{name}</td><td>{}{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.1}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.3}</td><td>{:.3}</td><td>{:.3}</td></tr>",
-            r.status,
-            if r.reliable { "" } else { " (unreliable)" },
-            name_or_empty(r.direction),
-            esc(&r.direction_source.map(|s| s.to_string()).unwrap_or_default()),
-            name_or_empty(r.orbit_direction),
-            r.speed_rpm.unwrap_or(f64::NAN),
-            f(r.alpha_bias_measured_rad),
-            r.alpha_bias_ci95_rad.map(|[a, b]| format!("[{a:.3e}, {b:.3e}]")).unwrap_or_default(),
-            f(r.alpha_bias_simulated_rad),
-            f(r.y_rms_m),
-            f(r.z_rms_m),
-            r.y_nrmse.unwrap_or(f64::NAN),
-            r.z_nrmse.unwrap_or(f64::NAN),
-            r.alpha_nrmse.unwrap_or(f64::NAN)
-        ));
+        h.push_str(&run_html(r, &link(r), machines));
     }
-    h.push_str("</table><p>Written by drumval batch; the claim's numbers are in claim.json, the rows in summary.csv.</p></body></html>\n");
+    h.push_str("</table><p>Written by drumval batch; the claim's numbers are in claim.json, the rows in summary.csv and summary.parquet.</p></body></html>\n");
     crate::output::write_atomic(&dir.join("index.html"), |w| w.write_all(h.as_bytes()))
 }

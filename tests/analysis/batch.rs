@@ -1,5 +1,6 @@
 //! `drumval batch`: the claim on the shipped data (sign flip supported, with
-//! a p-value; the model reproduces it, even without the bias torque), a
+//! a p-value; the model reproduces it, and without the bias torque the sign
+//! only, at 7.4 % of the size), a
 //! one-direction set (undecided, with a note), and a corrupt file among good
 //! ones (the others still report; exit code 3).
 
@@ -45,8 +46,21 @@ fn the_shipped_data_supports_the_sign_flip() {
         .as_str()
         .unwrap()
         .starts_with("Fisher's exact test"));
+    // With the sidecars' torque the model holds the flip's size too: its
+    // mean lies in each direction's measured interval, 99.9 % of the
+    // measured flip (95 % interval 96.8-103.2 %).
     assert_eq!(c["model_reproduces"], true);
-    assert_eq!(c["model_reproduces_without_bias_torque"], true);
+    assert_eq!(c["model_reproduces_sign"], true);
+    let f = &c["simulated_fraction_of_measured"];
+    assert!((f["value"].as_f64().unwrap() - 0.9987).abs() < 1e-3, "{f}");
+    assert!((f["ci95"][0].as_f64().unwrap() - 0.968).abs() < 1e-3, "{f}");
+    assert!((f["ci95"][1].as_f64().unwrap() - 1.032).abs() < 1e-3, "{f}");
+    assert_eq!(f["within_measured_ci95"]["cw"], true);
+    // Without it the suspension alone flips the sign but gives 7.4 % of
+    // the size: the sign only.
+    assert_eq!(c["model_reproduces_without_bias_torque"], false);
+    assert_eq!(c["model_reproduces_sign_without_bias_torque"], true);
+    assert!(stdout.contains("The model reproduces the flip: its bias is 99.9 % of the measured (95 % interval 96.8–103.2 %); without the bias torque (the suspension's nonlinearity alone) it reproduces the sign only: 7.4 % of the measured (95 % interval 7.2–7.7 %)."), "{stdout}");
     assert_eq!(c["ccw"]["negative"], 5);
     assert_eq!(c["cw"]["positive"], 4);
     assert!(c["ccw"]["bias_ci95_rad"].is_array());
@@ -58,7 +72,7 @@ fn the_shipped_data_supports_the_sign_flip() {
     assert!((b0 + 2.5e-4).abs() < 0.3e-4, "{b0}");
     let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
     let header = summary.lines().next().unwrap();
-    assert_eq!(header, "run,status,error,direction,direction_source,orbit_direction,speed_rpm,alpha_bias_measured_rad,alpha_bias_simulated_rad,y_rms_m,z_rms_m,alpha_rms_rad,y_nrmse,z_nrmse,alpha_nrmse");
+    assert_eq!(header, "run,status,error,direction,direction_source,orbit_direction,speed_rpm,alpha_bias_measured_rad,alpha_bias_simulated_rad,y_rms_m,z_rms_m,alpha_rms_rad,y_nrmse,z_nrmse,alpha_nrmse,run_index,machine,input,reliable,alpha_bias_ci95_low_rad,alpha_bias_ci95_high_rad,alpha_bias_simulated_no_bias_torque_rad");
     assert_eq!(summary.lines().count(), 11);
     let index = std::fs::read_to_string(out.join("index.html")).unwrap();
     assert!(

@@ -1,11 +1,13 @@
 //! Integration tests of the analysis stage: reconstruction and analyze
-//! against synth's truth, batches and the claim, and synth itself.
+//! against synth's truth, batches and the claim (a manifest, shards and
+//! their merge), and synth itself.
 
 #[path = "../common/mod.rs"]
 mod common;
 
 mod analyze;
 mod batch;
+mod fleet;
 mod reconstruct;
 mod synth;
 mod validation;

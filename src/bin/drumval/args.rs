@@ -7,10 +7,12 @@ use std::path::PathBuf;
 
 use clap::builder::{PossibleValuesParser, TypedValueParser};
 use clap::{Args, Parser, Subcommand};
+use drumval::analysis::batch::Shard;
 use drumval::analysis::reconstruct::AlphaMethod;
 use drumval::ingest::units::{AccelUnit, GyroUnit};
 use drumval::model::Direction;
 use drumval::ode::Method as SolverMethod;
+use drumval::report::batch::SeriesFormat;
 use drumval::signal::Method as IntegrationMethod;
 use drumval::synth::LogFormat;
 
@@ -88,6 +90,8 @@ pub enum Command {
     Analyze(AnalyzeArgs),
     /// Analyze many runs in parallel, summarise them, and test the claim that the alpha bias follows the tub direction.
     Batch(BatchArgs),
+    /// Join the parts of a sharded batch into the summary, claim and index the whole batch would have.
+    Merge(MergeArgs),
     /// Configuration helpers.
     Config(ConfigArgs),
     /// Read a log and describe what was found: format, columns, units, time base, repairs.
@@ -213,12 +217,26 @@ pub struct AnalyzeFlags {
     pub sensor_position: Option<[f64; 2]>,
 }
 
+/// A batch's part `K/N`, `1 <= K <= N`.
+fn shard(s: &str) -> Result<Shard, String> {
+    s.parse::<Shard>().map_err(|e| e.to_string())
+}
+
 /// `drumval batch`.
 #[derive(Args)]
 pub struct BatchArgs {
     /// Log files, directories (every log inside) or globs.
-    #[arg(required = true)]
+    #[arg(required_unless_present = "manifest", conflicts_with = "manifest")]
     pub inputs: Vec<PathBuf>,
+    /// A run manifest (.csv, .xlsx/.xlsm/.xls/.ods or .parquet): one row a run, a `file` column and optional sidecar keys, `machine` and `config` (docs/cluster.md).
+    #[arg(long)]
+    pub manifest: Option<PathBuf>,
+    /// Analyze only part K of N of the run list (run i is in part ((i-1) mod N) + 1), for a job array; `drumval merge` joins the parts.
+    #[arg(long, value_name = "K/N", value_parser = shard)]
+    pub shard: Option<Shard>,
+    /// Each run's series: csv, or parquet (measured/simulated/model.parquet beside the CSVs).
+    #[arg(long, default_value = "csv", value_parser = choice::<SeriesFormat>(SeriesFormat::NAMES))]
+    pub format: SeriesFormat,
     #[command(flatten)]
     pub model: ModelArgs,
     /// The batch's directory: one report a run, the summary, the claim.
@@ -230,6 +248,17 @@ pub struct BatchArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+}
+
+/// `drumval merge`.
+#[derive(Args)]
+pub struct MergeArgs {
+    /// The parts' directories (each a `drumval batch --shard K/N --out DIR`).
+    #[arg(required = true)]
+    pub parts: Vec<PathBuf>,
+    /// Where the merged summary, claim and index go.
+    #[arg(long)]
+    pub out: PathBuf,
 }
 
 /// `drumval config`.

@@ -1,23 +1,48 @@
-//! `drumval batch`: many logs in parallel, the summary, the claim.
+//! `drumval batch`: many logs (inputs or a run manifest) in parallel, or one
+//! shard of them, then the summary, the claim and the part's `batch.json`.
 
 use std::io::IsTerminal;
 use std::process::ExitCode;
 
-use drumval::analysis::batch;
+use drumval::analysis::batch::{self, Plan, RunRow, Shard};
+use drumval::analysis::{claim, manifest, summary::Summary};
 use drumval::error::EXIT_SOME_FAILED;
 
 use crate::args::BatchArgs;
 use crate::exit::Usage;
 
-/// Analyze every log of the inputs, then write `summary.csv`, `claim.json`
-/// and `index.html`. Exit 3 when some runs failed, 2 when all did.
-pub fn run(args: BatchArgs) -> anyhow::Result<ExitCode> {
+/// The run list: the manifest's rows, or the inputs' logs.
+fn plan(args: &BatchArgs) -> anyhow::Result<Plan> {
     let opts = crate::options::analyze(&args.model, None, None)?;
-    let files = batch::expand_inputs(&args.inputs)?;
-    if files.is_empty() {
-        return Err(Usage("batch: no log files in the inputs".into()).into());
+    match &args.manifest {
+        Some(path) => {
+            let m = manifest::load(path)?;
+            if m.rows.is_empty() {
+                return Err(Usage(format!("batch: {} lists no runs", path.display())).into());
+            }
+            let per_run = |c: &std::path::Path| {
+                manifest::options_for_config(c, &args.model.preset, &args.model.sets)
+            };
+            Ok(Plan::of_manifest(&m, &opts, &per_run))
+        }
+        None => {
+            let files = batch::expand_inputs(&args.inputs)?;
+            if files.is_empty() {
+                return Err(Usage("batch: no log files in the inputs".into()).into());
+            }
+            Ok(Plan::of_files(&files, &opts))
+        }
     }
-    let bar = indicatif::ProgressBar::new(files.len() as u64);
+}
+
+/// Analyze every run of the inputs or the manifest (or of the shard), then
+/// write `summary.csv`, `summary.parquet`, `claim.json`, `index.html` and
+/// `batch.json`. Exit 3 when some runs failed, 2 when all did.
+pub fn run(args: BatchArgs) -> anyhow::Result<ExitCode> {
+    let plan = plan(&args)?;
+    let shard = args.shard.unwrap_or(Shard::WHOLE);
+    let runs = plan.shard(shard);
+    let bar = indicatif::ProgressBar::new(runs.len() as u64);
     if args.quiet || !std::io::stderr().is_terminal() {
         bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }
@@ -25,25 +50,39 @@ pub fn run(args: BatchArgs) -> anyhow::Result<ExitCode> {
         || std::thread::available_parallelism().map_or(1, |n| n.get()),
         usize::from,
     );
-    let write = |a: &drumval::analysis::Analysis, dir: &std::path::Path| {
-        drumval::report::write_report(a, dir).map(|_| ())
+    let format = args.format;
+    let write = move |a: &drumval::analysis::Analysis, dir: &std::path::Path| {
+        drumval::report::batch::write_run(a, dir, format)
     };
-    let rows = batch::run_all(&files, &opts, &args.out, jobs, &write, &|| bar.inc(1))?;
+    let rows = batch::run_plan(&runs, &args.out, jobs, &write, &|| bar.inc(1))?;
     bar.finish_and_clear();
-    let claim = drumval::analysis::claim::claim(&rows);
-    drumval::report::batch::write_outputs(&args.out, &rows, &claim)?;
+    let summary = Summary::from_rows(&rows)?;
+    let claim = claim::claim(&summary)?;
+    let part = plan.part_info(shard);
+    drumval::report::batch::write_outputs(&args.out, &summary, &claim, &part, &|r| r.run.clone())?;
+    if shard.n > 1 {
+        println!(
+            "part {shard} of a batch of {} runs ({}): merge the parts with drumval merge for the batch's claim",
+            part.runs_in_batch, part.fingerprint
+        );
+    }
+    finish(&rows, &claim)
+}
+
+/// The closing line, each failure on stderr, and the exit code.
+pub fn finish(rows: &[RunRow], claim: &claim::Claim) -> anyhow::Result<ExitCode> {
     let failed: Vec<_> = rows.iter().filter(|r| !r.is_ok()).collect();
     println!(
         "{} runs, {} ok, {} failed; {}",
         rows.len(),
         rows.len() - failed.len(),
         failed.len(),
-        drumval::analysis::claim::verdict(&claim)
+        claim::verdict(claim)
     );
     for r in &failed {
         eprintln!("drumval: {}: {}", r.run, r.error);
     }
-    if failed.len() == rows.len() {
+    if !rows.is_empty() && failed.len() == rows.len() {
         return Err(Usage("batch: every run failed".into()).into());
     }
     if !failed.is_empty() {

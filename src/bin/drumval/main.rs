@@ -10,6 +10,7 @@ mod exit;
 mod filter;
 mod inspect;
 mod integrate;
+mod merge;
 mod modes;
 mod options;
 mod simulate;
@@ -26,6 +27,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Analyze(a) => analyze::run(a),
         Command::Batch(a) => batch::run(a),
+        Command::Merge(a) => merge::run(a),
         Command::Config(a) => config::run(a),
         Command::Inspect(a) => inspect::run(a),
         Command::Filter(a) => filter::run(a),
