@@ -158,7 +158,7 @@ impl Summary {
     /// one batch would have listed them.
     pub fn concat(parts: &[Summary]) -> Result<Self> {
         let Some(first) = parts.first() else {
-            return Ok(Self::from_rows(&[])?);
+            return Self::from_rows(&[]);
         };
         let mut frame = first.frame.clone();
         for p in &parts[1..] {

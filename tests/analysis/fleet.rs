@@ -287,7 +287,10 @@ fn the_model_reproduces_the_sign_only_without_the_bias_torque() {
     );
 }
 
-/// The manifest `text` (CSV) as a workbook and as Parquet beside it.
+/// A manifest row: file, machine, direction, rpm, sensor position (y = z).
+type Row<'a> = (&'a str, &'a str, &'a str, Option<f64>, Option<f64>);
+
+/// The same manifest as CSV, as a workbook and as Parquet.
 fn same_manifest_three_ways(dir: &Path) -> [PathBuf; 3] {
     let header = [
         "file",
@@ -297,7 +300,7 @@ fn same_manifest_three_ways(dir: &Path) -> [PathBuf; 3] {
         "sensor_position_y_m",
         "sensor_position_z_m",
     ];
-    let rows: [(&str, &str, &str, Option<f64>, Option<f64>); 2] = [
+    let rows: [Row; 2] = [
         ("run1.csv", "M1", "ccw", Some(1053.0), Some(0.0)),
         ("run1.csv", "M2", "", None, None),
     ];
