@@ -576,3 +576,59 @@ fn shards_are_fixed_by_the_run_list() {
         }
     }
 }
+
+#[test]
+fn format_parquet_writes_the_series_as_parquet_too() {
+    let dir = tmp("series");
+    let out = dir.join("out");
+    let (code, _, err) = common::drumval(&[
+        "batch",
+        data("run1.csv").to_str().unwrap(),
+        "--format",
+        "parquet",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let run = out.join("run1");
+    for name in ["measured", "simulated", "model"] {
+        let pq =
+            ParquetReader::new(std::fs::File::open(run.join(format!("{name}.parquet"))).unwrap())
+                .finish()
+                .unwrap();
+        let (header, cols) = common::read_csv(&run.join(format!("{name}.csv")));
+        assert_eq!(header, ["t", "y", "z", "alpha"]);
+        assert_eq!(pq.height(), cols[0].len());
+        for (h, c) in header.iter().zip(&cols) {
+            let got: Vec<f64> = pq
+                .column(h)
+                .unwrap()
+                .f64()
+                .unwrap()
+                .into_no_null_iter()
+                .collect();
+            assert!(
+                got.iter().zip(c).all(|(a, b)| a.to_bits() == b.to_bits()),
+                "{name} {h}"
+            );
+        }
+    }
+    // The report came in whole: no staging directory left beside it.
+    let names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(names.iter().all(|n| !n.starts_with('.')), "{names:?}");
+    assert!(run.join("report.html").is_file());
+    let (code, _, err) = common::drumval(&[
+        "batch",
+        "data",
+        "--format",
+        "feather",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("feather"), "{err}");
+}
