@@ -43,6 +43,7 @@ pub mod butterworth;
 pub mod filter;
 pub mod integrate;
 pub mod spectrum;
+pub mod spline;
 // The block-parallel sweeps behind `filter` and `integrate`: no API.
 mod sweep;
 
