@@ -165,6 +165,23 @@ pub enum IngestError {
         /// What is wrong with it.
         detail: String,
     },
+    /// A tags specification (`tag=sensor,...`) that cannot be parsed.
+    #[error("tags '{spec}': {detail}")]
+    TagsSpec {
+        /// The specification as given.
+        spec: String,
+        /// What is wrong with it.
+        detail: String,
+    },
+    /// A log whose rows are tagged by sensor, where what a tag holds cannot
+    /// be told (docs/model.md §7.1).
+    #[error("{path}: {detail}")]
+    Tags {
+        /// The log.
+        path: PathBuf,
+        /// The tag column, its tags and what is unknown of them.
+        detail: String,
+    },
     /// A column asked for (by role or name) that the log does not have.
     #[error("{path}: {detail}")]
     Column {

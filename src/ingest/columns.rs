@@ -1,7 +1,8 @@
 //! Column roles: which column is which accelerometer or gyro axis, which is
 //! a clock. Recognised by the usual names (AcX/ax/acc_x/accel_x/X, GyX/gx/
 //! gyro_x, Timer, millis, ISO timestamps, time of day) in any case or spacing,
-//! by position in a headerless file, or as given by name (`role=name`).
+//! from the evidence in the data of a headerless file ([`super::evidence`]),
+//! or as given by name (`role=name`).
 
 use std::path::Path;
 
@@ -306,17 +307,24 @@ pub(crate) fn assign(
     // A header that names accelerometer axes by a bare x/y/z only counts
     // when no other accelerometer name is present: leave as is.
     if table.header.is_none() {
-        assign_by_position(table, &mut cols);
-        log.warn(
-            "ingest",
-            format!(
-                "the file has no header; roles were assigned by position: {} (override them by name, role=name)",
-                cols.iter()
-                    .map(|c| format!("{}={}", c.name, c.role.name()))
-                    .collect::<Vec<_>>()
-                    .join(", ")
+        match assign_by_evidence(table, &mut cols) {
+            Ok(found) => log.warn(
+                "ingest",
+                format!("the file has no header; roles from the data: {found} (override them by name, role=name)"),
             ),
-        );
+            Err(why) if overrides.is_empty() => {
+                return Err(IngestError::Column {
+                    path: path.to_path_buf(),
+                    detail: format!(
+                        "the file has no header, and the data does not say which columns are which: {why}; name them (role=name, e.g. ax=col2,ay=col3,az=col4,gz=col7)"
+                    ),
+                })
+            }
+            Err(why) => log.warn(
+                "ingest",
+                format!("the file has no header and the data does not say which columns are which ({why}); roles as named"),
+            ),
+        }
     }
     demote_duplicate_roles(&mut cols, log);
     apply_overrides(path, &mut cols, overrides)?;
@@ -443,41 +451,29 @@ fn apply_overrides(
     Ok(())
 }
 
-/// A column left for the sensor axes by [`clocks_and_flags`].
-struct FreeColumn {
-    /// Index into the column specs.
-    col: usize,
-    /// Its numeric values (NaN where not a number).
-    values: Vec<f64>,
-}
-
-/// Headerless: a monotone column is the clock; a near-constant integer
-/// column is a flag. Of the rest, the accelerometer is the run of three
-/// columns whose vector magnitude sits steadiest near a gravity value
-/// (1 g, 9.81 m/s², 16384/8192/4096/2048 counts), else the first three; the
-/// gyro is the three after it.
-fn assign_by_position(table: &RawTable, cols: &mut [ColumnSpec]) {
+/// Headerless: the clock and the flags, then the sensor axes, the
+/// temperature and derived columns from the evidence in the data
+/// ([`super::evidence`]). Returns what was found, or why the data does not
+/// say.
+fn assign_by_evidence(table: &RawTable, cols: &mut [ColumnSpec]) -> Result<String, String> {
     let free = clocks_and_flags(table, cols);
     if free.is_empty() {
-        return;
+        return Ok("no sensor columns".into());
     }
-    let best = gravity_run(&free);
-    let accel_start = best.unwrap_or(0);
-    for (j, role) in Role::SENSOR_AXES.iter().enumerate() {
-        if let Some(f) = free.get(accel_start + j) {
-            cols[f.col].role = *role;
-            cols[f.col].source = if best.is_some() && j < 3 {
-                "position (gravity magnitude)"
-            } else {
-                "position"
-            };
-        }
+    let found = super::evidence::assign(&free, cols)?;
+    let mut said = Vec::new();
+    for (i, role, why) in found.roles {
+        cols[i].role = role;
+        cols[i].source = "evidence";
+        said.push(format!("{}={} ({why})", cols[i].name, role.name()));
     }
+    said.extend(found.notes);
+    Ok(said.join(", "))
 }
 
 /// Headerless: mark the first monotone column (if no clock yet) as the
 /// clock and near-constant integer columns as flags; returns the others.
-fn clocks_and_flags(table: &RawTable, cols: &mut [ColumnSpec]) -> Vec<FreeColumn> {
+fn clocks_and_flags(table: &RawTable, cols: &mut [ColumnSpec]) -> Vec<super::evidence::FreeColumn> {
     let mut clock_taken = cols.iter().any(|c| matches!(c.role, Role::Time(_)));
     let mut free = Vec::new();
     for (ci, c) in cols.iter_mut().enumerate() {
@@ -496,7 +492,7 @@ fn clocks_and_flags(table: &RawTable, cols: &mut [ColumnSpec]) -> Vec<FreeColumn
             c.source = "position (near-constant flag)";
             continue;
         }
-        free.push(FreeColumn { col: ci, values: v });
+        free.push(super::evidence::FreeColumn { col: ci, values: v });
     }
     free
 }
@@ -531,50 +527,6 @@ fn is_flag(finite: &[f64]) -> bool {
         best = best.max(run);
     }
     finite.len() > 10 && best * 10 >= finite.len() * 9 && finite.iter().all(|x| x.fract() == 0.0)
-}
-
-/// The start of the run of three free columns whose vector magnitude sits
-/// steadiest within 30 % of a gravity value, if any does.
-fn gravity_run(free: &[FreeColumn]) -> Option<usize> {
-    let counts = super::units::ACCEL_RANGES_G.map(super::units::accel_lsb_per_g);
-    let gravity = [
-        1.0,
-        super::units::G,
-        counts[0],
-        counts[1],
-        counts[2],
-        counts[3],
-    ];
-    let mut best: Option<(usize, f64)> = None;
-    for start in 0..free.len().saturating_sub(2) {
-        let n = free[start].values.len();
-        let mut mags: Vec<f64> = (0..n)
-            .map(|i| {
-                (0..3)
-                    .map(|j| free[start + j].values[i].powi(2))
-                    .sum::<f64>()
-                    .sqrt()
-            })
-            .filter(|m| m.is_finite())
-            .collect();
-        if mags.len() < 3 {
-            continue;
-        }
-        mags.sort_by(f64::total_cmp);
-        let med = mags[mags.len() / 2];
-        let spread = (mags[mags.len() * 9 / 10] - mags[mags.len() / 10]) / med.max(1e-12);
-        let err = gravity
-            .iter()
-            .map(|g| (med / g).ln().abs())
-            .fold(f64::INFINITY, f64::min);
-        if err < (1.3f64).ln() {
-            let score = err + spread;
-            if best.is_none_or(|(_, b)| score < b) {
-                best = Some((start, score));
-            }
-        }
-    }
-    best.map(|(s, _)| s)
 }
 
 /// The numeric values of every non-text column, checked: a cell that is not

@@ -28,10 +28,15 @@
 //! ```
 
 pub mod columns;
+mod evidence;
 pub mod excel;
+mod harmonic;
 // The cell table every reader fills, and the text reader: no API (the
 // cell type is re-exported as [`Cell`]).
+mod resample;
+mod retime;
 mod table;
+pub mod tagged;
 mod text;
 pub mod timebase;
 pub mod units;
@@ -45,6 +50,7 @@ pub use crate::error::{IngestError, Location};
 use crate::processing::ProcessingLog;
 pub use columns::{parse_column_roles, Role, TimeKind};
 pub use table::Cell;
+pub use tagged::{parse_tags, Sensor, TagOption};
 pub use units::Unit;
 
 /// Options that steer ingest; all optional, detection fills the rest.
@@ -67,6 +73,8 @@ pub struct IngestOptions {
     /// Frequency (Hz) of the dominant tone, for filling dropped rows with a
     /// local harmonic model. Default: estimated per channel from the data.
     pub fill_frequency_hz: Option<f64>,
+    /// How rows tagged by sensor are read ([`tagged`]).
+    pub tags: TagOption,
 }
 
 /// A log's file format.
@@ -285,6 +293,7 @@ fn build_recording(
 ) -> Result<Recording, IngestError> {
     let mut table = table;
     let cols = columns::assign(path, &table, &opts.columns, &mut log)?;
+    let tagging = tagged::detect(path, &table, &cols, &opts.tags, &mut log)?;
     let numeric = columns::extract(path, &mut table, &cols)?;
     let rows_read = table.rows.len();
     if rows_read < 2 {
@@ -302,8 +311,13 @@ fn build_recording(
     }
     // What is left of the cells (text columns) is no longer needed.
     table.rows = Default::default();
-    let (time, channels_data, tb) =
-        timebase::build(path, &cols, numeric, rows_read, opts, &mut log)?;
+    let (cols, (time, channels_data, tb)) = match &tagging {
+        Some(t) => tagged::build(path, &cols, numeric, t, opts, &mut log)?,
+        None => {
+            let on_grid = timebase::build(path, &cols, numeric, rows_read, opts, &mut log)?;
+            (cols, on_grid)
+        }
+    };
     let channels = units::assign_units(&cols, channels_data, opts, &mut log);
     for c in &channels {
         if c.data.len() > 1 {

@@ -555,6 +555,20 @@ pub fn build(
         );
     }
     let line = fit_time_line(cols, &data, &stamps, (kind, ci), clocks.timer, log);
+    let (b, jit) = line.device;
+    if let Some(why) = super::resample::irregular(kind, &stamps, jit[0] * 1e-3, b) {
+        log.detect("ingest", why);
+        let source = format!("{} ('{}')", kind_name(kind), cols[ci].name);
+        let q = super::resample::resolution(kind, &stamps);
+        return Ok(super::resample::resample(
+            cols,
+            data,
+            &stamps,
+            (source, jit),
+            (info, q),
+            log,
+        ));
+    }
     Ok(onto_grid(cols, data, line, kind, opts, info, log))
 }
 
@@ -786,6 +800,9 @@ struct TimeLine {
     jit: [f64; 2],
     /// The time-base source, for [`TimeBaseInfo::source`].
     source: String,
+    /// The period (s) and the jitter (ms) of the clock's own line, before
+    /// any scale from TIMER.
+    device: (f64, [f64; 2]),
 }
 
 /// p50 and p99 of |stamp − (a + b·k)|, in ms.
@@ -819,6 +836,7 @@ fn fit_time_line(
         b,
         jit,
         source,
+        device: (b, jit),
     };
     // Scale from TIMER where the index comes from a device clock.
     if let (Some(ti), TimeKind::Millis | TimeKind::Micros) = (timer, kind) {
@@ -896,6 +914,7 @@ fn onto_grid(
         b,
         jit,
         source,
+        ..
     } = line;
     let m = k.len();
     let fs = 1.0 / b;

@@ -131,6 +131,9 @@ pub struct IngestArgs {
     /// Column roles, e.g. `ax=AcX,gz=GyZ,millis=ms` (roles: ax ay az gx gy gz millis micros timer time iso).
     #[arg(long)]
     pub columns: Option<String>,
+    /// Rows tagged by sensor, e.g. `Sensor:A=accel,G=gyro,M=mag` (sensors: accel gyro mag other; the column is optional), or `none` to read the rows as one sensor (default: detected).
+    #[arg(long, value_name = "[COLUMN:]TAG=SENSOR,...")]
+    pub tags: Option<String>,
     /// Sample rate in Hz for logs without a clock column.
     #[arg(long, value_parser = positive)]
     pub rate: Option<f64>,

@@ -58,6 +58,13 @@ fn hint(err: &anyhow::Error) -> Option<&'static str> {
     match (ingest, analysis) {
         (Some(IngestError::NoTimeBase { .. }), _) => Some("give the sample rate with --rate HZ"),
         (Some(IngestError::ColumnsSpec { .. }), _) => Some("see --columns in --help"),
+        (Some(IngestError::Column { detail, .. }), _) if detail.contains("no header") => {
+            Some("name the columns with --columns, e.g. --columns ax=col2,ay=col3,az=col4,gz=col7")
+        }
+        (Some(IngestError::TagsSpec { .. }), _) => Some("see --tags in --help"),
+        (Some(IngestError::Tags { .. }), _) => {
+            Some("name what each tag holds with --tags, e.g. --tags A=accel,G=gyro,M=magnetometer (or --tags none)")
+        }
         (_, Some(AnalysisError::NoSpin { .. })) => Some("give the spin start with --spin-start S"),
         (_, Some(AnalysisError::MissingAxis { .. })) => {
             Some("name the columns with --columns, or set [sensor] axis_map in the config")

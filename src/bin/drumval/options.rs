@@ -5,7 +5,7 @@
 use drumval::analysis::config::{resolve_params, torque_given, Config};
 use drumval::analysis::source::{Source, Sourced};
 use drumval::analysis::AnalyzeOptions;
-use drumval::ingest::{parse_column_roles, IngestOptions};
+use drumval::ingest::{parse_column_roles, parse_tags, IngestOptions, TagOption};
 use drumval::model::Params;
 
 use crate::args::{AnalyzeFlags, IngestArgs, ModelArgs};
@@ -23,6 +23,10 @@ pub fn ingest(args: &IngestArgs) -> anyhow::Result<IngestOptions> {
         Some(spec) => parse_column_roles(spec)?,
         None => Vec::new(),
     };
+    let tags = match &args.tags {
+        Some(spec) => parse_tags(spec)?,
+        None => TagOption::Detect,
+    };
     let range_g = args.accel_range.unwrap_or(2.0);
     let range_dps = args.gyro_range.unwrap_or(250.0);
     Ok(IngestOptions {
@@ -33,6 +37,7 @@ pub fn ingest(args: &IngestArgs) -> anyhow::Result<IngestOptions> {
         gyro_range_dps: args.gyro_range,
         accel_unit: args.accel_unit.map(|u| u.unit(range_g)),
         gyro_unit: args.gyro_unit.map(|u| u.unit(range_dps)),
+        tags,
         ..Default::default()
     })
 }

@@ -1,0 +1,263 @@
+//! The limits of real logs at ingest (docs/model.md §7.1–§7.2): tagged rows
+//! of several sensors, headerless columns by evidence, and a wandering loop
+//! period resampled onto a uniform grid.
+
+use crate::common;
+
+use drumval::ingest::{load, parse_tags, IngestOptions, Role, TagOption, Unit};
+use std::path::{Path, PathBuf};
+
+fn good(name: &str) -> PathBuf {
+    common::fixture(&format!("good/{name}"))
+}
+
+fn role_of(rec: &drumval::Recording, name: &str) -> (Role, Unit) {
+    let c = rec
+        .channel_by_name(name)
+        .unwrap_or_else(|| panic!("no channel {name}"));
+    (c.role, c.unit)
+}
+
+fn log_text(rec: &drumval::Recording) -> String {
+    rec.log
+        .steps()
+        .iter()
+        .map(|s| format!("{}\n", s.message))
+        .collect()
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("drumval-limits-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// millis, a (m/s²), g (rad/s), temperature, |a|: every role from the data,
+/// none from its position.
+#[test]
+fn a_headerless_si_log_gets_every_role_from_evidence() {
+    let rec = load(&good("headerless_si.csv"), &IngestOptions::default()).unwrap();
+    assert_eq!(role_of(&rec, "col2"), (Role::AccelX, Unit::MPerS2));
+    assert_eq!(role_of(&rec, "col3"), (Role::AccelY, Unit::MPerS2));
+    assert_eq!(role_of(&rec, "col4"), (Role::AccelZ, Unit::MPerS2));
+    assert_eq!(role_of(&rec, "col5"), (Role::GyroX, Unit::RadPerS));
+    assert_eq!(role_of(&rec, "col6"), (Role::GyroY, Unit::RadPerS));
+    assert_eq!(role_of(&rec, "col7"), (Role::GyroZ, Unit::RadPerS));
+    assert_eq!(role_of(&rec, "col8").0, Role::Temperature);
+    assert_eq!(role_of(&rec, "col9").0, Role::Other);
+    assert!((rec.timebase.sample_rate_hz.unwrap() - 100.0).abs() < 1e-6);
+    let text = log_text(&rec);
+    assert!(
+        text.contains("col9=other (derived: the magnitude of col2, col3, col4)"),
+        "{text}"
+    );
+    assert!(
+        text.contains("col8=temperature (near-constant 19.91 at rest)"),
+        "{text}"
+    );
+}
+
+/// Five columns of noise with no gravity in them: the roles are refused,
+/// with the override named, and the override reads the file.
+#[test]
+fn a_headerless_log_without_evidence_is_refused_and_the_override_reads_it() {
+    let dir = temp_dir("noise");
+    let path = dir.join("noise.csv");
+    let mut text = String::new();
+    for i in 0..400u32 {
+        let v = |k: u32| (((i * 7919 + k * 104_729) % 1000) as f64 / 1000.0 - 0.5) * 0.2;
+        text.push_str(&format!(
+            "{},{:.4},{:.4},{:.4},{:.4}\n",
+            1000 + 10 * i,
+            v(1),
+            v(2),
+            v(3),
+            v(4)
+        ));
+    }
+    std::fs::write(&path, text).unwrap();
+    let p = path.to_str().unwrap();
+    let (code, _, err) = common::drumval(&["inspect", p]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains(
+            "noise.csv: the file has no header, and the data does not say which columns are which"
+        ),
+        "{err}"
+    );
+    assert!(
+        err.contains("--columns"),
+        "the hint names the override: {err}"
+    );
+    let (code, out, err) =
+        common::drumval(&["inspect", p, "--columns", "ax=col2,ay=col3,az=col4,gz=col5"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("col5         gyro_z"), "{out}");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// `Millis,Sensor,X,Y,Z` rows tagged A (g), G (°/s) and M (µT), on a loop
+/// of 10–15 ms: pivoted to an accelerometer, a gyro and a magnetometer kept
+/// as `other`, at the accelerometer's own rate, never as one sensor.
+#[test]
+fn a_tagged_irregular_log_is_pivoted_at_the_accelerometers_rate() {
+    let rec = load(&good("tagged_irregular.csv"), &IngestOptions::default()).unwrap();
+    for (name, role) in [
+        ("A.X", Role::AccelX),
+        ("A.Y", Role::AccelY),
+        ("A.Z", Role::AccelZ),
+    ] {
+        assert_eq!(role_of(&rec, name), (role, Unit::G), "{name}");
+    }
+    for (name, role) in [
+        ("G.X", Role::GyroX),
+        ("G.Y", Role::GyroY),
+        ("G.Z", Role::GyroZ),
+    ] {
+        assert_eq!(role_of(&rec, name), (role, Unit::DegPerS), "{name}");
+    }
+    for name in ["M.X", "M.Y", "M.Z"] {
+        assert_eq!(role_of(&rec, name).0, Role::Other, "{name}");
+    }
+    // 12.5 ms on average: 80 Hz, not the 180 rows a second of the file.
+    let fs = rec.timebase.sample_rate_hz.unwrap();
+    assert!((fs - 80.0).abs() < 2.0, "rate {fs}");
+    assert!(
+        rec.timebase
+            .source
+            .contains("resampled from irregular stamps"),
+        "{}",
+        rec.timebase.source
+    );
+    let text = log_text(&rec);
+    assert!(text.contains("pivoted the tagged rows"), "{text}");
+    assert!(text.contains("M = magnetometer"), "{text}");
+    // The gyro's 8 °/s tone, not an acceleration.
+    let gz = rec.channel_by_name("G.Z").unwrap();
+    let peak = gz.data.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    assert!(peak > 6.0 && peak < 9.0, "gyro peak {peak}");
+}
+
+/// A tagged log whose tags say nothing (`S1`, `S2`) is refused with the
+/// tags listed; naming them reads it.
+#[test]
+fn unknown_tags_are_refused_until_named() {
+    let dir = temp_dir("tags");
+    let path = dir.join("tags.csv");
+    let mut text = String::from("ms,sensor,x,y,z\n");
+    for i in 0..600u32 {
+        let t = i as f64 * 0.01;
+        let s = (2.0 * std::f64::consts::PI * 5.0 * t).sin();
+        text.push_str(&format!(
+            "{},S1,{:.4},{:.4},{:.4}\n",
+            1000 + 10 * i,
+            0.01 + 0.2 * s,
+            1.0 + 0.1 * s,
+            0.02
+        ));
+        text.push_str(&format!(
+            "{},S2,{:.3},{:.3},{:.3}\n",
+            1000 + 10 * i,
+            40.0 * s,
+            -20.0 * s,
+            60.0 * s
+        ));
+    }
+    std::fs::write(&path, text).unwrap();
+    let p = path.to_str().unwrap();
+    let (code, _, err) = common::drumval(&["inspect", p]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("tags.csv") && err.contains("S1") && err.contains("S2"),
+        "{err}"
+    );
+    assert!(err.contains("--tags"), "the hint names the override: {err}");
+    let (code, out, err) = common::drumval(&["inspect", p, "--tags", "sensor:S1=accel,S2=gyro"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("S1.x         accel_x      g"), "{out}");
+    assert!(out.contains("S2.z         gyro_z       deg/s"), "{out}");
+    let (code, _, err) =
+        common::drumval(&["inspect", p, "--tags", "S1=accelerometer,S2=thermometer"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("thermometer"), "{err}");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn tag_specs_parse_strictly() {
+    assert_eq!(parse_tags("none").unwrap(), TagOption::Off);
+    let TagOption::Given { column, tags } = parse_tags("Sensor:A=accel,G=gyro,M=mag").unwrap()
+    else {
+        panic!("given");
+    };
+    assert_eq!(column.as_deref(), Some("Sensor"));
+    assert_eq!(tags.len(), 3);
+    assert!(parse_tags("A=accel,A=gyro").is_err());
+    assert!(parse_tags("A").is_err());
+}
+
+/// The shipped tagged run with a wandering loop and a run-down: the
+/// accelerometer in g, the gyro in °/s at the accelerometer's rate, and
+/// without the speed in its notebook the plateau speed tracked within 2 %.
+#[test]
+fn the_tagged_run_with_a_wandering_loop_finds_its_plateau() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let (code, out, err) = common::drumval(&["inspect", "data/run12.csv"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("A.X          accel_x      g"), "{out}");
+    assert!(out.contains("G.Z          gyro_z       deg/s"), "{out}");
+    assert!(out.contains("resampled from irregular stamps"), "{out}");
+    let dir = temp_dir("run12");
+    std::fs::copy(root.join("data/run12.csv"), dir.join("run12.csv")).unwrap();
+    let notebook = std::fs::read_to_string(root.join("data/run12.toml")).unwrap();
+    let without_speed: String = notebook
+        .lines()
+        .filter(|l| !l.starts_with("rpm"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    std::fs::write(dir.join("run12.toml"), without_speed).unwrap();
+    let (code, _, err) = common::drumval(&[
+        "analyze",
+        dir.join("run12.csv").to_str().unwrap(),
+        "--out",
+        dir.join("out").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("out/metrics.json")).unwrap())
+            .unwrap();
+    let rpm = m["tub"]["speed_rpm"].as_f64().unwrap();
+    assert!(
+        m["tub"]["speed_source"]
+            .as_str()
+            .unwrap()
+            .contains("tracking"),
+        "{}",
+        m["tub"]["speed_source"]
+    );
+    assert!(
+        (rpm / 1053.0 - 1.0).abs() < 0.02,
+        "plateau {rpm} rpm against 1053"
+    );
+    // The plateau ends where the run-down starts (60 s), not at the log's end.
+    let w = m["tub"]["steady_window_s"].as_array().unwrap();
+    assert!((w[1].as_f64().unwrap() - 60.0).abs() < 1.5, "{w:?}");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// A log on a steady clock is never resampled.
+#[test]
+fn a_steady_clock_is_not_resampled() {
+    let rec = load(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("data/run1.csv"),
+        &IngestOptions::default(),
+    )
+    .unwrap();
+    assert!(
+        !rec.timebase.source.contains("resampled"),
+        "{}",
+        rec.timebase.source
+    );
+    assert!(!log_text(&rec).contains("refined the sample times"));
+}
