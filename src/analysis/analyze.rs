@@ -909,6 +909,21 @@ fn reliability(
     (reliable, reliable && in_windows == 0)
 }
 
+/// Whether the alpha bias's 95 % interval excludes zero: a bias whose
+/// sign the log does not resolve says nothing about the tub's direction
+/// and is left out of the claim (with a warning).
+fn sign_resolved(bias: Option<Bias>, log: &mut ProcessingLog) -> bool {
+    let Some(b) = bias else { return true };
+    let resolved = b.ci95_rad[0] > 0.0 || b.ci95_rad[1] < 0.0;
+    if !resolved {
+        log.warn("analyze", format!(
+            "the alpha bias {:.3e} rad is UNRELIABLE: its 95 % interval [{:.3e}, {:.3e}] includes zero, so the log does not resolve its sign; it is left out of the tub-direction claim",
+            b.value_rad, b.ci95_rad[0], b.ci95_rad[1]
+        ));
+    }
+    resolved
+}
+
 /// The drive fitted to the log and the run's parameters and torque.
 #[allow(clippy::too_many_arguments)]
 fn the_run(
@@ -994,7 +1009,8 @@ pub fn analyze(path: &Path, opts: &AnalyzeOptions) -> Result<Analysis> {
     if !m.gyro {
         scored.alpha_unavailable();
     }
-    let (reliable, alpha_bias_reliable) = reliability(&clipping, &t, &timing, &mut log);
+    let (reliable, clip_ok) = reliability(&clipping, &t, &timing, &mut log);
+    let alpha_bias_reliable = clip_ok && sign_resolved(bias, &mut log);
     Ok(Analysis {
         input: path.to_path_buf(),
         recording: run.recording,

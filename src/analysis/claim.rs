@@ -242,6 +242,11 @@ fn flips(ccw: &[f64], cw: &[f64]) -> (Option<bool>, Option<f64>) {
     let a = ccw.iter().filter(|x| **x > 0.0).count();
     let c = cw.iter().filter(|x| **x > 0.0).count();
     let p = fisher_exact(a, ccw.len() - a, c, cw.len() - c);
+    // Where even a perfect separation cannot reach p < 0.05, the runs are
+    // too few to decide, not evidence against.
+    if fisher_exact(0, ccw.len(), cw.len(), 0) >= 0.05 {
+        return (None, Some(p));
+    }
     let mc = ccw.iter().sum::<f64>() / ccw.len() as f64;
     let mw = cw.iter().sum::<f64>() / cw.len() as f64;
     (Some(p < 0.05 && mc.signum() != mw.signum()), Some(p))
@@ -437,7 +442,7 @@ fn notes(
     }
     if e.sign_flip_supported.is_none() {
         notes.push(format!(
-            "too little evidence to test the claim: {} ccw and {} cw reliable run(s); at least two of each are needed",
+            "too little evidence to test the claim: {} ccw and {} cw reliable run(s); even signs that separate the directions perfectly would not reach p < 0.05 with so few (3 of one direction and 4 of the other suffice)",
             e.ccw.n, e.cw.n
         ));
     }
@@ -527,7 +532,7 @@ pub fn verdict(c: &Claim) -> String {
             fraction_words(&e.simulated_without_bias_torque_fraction_of_measured),
         ),
         (Some(false), Some(p)) => format!("Not supported by these runs: the sign of the bias does not separate the directions (Fisher's exact test p = {p:.3e})."),
-        _ => "Undecided: too little evidence (at least two reliable runs of each direction are needed).".to_string(),
+        _ => "Undecided: too little evidence (too few reliable runs of each direction for Fisher's exact test to reach p < 0.05).".to_string(),
     };
     if !c.machines.is_empty() {
         v.push_str(&format!(" {}", machines_words(c)));

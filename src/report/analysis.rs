@@ -121,7 +121,7 @@ pub fn summary_text(a: &crate::analysis::Analysis) -> String {
                 if a.alpha_bias_reliable {
                     ""
                 } else {
-                    " (UNRELIABLE: the accelerometer clipped)"
+                    " (UNRELIABLE: see the warnings)"
                 }
             );
         }

@@ -183,7 +183,7 @@ fn bias_and_warnings(h: &mut String, a: &Analysis) {
                 b.ci95_rad[0],
                 b.ci95_rad[1],
                 a.bias_simulated,
-                if a.alpha_bias_reliable { "" } else { " <b class=\"warn\">Unreliable: the accelerometer clipped in the rest or steady window.</b>" }
+                if a.alpha_bias_reliable { "" } else { " <b class=\"warn\">Unreliable: the sensor clipped in the rest or steady window, or the interval includes zero; see the warnings.</b>" }
             );
         }
         None => h.push_str("<p>Alpha bias: not measured (no rest or steady window).</p>"),

@@ -164,7 +164,7 @@ fn the_clipped_runs_are_declipped_and_their_bias_marked_unreliable() {
             "{w:?}"
         );
         let html = std::fs::read_to_string(out.join("report.html")).unwrap();
-        assert!(html.contains("Unreliable: the accelerometer clipped"));
+        assert!(html.contains("Unreliable: the sensor clipped in the rest or steady window"));
         let log = m["processing"].as_array().unwrap();
         assert!(log.iter().any(|s| s["message"]
             .as_str()
@@ -342,7 +342,7 @@ fn a_real_motor_log_with_a_plateau_is_analysed_and_its_bias_marked_unreliable() 
     ]);
     assert_eq!(code, 0, "{err}");
     assert!(
-        stdout.contains("(UNRELIABLE: the accelerometer clipped)"),
+        stdout.contains("(UNRELIABLE: see the warnings)"),
         "{stdout}"
     );
     let m: serde_json::Value =

@@ -37,34 +37,35 @@ fn the_shipped_data_supports_the_sign_flip() {
     assert_eq!(code, 0, "{err}");
     assert!(stdout.contains("Supported"), "{stdout}");
     let c = claim(&out);
-    assert_eq!(c["runs"], 10);
+    assert_eq!(c["runs"], 14);
     assert_eq!(c["sign_flip_supported"], true);
     let p = c["p_value"].as_f64().unwrap();
-    // 5 ccw all negative, 4 reliable cw all positive: Fisher p = 1/C(9,4).
-    assert!((p - 1.0 / 126.0).abs() < 1e-12, "{p}");
+    // 6 ccw all negative, 5 reliable cw all positive (run8 and run13 clip in
+    // the windows, run12's bias interval includes zero): p = 1/C(11,5).
+    assert!((p - 1.0 / 462.0).abs() < 1e-12, "{p}");
     assert!(c["method"]
         .as_str()
         .unwrap()
         .starts_with("Fisher's exact test"));
     // With the sidecars' torque the model holds the flip's size too: its
-    // mean lies in each direction's measured interval, 99.9 % of the
-    // measured flip (95 % interval 96.8-103.2 %).
+    // mean lies in each direction's measured interval, 98.5 % of the
+    // measured flip (95 % interval 95.5-101.7 %).
     assert_eq!(c["model_reproduces"], true);
     assert_eq!(c["model_reproduces_sign"], true);
     let f = &c["simulated_fraction_of_measured"];
-    assert!((f["value"].as_f64().unwrap() - 0.9987).abs() < 1e-3, "{f}");
-    assert!((f["ci95"][0].as_f64().unwrap() - 0.968).abs() < 1e-3, "{f}");
-    assert!((f["ci95"][1].as_f64().unwrap() - 1.032).abs() < 1e-3, "{f}");
+    assert!((f["value"].as_f64().unwrap() - 0.9851).abs() < 1e-3, "{f}");
+    assert!((f["ci95"][0].as_f64().unwrap() - 0.955).abs() < 1e-3, "{f}");
+    assert!((f["ci95"][1].as_f64().unwrap() - 1.017).abs() < 1e-3, "{f}");
     assert_eq!(f["within_measured_ci95"]["cw"], true);
-    // Without it the suspension alone flips the sign but gives 7.4 % of
+    // Without it the suspension alone flips the sign but gives 7.3 % of
     // the size: the sign only.
     assert_eq!(c["model_reproduces_without_bias_torque"], false);
     assert_eq!(c["model_reproduces_sign_without_bias_torque"], true);
-    assert!(stdout.contains("The model reproduces the flip: its bias is 99.9 % of the measured (95 % interval 96.8–103.2 %); without the bias torque (the suspension's nonlinearity alone) it reproduces the sign only: 7.4 % of the measured (95 % interval 7.2–7.7 %)."), "{stdout}");
-    assert_eq!(c["ccw"]["negative"], 5);
-    assert_eq!(c["cw"]["positive"], 4);
+    assert!(stdout.contains("The model reproduces the flip: its bias is 98.5 % of the measured (95 % interval 95.5–101.7 %); without the bias torque (the suspension's nonlinearity alone) it reproduces the sign only: 7.3 % of the measured (95 % interval 7.1–7.6 %)."), "{stdout}");
+    assert_eq!(c["ccw"]["negative"], 6);
+    assert_eq!(c["cw"]["positive"], 5);
     assert!(c["ccw"]["bias_ci95_rad"].is_array());
-    assert_eq!(c["direction_label_agreement"]["agree"], 10);
+    assert_eq!(c["direction_label_agreement"]["agree"], 14);
     // Without the bias torque the suspension alone gives about ∓2.5e-4 rad.
     let b0 = c["simulated_without_bias_torque"]["ccw"]["bias_mean_rad"]
         .as_f64()
@@ -73,7 +74,7 @@ fn the_shipped_data_supports_the_sign_flip() {
     let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
     let header = summary.lines().next().unwrap();
     assert_eq!(header, "run,status,error,direction,direction_source,orbit_direction,speed_rpm,alpha_bias_measured_rad,alpha_bias_simulated_rad,y_rms_m,z_rms_m,alpha_rms_rad,y_nrmse,z_nrmse,alpha_nrmse,run_index,machine,input,reliable,alpha_bias_ci95_low_rad,alpha_bias_ci95_high_rad,alpha_bias_simulated_no_bias_torque_rad");
-    assert_eq!(summary.lines().count(), 11);
+    assert_eq!(summary.lines().count(), 15);
     let index = std::fs::read_to_string(out.join("index.html")).unwrap();
     assert!(
         index.contains("<a href=\"run1/report.html\">run1</a>")

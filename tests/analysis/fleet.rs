@@ -36,7 +36,7 @@ fn json(p: &Path) -> serde_json::Value {
 }
 
 /// data/'s logs in the folder batch's order, with the machine each is
-/// given (A: runs 1 to 7, B: 8 to 10) and the direction for runs 1 to 5
+/// given (A: runs 1 to 7, B: 8 to 14) and the direction for runs 1 to 5
 /// only (the others keep their sidecar's).
 fn data_manifest(dir: &Path) -> PathBuf {
     let mut text = String::from("# the shipped runs\nfile,machine,direction\n");
@@ -108,7 +108,7 @@ fn a_manifest_over_the_shipped_data_gives_the_folder_batchs_summary() {
         column(header, "direction_source"),
         column(header, "machine"),
     );
-    assert_eq!(a.lines().count(), 11);
+    assert_eq!(a.lines().count(), 15);
     let mut from_manifest = 0;
     for (la, lb) in a.lines().zip(b.lines()).skip(1) {
         let (mut fa, fb): (Vec<&str>, Vec<&str>) =
@@ -158,11 +158,12 @@ fn per_machine_claims_say_which_machines_support_it() {
     assert_eq!(a["cw"]["positive"], 3);
     assert!((a["p_value"].as_f64().unwrap() - 1.0 / 35.0).abs() < 1e-12);
     assert_eq!(a["sign_flip_supported"], true);
-    // B: run8 clipped, so one cw and one ccw run: undecided.
+    // B: run8 and run13 clip, run12's bias is unresolved: two runs of each
+    // direction, too few for p < 0.05 however they fall: undecided.
     let b = &machines[1];
     assert_eq!(b["machine"], "B");
-    assert_eq!(b["runs"], 3);
-    assert_eq!(b["runs_in_test"], 2);
+    assert_eq!(b["runs"], 7);
+    assert_eq!(b["runs_in_test"], 4);
     assert!(b["sign_flip_supported"].is_null());
     assert_eq!(c["machines_supporting"], serde_json::json!(["A"]));
     let index = read(&man.join("index.html"));
@@ -191,21 +192,24 @@ fn shards_merged_equal_the_unsharded_batch_to_the_last_bit() {
         ]);
         assert_eq!(code, 0, "{err}");
         assert!(
-            stdout.contains(&format!("part {shard} of a batch of 10 runs")),
+            stdout.contains(&format!("part {shard} of a batch of 14 runs")),
             "{stdout}"
         );
         let info = json(&out.join("batch.json"));
         assert_eq!(info["shard"], serde_json::json!({"k": k + 1, "n": 2}));
-        assert_eq!(info["runs_in_part"], 5);
+        assert_eq!(info["runs_in_part"], 7);
     }
-    // Part 1 holds runs 1, 3, 5, 7, 9 of the list (run1, run2, run4, run6, run8).
+    // Part 1 holds runs 1, 3, 5, … 13 of the list.
     let p1 = read(&parts[0].join("summary.csv"));
     let names: Vec<&str> = p1
         .lines()
         .skip(1)
         .map(|l| l.split(',').next().unwrap())
         .collect();
-    assert_eq!(names, ["run1", "run2", "run4", "run6", "run8"]);
+    assert_eq!(
+        names,
+        ["run1", "run11", "run13", "run2", "run4", "run6", "run8"]
+    );
     let merged = root.join("merged");
     let (code, stdout, err) = common::drumval(&[
         "merge",
@@ -231,7 +235,7 @@ fn shards_merged_equal_the_unsharded_batch_to_the_last_bit() {
     let unlinked = index.replace("../p1/", "").replace("../p2/", "");
     assert_eq!(unlinked, read(&whole.join("index.html")));
     let c = json(&merged.join("claim.json"));
-    assert!((c["p_value"].as_f64().unwrap() - 1.0 / 126.0).abs() < 1e-12);
+    assert!((c["p_value"].as_f64().unwrap() - 1.0 / 462.0).abs() < 1e-12);
 }
 
 #[test]
@@ -240,7 +244,7 @@ fn summary_parquet_reads_back_equal_to_summary_csv() {
     let pq = ParquetReader::new(std::fs::File::open(man.join("summary.parquet")).unwrap())
         .finish()
         .unwrap();
-    assert_eq!(pq.height(), 10);
+    assert_eq!(pq.height(), 14);
     assert_eq!(pq.width(), 22);
     let csv = CsvReadOptions::default()
         .with_has_header(true)

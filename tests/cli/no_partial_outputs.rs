@@ -78,7 +78,7 @@ fn a_batch_killed_halfway_leaves_no_truncated_file() {
                 .unwrap()
                 .lines()
                 .count()
-                == 11
+                == 15
     );
     check_complete(&out);
     // A rerun into the same directory completes and replaces everything.
@@ -100,7 +100,7 @@ fn a_batch_killed_halfway_leaves_no_truncated_file() {
             .unwrap()
             .lines()
             .count(),
-        11
+        15
     );
     std::fs::remove_dir_all(&out).ok();
 }
