@@ -31,6 +31,7 @@ pub mod columns;
 pub mod excel;
 // The cell table every reader fills, and the text reader: no API (the
 // cell type is re-exported as [`Cell`]).
+mod fast;
 mod table;
 mod text;
 pub mod timebase;

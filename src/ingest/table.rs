@@ -119,12 +119,15 @@ enum RowLocs {
 /// Empty and text cells are NaN payloads that no parsed number carries
 /// (a parsed NaN is stored as the canonical one).
 const TAG_MASK: u64 = 0xFFFF_0000_0000_0000;
-const EMPTY_BITS: u64 = 0x7FF1_0000_0000_0000;
+/// An empty cell's bits in [`DataColumn`]'s values.
+pub(super) const EMPTY_BITS: u64 = 0x7FF1_0000_0000_0000;
 const TEXT_TAG: u64 = 0x7FF2_0000_0000_0000;
 /// Per-row kinds of a column that holds time cells.
-const KIND_VALUE: u8 = 0;
-const KIND_TOD: u8 = 1;
-const KIND_DATETIME: u8 = 2;
+pub(super) const KIND_VALUE: u8 = 0;
+/// A time-of-day cell's kind.
+pub(super) const KIND_TOD: u8 = 1;
+/// A date-time cell's kind.
+pub(super) const KIND_DATETIME: u8 = 2;
 
 /// One column of a [`DataBlock`].
 #[derive(Debug, Clone, Default)]
@@ -138,8 +141,20 @@ pub struct DataColumn {
 }
 
 impl DataColumn {
-    fn push(&mut self, rows_before: usize, cell: CellRef<'_>) {
-        let (bits, kind) = match cell {
+    /// A column as the text reader's fast path fills it: `values` already
+    /// encoded (numbers as they are, empties as [`EMPTY_BITS`]) and, for a
+    /// column that holds time cells, their `kinds`.
+    pub(super) fn from_parts(values: Vec<f64>, kinds: Option<Vec<u8>>) -> Self {
+        Self {
+            values,
+            kinds,
+            texts: Vec::new(),
+        }
+    }
+
+    /// The stored bits and kind of `cell` (a text is added to `texts`).
+    fn encode(&mut self, cell: CellRef<'_>) -> (u64, u8) {
+        match cell {
             CellRef::Empty => (EMPTY_BITS, KIND_VALUE),
             CellRef::Num(v) if v.is_nan() => (f64::NAN.to_bits(), KIND_VALUE),
             CellRef::Num(v) => (v.to_bits(), KIND_VALUE),
@@ -149,7 +164,11 @@ impl DataColumn {
             }
             CellRef::TimeOfDay(v) => (v.to_bits(), KIND_TOD),
             CellRef::DateTime(v) => (v.to_bits(), KIND_DATETIME),
-        };
+        }
+    }
+
+    fn push(&mut self, rows_before: usize, cell: CellRef<'_>) {
+        let (bits, kind) = self.encode(cell);
         if kind != KIND_VALUE && self.kinds.is_none() {
             let mut k = Vec::with_capacity(self.values.capacity());
             k.resize(rows_before, KIND_VALUE);
@@ -159,6 +178,19 @@ impl DataColumn {
             k.push(kind);
         }
         self.values.push(f64::from_bits(bits));
+    }
+
+    /// Overwrite row `i` with `cell`, as [`DataColumn::push`] would have
+    /// stored it.
+    pub(super) fn set(&mut self, i: usize, cell: CellRef<'_>) {
+        let (bits, kind) = self.encode(cell);
+        if kind != KIND_VALUE && self.kinds.is_none() {
+            self.kinds = Some(vec![KIND_VALUE; self.values.len()]);
+        }
+        if let Some(k) = &mut self.kinds {
+            k[i] = kind;
+        }
+        self.values[i] = f64::from_bits(bits);
     }
 
     /// Rows in the column.
@@ -235,6 +267,16 @@ impl DataBlock {
                     ..Default::default()
                 })
                 .collect(),
+        }
+    }
+
+    /// A block of text rows from their 1-based `lines` and their `cols`,
+    /// each as long as `lines`.
+    pub(super) fn from_lines(lines: Vec<u32>, cols: Vec<DataColumn>) -> Self {
+        debug_assert!(cols.iter().all(|c| c.len() == lines.len()));
+        Self {
+            locs: RowLocs::Lines(lines),
+            cols,
         }
     }
 
@@ -422,17 +464,25 @@ pub fn shape(
 }
 
 /// The most common width among data-like rows; ties go to the wider one.
-fn common_width(info: &[RowInfo]) -> usize {
-    let mut counts: BTreeMap<usize, usize> = BTreeMap::new();
-    for r in info {
-        if r.data_like {
-            *counts.entry(r.width as usize).or_default() += 1;
+/// Widths under 64 are counted in an array (a log has millions of rows
+/// and a handful of widths), wider ones in a map.
+pub(super) fn common_width(info: &[RowInfo]) -> usize {
+    let mut small = [0usize; 64];
+    let mut wide: BTreeMap<usize, usize> = BTreeMap::new();
+    for r in info.iter().filter(|r| r.data_like) {
+        match small.get_mut(r.width as usize) {
+            Some(n) => *n += 1,
+            None => *wide.entry(r.width as usize).or_default() += 1,
         }
     }
-    counts
+    small
         .iter()
-        .max_by_key(|(w, n)| (**n, **w))
-        .map(|(w, _)| *w)
+        .enumerate()
+        .filter(|(_, n)| **n > 0)
+        .map(|(w, n)| (w, *n))
+        .chain(wide)
+        .max_by_key(|&(w, n)| (n, w))
+        .map(|(w, _)| w)
         .unwrap_or(0)
 }
 

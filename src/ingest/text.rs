@@ -6,7 +6,8 @@
 
 use std::path::Path;
 
-use super::table::{shape, Cell, DataBlock, Location, RawTable, RowInfo, Shaped};
+use super::fast;
+use super::table::{shape, Cell, Location, RawTable, Shaped};
 use super::{Format, IngestError};
 use crate::processing::ProcessingLog;
 
@@ -84,14 +85,15 @@ const PLX_COMMANDS: &[&str] = &[
     "CLEARDATA,",
 ];
 
+/// How fields are separated.
 #[derive(Clone, Copy, PartialEq, Debug)]
-enum Delim {
+pub(super) enum Delim {
     Char(char),
     Whitespace,
 }
 
 impl Delim {
-    fn split<'a>(&self, line: &'a str) -> Vec<&'a str> {
+    pub(super) fn split<'a>(&self, line: &'a str) -> Vec<&'a str> {
         match self {
             Delim::Char(c) => line.split(*c).collect(),
             Delim::Whitespace => line.split_whitespace().collect(),
@@ -313,13 +315,31 @@ fn guess_foreign_delimiter(lines: &[&str]) -> Option<char> {
 
 /// What the line filter met besides data lines.
 #[derive(Default)]
-struct LineStats<'a> {
-    label: Option<(Location, &'a str)>,
-    plx_commands: usize,
-    data_prefix: usize,
-    comments: usize,
+pub(super) struct LineStats<'a> {
+    /// The last PLX-DAQ `LABEL` line: where it is and what follows the word.
+    pub(super) label: Option<(Location, &'a str)>,
+    /// PLX-DAQ command lines dropped.
+    pub(super) plx_commands: usize,
+    /// `DATA,` words stripped.
+    pub(super) data_prefix: usize,
+    /// `#` lines dropped.
+    pub(super) comments: usize,
     /// Lines passed on.
-    lines: usize,
+    pub(super) lines: usize,
+}
+
+impl<'a> LineStats<'a> {
+    /// Add the counts of the lines after these (`later`); its `LABEL` line,
+    /// if any, is the later one.
+    pub(super) fn add(&mut self, later: LineStats<'a>) {
+        if later.label.is_some() {
+            self.label = later.label;
+        }
+        self.plx_commands += later.plx_commands;
+        self.data_prefix += later.data_prefix;
+        self.comments += later.comments;
+        self.lines += later.lines;
+    }
 }
 
 /// Is `head` (the first field of a line) the PLX-DAQ word `word`?
@@ -327,57 +347,66 @@ fn is_word(head: &str, word: &str) -> bool {
     head.trim().eq_ignore_ascii_case(word)
 }
 
-/// Call `f(line_number, line)` for every line that may hold data: blank
-/// and `#` lines are dropped, PLX-DAQ command words dropped, the `DATA,`
-/// word stripped and the `LABEL` line taken aside. Run once per pass, so
-/// that no list of all lines is ever held.
-fn for_each_line<'a>(text: &'a str, mut f: impl FnMut(usize, &'a str)) -> LineStats<'a> {
-    let mut st = LineStats::default();
-    for (i, raw) in text.split('\n').enumerate() {
-        let line = raw.trim_end_matches('\r').trim_start_matches('\u{feff}');
-        let t = line.trim();
-        if t.is_empty() {
-            continue;
-        }
-        if t.starts_with('#') {
-            st.comments += 1;
-            continue;
-        }
-        let head = t.split([',', ';', '\t']).next().unwrap_or("");
-        if head.len() <= 16 {
-            if is_word(head, "LABEL") {
-                let rest = t.split_once([',', ';', '\t']).map_or("", |(_, r)| r);
-                st.label = Some((Location::Line(i + 1), rest));
-                continue;
-            }
-            if is_word(head, "DATA") {
-                st.data_prefix += 1;
-                let rest = t.split_once([',', ';', '\t']).map_or("", |(_, r)| r);
-                st.lines += 1;
-                f(i + 1, rest);
-                continue;
-            }
-            if PLX_COMMANDS.iter().any(|w| is_word(head, w)) {
-                st.plx_commands += 1;
-                continue;
-            }
-        }
+/// The line filter, for line `n` (1-based) as split at `\n`: the line to
+/// parse if it may hold data, else `None`. Blank and `#` lines are
+/// dropped, PLX-DAQ command words dropped, the `DATA,` word stripped and
+/// the `LABEL` line taken aside; `st` counts them. Both paths of the
+/// reader run every line through it, one line at a time, so that no list
+/// of all lines is ever held.
+pub(super) fn filter_line<'a>(raw: &'a str, n: usize, st: &mut LineStats<'a>) -> Option<&'a str> {
+    let line = raw.trim_end_matches('\r').trim_start_matches('\u{feff}');
+    // A line that opens with a digit, a sign or a point is neither blank,
+    // nor a comment, nor a PLX-DAQ word (all of which open otherwise).
+    if line
+        .as_bytes()
+        .first()
+        .is_some_and(|&b| b.is_ascii_digit() || matches!(b, b'-' | b'+' | b'.'))
+    {
         st.lines += 1;
-        f(i + 1, line);
+        return Some(line);
     }
-    st
+    let t = line.trim();
+    if t.is_empty() {
+        return None;
+    }
+    if t.starts_with('#') {
+        st.comments += 1;
+        return None;
+    }
+    let head = t.split([',', ';', '\t']).next().unwrap_or("");
+    // Every PLX-DAQ word opens with an ASCII letter.
+    if head.len() <= 16 && t.as_bytes()[0].is_ascii_alphabetic() {
+        if is_word(head, "LABEL") {
+            let rest = t.split_once([',', ';', '\t']).map_or("", |(_, r)| r);
+            st.label = Some((Location::Line(n), rest));
+            return None;
+        }
+        if is_word(head, "DATA") {
+            st.data_prefix += 1;
+            st.lines += 1;
+            return Some(t.split_once([',', ';', '\t']).map_or("", |(_, r)| r));
+        }
+        if PLX_COMMANDS.iter().any(|w| is_word(head, w)) {
+            st.plx_commands += 1;
+            return None;
+        }
+    }
+    st.lines += 1;
+    Some(line)
 }
 
 /// The delimiter and decimal mark found by [`sniff`].
 #[derive(Clone, Copy)]
-struct Dialect {
-    delim: Delim,
-    decimal_comma: bool,
+pub(super) struct Dialect {
+    /// How fields are separated.
+    pub(super) delim: Delim,
+    /// Whether `1,5` is 1.5.
+    pub(super) decimal_comma: bool,
 }
 
 impl Dialect {
     /// Parse line `l` into `cells` (cleared first; trailing empties dropped).
-    fn parse(self, l: &str, cells: &mut Vec<Cell>) {
+    pub(super) fn parse(self, l: &str, cells: &mut Vec<Cell>) {
         cells.clear();
         cells.extend(
             self.delim
@@ -391,23 +420,23 @@ impl Dialect {
     }
 }
 
-/// What the first pass over the text found.
-struct Sampled<'a> {
-    /// The first 400 data lines with their line numbers.
-    sample: Vec<(usize, &'a str)>,
-    /// The line filter's counts and the `LABEL` line.
-    stats: LineStats<'a>,
-}
+/// Lines in the sniffer's sample.
+const SAMPLE_LINES: usize = 400;
 
-/// Pass 1: the sample for the sniffer (and the error messages).
-fn sample_lines(text: &str) -> Sampled<'_> {
-    let mut sample: Vec<(usize, &str)> = Vec::new();
-    let stats = for_each_line(text, |n, l| {
-        if sample.len() < 400 {
-            sample.push((n, l));
+/// Pass 1: the first [`SAMPLE_LINES`] lines that may hold data, with their
+/// line numbers, for the sniffer (and the error messages).
+fn sample_lines(text: &str) -> Vec<(usize, &str)> {
+    let mut st = LineStats::default();
+    let mut sample = Vec::new();
+    for (i, raw) in text.split('\n').enumerate() {
+        if let Some(l) = filter_line(raw, i + 1, &mut st) {
+            sample.push((i + 1, l));
+            if sample.len() == SAMPLE_LINES {
+                break;
+            }
         }
-    });
-    Sampled { sample, stats }
+    }
+    sample
 }
 
 /// Record the PLX-DAQ command lines, comments and `DATA,` words skipped.
@@ -438,29 +467,10 @@ fn log_filtered_lines(stats: &LineStats<'_>, log: &mut ProcessingLog) {
     }
 }
 
-/// Pass 2 and [`shape`]: describe every line (`lines` of them), then find
-/// the header (or take the `LABEL` line) and the data rows. `cells` is the
-/// row buffer, reused line after line.
-fn shape_lines(
-    text: &str,
-    dialect: Dialect,
-    lines: usize,
-    label: Option<(Location, &str)>,
-    cells: &mut Vec<Cell>,
-) -> Shaped {
-    // Pass 2: what shape needs of every line. The text-only lines (header
-    // candidates) are remembered by where they are, and parsed again only
-    // if shape asks for their cells.
-    let mut info: Vec<RowInfo> = Vec::with_capacity(lines);
-    let mut texty: std::collections::HashMap<usize, (usize, &str)> = Default::default();
-    for_each_line(text, |n, l| {
-        dialect.parse(l, cells);
-        let ri = RowInfo::of(cells);
-        if ri.text_like {
-            texty.insert(info.len(), (n, l));
-        }
-        info.push(ri);
-    });
+/// [`shape`] over the lines `scan` described: the header (or the `LABEL`
+/// line `label`) and the data rows. Only the text-only lines (header
+/// candidates) are parsed again, and only if shape asks for their cells.
+fn shape_lines(scan: &fast::Scan<'_>, dialect: Dialect, label: Option<(Location, &str)>) -> Shaped {
     let label_cells = label.map(|(loc, l)| {
         let cells: Vec<String> = dialect
             .delim
@@ -470,23 +480,7 @@ fn shape_lines(
             .collect();
         (loc, cells)
     });
-    let shaped = shape(
-        &info,
-        |i| {
-            let mut c = Vec::new();
-            match texty.get(&i) {
-                Some(&(n, l)) => {
-                    dialect.parse(l, &mut c);
-                    (Location::Line(n), c)
-                }
-                None => (Location::Line(0), c),
-            }
-        },
-        label_cells,
-    );
-    drop(info);
-    drop(texty);
-    shaped
+    shape(&scan.info, |i| scan.careful_row(i), label_cells)
 }
 
 /// The error for a text with no data rows: header only, fields split by a
@@ -527,26 +521,6 @@ fn no_data_error(
     }
 }
 
-/// Pass 3: the data rows `shaped.keep`, parsed into columns (`cells` is the
-/// row buffer).
-fn parse_rows(text: &str, dialect: Dialect, shaped: &Shaped, cells: &mut Vec<Cell>) -> DataBlock {
-    let mut rows = DataBlock::lines(shaped.width, shaped.keep.len());
-    let mut next = shaped.keep.iter().copied().peekable();
-    let mut idx = 0u32;
-    for_each_line(text, |n, l| {
-        if next.peek() == Some(&idx) {
-            next.next();
-            dialect.parse(l, cells);
-            rows.push(
-                u32::try_from(n).unwrap_or(u32::MAX),
-                cells.iter().map(Cell::as_ref),
-            );
-        }
-        idx += 1;
-    });
-    rows
-}
-
 /// The dialect for the provenance: delimiter, decimal mark, the decoding
 /// `notes`, and whether PLX-DAQ words were met.
 fn dialect_name(dialect: Dialect, notes: &[String], stats: &LineStats<'_>) -> String {
@@ -567,9 +541,12 @@ fn dialect_name(dialect: Dialect, notes: &[String], stats: &LineStats<'_>) -> St
 /// Read a text log into a [`RawTable`].
 ///
 /// Three passes over the text, none of which keeps a row of cells: the
-/// first takes a sample to sniff the dialect, the second describes every
-/// line for [`shape`], the third parses the data rows straight into a
-/// [`DataBlock`]. So a million-row log costs its bytes plus its numbers.
+/// first takes a sample to sniff the dialect; the second ([`fast::scan`],
+/// in parallel chunks) describes every line for [`shape`] and parses the
+/// regular data lines straight into the column store; the third
+/// ([`fast::Scan::into_block`]) moves the kept rows together and parses
+/// the irregular ones among them the careful way. So a million-row log
+/// costs its bytes plus its numbers.
 pub fn read_text(
     path: &Path,
     bytes: &[u8],
@@ -583,30 +560,31 @@ pub fn read_text(
         });
     }
     let text: &str = &text;
-    if text.contains("\r\n") {
-        notes.push("CRLF".into());
-    }
-    let Sampled { sample, mut stats } = sample_lines(text);
-    log_filtered_lines(&stats, log);
+    let sample = sample_lines(text);
     let only: Vec<&str> = sample.iter().map(|(_, l)| *l).collect();
     let (delim, decimal_comma) = sniff(&only);
     let dialect = Dialect {
         delim,
         decimal_comma,
     };
-    let mut cells = Vec::new();
-    let shaped = shape_lines(text, dialect, stats.lines, stats.label.take(), &mut cells);
+    let mut scan = fast::scan(text, dialect, &only);
+    if scan.crlf {
+        notes.push("CRLF".into());
+    }
+    log_filtered_lines(&scan.stats, log);
+    let label = scan.stats.label.take();
+    let shaped = shape_lines(&scan, dialect, label);
     if shaped.keep.is_empty() {
         return Err(no_data_error(
             path,
             shaped.header,
-            stats.lines,
+            scan.stats.lines,
             &sample,
             &only,
         ));
     }
-    let rows = parse_rows(text, dialect, &shaped, &mut cells);
-    let dialect = dialect_name(dialect, &notes, &stats);
+    let dialect = dialect_name(dialect, &notes, &scan.stats);
+    let rows = scan.into_block(&shaped);
     log.detect("ingest", format!("text log: {dialect}"));
     let header = shaped.header.as_ref().map(|(_, h)| h.clone());
     Ok(RawTable {

@@ -5,5 +5,6 @@
 mod common;
 
 mod bad_input;
+mod fast_path;
 mod plxdaq;
 mod realdata;

@@ -1,0 +1,577 @@
+//! The fast path of the text reader: the regular data region of a log,
+//! read in parallel chunks straight into the column store.
+//!
+//! The sniffer has the dialect and, from its sample, the data's width and
+//! which columns hold times. [`scan`] cuts the text into chunks at line
+//! ends, runs them on the rayon pool, and sends every line through the
+//! same line filter as before ([`filter_line`]). A data line whose fields
+//! are all plain numbers, times or empty, and that is no wider than the
+//! sample's data, is *regular*: its numbers are parsed by `fast-float2`
+//! (correctly rounded, so bit for bit what `str::parse` gives) and written
+//! into the column store at its line's slot, with no trim, no copy and no
+//! cell. Every other line (quotes, spaces around a field, text, `nan`,
+//! `inf`, a row wider than the data, ...) is *irregular* and takes the
+//! careful path: [`Dialect::parse`] and [`RowInfo::of`] describe it, and
+//! its cells are parsed again after [`shape`](super::table::shape) has
+//! chosen the rows. Either way each line's [`RowInfo`] is exactly the one
+//! the careful path gives, so the header, the kept rows and every skip
+//! reason are decided as before, and a cell's error names its line.
+//! [`Scan::into_block`] then moves the kept rows together, in place.
+
+use rayon::prelude::*;
+
+use super::table::{
+    common_width, Cell, CellRef, DataBlock, DataColumn, Location, RowInfo, Shaped, EMPTY_BITS,
+    KIND_DATETIME, KIND_TOD, KIND_VALUE,
+};
+use super::text::{filter_line, parse_iso, parse_time_of_day, Delim, Dialect, LineStats};
+
+/// What the sample says of the data: the dialect, how many columns the
+/// regular lines fill, and which of them hold times.
+struct Plan {
+    dialect: Dialect,
+    width: usize,
+    time: Vec<bool>,
+}
+
+impl Plan {
+    /// The plan from the sniffer's `sample` of a text of `slots` lines and
+    /// `bytes` bytes. A width whose column store would be far larger than
+    /// the text (a sample unlike the rest) turns the fast path off.
+    fn new(dialect: Dialect, sample: &[&str], slots: usize, bytes: usize) -> Self {
+        let mut cells = Vec::new();
+        let rows: Vec<(RowInfo, Vec<bool>)> = sample
+            .iter()
+            .map(|l| {
+                dialect.parse(l, &mut cells);
+                let time = cells
+                    .iter()
+                    .map(|c| matches!(c, Cell::TimeOfDay(_) | Cell::DateTime(_)))
+                    .collect();
+                (RowInfo::of(&cells), time)
+            })
+            .collect();
+        let info: Vec<RowInfo> = rows.iter().map(|r| r.0).collect();
+        let mut width = common_width(&info);
+        // Slots are found again from 32-bit line numbers.
+        if width.saturating_mul(slots) > bytes.max(1 << 16) || slots >= IRREGULAR as usize {
+            width = 0;
+        }
+        let mut time = vec![false; width];
+        for (_, t) in rows.iter().filter(|r| r.0.data_like) {
+            for (j, &is_time) in t.iter().enumerate().take(width) {
+                time[j] |= is_time;
+            }
+        }
+        Self {
+            dialect,
+            width,
+            time,
+        }
+    }
+}
+
+/// One cell of a regular line.
+#[derive(Clone, Copy)]
+enum Fast {
+    Empty,
+    Num(f64),
+    Time(u8, f64),
+}
+
+/// Where a chunk writes its regular lines: its window of each column (and
+/// of each time column's kinds), one slot per line.
+struct Slots<'c> {
+    cols: Vec<&'c mut [f64]>,
+    kinds: Vec<Option<&'c mut [u8]>>,
+}
+
+impl Slots<'_> {
+    /// Store `cell` in column `j` at `slot`; `false` for a time in a
+    /// column the plan has no kinds for.
+    #[inline]
+    fn put(&mut self, j: usize, slot: usize, cell: Fast) -> bool {
+        let (bits, kind) = match cell {
+            Fast::Empty => (EMPTY_BITS, KIND_VALUE),
+            Fast::Num(v) => (v.to_bits(), KIND_VALUE),
+            Fast::Time(k, v) => (v.to_bits(), k),
+        };
+        match &mut self.kinds[j] {
+            Some(k) => k[slot] = kind,
+            None if kind != KIND_VALUE => return false,
+            None => {}
+        }
+        self.cols[j][slot] = f64::from_bits(bits);
+        true
+    }
+}
+
+/// Bytes that `split_whitespace` splits at, of those below 0x80.
+#[inline]
+fn is_ws(b: u8) -> bool {
+    matches!(b, b' ' | b'\t' | b'\n' | 0x0B | 0x0C | b'\r')
+}
+
+/// A number as [`super::text::parse_number`] reads it, for the whole of
+/// `f`, if it is finite; anything else (`nan`, `inf`, hex, ...) is left to
+/// the careful path.
+#[inline]
+fn number(f: &[u8]) -> Option<f64> {
+    match fast_float2::parse_partial::<f64, _>(f) {
+        Ok((v, used)) if used == f.len() && v.is_finite() => Some(v),
+        _ => None,
+    }
+}
+
+/// `f` with its decimal commas read as points (`1,5` is 1.5), as
+/// [`super::text::parse_number`] reads it with a decimal comma.
+fn comma_number(f: &[u8]) -> Option<f64> {
+    let mut buf = [0u8; 64];
+    let b = buf.get_mut(..f.len())?;
+    for (o, &c) in b.iter_mut().zip(f) {
+        *o = if c == b',' { b'.' } else { c };
+    }
+    number(b)
+}
+
+/// `h:mm:ss` or `hh:mm:ss[.f]`, the way a PLX-DAQ `TIME` column writes
+/// it, read as [`parse_time_of_day`] reads it: `Some(None)` where that
+/// form is out of range, `None` for any other form.
+fn time_of_day(f: &[u8]) -> Option<Option<f64>> {
+    let digits = |s: &[u8]| !s.is_empty() && s.iter().all(u8::is_ascii_digit);
+    let colon = f
+        .iter()
+        .position(|&b| b == b':')
+        .filter(|&c| c == 1 || c == 2)?;
+    let rest = &f[colon + 1..];
+    if rest.len() < 5 || rest[2] != b':' || !digits(&f[..colon]) || !digits(&rest[..2]) {
+        return None;
+    }
+    let sec = &rest[3..];
+    let (whole, frac) = sec.split_at(2);
+    if !digits(whole) || !(frac.is_empty() || (frac[0] == b'.' && digits(&frac[1..]))) {
+        return None;
+    }
+    let int = |s: &[u8]| s.iter().fold(0u32, |a, &d| a * 10 + u32::from(d - b'0'));
+    let (h, m) = (int(&f[..colon]), int(&rest[..2]));
+    let s = number(sec)?;
+    let ok = h <= 47 && m <= 59 && (0.0..61.0).contains(&s);
+    Some(ok.then(|| h as f64 * 3600.0 + m as f64 * 60.0 + s))
+}
+
+/// A field holding `:`: an ISO-8601 date-time or a time of day, as the
+/// careful path types it; `None` for anything else.
+fn time(f: &[u8]) -> Option<Fast> {
+    // The careful path trims and unquotes a field: one that opens with a
+    // digit and ends in a letter or digit has nothing to trim; ASCII only,
+    // so that no Unicode space splits it there.
+    let ends = f.first()?.is_ascii_digit() && f.last()?.is_ascii_alphanumeric();
+    if !ends || !f.is_ascii() {
+        return None;
+    }
+    if let Some(t) = time_of_day(f) {
+        return t.map(|v| Fast::Time(KIND_TOD, v));
+    }
+    let s = std::str::from_utf8(f).ok()?;
+    if let Some(v) = parse_iso(s) {
+        return Some(Fast::Time(KIND_DATETIME, v));
+    }
+    parse_time_of_day(s).map(|v| Fast::Time(KIND_TOD, v))
+}
+
+/// The field that starts at `p` of line `b`, and where it ends (at a
+/// delimiter or the end); `None` if it is not a plain number or time.
+#[inline]
+fn field(b: &[u8], p: usize, delim: impl Fn(u8) -> bool, comma: bool) -> Option<(Fast, usize)> {
+    let first = b[p];
+    if !(first.is_ascii_digit() || matches!(first, b'-' | b'+' | b'.')) {
+        return None;
+    }
+    if let Ok((v, used)) = fast_float2::parse_partial::<f64, _>(&b[p..]) {
+        let e = p + used;
+        if e == b.len() || delim(b[e]) {
+            return v.is_finite().then_some((Fast::Num(v), e));
+        }
+    }
+    // The field runs on past the number: a decimal comma, or a time.
+    let e = b[p..]
+        .iter()
+        .position(|&c| delim(c))
+        .map_or(b.len(), |i| p + i);
+    let f = &b[p..e];
+    if comma && f.contains(&b',') {
+        if let Some(v) = comma_number(f) {
+            return Some((Fast::Num(v), e));
+        }
+    }
+    if f.contains(&b':') {
+        return time(f).map(|c| (c, e));
+    }
+    None
+}
+
+/// Parse line `b` into `out` at `slot` if it is regular, and describe it;
+/// `None` for the careful path. With `ws`, fields are split at runs of
+/// white space (and there are no empty fields), else at `delim`.
+fn regular(
+    b: &[u8],
+    delim: impl Fn(u8) -> bool + Copy,
+    ws: bool,
+    comma: bool,
+    out: &mut Slots<'_>,
+    slot: usize,
+) -> Option<RowInfo> {
+    let w0 = out.cols.len();
+    let (mut p, mut j, mut width) = (0, 0, 0);
+    loop {
+        if ws {
+            while p < b.len() && delim(b[p]) {
+                p += 1;
+            }
+            if p == b.len() {
+                break;
+            }
+        }
+        let (cell, end) = if p == b.len() || delim(b[p]) {
+            (Fast::Empty, p)
+        } else {
+            field(b, p, delim, comma)?
+        };
+        if !matches!(cell, Fast::Empty) {
+            // A cell past the sample's width makes the row wider than
+            // the plan: the careful path places it.
+            if j >= w0 {
+                return None;
+            }
+            width = j + 1;
+        }
+        if j < w0 && !out.put(j, slot, cell) {
+            return None;
+        }
+        j += 1;
+        if end == b.len() {
+            break;
+        }
+        p = end + 1;
+    }
+    for k in j..w0 {
+        out.put(k, slot, Fast::Empty);
+    }
+    // A row of empties only is rare and not data: the careful path says
+    // what it is.
+    (width > 0).then_some(RowInfo {
+        width: width as u32,
+        data_like: true,
+        text_like: false,
+    })
+}
+
+/// What one chunk found, in line order.
+#[derive(Default)]
+struct Chunk<'a> {
+    info: Vec<RowInfo>,
+    lines: Vec<u32>,
+    careful: Vec<(usize, &'a str)>,
+    stats: LineStats<'a>,
+    crlf: bool,
+}
+
+/// Scan the lines of `text[start..end]`, the first of them line `first`
+/// (1-based, slot 0 of `out`).
+fn scan_chunk<'a>(
+    text: &'a str,
+    (start, end, first): (usize, usize, usize),
+    plan: &Plan,
+    mut out: Slots<'_>,
+) -> Chunk<'a> {
+    let bytes = text.as_bytes();
+    let mut c = Chunk::default();
+    let mut cells = Vec::new();
+    let (mut pos, mut n) = (start, first);
+    let comma = plan.dialect.decimal_comma;
+    while pos < end {
+        let nl = memchr::memchr(b'\n', &bytes[pos..end]).map(|i| pos + i);
+        let stop = nl.unwrap_or(end);
+        let raw = &text[pos..stop];
+        c.crlf |= nl.is_some() && raw.ends_with('\r');
+        if let Some(l) = filter_line(raw, n, &mut c.stats) {
+            let slot = n - first;
+            let fast = match plan.dialect.delim {
+                _ if out.cols.is_empty() => None,
+                Delim::Char(d) if d.is_ascii() => {
+                    let d = d as u8;
+                    regular(l.as_bytes(), |b| b == d, false, comma, &mut out, slot)
+                }
+                Delim::Char(_) => None,
+                Delim::Whitespace => regular(l.as_bytes(), is_ws, true, comma, &mut out, slot),
+            };
+            let info = fast.unwrap_or_else(|| {
+                c.careful.push((c.info.len(), l));
+                plan.dialect.parse(l, &mut cells);
+                RowInfo::of(&cells)
+            });
+            c.info.push(info);
+            c.lines.push(u32::try_from(n).unwrap_or(u32::MAX));
+        }
+        pos = stop + 1;
+        n += 1;
+    }
+    c
+}
+
+/// Chunks of at least this many bytes go to the pool.
+const MIN_CHUNK: usize = 1 << 20;
+
+/// Chunk starts (each just after a `\n`), then the text's end.
+fn chunk_bounds(b: &[u8]) -> Vec<usize> {
+    let n = (b.len() / MIN_CHUNK).clamp(1, 4 * rayon::current_num_threads().max(1));
+    let mut bounds = vec![0];
+    for k in 1..n {
+        let target = b.len() / n * k;
+        let prev = bounds[bounds.len() - 1];
+        if target <= prev {
+            continue;
+        }
+        match memchr::memchr(b'\n', &b[target..]) {
+            Some(i) if target + i + 1 < b.len() => bounds.push(target + i + 1),
+            _ => break,
+        }
+    }
+    bounds.push(b.len());
+    bounds
+}
+
+/// `v` cut into consecutive windows of `sizes`.
+fn windows<'c, T>(mut v: &'c mut [T], sizes: &[usize]) -> Vec<&'c mut [T]> {
+    let mut out = Vec::with_capacity(sizes.len());
+    for &s in sizes {
+        let (a, b) = std::mem::take(&mut v).split_at_mut(s);
+        out.push(a);
+        v = b;
+    }
+    out
+}
+
+/// Every line of a text described, its regular data lines parsed.
+pub(super) struct Scan<'a> {
+    /// Each line that may hold data, described for `shape`.
+    pub(super) info: Vec<RowInfo>,
+    /// Its 1-based line number.
+    lines: Vec<u32>,
+    /// The irregular ones, by index into `info`, ascending.
+    careful: Vec<(usize, &'a str)>,
+    /// What the line filter met.
+    pub(super) stats: LineStats<'a>,
+    /// Whether a line ends in `\r\n`.
+    pub(super) crlf: bool,
+    plan: Plan,
+    /// The regular lines' cells, by column, at slot `line - 1`.
+    cols: Vec<Vec<f64>>,
+    kinds: Vec<Option<Vec<u8>>>,
+}
+
+/// Pass 2 over `text` in `dialect`, planned from the sniffer's `sample`.
+pub(super) fn scan<'a>(text: &'a str, dialect: Dialect, sample: &[&str]) -> Scan<'a> {
+    let bytes = text.as_bytes();
+    let bounds = chunk_bounds(bytes);
+    let newlines: Vec<usize> = bounds
+        .par_windows(2)
+        .map(|w| bytes[w[0]..w[1]].iter().filter(|&&b| b == b'\n').count())
+        .collect();
+    // One slot per line: the line after the last `\n` is one too.
+    let slots = newlines.iter().sum::<usize>() + 1;
+    let plan = Plan::new(dialect, sample, slots, bytes.len());
+    let mut cols: Vec<Vec<f64>> = (0..plan.width).map(|_| vec![0.0; slots]).collect();
+    let mut kinds: Vec<Option<Vec<u8>>> = plan
+        .time
+        .iter()
+        .map(|&t| t.then(|| vec![KIND_VALUE; slots]))
+        .collect();
+    let mut sizes = newlines.clone();
+    if let Some(last) = sizes.last_mut() {
+        *last += 1;
+    }
+    let mut col_w: Vec<_> = cols
+        .iter_mut()
+        .map(|c| windows(c, &sizes).into_iter())
+        .collect();
+    let mut kind_w: Vec<_> = kinds
+        .iter_mut()
+        .map(|k| k.as_mut().map(|k| windows(k, &sizes).into_iter()))
+        .collect();
+    let mut jobs = Vec::with_capacity(sizes.len());
+    let mut first = 1;
+    for (k, w) in bounds.windows(2).enumerate() {
+        let out = Slots {
+            cols: col_w.iter_mut().filter_map(Iterator::next).collect(),
+            kinds: kind_w
+                .iter_mut()
+                .map(|k| k.as_mut().and_then(Iterator::next))
+                .collect(),
+        };
+        jobs.push(((w[0], w[1], first), out));
+        first += newlines[k];
+    }
+    let chunks: Vec<Chunk<'a>> = if jobs.len() == 1 {
+        jobs.into_iter()
+            .map(|(r, out)| scan_chunk(text, r, &plan, out))
+            .collect()
+    } else {
+        jobs.into_par_iter()
+            .map(|(r, out)| scan_chunk(text, r, &plan, out))
+            .collect()
+    };
+    drop((col_w, kind_w));
+    merge(chunks, plan, cols, kinds)
+}
+
+/// The chunks' findings as one [`Scan`].
+fn merge<'a>(
+    chunks: Vec<Chunk<'a>>,
+    plan: Plan,
+    cols: Vec<Vec<f64>>,
+    kinds: Vec<Option<Vec<u8>>>,
+) -> Scan<'a> {
+    let total: usize = chunks.iter().map(|c| c.info.len()).sum();
+    let mut s = Scan {
+        info: Vec::with_capacity(total),
+        lines: Vec::with_capacity(total),
+        careful: Vec::new(),
+        stats: LineStats::default(),
+        crlf: false,
+        plan,
+        cols,
+        kinds,
+    };
+    for c in chunks {
+        let base = s.info.len();
+        s.careful
+            .extend(c.careful.into_iter().map(|(i, l)| (base + i, l)));
+        s.info.extend_from_slice(&c.info);
+        s.lines.extend_from_slice(&c.lines);
+        s.stats.add(c.stats);
+        s.crlf |= c.crlf;
+    }
+    s
+}
+
+impl Scan<'_> {
+    /// The location and cells of line `i` (of `info`) if it took the
+    /// careful path, as `shape` asks of the header candidates (which are
+    /// text, and so never regular).
+    pub(super) fn careful_row(&self, i: usize) -> (Location, Vec<Cell>) {
+        let mut cells = Vec::new();
+        match self.careful.binary_search_by_key(&i, |c| c.0) {
+            Ok(k) => {
+                self.plan.dialect.parse(self.careful[k].1, &mut cells);
+                (Location::Line(self.lines[i] as usize), cells)
+            }
+            Err(_) => (Location::Line(0), cells),
+        }
+    }
+
+    /// Pass 3: the rows `shaped.keep` as a [`DataBlock`] `shaped.width`
+    /// wide. The regular rows are moved together where they lie (a row
+    /// only ever moves up), the irregular ones parsed into their places.
+    pub(super) fn into_block(self, shaped: &Shaped) -> DataBlock {
+        let Scan {
+            info,
+            lines,
+            careful,
+            plan,
+            cols,
+            kinds,
+            ..
+        } = self;
+        drop(info);
+        let keep = &shaped.keep;
+        let rows = keep.len();
+        let width = shaped.width;
+        // Each kept row's slot, or `IRREGULAR`.
+        let mut ci = 0;
+        let src: Vec<u32> = keep
+            .iter()
+            .map(|&d| {
+                let d = d as usize;
+                while careful.get(ci).is_some_and(|c| c.0 < d) {
+                    ci += 1;
+                }
+                if careful.get(ci).is_some_and(|c| c.0 == d) {
+                    IRREGULAR
+                } else {
+                    lines[d] - 1
+                }
+            })
+            .collect();
+        let mut columns: Vec<DataColumn> = cols
+            .into_par_iter()
+            .zip(kinds)
+            .take(width)
+            .map(|(v, k)| gather(v, k, &src))
+            .collect();
+        drop(src);
+        while columns.len() < width {
+            columns.push(DataColumn::from_parts(
+                vec![f64::from_bits(EMPTY_BITS); rows],
+                None,
+            ));
+        }
+        fill_irregular(&mut columns, keep, &careful, plan.dialect);
+        let locs = keep.iter().map(|&d| lines[d as usize]).collect();
+        DataBlock::from_lines(locs, columns)
+    }
+}
+
+/// A kept row that took the careful path, in [`Scan::into_block`].
+const IRREGULAR: u32 = u32::MAX;
+
+/// Column `v` (and its kinds `k`) with row `r` taken from slot `src[r]`
+/// (an empty placeholder for an irregular row), in place: `src` ascends
+/// and `src[r] >= r`, so no slot is read after it is written.
+fn gather(mut v: Vec<f64>, mut k: Option<Vec<u8>>, src: &[u32]) -> DataColumn {
+    for (r, &s) in src.iter().enumerate() {
+        let s = s as usize;
+        v[r] = if s == IRREGULAR as usize {
+            f64::from_bits(EMPTY_BITS)
+        } else {
+            v[s]
+        };
+        if let Some(k) = &mut k {
+            k[r] = if s == IRREGULAR as usize {
+                KIND_VALUE
+            } else {
+                k[s]
+            };
+        }
+    }
+    v.truncate(src.len());
+    if let Some(k) = &mut k {
+        k.truncate(src.len());
+    }
+    DataColumn::from_parts(v, k)
+}
+
+/// Parse the kept irregular rows (`careful`, by index into the lines) into
+/// their places among the `keep` rows of `columns`.
+fn fill_irregular(
+    columns: &mut [DataColumn],
+    keep: &[u32],
+    careful: &[(usize, &str)],
+    dialect: Dialect,
+) {
+    let mut cells = Vec::new();
+    let mut ci = 0;
+    for (r, &d) in keep.iter().enumerate() {
+        let d = d as usize;
+        while careful.get(ci).is_some_and(|c| c.0 < d) {
+            ci += 1;
+        }
+        let Some(&(_, l)) = careful.get(ci).filter(|c| c.0 == d) else {
+            continue;
+        };
+        dialect.parse(l, &mut cells);
+        for (j, col) in columns.iter_mut().enumerate() {
+            col.set(r, cells.get(j).map_or(CellRef::Empty, Cell::as_ref));
+        }
+    }
+}
