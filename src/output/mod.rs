@@ -1,10 +1,15 @@
 //! Atomic file output: write `.name.tmp-<pid>-<n>` beside the target, flush,
 //! then rename over the target (a rename within one directory is atomic on
-//! POSIX file systems). On any error the temporary file is removed.
+//! POSIX file systems). On any error the temporary file is removed. CSVs
+//! go through [`CsvWriter`].
+
+mod csv;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
+
+pub use csv::CsvWriter;
 
 use crate::error::Error;
 
@@ -43,6 +48,19 @@ pub fn write_atomic(
     })
 }
 
+/// Write a CSV atomically, its rows written by `fill` through a
+/// [`CsvWriter`].
+pub fn write_csv_with(
+    target: &Path,
+    fill: impl FnOnce(&mut CsvWriter<&mut dyn Write>) -> std::io::Result<()>,
+) -> Result<(), Error> {
+    write_atomic(target, |w| {
+        let mut csv = CsvWriter::new(w);
+        fill(&mut csv)?;
+        csv.finish().map(|_| ())
+    })
+}
+
 /// Write named columns as CSV (`header` row, then one row per sample, values
 /// in Rust's shortest round-trip form so nothing is lost).
 pub fn write_csv(target: &Path, header: &[&str], columns: &[&[f64]]) -> Result<(), Error> {
@@ -55,21 +73,11 @@ pub fn write_csv(target: &Path, header: &[&str], columns: &[&[f64]]) -> Result<(
             columns.len()
         )));
     }
-    write_atomic(target, |w| {
-        writeln!(w, "{}", header.join(","))?;
-        let mut line = String::with_capacity(24 * columns.len());
-        for i in 0..n {
-            line.clear();
-            for (j, c) in columns.iter().enumerate() {
-                if j > 0 {
-                    line.push(',');
-                }
-                use std::fmt::Write as _;
-                let _ = write!(line, "{}", c[i]);
-            }
-            line.push('\n');
-            w.write_all(line.as_bytes())?;
+    write_csv_with(target, |w| {
+        for h in header {
+            w.text(h);
         }
-        Ok(())
+        w.end()?;
+        w.columns(columns)
     })
 }

@@ -1,0 +1,342 @@
+//! CSV output: [`CsvWriter`], the one buffered writer for every CSV drumval
+//! writes, and its float form.
+//!
+//! Values are written in Rust's shortest round-trip form, the text of
+//! `Display for f64` byte for byte, so every value reads back bit-identical
+//! and files stay what they were. The digits come from `zmij` (Schubfach,
+//! about three times faster than std's Grisu/Dragon); `Display`'s plain
+//! layout is kept (no exponent, no `.0`), and so is its rounding of an
+//! exact tie between two shortest candidates (up, where zmij picks the
+//! even one).
+
+use std::io::{self, Write};
+
+use rayon::prelude::*;
+
+/// The buffered bytes written out at a time.
+const BUF_BYTES: usize = 1 << 18;
+/// Values formatted as one block on the rayon pool.
+const BLOCK_VALUES: usize = 16_384;
+/// Blocks formatted before they are written out, in order.
+const BATCH_BLOCKS: usize = 16;
+
+/// A CSV being written: fields are separated by commas, rows end in `\n`,
+/// numbers take the shortest round-trip form.
+///
+/// ```
+/// use drumval::output::CsvWriter;
+/// let mut out = Vec::new();
+/// let mut w = CsvWriter::new(&mut out);
+/// w.text("t").text("x").end()?;
+/// w.num(0.01).num(-2.5e-8).end()?;
+/// w.finish()?;
+/// assert_eq!(out, b"t,x\n0.01,-0.000000025\n");
+/// # Ok::<(), std::io::Error>(())
+/// ```
+pub struct CsvWriter<W: Write> {
+    out: W,
+    buf: Vec<u8>,
+    first: bool,
+    digits: zmij::Buffer,
+}
+
+impl<W: Write> CsvWriter<W> {
+    /// A writer into `out`.
+    pub fn new(out: W) -> Self {
+        Self {
+            out,
+            buf: Vec::with_capacity(BUF_BYTES + 4096),
+            first: true,
+            digits: zmij::Buffer::new(),
+        }
+    }
+
+    fn sep(&mut self) {
+        if !self.first {
+            self.buf.push(b',');
+        }
+        self.first = false;
+    }
+
+    /// A text field, as given (the caller quotes it where it needs to).
+    pub fn text(&mut self, s: &str) -> &mut Self {
+        self.sep();
+        self.buf.extend_from_slice(s.as_bytes());
+        self
+    }
+
+    /// A number, in its shortest round-trip form.
+    pub fn num(&mut self, v: f64) -> &mut Self {
+        self.sep();
+        push_f64(&mut self.buf, v, &mut self.digits);
+        self
+    }
+
+    /// End the row; the buffer goes out when it is full.
+    pub fn end(&mut self) -> io::Result<()> {
+        self.buf.push(b'\n');
+        self.first = true;
+        if self.buf.len() >= BUF_BYTES {
+            self.flush_buf()?;
+        }
+        Ok(())
+    }
+
+    fn flush_buf(&mut self) -> io::Result<()> {
+        self.out.write_all(&self.buf)?;
+        self.buf.clear();
+        Ok(())
+    }
+
+    /// One row per index of `columns` (all of one length), one field per
+    /// column. Long tables are formatted in blocks on the rayon pool and
+    /// written in order.
+    pub fn columns(&mut self, columns: &[&[f64]]) -> io::Result<()> {
+        let n = columns.first().map_or(0, |c| c.len());
+        if n * columns.len() < 2 * BLOCK_VALUES {
+            for i in 0..n {
+                for c in columns {
+                    self.num(c[i]);
+                }
+                self.end()?;
+            }
+            return Ok(());
+        }
+        if !self.first {
+            self.end()?;
+        }
+        self.flush_buf()?;
+        let rows = (BLOCK_VALUES / columns.len().max(1)).max(1);
+        let blocks: Vec<usize> = (0..n).step_by(rows).collect();
+        for batch in blocks.chunks(BATCH_BLOCKS) {
+            let text: Vec<Vec<u8>> = batch
+                .par_iter()
+                .map(|&start| block(columns, start..n.min(start + rows)))
+                .collect();
+            for t in text {
+                self.out.write_all(&t)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Write out what is buffered; the writer it wrote into.
+    pub fn finish(mut self) -> io::Result<W> {
+        self.flush_buf()?;
+        Ok(self.out)
+    }
+}
+
+/// Rows `rows` of `columns` as CSV text.
+fn block(columns: &[&[f64]], rows: std::ops::Range<usize>) -> Vec<u8> {
+    let mut out = Vec::with_capacity(rows.len() * columns.len() * 20);
+    let mut digits = zmij::Buffer::new();
+    for i in rows {
+        for (j, c) in columns.iter().enumerate() {
+            if j > 0 {
+                out.push(b',');
+            }
+            push_f64(&mut out, c[i], &mut digits);
+        }
+        out.push(b'\n');
+    }
+    out
+}
+
+/// Append `v` as `Display for f64` writes it, from zmij's shortest digits
+/// (`digits` is zmij's scratch buffer).
+pub(crate) fn push_f64(out: &mut Vec<u8>, v: f64, digits: &mut zmij::Buffer) {
+    let s = digits.format(v).as_bytes();
+    if !v.is_finite() {
+        // NaN, inf, -inf: zmij writes them as std does.
+        out.extend_from_slice(s);
+        return;
+    }
+    // zmij's exponent (`e-7`, `e+16`, `e-324`) ends its output.
+    if s[s.len().saturating_sub(5)..].contains(&b'e') {
+        return push_scientific(out, v, s);
+    }
+    // Plain already; `Display` drops a `.0`.
+    let s = s.strip_suffix(b".0").unwrap_or(s);
+    out.extend_from_slice(s);
+    // Only 16 or 17 digits can be a tie of two shortest candidates.
+    if s.len() >= 16 && s[s.len() - 1] % 2 == 0 {
+        let q = s
+            .iter()
+            .position(|&b| b == b'.')
+            .map_or(0, |p| p as i32 + 1 - s.len() as i32);
+        if odd_and_exponent(v).1 == q - 1 {
+            let mut d = [0u8; 24];
+            let mut n = 0;
+            for &c in s.iter().filter(|c| c.is_ascii_digit()) {
+                if n > 0 || c != b'0' {
+                    d[n] = c;
+                    n += 1;
+                }
+            }
+            if is_tie(v, &d[..n], q) {
+                if let Some(last) = out.last_mut() {
+                    *last += 1;
+                }
+            }
+        }
+    }
+}
+
+/// `Display`'s plain layout of zmij's `d.ddde±X` for `v` (the sign is
+/// written first, then `s` without it is laid out).
+fn push_scientific(out: &mut Vec<u8>, v: f64, s: &[u8]) {
+    let s = match s.split_first() {
+        Some((b'-', rest)) => {
+            out.push(b'-');
+            rest
+        }
+        _ => s,
+    };
+    let e = s.iter().rposition(|&b| b == b'e').unwrap_or(s.len());
+    let (neg, x) = s[(e + 1).min(s.len())..]
+        .iter()
+        .fold((false, 0i32), |(neg, x), &c| match c {
+            b'-' => (true, x),
+            b'0'..=b'9' => (neg, x * 10 + i32::from(c - b'0')),
+            _ => (neg, x),
+        });
+    // One digit, then maybe a point and the rest: at most 17.
+    let mut digits = [0u8; 24];
+    let mut n = 0;
+    for &c in s[..e].iter().filter(|c| c.is_ascii_digit()).take(24) {
+        digits[n] = c;
+        n += 1;
+    }
+    // Digits before the point.
+    let point = if neg { 1 - x } else { x + 1 };
+    if n >= 16 && digits[n - 1] % 2 == 0 && is_tie(v, &digits[..n], point - n as i32) {
+        digits[n - 1] += 1;
+    }
+    let digits = &digits[..n];
+    if point <= 0 {
+        out.extend_from_slice(b"0.");
+        zeros(out, point.unsigned_abs() as usize);
+        out.extend_from_slice(digits);
+    } else if point as usize >= n {
+        out.extend_from_slice(digits);
+        zeros(out, point as usize - n);
+    } else {
+        out.extend_from_slice(&digits[..point as usize]);
+        out.push(b'.');
+        out.extend_from_slice(&digits[point as usize..]);
+    }
+}
+
+/// Append `k` zeros.
+fn zeros(out: &mut Vec<u8>, mut k: usize) {
+    const Z: [u8; 64] = [b'0'; 64];
+    while k > 0 {
+        let m = k.min(Z.len());
+        out.extend_from_slice(&Z[..m]);
+        k -= m;
+    }
+}
+
+/// `|v|` as `odd · 2^e`: the odd part and `e` (0 and -1074 for zero).
+fn odd_and_exponent(v: f64) -> (u64, i32) {
+    let bits = v.to_bits() & !(1 << 63);
+    let (exp, frac) = ((bits >> 52) as i32, bits & ((1 << 52) - 1));
+    let (m, e) = if exp == 0 {
+        (frac, -1074)
+    } else {
+        (frac | (1 << 52), exp - 1075)
+    };
+    let tz = m.trailing_zeros().min(63);
+    (m >> tz, e + tz as i32)
+}
+
+/// Whether `v` lies exactly halfway between the shortest digits `digits`
+/// (the last of them at `10^q`) and the next ones up, at
+/// `(10·d + 5)·10^(q-1)`; std rounds such a tie up.
+fn is_tie(v: f64, digits: &[u8], q: i32) -> bool {
+    let (m, e) = odd_and_exponent(v);
+    // (10·d + 5) is odd, so the value is odd · 5^(q-1) · 2^(q-1).
+    let q = q - 1;
+    if m == 0 || e != q || q.unsigned_abs() > 27 {
+        return false;
+    }
+    let n = digits
+        .iter()
+        .fold(0u128, |a, &c| a * 10 + u128::from(c - b'0'))
+        * 10
+        + 5;
+    let p5 = 5u128.pow(q.unsigned_abs());
+    let m = u128::from(m);
+    if q >= 0 {
+        n.checked_mul(p5) == Some(m)
+    } else {
+        m.checked_mul(p5) == Some(n)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn text(v: f64) -> String {
+        let mut out = Vec::new();
+        push_f64(&mut out, v, &mut zmij::Buffer::new());
+        String::from_utf8(out).unwrap()
+    }
+
+    #[test]
+    fn display_byte_for_byte() {
+        let mut s: u64 = 0x9E3779B97F4A7C15;
+        let mut specials = vec![
+            0.0,
+            -0.0,
+            1.0,
+            1e15,
+            1e16,
+            1e21,
+            1e-7,
+            5e-324,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            0.1,
+            9007199254740993.0,
+            // Ties of two shortest candidates, which std rounds up.
+            843.39947509765625,
+            -1132395413295727.25,
+        ];
+        for i in 0..400_000u64 {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            specials.push(match i % 3 {
+                0 => f64::from_bits(s),
+                1 => (s >> 11) as f64 / (1u64 << 53) as f64 * 1e3,
+                // Few fractional bits: where ties live.
+                _ => ((s >> 24) as f64 / 1024.0) * if s & 1 == 0 { 1.0 } else { -1e-3 },
+            });
+        }
+        for v in specials {
+            assert_eq!(text(v), format!("{v}"), "{:#x}", v.to_bits());
+        }
+    }
+
+    #[test]
+    fn long_tables_in_blocks_equal_row_by_row() {
+        let a: Vec<f64> = (0..40_000).map(|i| i as f64 / 7.0).collect();
+        let b: Vec<f64> = (0..40_000).map(|i| (i as f64).sin() * 1e-9).collect();
+        let mut blocks = Vec::new();
+        let mut w = CsvWriter::new(&mut blocks);
+        w.text("a").text("b").end().unwrap();
+        w.columns(&[&a, &b]).unwrap();
+        w.finish().unwrap();
+        let mut rows = String::from("a,b\n");
+        for i in 0..a.len() {
+            rows.push_str(&format!("{},{}\n", a[i], b[i]));
+        }
+        assert_eq!(String::from_utf8(blocks).unwrap(), rows);
+    }
+}
