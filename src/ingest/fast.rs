@@ -18,10 +18,12 @@
 //! reason are decided as before, and a cell's error names its line.
 //! [`Scan::into_block`] then moves the kept rows together, in place.
 
+use std::path::Path;
+
 use rayon::prelude::*;
 
 use super::table::{
-    common_width, Cell, CellRef, DataBlock, DataColumn, Location, RowInfo, Shaped, EMPTY_BITS,
+    common_width, Cell, CellRef, DataBlock, DataColumn, Location, RowInfo, EMPTY_BITS,
     KIND_DATETIME, KIND_TOD, KIND_VALUE,
 };
 use super::text::{filter_line, parse_iso, parse_time_of_day, Delim, Dialect, LineStats};
@@ -54,11 +56,11 @@ impl Plan {
         let info: Vec<RowInfo> = rows.iter().map(|r| r.0).collect();
         let mut width = common_width(&info);
         // Slots are found again from 32-bit line numbers.
-        if width.saturating_mul(slots) > bytes.max(1 << 16) || slots >= IRREGULAR as usize {
+        if width.saturating_mul(slots) > bytes.max(1 << 16) || slots >= u32::MAX as usize {
             width = 0;
         }
         let mut time = vec![false; width];
-        for (_, t) in rows.iter().filter(|r| r.0.data_like) {
+        for (_, t) in rows.iter().filter(|r| r.0.data_like()) {
             for (j, &is_time) in t.iter().enumerate().take(width) {
                 time[j] |= is_time;
             }
@@ -259,11 +261,7 @@ fn regular(
     }
     // A row of empties only is rare and not data: the careful path says
     // what it is.
-    (width > 0).then_some(RowInfo {
-        width: width as u32,
-        data_like: true,
-        text_like: false,
-    })
+    (width > 0).then(|| RowInfo::new(width, true, false))
 }
 
 /// What one chunk found, in line order.
@@ -276,16 +274,20 @@ struct Chunk<'a> {
     crlf: bool,
 }
 
-/// Scan the lines of `text[start..end]`, the first of them line `first`
-/// (1-based, slot 0 of `out`).
+/// Scan the `lines` lines of `text[start..end]`, the first of them line
+/// `first` (1-based, slot 0 of `out`).
 fn scan_chunk<'a>(
     text: &'a str,
-    (start, end, first): (usize, usize, usize),
+    (start, end, first, lines): (usize, usize, usize, usize),
     plan: &Plan,
     mut out: Slots<'_>,
 ) -> Chunk<'a> {
     let bytes = text.as_bytes();
-    let mut c = Chunk::default();
+    let mut c = Chunk {
+        info: Vec::with_capacity(lines),
+        lines: Vec::with_capacity(lines),
+        ..Default::default()
+    };
     let mut cells = Vec::new();
     let (mut pos, mut n) = (start, first);
     let comma = plan.dialect.decimal_comma;
@@ -317,6 +319,33 @@ fn scan_chunk<'a>(
         n += 1;
     }
     c
+}
+
+/// Read the file at `path` whole, a large one in slices on the rayon pool
+/// (the pages of the buffer are faulted in and filled on both cores).
+pub(super) fn read_file(path: &Path) -> std::io::Result<Vec<u8>> {
+    #[cfg(unix)]
+    {
+        use std::io::{Read, Seek, SeekFrom};
+        use std::os::unix::fs::FileExt;
+        let mut f = std::fs::File::open(path)?;
+        let len = usize::try_from(f.metadata()?.len()).unwrap_or(usize::MAX);
+        if len >= 4 * MIN_CHUNK {
+            let mut buf = vec![0u8; len];
+            let part = len.div_ceil(rayon::current_num_threads().clamp(1, 8));
+            let read = buf
+                .par_chunks_mut(part)
+                .enumerate()
+                .try_for_each(|(i, c)| f.read_exact_at(c, (i * part) as u64));
+            if read.is_ok() {
+                // Whatever was added since, as a whole read would have had it.
+                f.seek(SeekFrom::Start(len as u64))?;
+                f.read_to_end(&mut buf)?;
+                return Ok(buf);
+            }
+        }
+    }
+    std::fs::read(path)
 }
 
 /// Chunks of at least this many bytes go to the pool.
@@ -376,7 +405,7 @@ pub(super) fn scan<'a>(text: &'a str, dialect: Dialect, sample: &[&str]) -> Scan
     let bounds = chunk_bounds(bytes);
     let newlines: Vec<usize> = bounds
         .par_windows(2)
-        .map(|w| bytes[w[0]..w[1]].iter().filter(|&&b| b == b'\n').count())
+        .map(|w| memchr::memchr_iter(b'\n', &bytes[w[0]..w[1]]).count())
         .collect();
     // One slot per line: the line after the last `\n` is one too.
     let slots = newlines.iter().sum::<usize>() + 1;
@@ -409,7 +438,7 @@ pub(super) fn scan<'a>(text: &'a str, dialect: Dialect, sample: &[&str]) -> Scan
                 .map(|k| k.as_mut().and_then(Iterator::next))
                 .collect(),
         };
-        jobs.push(((w[0], w[1], first), out));
+        jobs.push(((w[0], w[1], first, sizes[k]), out));
         first += newlines[k];
     }
     let chunks: Vec<Chunk<'a>> = if jobs.len() == 1 {
@@ -425,34 +454,40 @@ pub(super) fn scan<'a>(text: &'a str, dialect: Dialect, sample: &[&str]) -> Scan
     merge(chunks, plan, cols, kinds)
 }
 
-/// The chunks' findings as one [`Scan`].
+/// The chunks' findings as one [`Scan`]: the first chunk's vectors grow
+/// to hold the others' (no second copy of the first).
 fn merge<'a>(
     chunks: Vec<Chunk<'a>>,
     plan: Plan,
     cols: Vec<Vec<f64>>,
     kinds: Vec<Option<Vec<u8>>>,
 ) -> Scan<'a> {
-    let total: usize = chunks.iter().map(|c| c.info.len()).sum();
-    let mut s = Scan {
-        info: Vec::with_capacity(total),
-        lines: Vec::with_capacity(total),
-        careful: Vec::new(),
-        stats: LineStats::default(),
-        crlf: false,
+    let mut chunks = chunks.into_iter();
+    let mut first = chunks.next().unwrap_or_default();
+    let rest: Vec<Chunk<'a>> = chunks.collect();
+    let more: usize = rest.iter().map(|c| c.info.len()).sum();
+    first.info.reserve_exact(more);
+    first.lines.reserve_exact(more);
+    for c in rest {
+        let base = first.info.len();
+        first
+            .careful
+            .extend(c.careful.into_iter().map(|(i, l)| (base + i, l)));
+        first.info.extend_from_slice(&c.info);
+        first.lines.extend_from_slice(&c.lines);
+        first.stats.add(c.stats);
+        first.crlf |= c.crlf;
+    }
+    Scan {
+        info: first.info,
+        lines: first.lines,
+        careful: first.careful,
+        stats: first.stats,
+        crlf: first.crlf,
         plan,
         cols,
         kinds,
-    };
-    for c in chunks {
-        let base = s.info.len();
-        s.careful
-            .extend(c.careful.into_iter().map(|(i, l)| (base + i, l)));
-        s.info.extend_from_slice(&c.info);
-        s.lines.extend_from_slice(&c.lines);
-        s.stats.add(c.stats);
-        s.crlf |= c.crlf;
     }
-    s
 }
 
 impl Scan<'_> {
@@ -470,10 +505,11 @@ impl Scan<'_> {
         }
     }
 
-    /// Pass 3: the rows `shaped.keep` as a [`DataBlock`] `shaped.width`
-    /// wide. The regular rows are moved together where they lie (a row
-    /// only ever moves up), the irregular ones parsed into their places.
-    pub(super) fn into_block(self, shaped: &Shaped) -> DataBlock {
+    /// Pass 3: the rows `keep` (of `info`, ascending) as a [`DataBlock`]
+    /// `width` wide. The regular rows are moved together where they lie
+    /// (a row only ever moves up), the irregular ones parsed into their
+    /// places; `keep` becomes the rows' line numbers.
+    pub(super) fn into_block(self, mut keep: Vec<u32>, width: usize) -> DataBlock {
         let Scan {
             info,
             lines,
@@ -484,94 +520,71 @@ impl Scan<'_> {
             ..
         } = self;
         drop(info);
-        let keep = &shaped.keep;
-        let rows = keep.len();
-        let width = shaped.width;
-        // Each kept row's slot, or `IRREGULAR`.
+        // The kept rows that took the careful path, by row.
+        let mut irregular = Vec::new();
         let mut ci = 0;
-        let src: Vec<u32> = keep
-            .iter()
-            .map(|&d| {
-                let d = d as usize;
-                while careful.get(ci).is_some_and(|c| c.0 < d) {
-                    ci += 1;
-                }
-                if careful.get(ci).is_some_and(|c| c.0 == d) {
-                    IRREGULAR
-                } else {
-                    lines[d] - 1
-                }
-            })
-            .collect();
+        for (r, d) in keep.iter_mut().enumerate() {
+            let i = *d as usize;
+            while careful.get(ci).is_some_and(|c| c.0 < i) {
+                ci += 1;
+            }
+            if careful.get(ci).is_some_and(|c| c.0 == i) {
+                irregular.push((r, careful[ci].1));
+            }
+            *d = lines[i];
+        }
+        drop(lines);
+        let locs = keep;
+        let rows = locs.len();
         let mut columns: Vec<DataColumn> = cols
             .into_par_iter()
             .zip(kinds)
             .take(width)
-            .map(|(v, k)| gather(v, k, &src))
+            .map(|(v, k)| gather(v, k, &locs, &irregular))
             .collect();
-        drop(src);
         while columns.len() < width {
             columns.push(DataColumn::from_parts(
                 vec![f64::from_bits(EMPTY_BITS); rows],
                 None,
             ));
         }
-        fill_irregular(&mut columns, keep, &careful, plan.dialect);
-        let locs = keep.iter().map(|&d| lines[d as usize]).collect();
+        let mut cells = Vec::new();
+        for &(r, l) in &irregular {
+            plan.dialect.parse(l, &mut cells);
+            for (j, col) in columns.iter_mut().enumerate() {
+                col.set(r, cells.get(j).map_or(CellRef::Empty, Cell::as_ref));
+            }
+        }
         DataBlock::from_lines(locs, columns)
     }
 }
 
-/// A kept row that took the careful path, in [`Scan::into_block`].
-const IRREGULAR: u32 = u32::MAX;
-
-/// Column `v` (and its kinds `k`) with row `r` taken from slot `src[r]`
-/// (an empty placeholder for an irregular row), in place: `src` ascends
-/// and `src[r] >= r`, so no slot is read after it is written.
-fn gather(mut v: Vec<f64>, mut k: Option<Vec<u8>>, src: &[u32]) -> DataColumn {
-    for (r, &s) in src.iter().enumerate() {
-        let s = s as usize;
-        v[r] = if s == IRREGULAR as usize {
+/// Column `v` (and its kinds `k`) with each kept row `r` taken from the
+/// slot of its line `locs[r]`, in place (`locs` ascends and a row's slot
+/// is at or after it, so no slot is read after it is written); the rows
+/// `irregular` (ascending) get an empty placeholder.
+fn gather(
+    mut v: Vec<f64>,
+    mut k: Option<Vec<u8>>,
+    locs: &[u32],
+    irregular: &[(usize, &str)],
+) -> DataColumn {
+    let mut next = irregular.iter().map(|x| x.0).peekable();
+    for (r, &line) in locs.iter().enumerate() {
+        let s = line as usize - 1;
+        let placeholder = next.next_if_eq(&r).is_some();
+        v[r] = if placeholder {
             f64::from_bits(EMPTY_BITS)
         } else {
             v[s]
         };
         if let Some(k) = &mut k {
-            k[r] = if s == IRREGULAR as usize {
-                KIND_VALUE
-            } else {
-                k[s]
-            };
+            k[r] = if placeholder { KIND_VALUE } else { k[s] };
         }
     }
-    v.truncate(src.len());
+    v.truncate(locs.len());
     if let Some(k) = &mut k {
-        k.truncate(src.len());
+        k.truncate(locs.len());
     }
     DataColumn::from_parts(v, k)
-}
-
-/// Parse the kept irregular rows (`careful`, by index into the lines) into
-/// their places among the `keep` rows of `columns`.
-fn fill_irregular(
-    columns: &mut [DataColumn],
-    keep: &[u32],
-    careful: &[(usize, &str)],
-    dialect: Dialect,
-) {
-    let mut cells = Vec::new();
-    let mut ci = 0;
-    for (r, &d) in keep.iter().enumerate() {
-        let d = d as usize;
-        while careful.get(ci).is_some_and(|c| c.0 < d) {
-            ci += 1;
-        }
-        let Some(&(_, l)) = careful.get(ci).filter(|c| c.0 == d) else {
-            continue;
-        };
-        dialect.parse(l, &mut cells);
-        for (j, col) in columns.iter_mut().enumerate() {
-            col.set(r, cells.get(j).map_or(CellRef::Empty, Cell::as_ref));
-        }
-    }
 }

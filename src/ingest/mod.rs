@@ -228,7 +228,7 @@ pub fn load(path: &Path, opts: &IngestOptions) -> Result<Recording, IngestError>
             ),
         });
     }
-    let bytes = std::fs::read(path).map_err(|source| IngestError::Io {
+    let bytes = fast::read_file(path).map_err(|source| IngestError::Io {
         path: path.to_path_buf(),
         source,
     })?;

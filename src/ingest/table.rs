@@ -81,25 +81,39 @@ pub struct RawRow {
     pub cells: Vec<Cell>,
 }
 
-/// What [`shape`] needs to know of a row.
+/// What [`shape`] needs to know of a row, in 4 bytes (a log has millions
+/// of rows): its width up to the last non-empty cell (at most 2^30 - 1),
+/// whether it is data-like (at least half of the non-empty cells are
+/// numbers or times, and one is) and whether it is text-like (text cells
+/// only, empties allowed, and at least one).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct RowInfo {
-    /// Up to the last non-empty cell.
-    pub width: u32,
-    /// At least half of the non-empty cells are numbers or times, and one is.
-    pub data_like: bool,
-    /// Text cells only (empties allowed), and at least one.
-    pub text_like: bool,
-}
+pub struct RowInfo(u32);
 
 impl RowInfo {
+    const DATA: u32 = 1 << 31;
+    const TEXT: u32 = 1 << 30;
+    const WIDTH: u32 = (1 << 30) - 1;
+
+    /// A row `width` wide (saturated), data-like or text-like.
+    pub fn new(width: usize, data_like: bool, text_like: bool) -> Self {
+        let w = u32::try_from(width).unwrap_or(u32::MAX).min(Self::WIDTH);
+        Self(w | if data_like { Self::DATA } else { 0 } | if text_like { Self::TEXT } else { 0 })
+    }
     /// The description of a row of `cells`.
     pub fn of(cells: &[Cell]) -> Self {
-        Self {
-            width: width(cells) as u32,
-            data_like: data_like(cells),
-            text_like: text_like(cells),
-        }
+        Self::new(width(cells), data_like(cells), text_like(cells))
+    }
+    /// Up to the last non-empty cell.
+    pub fn width(self) -> usize {
+        (self.0 & Self::WIDTH) as usize
+    }
+    /// At least half of the non-empty cells are numbers or times, and one is.
+    pub fn data_like(self) -> bool {
+        self.0 & Self::DATA != 0
+    }
+    /// Text cells only (empties allowed), and at least one.
+    pub fn text_like(self) -> bool {
+        self.0 & Self::TEXT != 0
     }
 }
 
@@ -430,7 +444,7 @@ pub fn shape(
     let Some(first_data) = info.iter().position(|r| is_data(r, data_width)) else {
         // No data rows: report a header if there is one, for a clear message.
         let header = label.or_else(|| {
-            info.iter().position(|r| r.text_like).map(|i| {
+            info.iter().position(|r| r.text_like()).map(|i| {
                 let (loc, cells) = row(i);
                 (loc, cell_texts(&cells))
             })
@@ -469,10 +483,10 @@ pub fn shape(
 pub(super) fn common_width(info: &[RowInfo]) -> usize {
     let mut small = [0usize; 64];
     let mut wide: BTreeMap<usize, usize> = BTreeMap::new();
-    for r in info.iter().filter(|r| r.data_like) {
-        match small.get_mut(r.width as usize) {
+    for r in info.iter().filter(|r| r.data_like()) {
+        match small.get_mut(r.width()) {
             Some(n) => *n += 1,
-            None => *wide.entry(r.width as usize).or_default() += 1,
+            None => *wide.entry(r.width()).or_default() += 1,
         }
     }
     small
@@ -488,7 +502,7 @@ pub(super) fn common_width(info: &[RowInfo]) -> usize {
 
 /// A data row: data-like and at least `data_width` wide.
 fn is_data(r: &RowInfo, data_width: usize) -> bool {
-    r.data_like && r.width as usize >= data_width
+    r.data_like() && r.width() >= data_width
 }
 
 /// The header: `label`, else the last text-only row before `first_data` if
@@ -505,11 +519,11 @@ fn find_header(
     let mut header = label;
     let mut header_idx = None;
     if header.is_none() {
-        if let Some(i) = (0..first_data).rev().find(|&i| info[i].text_like) {
+        if let Some(i) = (0..first_data).rev().find(|&i| info[i].text_like()) {
             let (loc, cells) = row(i);
             let named = cells.iter().filter(|c| !c.is_empty()).count();
             // A usable header names at least half of the data columns.
-            if 2 * named >= data_width && info[i].width as usize <= data_width + 1 {
+            if 2 * named >= data_width && info[i].width() <= data_width + 1 {
                 header = Some((loc, cell_texts(&cells)));
             } else {
                 *skipped
@@ -559,7 +573,7 @@ fn keep_data_rows(
     let mut keep = Vec::with_capacity(n - first_data);
     let mut widest = 0;
     for (i, r) in info.iter().enumerate().skip(first_data) {
-        let w = r.width as usize;
+        let w = r.width();
         if w == 0 {
             *skipped.entry("empty row".into()).or_default() += 1;
             continue;
@@ -607,16 +621,16 @@ fn skip_reason(
     data_width: usize,
     repeats_header: impl FnOnce() -> bool,
 ) -> String {
-    let w = r.width as usize;
+    let w = r.width();
     if below {
-        if r.data_like && last_row {
+        if r.data_like() && last_row {
             format!("truncated last line ({w} of {data_width} fields)")
         } else {
             "notes below the data".into()
         }
-    } else if r.text_like && repeats_header() {
+    } else if r.text_like() && repeats_header() {
         "repeated header".into()
-    } else if r.data_like {
+    } else if r.data_like() {
         // A short data-like row in the middle is a torn line (a serial
         // overrun); it is not trusted.
         format!("torn row ({w} of {data_width} fields)")

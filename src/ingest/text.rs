@@ -573,7 +573,7 @@ pub fn read_text(
     }
     log_filtered_lines(&scan.stats, log);
     let label = scan.stats.label.take();
-    let shaped = shape_lines(&scan, dialect, label);
+    let mut shaped = shape_lines(&scan, dialect, label);
     if shaped.keep.is_empty() {
         return Err(no_data_error(
             path,
@@ -584,7 +584,7 @@ pub fn read_text(
         ));
     }
     let dialect = dialect_name(dialect, &notes, &scan.stats);
-    let rows = scan.into_block(&shaped);
+    let rows = scan.into_block(std::mem::take(&mut shaped.keep), shaped.width);
     log.detect("ingest", format!("text log: {dialect}"));
     let header = shaped.header.as_ref().map(|(_, h)| h.clone());
     Ok(RawTable {
