@@ -6,9 +6,9 @@
 use std::io::Cursor;
 use std::path::Path;
 
-use calamine::{Data, Range, Reader};
+use calamine::{Data, DataRef, Range, Reader, ReaderRef};
 
-use super::table::{column_letters, shape_rows, Cell, DataBlock, Location, RawRow, RawTable};
+use super::table::{column_letters, shape, Cell, DataBlock, RawTable, RowInfo};
 use super::text::{parse_iso, parse_number, parse_time_of_day};
 use super::{Format, IngestError};
 use crate::processing::ProcessingLog;
@@ -47,6 +47,7 @@ fn excel_serial_to_unix(v: f64, is_1904: bool) -> f64 {
     (v - epoch) * 86400.0
 }
 
+/// A workbook cell as drumval types it.
 fn to_cell(d: &Data) -> Cell {
     match d {
         Data::Empty => Cell::Empty,
@@ -66,28 +67,41 @@ fn to_cell(d: &Data) -> Cell {
             .or_else(|| parse_time_of_day(s).map(Cell::TimeOfDay))
             .unwrap_or_else(|| Cell::Text(s.as_str().into())),
         Data::DurationIso(s) => Cell::Text(s.as_str().into()),
-        Data::String(s) => {
-            let t = s.trim();
-            if t.is_empty() {
-                Cell::Empty
-            } else if let Some(v) = parse_number(t, false) {
-                Cell::Num(v)
-            } else if let Some(v) = parse_iso(t) {
-                Cell::DateTime(v)
-            } else if let Some(v) = parse_time_of_day(t) {
-                Cell::TimeOfDay(v)
-            } else {
-                Cell::Text(t.into())
-            }
-        }
+        Data::String(s) => string_cell(s),
         Data::Error(e) => Cell::Text(format!("#{e:?}").into()),
     }
 }
 
-fn numeric_cells(r: &Range<Data>) -> usize {
-    r.used_cells()
-        .filter(|(_, _, d)| matches!(d, Data::Int(_) | Data::Float(_)))
-        .count()
+/// A text cell: a number, a date-time or a time of day if it reads as one.
+fn string_cell(s: &str) -> Cell {
+    let t = s.trim();
+    if t.is_empty() {
+        Cell::Empty
+    } else if let Some(v) = parse_number(t, false) {
+        Cell::Num(v)
+    } else if let Some(v) = parse_iso(t) {
+        Cell::DateTime(v)
+    } else if let Some(v) = parse_time_of_day(t) {
+        Cell::TimeOfDay(v)
+    } else {
+        Cell::Text(t.into())
+    }
+}
+
+/// [`to_cell`] of a cell that borrows its shared string.
+fn ref_cell(d: &DataRef<'_>) -> Cell {
+    match d {
+        DataRef::SharedString(s) => string_cell(s),
+        DataRef::String(s) => string_cell(s),
+        DataRef::Int(i) => to_cell(&Data::Int(*i)),
+        DataRef::Float(f) => to_cell(&Data::Float(*f)),
+        DataRef::Bool(b) => to_cell(&Data::Bool(*b)),
+        DataRef::DateTime(dt) => to_cell(&Data::DateTime(*dt)),
+        DataRef::DateTimeIso(s) => to_cell(&Data::DateTimeIso(s.clone())),
+        DataRef::DurationIso(s) => Cell::Text(s.as_str().into()),
+        DataRef::Error(e) => to_cell(&Data::Error(e.clone())),
+        DataRef::Empty => Cell::Empty,
+    }
 }
 
 fn open(
@@ -164,10 +178,53 @@ pub(crate) fn read_workbook(
     }
 }
 
-/// One sheet of a workbook: its name and its used range.
+/// One sheet of a workbook as read: its name, the size and start of its
+/// used range, how many numbers it holds and, unless it is too large
+/// ([`MAX_SHEET_CELLS`]), every row described and in the column store.
 struct Sheet {
     name: String,
-    range: Range<Data>,
+    size: (usize, usize),
+    start: (u32, u32),
+    numbers: usize,
+    rows: Option<(Vec<RowInfo>, DataBlock)>,
+}
+
+/// Sheet `name` from its used `range`, its cells typed by `cell`; `number`
+/// says which cells count as numbers for choosing the data sheet.
+fn sheet_of<T>(
+    name: &str,
+    range: &Range<T>,
+    cell: impl Fn(&T) -> Cell,
+    number: impl Fn(&T) -> bool,
+) -> Sheet
+where
+    T: calamine::CellType,
+{
+    let (h, w) = range.get_size();
+    let start = range.start().unwrap_or((0, 0));
+    let numbers = range.used_cells().filter(|(_, _, d)| number(d)).count();
+    let rows = (h.saturating_mul(w) <= MAX_SHEET_CELLS).then(|| {
+        let mut block = DataBlock::sheet(name.to_string(), start.1, w, h);
+        let mut info = Vec::with_capacity(h);
+        let mut cells = Vec::with_capacity(w);
+        for (i, row) in range.rows().enumerate() {
+            cells.clear();
+            cells.extend(row.iter().map(&cell));
+            while matches!(cells.last(), Some(Cell::Empty)) {
+                cells.pop();
+            }
+            info.push(RowInfo::of(&cells));
+            block.push(start.0 + i as u32, cells.iter().map(Cell::as_ref));
+        }
+        (info, block)
+    });
+    Sheet {
+        name: name.to_string(),
+        size: (h, w),
+        start,
+        numbers,
+        rows,
+    }
 }
 
 fn read_workbook_inner(
@@ -179,23 +236,22 @@ fn read_workbook_inner(
 ) -> Result<RawTable, IngestError> {
     let mut wb = open(path, bytes, fmt)?;
     let names = wb.sheet_names().to_vec();
-    let ranges = read_sheets(&mut wb, &names, log);
-    let Sheet { name, range } = match sheet {
-        Some(want) => named_sheet(path, ranges, &names, want)?,
-        None => busiest_sheet(path, ranges, log)?,
-    };
-    check_sheet_size(path, &name, &range)?;
-    let (r0, c0) = range.start().unwrap_or((0, 0));
-    let rows = sheet_rows(&name, &range, r0, c0);
-    let (shaped, data) = shape_rows(
+    let Sheet {
+        name,
+        size,
         rows,
-        None,
-        |w, n| DataBlock::sheet(name.clone(), c0, w, n),
-        |loc| match loc {
-            Location::Cell { row, .. } => *row,
-            Location::Line(l) => *l as u32,
-        },
-    );
+        start,
+        ..
+    } = match sheet {
+        Some(want) => named_sheet(path, &mut wb, &names, want, log)?,
+        None => busiest_sheet(path, read_sheets(&mut wb, &names, log), log)?,
+    };
+    let Some((info, mut data)) = rows else {
+        return Err(too_large(path, &name, size));
+    };
+    let shaped = shape(&info, |i| (data.loc(i), data.row_cells(i)), None);
+    drop(info);
+    data.keep_rows(&shaped.keep, shaped.width);
     if data.is_empty() {
         if let Some((loc, h)) = shaped.header {
             return Err(IngestError::HeaderOnly {
@@ -209,7 +265,7 @@ fn read_workbook_inner(
             detail: format!("sheet '{name}' has no rows of numbers"),
         });
     }
-    let dialect = dialect_name(fmt, &name, c0);
+    let dialect = dialect_name(fmt, &name, start.1);
     log.detect("ingest", dialect.clone());
     Ok(RawTable {
         format: fmt,
@@ -221,37 +277,58 @@ fn read_workbook_inner(
     })
 }
 
-/// The used range of every sheet in `names` that can be read; the others
-/// are reported.
+/// Read sheet `name` (an .xlsx one with its shared strings borrowed, not
+/// copied); a sheet that cannot be read is reported and `None`.
+fn read_sheet(
+    wb: &mut calamine::Sheets<Cursor<Vec<u8>>>,
+    name: &str,
+    log: &mut ProcessingLog,
+) -> Option<Sheet> {
+    let number = |d: &Data| matches!(d, Data::Int(_) | Data::Float(_));
+    let read = match wb {
+        calamine::Sheets::Xlsx(_) => wb.worksheet_range_ref(name).map(|r| {
+            let number = |d: &DataRef<'_>| matches!(d, DataRef::Int(_) | DataRef::Float(_));
+            sheet_of(name, &r, ref_cell, number)
+        }),
+        _ => wb
+            .worksheet_range(name)
+            .map(|r| sheet_of(name, &r, to_cell, number)),
+    };
+    match read {
+        Ok(s) => Some(s),
+        Err(e) => {
+            log.warn("ingest", format!("sheet '{name}' could not be read: {e}"));
+            None
+        }
+    }
+}
+
+/// Every sheet in `names` that can be read; the others are reported.
 fn read_sheets(
     wb: &mut calamine::Sheets<Cursor<Vec<u8>>>,
     names: &[String],
     log: &mut ProcessingLog,
 ) -> Vec<Sheet> {
-    let mut ranges = Vec::new();
-    for name in names {
-        match wb.worksheet_range(name) {
-            Ok(r) => ranges.push(Sheet {
-                name: name.clone(),
-                range: r,
-            }),
-            Err(e) => log.warn("ingest", format!("sheet '{name}' could not be read: {e}")),
-        }
-    }
-    ranges
+    names
+        .iter()
+        .filter_map(|name| read_sheet(wb, name, log))
+        .collect()
 }
 
-/// The sheet named `want` (exactly, else ignoring case), or the error that
-/// lists the workbook's sheets `names`.
+/// The sheet named `want` (exactly, else ignoring case; only it is read),
+/// or the error that lists the workbook's sheets `names`.
 fn named_sheet(
     path: &Path,
-    ranges: Vec<Sheet>,
+    wb: &mut calamine::Sheets<Cursor<Vec<u8>>>,
     names: &[String],
     want: &str,
+    log: &mut ProcessingLog,
 ) -> Result<Sheet, IngestError> {
-    ranges
-        .into_iter()
-        .find(|s| s.name == want || s.name.eq_ignore_ascii_case(want))
+    // As every sheet was read before: the first readable one that matches.
+    names
+        .iter()
+        .filter(|n| *n == want || n.eq_ignore_ascii_case(want))
+        .find_map(|n| read_sheet(wb, n, log))
         .ok_or_else(|| IngestError::SheetNotFound {
             path: path.to_path_buf(),
             sheet: want.to_string(),
@@ -263,39 +340,32 @@ fn named_sheet(
 /// with every sheet's count; an error when no sheet holds two numbers.
 fn busiest_sheet(
     path: &Path,
-    ranges: Vec<Sheet>,
+    sheets: Vec<Sheet>,
     log: &mut ProcessingLog,
 ) -> Result<Sheet, IngestError> {
-    let scored: Vec<(usize, String, Range<Data>)> = ranges
-        .into_iter()
-        .map(|s| (numeric_cells(&s.range), s.name, s.range))
-        .collect();
-    let best = scored
+    let best = sheets
         .iter()
         .enumerate()
-        .max_by_key(|(i, s)| (s.0, usize::MAX - i))
+        .max_by_key(|(i, s)| (s.numbers, usize::MAX - i))
         .map(|(i, _)| i);
     match best {
-        Some(i) if scored[i].0 >= 2 => {
-            let desc = scored
+        Some(i) if sheets[i].numbers >= 2 => {
+            let desc = sheets
                 .iter()
-                .map(|(n, name, _)| format!("'{name}' ({n} numbers)"))
+                .map(|s| format!("'{}' ({} numbers)", s.name, s.numbers))
                 .collect::<Vec<_>>()
                 .join(", ");
-            let (_, n, r) = scored.into_iter().nth(i).unwrap_or_else(|| unreachable!());
+            let s = sheets.into_iter().nth(i).unwrap_or_else(|| unreachable!());
             log.detect(
                 "ingest",
-                format!("took sheet '{n}' as the data sheet; sheets: {desc}"),
+                format!("took sheet '{}' as the data sheet; sheets: {desc}", s.name),
             );
-            Ok(Sheet { name: n, range: r })
+            Ok(s)
         }
         _ => {
-            let desc = scored
+            let desc = sheets
                 .iter()
-                .map(|(_, name, r)| {
-                    let (h, w) = r.get_size();
-                    format!("'{name}' ({h}x{w} cells, no numbers)")
-                })
+                .map(|s| format!("'{}' ({}x{} cells, no numbers)", s.name, s.size.0, s.size.1))
                 .collect::<Vec<_>>()
                 .join(", ");
             Err(IngestError::NoNumericSheet {
@@ -306,44 +376,16 @@ fn busiest_sheet(
     }
 }
 
-/// Refuse a sheet `name` whose used range spans more than
-/// [`MAX_SHEET_CELLS`].
-fn check_sheet_size(path: &Path, name: &str, range: &Range<Data>) -> Result<(), IngestError> {
-    let (h, w) = range.get_size();
-    if h.saturating_mul(w) > MAX_SHEET_CELLS {
-        return Err(IngestError::TooLarge {
-            path: path.to_path_buf(),
-            detail: format!(
-                "sheet '{name}' spans {h} rows x {w} columns ({} million cells); drumval reads sheets of up to {} million cells (is a stray cell far outside the data?)",
-                h.saturating_mul(w) / 1_000_000,
-                MAX_SHEET_CELLS / 1_000_000
-            ),
-        });
+/// The refusal of sheet `name` of `(h, w)` cells, over [`MAX_SHEET_CELLS`].
+fn too_large(path: &Path, name: &str, (h, w): (usize, usize)) -> IngestError {
+    IngestError::TooLarge {
+        path: path.to_path_buf(),
+        detail: format!(
+            "sheet '{name}' spans {h} rows x {w} columns ({} million cells); drumval reads sheets of up to {} million cells (is a stray cell far outside the data?)",
+            h.saturating_mul(w) / 1_000_000,
+            MAX_SHEET_CELLS / 1_000_000
+        ),
     }
-    Ok(())
-}
-
-/// The rows of sheet `name`'s `range` (starting at row `r0`, column `c0`)
-/// as typed cells, trailing empties dropped.
-fn sheet_rows(name: &str, range: &Range<Data>, r0: u32, c0: u32) -> Vec<RawRow> {
-    range
-        .rows()
-        .enumerate()
-        .map(|(i, row)| {
-            let mut cells: Vec<Cell> = row.iter().map(to_cell).collect();
-            while matches!(cells.last(), Some(Cell::Empty)) {
-                cells.pop();
-            }
-            RawRow {
-                loc: Location::Cell {
-                    sheet: name.to_string(),
-                    row: r0 + i as u32,
-                    col: c0,
-                },
-                cells,
-            }
-        })
-        .collect()
 }
 
 /// The dialect for the provenance: format, sheet and first data column.

@@ -72,15 +72,6 @@ impl CellRef<'_> {
     }
 }
 
-/// A row of cells as read (text and workbook readers), before [`shape`].
-#[derive(Debug, Clone)]
-pub struct RawRow {
-    /// Where the row starts.
-    pub loc: Location,
-    /// Its cells, left to right.
-    pub cells: Vec<Cell>,
-}
-
 /// What [`shape`] needs to know of a row, in 4 bytes (a log has millions
 /// of rows): its width up to the last non-empty cell (at most 2^30 - 1),
 /// whether it is data-like (at least half of the non-empty cells are
@@ -365,6 +356,37 @@ impl DataBlock {
         self.cols.get(j)
     }
 
+    /// The cells of row `i`, trailing empties dropped.
+    pub(super) fn row_cells(&self, i: usize) -> Vec<Cell> {
+        let mut cells: Vec<Cell> = self.cols.iter().map(|c| c.get(i).to_cell()).collect();
+        while matches!(cells.last(), Some(Cell::Empty)) {
+            cells.pop();
+        }
+        cells
+    }
+
+    /// Keep only rows `keep` (ascending) and the first `width` columns,
+    /// moved together in place.
+    pub(super) fn keep_rows(&mut self, keep: &[u32], width: usize) {
+        fn gather<T: Copy>(v: &mut Vec<T>, keep: &[u32]) {
+            for (r, &i) in keep.iter().enumerate() {
+                v[r] = v[i as usize];
+            }
+            v.truncate(keep.len());
+        }
+        match &mut self.locs {
+            RowLocs::Lines(v) => gather(v, keep),
+            RowLocs::Sheet { rows, .. } => gather(rows, keep),
+        }
+        self.cols.truncate(width);
+        for c in &mut self.cols {
+            gather(&mut c.values, keep);
+            if let Some(k) = &mut c.kinds {
+                gather(k, keep);
+            }
+        }
+    }
+
     /// Take column `j` out (an empty column is left in its place).
     pub fn take_column(&mut self, j: usize) -> DataColumn {
         self.cols.get_mut(j).map(std::mem::take).unwrap_or_default()
@@ -637,34 +659,6 @@ fn skip_reason(
     } else {
         "banner or noise line".into()
     }
-}
-
-/// [`shape`] over rows held in memory, and the kept rows as a
-/// [`DataBlock`] (the workbook reader's way).
-pub fn shape_rows(
-    rows: Vec<RawRow>,
-    label: Option<(Location, Vec<String>)>,
-    block: impl FnOnce(usize, usize) -> DataBlock,
-    at: impl Fn(&Location) -> u32,
-) -> (Shaped, DataBlock) {
-    let info: Vec<RowInfo> = rows.iter().map(|r| RowInfo::of(&r.cells)).collect();
-    let shaped = shape(
-        &info,
-        |i| (rows[i].loc.clone(), rows[i].cells.clone()),
-        label,
-    );
-    let mut data = block(shaped.width, shaped.keep.len());
-    let mut next = shaped.keep.iter().peekable();
-    for (i, r) in rows.into_iter().enumerate() {
-        if next.peek().is_some_and(|&&k| k as usize == i) {
-            next.next();
-            data.push(
-                at(&r.loc),
-                r.cells.iter().take(shaped.width).map(Cell::as_ref),
-            );
-        }
-    }
-    (shaped, data)
 }
 
 impl Cell {
