@@ -158,7 +158,7 @@ fn time_of_day(f: &[u8]) -> Option<Option<f64>> {
     let (h, m) = (int(&f[..colon]), int(&rest[..2]));
     let s = number(sec)?;
     let ok = h <= 47 && m <= 59 && (0.0..61.0).contains(&s);
-    Some(ok.then(|| h as f64 * 3600.0 + m as f64 * 60.0 + s))
+    Some(ok.then_some(h as f64 * 3600.0 + m as f64 * 60.0 + s))
 }
 
 /// A field holding `:`: an ISO-8601 date-time or a time of day, as the
