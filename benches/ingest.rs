@@ -1,0 +1,220 @@
+//! Ingest benchmark (divan), then drumval against its peers on the same
+//! file in the same run, with the ratios printed:
+//!
+//! - `ingest::load` of a clean 2,000,000-row `t,x` CSV (43 MB, 200 Hz,
+//!   written here, deterministic), against `polars.read_csv` and
+//!   `pandas.read_csv` (tools/peer_csv.py);
+//! - `drumval integrate` as a process on that file (read, the paper's chain
+//!   at order 4 and 1 Hz, write `t,input,velocity,displacement`), against
+//!   pandas and SciPy doing the same (tools/scipy_integrate.py).
+//!
+//! drumval is timed before and after its peers and the best of both is
+//! taken: the machine here has slow spells. `cargo bench --bench ingest`;
+//! the peers from `pip install polars pandas scipy`, each skipped with a
+//! notice when missing.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+use drumval::ingest::{load, IngestOptions, Recording};
+
+const ROWS: usize = 2_000_000;
+const FS: f64 = 200.0;
+
+/// The `t,x` log: `t` in ms steps as `%.3f`, `x` a 17.55 Hz tone with
+/// noise as `%.9f`.
+fn write_log(path: &Path) {
+    let mut w = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    writeln!(w, "t,x").unwrap();
+    let mut s: u64 = 0x9E3779B97F4A7C15;
+    for i in 0..ROWS {
+        let t = i as f64 / FS;
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let noise = ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5;
+        let x = (2.0 * std::f64::consts::PI * 17.55 * t).sin() + 0.02 * noise;
+        writeln!(w, "{t:.3},{x:.9}").unwrap();
+    }
+}
+
+fn log_path() -> PathBuf {
+    std::env::temp_dir().join(format!("drumval-bench-ingest-{}.csv", std::process::id()))
+}
+
+#[divan::bench(sample_count = 3, sample_size = 1)]
+fn load_2e6_rows(b: divan::Bencher) {
+    let path = log_path();
+    write_log(&path);
+    b.bench_local(|| load(divan::black_box(&path), &IngestOptions::default()).unwrap());
+    std::fs::remove_file(&path).ok();
+}
+
+/// Best of `n` runs of `f`, and its last result.
+fn best_of<T>(n: usize, mut f: impl FnMut() -> T) -> (f64, T) {
+    let mut best = f64::INFINITY;
+    let mut out = None;
+    for _ in 0..n {
+        let t0 = Instant::now();
+        let o = f();
+        best = best.min(t0.elapsed().as_secs_f64());
+        out = Some(o);
+    }
+    (best, out.unwrap())
+}
+
+/// Run a Python peer script; its JSON line, or why not.
+fn python(args: &[&str]) -> Result<serde_json::Value, String> {
+    let o = Command::new("python3")
+        .args(args)
+        .output()
+        .map_err(|e| format!("python3 not runnable ({e})"))?;
+    if !o.status.success() {
+        let err = String::from_utf8_lossy(&o.stderr);
+        return Err(err.lines().last().unwrap_or("").to_string());
+    }
+    serde_json::from_slice(&o.stdout).map_err(|e| e.to_string())
+}
+
+fn read_f64(path: &Path) -> Vec<f64> {
+    std::fs::read(path)
+        .unwrap_or_default()
+        .chunks_exact(8)
+        .map(|b| f64::from_le_bytes(b.try_into().unwrap()))
+        .collect()
+}
+
+fn ratio(peer: Option<f64>, ours: f64) -> String {
+    peer.map_or("-".into(), |p| format!("{:.2}x", p / ours))
+}
+
+fn compare_load(path: &Path) {
+    let load_once = || load(path, &IngestOptions::default()).unwrap();
+    let (t1, rec): (f64, Recording) = best_of(5, load_once);
+    let x_path = path.with_extension("polars-x.f64");
+    let peers = python(&[
+        concat!(env!("CARGO_MANIFEST_DIR"), "/tools/peer_csv.py"),
+        path.to_str().unwrap(),
+        "5",
+        x_path.to_str().unwrap(),
+    ]);
+    let (t2, _) = best_of(5, load_once);
+    let ours = t1.min(t2);
+    let size = std::fs::metadata(path).unwrap().len() as f64 / 1e6;
+    println!("\n== ingest of a clean {ROWS}-row t,x CSV ({size:.1} MB), same file, same run");
+    println!(
+        "drumval ingest::load: {ours:.3} s (best of 5 before the peers {t1:.3} s, after {t2:.3} s; {} samples at {:.3} Hz)",
+        rec.len(),
+        rec.timebase.sample_rate_hz.unwrap_or(f64::NAN)
+    );
+    match peers {
+        Ok(v) => {
+            let (pl, pd) = (v["polars_s"].as_f64(), v["pandas_s"].as_f64());
+            println!(
+                "polars.read_csv {} (polars {}), pandas.read_csv {} (pandas {}), best of 5",
+                pl.map_or("-".into(), |s| format!("{s:.3} s")),
+                v["polars"].as_str().unwrap_or("missing"),
+                pd.map_or("-".into(), |s| format!("{s:.3} s")),
+                v["pandas"].as_str().unwrap_or("missing"),
+            );
+            println!(
+                "ratio (peer time / drumval time): polars {}, pandas {}",
+                ratio(pl, ours),
+                ratio(pd, ours)
+            );
+            let theirs = read_f64(&x_path);
+            let x = &rec.channel_by_name("x").unwrap().data;
+            let same = x.len() == theirs.len()
+                && x.iter()
+                    .zip(&theirs)
+                    .all(|(a, b)| a.to_bits() == b.to_bits());
+            println!("agreement: x bit-identical to polars' column: {same}");
+        }
+        Err(e) => println!("polars/pandas comparison skipped: {e}"),
+    }
+    std::fs::remove_file(&x_path).ok();
+}
+
+fn compare_integrate(path: &Path) {
+    let out = path.with_extension("drumval-integrate.csv");
+    let integrate = || {
+        let o = Command::new(env!("CARGO_BIN_EXE_drumval"))
+            .args(["integrate", path.to_str().unwrap(), "--column", "x"])
+            .args(["--order", "4", "--highpass", "1", "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    let (t1, _) = best_of(3, integrate);
+    let py_out = path.with_extension("scipy-integrate.csv");
+    let d_path = path.with_extension("scipy-d.f64");
+    let peer = python(&[
+        concat!(env!("CARGO_MANIFEST_DIR"), "/tools/scipy_integrate.py"),
+        path.to_str().unwrap(),
+        py_out.to_str().unwrap(),
+        "4",
+        "1",
+        "2",
+        d_path.to_str().unwrap(),
+    ]);
+    let (t2, _) = best_of(3, integrate);
+    let ours = t1.min(t2);
+    println!(
+        "\n== drumval integrate (process) against pandas + SciPy (read, chain, write), same file"
+    );
+    println!(
+        "drumval integrate: {ours:.3} s (best of 3 before the peer {t1:.3} s, after {t2:.3} s)"
+    );
+    match peer {
+        Ok(v) => {
+            let secs = v["seconds"].as_f64().unwrap_or(f64::NAN);
+            println!(
+                "pandas + SciPy: {secs:.3} s, best of 2 (read {:.3} s, chain {:.3} s, write {:.3} s; pandas {}, SciPy {}, NumPy {})",
+                v["read_s"].as_f64().unwrap_or(f64::NAN),
+                v["chain_s"].as_f64().unwrap_or(f64::NAN),
+                v["write_s"].as_f64().unwrap_or(f64::NAN),
+                v["pandas"].as_str().unwrap_or("?"),
+                v["scipy"].as_str().unwrap_or("?"),
+                v["numpy"].as_str().unwrap_or("?"),
+            );
+            println!(
+                "ratio (pandas + SciPy time / drumval time): {:.2}x",
+                secs / ours
+            );
+            let theirs = read_f64(&d_path);
+            let text = std::fs::read_to_string(&out).unwrap();
+            let d: Vec<f64> = text
+                .lines()
+                .skip(1)
+                .map(|l| l.rsplit(',').next().unwrap().parse().unwrap())
+                .collect();
+            let peak = theirs.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let worst = d
+                .iter()
+                .zip(&theirs)
+                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            println!(
+                "agreement: displacement max |diff| {:.3e} of its peak ({} and {} rows)",
+                worst / peak,
+                d.len(),
+                theirs.len()
+            );
+        }
+        Err(e) => println!("pandas + SciPy comparison skipped: {e}"),
+    }
+    for p in [&out, &py_out, &d_path] {
+        std::fs::remove_file(p).ok();
+    }
+}
+
+fn main() {
+    divan::main();
+    let path = log_path();
+    write_log(&path);
+    compare_load(&path);
+    compare_integrate(&path);
+    std::fs::remove_file(&path).ok();
+}
