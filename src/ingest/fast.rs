@@ -588,3 +588,104 @@ fn gather(
     }
     DataColumn::from_parts(v, k)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ingest::text::{parse_number, parse_time_of_day};
+
+    /// Random short fields over the float grammar's bytes (and a few
+    /// others): wherever the fast path takes one as a number, the careful
+    /// path's `parse_number` (`str::parse`) gives the same bits, with a
+    /// decimal point and with a decimal comma.
+    #[test]
+    fn numbers_as_the_careful_path_reads_them() {
+        const BYTES: &[u8] = b"0123456789.eE+-_x ni";
+        let mut s: u64 = 7;
+        let mut taken = 0;
+        for _ in 0..300_000 {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let len = 1 + (s >> 60) as usize;
+            let f: String = (0..len)
+                .map(|i| BYTES[((s >> (4 * i % 56)) % BYTES.len() as u64) as usize] as char)
+                .collect();
+            for (f, comma, delim) in [(f.clone(), false, b','), (f.replace('.', ","), true, b';')] {
+                if let Some((Fast::Num(v), end)) = field(f.as_bytes(), 0, |c| c == delim, comma) {
+                    taken += 1;
+                    assert_eq!(end, f.len(), "{f:?}");
+                    let want = parse_number(&f, comma).map(f64::to_bits);
+                    assert_eq!(Some(v.to_bits()), want, "{f:?}");
+                }
+            }
+        }
+        assert!(taken > 10_000, "only {taken} numbers taken");
+        for t in [
+            "1.",
+            ".5",
+            "+.5",
+            "-0",
+            "1e5",
+            "1E-3",
+            "123456789012345678901234567890",
+        ] {
+            assert_eq!(
+                number(t.as_bytes()).map(f64::to_bits),
+                parse_number(t, false).map(f64::to_bits),
+                "{t}"
+            );
+        }
+        for t in [
+            "1e", "e5", ".", "-", "+", "0x1f", "1_0", "nan", "inf", "1e400",
+        ] {
+            assert_eq!(number(t.as_bytes()), None, "{t}");
+        }
+    }
+
+    #[test]
+    fn times_of_day_as_the_careful_path_reads_them() {
+        for h in 0..50 {
+            for m in [0, 9, 59, 60] {
+                for sec in ["00", "59", "60.5", "61", "07.25", "5"] {
+                    for t in [format!("{h}:{m:02}:{sec}"), format!("{h:02}:{m:02}:{sec}")] {
+                        if let Some(fast) = time_of_day(t.as_bytes()) {
+                            assert_eq!(
+                                fast.map(f64::to_bits),
+                                parse_time_of_day(&t).map(f64::to_bits),
+                                "{t}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// A clean log takes the fast path: only its header line is careful.
+    #[test]
+    fn a_clean_log_is_regular() {
+        let mut text = String::from("t,x,when\n");
+        for i in 0..5000 {
+            text.push_str(&format!(
+                "{},{:.9},12:00:{:02}\n",
+                i as f64 / 200.0,
+                (i as f64).sin(),
+                i % 60
+            ));
+        }
+        let sample: Vec<&str> = text.lines().take(400).collect();
+        let dialect = Dialect {
+            delim: Delim::Char(','),
+            decimal_comma: false,
+        };
+        let scan = scan(&text, dialect, &sample);
+        assert_eq!(scan.info.len(), 5001);
+        assert_eq!(
+            scan.careful.len(),
+            1,
+            "{:?}",
+            &scan.careful[..scan.careful.len().min(3)]
+        );
+    }
+}

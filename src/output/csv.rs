@@ -108,13 +108,16 @@ impl<W: Write> CsvWriter<W> {
         self.flush_buf()?;
         let rows = (BLOCK_VALUES / columns.len().max(1)).max(1);
         let blocks: Vec<usize> = (0..n).step_by(rows).collect();
+        // The blocks' buffers are reused batch after batch: fresh pages
+        // cost more than the formatting on a virtual machine.
+        let mut bufs: Vec<Vec<u8>> = vec![Vec::new(); BATCH_BLOCKS];
         for batch in blocks.chunks(BATCH_BLOCKS) {
-            let text: Vec<Vec<u8>> = batch
-                .par_iter()
-                .map(|&start| block(columns, start..n.min(start + rows)))
-                .collect();
-            for t in text {
-                self.out.write_all(&t)?;
+            bufs.par_iter_mut().zip(batch).for_each(|(buf, &start)| {
+                buf.clear();
+                block(buf, columns, start..n.min(start + rows));
+            });
+            for b in &bufs[..batch.len()] {
+                self.out.write_all(b)?;
             }
         }
         Ok(())
@@ -127,20 +130,19 @@ impl<W: Write> CsvWriter<W> {
     }
 }
 
-/// Rows `rows` of `columns` as CSV text.
-fn block(columns: &[&[f64]], rows: std::ops::Range<usize>) -> Vec<u8> {
-    let mut out = Vec::with_capacity(rows.len() * columns.len() * 20);
+/// Rows `rows` of `columns` as CSV text, appended to `out`.
+fn block(out: &mut Vec<u8>, columns: &[&[f64]], rows: std::ops::Range<usize>) {
+    out.reserve(rows.len() * columns.len() * 24);
     let mut digits = zmij::Buffer::new();
     for i in rows {
         for (j, c) in columns.iter().enumerate() {
             if j > 0 {
                 out.push(b',');
             }
-            push_f64(&mut out, c[i], &mut digits);
+            push_f64(out, c[i], &mut digits);
         }
         out.push(b'\n');
     }
-    out
 }
 
 /// Append `v` as `Display for f64` writes it, from zmij's shortest digits
@@ -153,14 +155,15 @@ pub(crate) fn push_f64(out: &mut Vec<u8>, v: f64, digits: &mut zmij::Buffer) {
         return;
     }
     // zmij's exponent (`e-7`, `e+16`, `e-324`) ends its output.
-    if s[s.len().saturating_sub(5)..].contains(&b'e') {
+    if s[s.len().saturating_sub(5)..].iter().any(|&b| b == b'e') {
         return push_scientific(out, v, s);
     }
     // Plain already; `Display` drops a `.0`.
     let s = s.strip_suffix(b".0").unwrap_or(s);
     out.extend_from_slice(s);
-    // Only 16 or 17 digits can be a tie of two shortest candidates.
-    if s.len() >= 16 && s[s.len() - 1] % 2 == 0 {
+    // Only 16 or 17 digits can be a tie of two shortest candidates, and
+    // only where `v` has no more fractional bits than `s` has digits.
+    if s.len() >= 16 && s[s.len() - 1] % 2 == 0 && odd_and_exponent(v).1 >= -(s.len() as i32) - 1 {
         let q = s
             .iter()
             .position(|&b| b == b'.')
