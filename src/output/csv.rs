@@ -155,7 +155,8 @@ pub(crate) fn push_f64(out: &mut Vec<u8>, v: f64, digits: &mut zmij::Buffer) {
         return;
     }
     // zmij's exponent (`e-7`, `e+16`, `e-324`) ends its output.
-    if s[s.len().saturating_sub(5)..].iter().any(|&b| b == b'e') {
+    // (A short loop: a slice's `contains` is a call to memchr.)
+    if s.iter().rev().take(5).any(|&b| b == b'e') {
         return push_scientific(out, v, s);
     }
     // Plain already; `Display` drops a `.0`.
