@@ -33,6 +33,7 @@ pub mod excel;
 mod harmonic;
 // The cell table every reader fills, and the text reader: no API (the
 // cell type is re-exported as [`Cell`]).
+mod fast;
 mod resample;
 mod retime;
 mod table;
@@ -235,7 +236,7 @@ pub fn load(path: &Path, opts: &IngestOptions) -> Result<Recording, IngestError>
             ),
         });
     }
-    let bytes = std::fs::read(path).map_err(|source| IngestError::Io {
+    let bytes = fast::read_file(path).map_err(|source| IngestError::Io {
         path: path.to_path_buf(),
         source,
     })?;

@@ -72,34 +72,39 @@ impl CellRef<'_> {
     }
 }
 
-/// A row of cells as read (text and workbook readers), before [`shape`].
-#[derive(Debug, Clone)]
-pub struct RawRow {
-    /// Where the row starts.
-    pub loc: Location,
-    /// Its cells, left to right.
-    pub cells: Vec<Cell>,
-}
-
-/// What [`shape`] needs to know of a row.
+/// What [`shape`] needs to know of a row, in 4 bytes (a log has millions
+/// of rows): its width up to the last non-empty cell (at most 2^30 - 1),
+/// whether it is data-like (at least half of the non-empty cells are
+/// numbers or times, and one is) and whether it is text-like (text cells
+/// only, empties allowed, and at least one).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct RowInfo {
-    /// Up to the last non-empty cell.
-    pub width: u32,
-    /// At least half of the non-empty cells are numbers or times, and one is.
-    pub data_like: bool,
-    /// Text cells only (empties allowed), and at least one.
-    pub text_like: bool,
-}
+pub struct RowInfo(u32);
 
 impl RowInfo {
+    const DATA: u32 = 1 << 31;
+    const TEXT: u32 = 1 << 30;
+    const WIDTH: u32 = (1 << 30) - 1;
+
+    /// A row `width` wide (saturated), data-like or text-like.
+    pub fn new(width: usize, data_like: bool, text_like: bool) -> Self {
+        let w = u32::try_from(width).unwrap_or(u32::MAX).min(Self::WIDTH);
+        Self(w | if data_like { Self::DATA } else { 0 } | if text_like { Self::TEXT } else { 0 })
+    }
     /// The description of a row of `cells`.
     pub fn of(cells: &[Cell]) -> Self {
-        Self {
-            width: width(cells) as u32,
-            data_like: data_like(cells),
-            text_like: text_like(cells),
-        }
+        Self::new(width(cells), data_like(cells), text_like(cells))
+    }
+    /// Up to the last non-empty cell.
+    pub fn width(self) -> usize {
+        (self.0 & Self::WIDTH) as usize
+    }
+    /// At least half of the non-empty cells are numbers or times, and one is.
+    pub fn data_like(self) -> bool {
+        self.0 & Self::DATA != 0
+    }
+    /// Text cells only (empties allowed), and at least one.
+    pub fn text_like(self) -> bool {
+        self.0 & Self::TEXT != 0
     }
 }
 
@@ -119,12 +124,15 @@ enum RowLocs {
 /// Empty and text cells are NaN payloads that no parsed number carries
 /// (a parsed NaN is stored as the canonical one).
 const TAG_MASK: u64 = 0xFFFF_0000_0000_0000;
-const EMPTY_BITS: u64 = 0x7FF1_0000_0000_0000;
+/// An empty cell's bits in [`DataColumn`]'s values.
+pub(super) const EMPTY_BITS: u64 = 0x7FF1_0000_0000_0000;
 const TEXT_TAG: u64 = 0x7FF2_0000_0000_0000;
 /// Per-row kinds of a column that holds time cells.
-const KIND_VALUE: u8 = 0;
-const KIND_TOD: u8 = 1;
-const KIND_DATETIME: u8 = 2;
+pub(super) const KIND_VALUE: u8 = 0;
+/// A time-of-day cell's kind.
+pub(super) const KIND_TOD: u8 = 1;
+/// A date-time cell's kind.
+pub(super) const KIND_DATETIME: u8 = 2;
 
 /// One column of a [`DataBlock`].
 #[derive(Debug, Clone, Default)]
@@ -138,8 +146,20 @@ pub struct DataColumn {
 }
 
 impl DataColumn {
-    fn push(&mut self, rows_before: usize, cell: CellRef<'_>) {
-        let (bits, kind) = match cell {
+    /// A column as the text reader's fast path fills it: `values` already
+    /// encoded (numbers as they are, empties as [`EMPTY_BITS`]) and, for a
+    /// column that holds time cells, their `kinds`.
+    pub(super) fn from_parts(values: Vec<f64>, kinds: Option<Vec<u8>>) -> Self {
+        Self {
+            values,
+            kinds,
+            texts: Vec::new(),
+        }
+    }
+
+    /// The stored bits and kind of `cell` (a text is added to `texts`).
+    fn encode(&mut self, cell: CellRef<'_>) -> (u64, u8) {
+        match cell {
             CellRef::Empty => (EMPTY_BITS, KIND_VALUE),
             CellRef::Num(v) if v.is_nan() => (f64::NAN.to_bits(), KIND_VALUE),
             CellRef::Num(v) => (v.to_bits(), KIND_VALUE),
@@ -149,7 +169,11 @@ impl DataColumn {
             }
             CellRef::TimeOfDay(v) => (v.to_bits(), KIND_TOD),
             CellRef::DateTime(v) => (v.to_bits(), KIND_DATETIME),
-        };
+        }
+    }
+
+    fn push(&mut self, rows_before: usize, cell: CellRef<'_>) {
+        let (bits, kind) = self.encode(cell);
         if kind != KIND_VALUE && self.kinds.is_none() {
             let mut k = Vec::with_capacity(self.values.capacity());
             k.resize(rows_before, KIND_VALUE);
@@ -159,6 +183,19 @@ impl DataColumn {
             k.push(kind);
         }
         self.values.push(f64::from_bits(bits));
+    }
+
+    /// Overwrite row `i` with `cell`, as [`DataColumn::push`] would have
+    /// stored it.
+    pub(super) fn set(&mut self, i: usize, cell: CellRef<'_>) {
+        let (bits, kind) = self.encode(cell);
+        if kind != KIND_VALUE && self.kinds.is_none() {
+            self.kinds = Some(vec![KIND_VALUE; self.values.len()]);
+        }
+        if let Some(k) = &mut self.kinds {
+            k[i] = kind;
+        }
+        self.values[i] = f64::from_bits(bits);
     }
 
     /// Rows in the column.
@@ -238,6 +275,16 @@ impl DataBlock {
         }
     }
 
+    /// A block of text rows from their 1-based `lines` and their `cols`,
+    /// each as long as `lines`.
+    pub(super) fn from_lines(lines: Vec<u32>, cols: Vec<DataColumn>) -> Self {
+        debug_assert!(cols.iter().all(|c| c.len() == lines.len()));
+        Self {
+            locs: RowLocs::Lines(lines),
+            cols,
+        }
+    }
+
     /// An empty block for rows of sheet `sheet` whose data starts at `col`.
     pub fn sheet(sheet: String, col: u32, width: usize, rows: usize) -> Self {
         let mut b = Self::lines(width, rows);
@@ -307,6 +354,37 @@ impl DataBlock {
     /// Column `j`, if the block is that wide.
     pub fn column(&self, j: usize) -> Option<&DataColumn> {
         self.cols.get(j)
+    }
+
+    /// The cells of row `i`, trailing empties dropped.
+    pub(super) fn row_cells(&self, i: usize) -> Vec<Cell> {
+        let mut cells: Vec<Cell> = self.cols.iter().map(|c| c.get(i).to_cell()).collect();
+        while matches!(cells.last(), Some(Cell::Empty)) {
+            cells.pop();
+        }
+        cells
+    }
+
+    /// Keep only rows `keep` (ascending) and the first `width` columns,
+    /// moved together in place.
+    pub(super) fn keep_rows(&mut self, keep: &[u32], width: usize) {
+        fn gather<T: Copy>(v: &mut Vec<T>, keep: &[u32]) {
+            for (r, &i) in keep.iter().enumerate() {
+                v[r] = v[i as usize];
+            }
+            v.truncate(keep.len());
+        }
+        match &mut self.locs {
+            RowLocs::Lines(v) => gather(v, keep),
+            RowLocs::Sheet { rows, .. } => gather(rows, keep),
+        }
+        self.cols.truncate(width);
+        for c in &mut self.cols {
+            gather(&mut c.values, keep);
+            if let Some(k) = &mut c.kinds {
+                gather(k, keep);
+            }
+        }
     }
 
     /// Take column `j` out (an empty column is left in its place).
@@ -388,7 +466,7 @@ pub fn shape(
     let Some(first_data) = info.iter().position(|r| is_data(r, data_width)) else {
         // No data rows: report a header if there is one, for a clear message.
         let header = label.or_else(|| {
-            info.iter().position(|r| r.text_like).map(|i| {
+            info.iter().position(|r| r.text_like()).map(|i| {
                 let (loc, cells) = row(i);
                 (loc, cell_texts(&cells))
             })
@@ -422,23 +500,31 @@ pub fn shape(
 }
 
 /// The most common width among data-like rows; ties go to the wider one.
-fn common_width(info: &[RowInfo]) -> usize {
-    let mut counts: BTreeMap<usize, usize> = BTreeMap::new();
-    for r in info {
-        if r.data_like {
-            *counts.entry(r.width as usize).or_default() += 1;
+/// Widths under 64 are counted in an array (a log has millions of rows
+/// and a handful of widths), wider ones in a map.
+pub(super) fn common_width(info: &[RowInfo]) -> usize {
+    let mut small = [0usize; 64];
+    let mut wide: BTreeMap<usize, usize> = BTreeMap::new();
+    for r in info.iter().filter(|r| r.data_like()) {
+        match small.get_mut(r.width()) {
+            Some(n) => *n += 1,
+            None => *wide.entry(r.width()).or_default() += 1,
         }
     }
-    counts
+    small
         .iter()
-        .max_by_key(|(w, n)| (**n, **w))
-        .map(|(w, _)| *w)
+        .enumerate()
+        .filter(|(_, n)| **n > 0)
+        .map(|(w, n)| (w, *n))
+        .chain(wide)
+        .max_by_key(|&(w, n)| (n, w))
+        .map(|(w, _)| w)
         .unwrap_or(0)
 }
 
 /// A data row: data-like and at least `data_width` wide.
 fn is_data(r: &RowInfo, data_width: usize) -> bool {
-    r.data_like && r.width as usize >= data_width
+    r.data_like() && r.width() >= data_width
 }
 
 /// The header: `label`, else the last text-only row before `first_data` if
@@ -455,11 +541,11 @@ fn find_header(
     let mut header = label;
     let mut header_idx = None;
     if header.is_none() {
-        if let Some(i) = (0..first_data).rev().find(|&i| info[i].text_like) {
+        if let Some(i) = (0..first_data).rev().find(|&i| info[i].text_like()) {
             let (loc, cells) = row(i);
             let named = cells.iter().filter(|c| !c.is_empty()).count();
             // A usable header names at least half of the data columns.
-            if 2 * named >= data_width && info[i].width as usize <= data_width + 1 {
+            if 2 * named >= data_width && info[i].width() <= data_width + 1 {
                 header = Some((loc, cell_texts(&cells)));
             } else {
                 *skipped
@@ -509,7 +595,7 @@ fn keep_data_rows(
     let mut keep = Vec::with_capacity(n - first_data);
     let mut widest = 0;
     for (i, r) in info.iter().enumerate().skip(first_data) {
-        let w = r.width as usize;
+        let w = r.width();
         if w == 0 {
             *skipped.entry("empty row".into()).or_default() += 1;
             continue;
@@ -557,50 +643,22 @@ fn skip_reason(
     data_width: usize,
     repeats_header: impl FnOnce() -> bool,
 ) -> String {
-    let w = r.width as usize;
+    let w = r.width();
     if below {
-        if r.data_like && last_row {
+        if r.data_like() && last_row {
             format!("truncated last line ({w} of {data_width} fields)")
         } else {
             "notes below the data".into()
         }
-    } else if r.text_like && repeats_header() {
+    } else if r.text_like() && repeats_header() {
         "repeated header".into()
-    } else if r.data_like {
+    } else if r.data_like() {
         // A short data-like row in the middle is a torn line (a serial
         // overrun); it is not trusted.
         format!("torn row ({w} of {data_width} fields)")
     } else {
         "banner or noise line".into()
     }
-}
-
-/// [`shape`] over rows held in memory, and the kept rows as a
-/// [`DataBlock`] (the workbook reader's way).
-pub fn shape_rows(
-    rows: Vec<RawRow>,
-    label: Option<(Location, Vec<String>)>,
-    block: impl FnOnce(usize, usize) -> DataBlock,
-    at: impl Fn(&Location) -> u32,
-) -> (Shaped, DataBlock) {
-    let info: Vec<RowInfo> = rows.iter().map(|r| RowInfo::of(&r.cells)).collect();
-    let shaped = shape(
-        &info,
-        |i| (rows[i].loc.clone(), rows[i].cells.clone()),
-        label,
-    );
-    let mut data = block(shaped.width, shaped.keep.len());
-    let mut next = shaped.keep.iter().peekable();
-    for (i, r) in rows.into_iter().enumerate() {
-        if next.peek().is_some_and(|&&k| k as usize == i) {
-            next.next();
-            data.push(
-                at(&r.loc),
-                r.cells.iter().take(shaped.width).map(Cell::as_ref),
-            );
-        }
-    }
-    (shaped, data)
 }
 
 impl Cell {

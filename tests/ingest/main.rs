@@ -6,6 +6,7 @@
 mod common;
 
 mod bad_input;
+mod fast_path;
 mod limits;
 mod plxdaq;
 mod realdata;
