@@ -1,7 +1,7 @@
 //! Column roles: which column is which accelerometer or gyro axis, which is
 //! a clock. Recognised by the usual names (AcX/ax/acc_x/accel_x/X, GyX/gx/
 //! gyro_x, Timer, millis, ISO timestamps, time of day) in any case or spacing,
-//! from the evidence in the data of a headerless file ([`super::evidence`]),
+//! from the evidence in the data of a headerless file (`evidence.rs`),
 //! or as given by name (`role=name`).
 
 use std::path::Path;

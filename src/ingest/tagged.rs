@@ -11,7 +11,7 @@
 //! - each tag's meaning comes from its name (`A`, `acc`, `accel`, ...) or
 //!   as given, and a tag that cannot be told is refused, never guessed;
 //! - the accelerometer's rows, on their own stamps, make the time base
-//!   (irregular stamps are resampled, [`super::resample`]); the other
+//!   (irregular stamps are resampled, `resample.rs`); the other
 //!   sensors are resampled onto it from their own stamps by the natural
 //!   cubic spline. A magnetometer is kept as `other`.
 
