@@ -79,6 +79,8 @@ pub struct Fit {
     pub jacobian: Vec<Vec<f64>>,
     /// Residual evaluations, the Jacobian's included.
     pub evaluations: usize,
+    /// The solver's own residual evaluations (its iterations).
+    pub iterations: usize,
     /// Whether the solver reports success.
     pub converged: bool,
     /// The solver's reason for stopping.
@@ -229,6 +231,7 @@ where
         residuals,
         jacobian,
         evaluations: problem.evaluations.into_inner() + 1 + 2 * x0.len(),
+        iterations: report.number_of_evaluations,
         converged: report.termination.was_successful(),
         termination: format!("{:?}", report.termination),
     })
