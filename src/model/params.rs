@@ -168,6 +168,12 @@ impl Params {
         q.field_mut(key).map(|f| *f)
     }
 
+    /// Set one numeric parameter by its Table I key; `false` for a key that
+    /// is not one.
+    pub fn set_value(&mut self, key: &str, value: f64) -> bool {
+        self.field_mut(key).map(|f| *f = value).is_some()
+    }
+
     /// Set one parameter from text, as `--set KEY=VALUE`.
     pub fn set(&mut self, key: &str, value: &str) -> Result<(), ModelError> {
         let key = key.trim();

@@ -18,6 +18,13 @@ fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
 
 /// Write the report of `a` into `out` (replacing it whole).
 pub fn write_report(a: &Analysis, out: &Path) -> Result<Vec<PathBuf>> {
+    replace_dir(out, |tmp| write_into(a, tmp))
+}
+
+/// Fill a fresh temporary directory beside `out` with `fill`, then swap it
+/// in for `out` whole (the old one, if any, moved aside and removed); on
+/// failure nothing of it is left. Returns the files written, sorted.
+pub fn replace_dir(out: &Path, fill: impl FnOnce(&Path) -> Result<()>) -> Result<Vec<PathBuf>> {
     let parent = out
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
@@ -32,12 +39,10 @@ pub fn write_report(a: &Analysis, out: &Path) -> Result<Vec<PathBuf>> {
         std::fs::remove_dir_all(&tmp).map_err(io(&tmp))?;
     }
     std::fs::create_dir_all(&tmp).map_err(io(&tmp))?;
-    let res = write_into(a, &tmp);
-    if let Err(e) = res {
+    if let Err(e) = fill(&tmp) {
         let _ = std::fs::remove_dir_all(&tmp);
         return Err(e);
     }
-    // Swap in: the old report (if any) is moved aside, then removed.
     let old = parent.join(format!(".{name}.old-{}", std::process::id()));
     if out.exists() {
         std::fs::rename(out, &old).map_err(io(out))?;

@@ -62,6 +62,17 @@ pub fn write_all(a: &Analysis, dir: &Path) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
+/// The comparison of each signal and the order track of `a`, into `dir`
+/// (a calibration's before and after).
+pub fn write_comparisons(a: &Analysis, dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut files = Vec::new();
+    for (j, name) in ["y", "z", "alpha"].iter().enumerate() {
+        files.extend(comparison(a, dir, j, name)?);
+    }
+    files.extend(order_track(a, dir)?);
+    Ok(files)
+}
+
 /// Label, unit and the paper's figure of signal `j`.
 fn signal(j: usize) -> (&'static str, &'static str, &'static str) {
     [
