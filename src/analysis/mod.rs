@@ -9,6 +9,7 @@
 
 pub mod analyze;
 pub mod batch;
+pub mod calibrate;
 pub mod claim;
 pub mod column;
 pub mod compare;
@@ -16,6 +17,7 @@ pub mod config;
 pub mod declip;
 pub mod drive;
 pub mod fit;
+pub mod hac;
 pub mod likewise;
 pub mod manifest;
 pub mod merge;

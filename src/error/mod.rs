@@ -20,6 +20,9 @@ pub const EXIT_BAD_INPUT: i32 = 2;
 pub const EXIT_INTERNAL: i32 = 1;
 /// Exit code of `batch` when some, but not all, runs failed.
 pub const EXIT_SOME_FAILED: i32 = 3;
+/// Exit code of `calibrate` when the fit did not converge (its outputs are
+/// written, with the warning).
+pub const EXIT_NOT_CONVERGED: i32 = 4;
 
 /// Any drumval library error.
 #[derive(Debug, thiserror::Error)]

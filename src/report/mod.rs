@@ -6,6 +6,7 @@
 
 pub mod analysis;
 pub mod batch;
+pub mod calibration;
 pub mod figures;
 pub mod html;
 pub mod plots;

@@ -7,6 +7,7 @@ mod common;
 
 mod analyze;
 mod batch;
+mod calibrate;
 mod fleet;
 mod reconstruct;
 mod synth;

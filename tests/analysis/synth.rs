@@ -50,8 +50,8 @@ fn data_is_regenerated_byte_for_byte_from_its_readme() {
             format!("{stem}.truth.json"),
         ] {
             let a = std::fs::read(tmp.join(&f)).unwrap();
-            let b =
-                std::fs::read(data_dir().join(&f)).unwrap_or_else(|_| panic!("data/{f} missing"));
+            let b = std::fs::read(orig.with_file_name(&f))
+                .unwrap_or_else(|_| panic!("{} missing", orig.with_file_name(&f).display()));
             assert!(a == b, "data/{f} differs from what `{line}` makes");
         }
         if line.contains("--direction ccw") {

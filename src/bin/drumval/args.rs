@@ -90,6 +90,8 @@ pub enum Command {
     Analyze(AnalyzeArgs),
     /// Analyze many runs in parallel, summarise them, and test the claim that the alpha bias follows the tub direction.
     Batch(BatchArgs),
+    /// Fit the suspension (k, c, m_u by default) to one or more logs of a machine, with 95 % intervals, and score it on held-out logs.
+    Calibrate(CalibrateArgs),
     /// Join the parts of a sharded batch into the summary, claim and index the whole batch would have.
     Merge(MergeArgs),
     /// Configuration helpers.
@@ -221,6 +223,48 @@ pub struct AnalyzeFlags {
     /// Leave clipped samples on the rail (de-clipping is on by default; docs/model.md §7.6).
     #[arg(long)]
     pub no_declip: bool,
+}
+
+/// `K=LO:HI`.
+fn bound(s: &str) -> Result<(String, f64, f64), String> {
+    let err = || format!("'{s}': expected KEY=LO:HI, e.g. k=2000:5000");
+    let (k, r) = s.split_once('=').ok_or_else(err)?;
+    let (lo, hi) = r.split_once(':').ok_or_else(err)?;
+    let num = |v: &str| {
+        v.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| !v.is_nan())
+            .ok_or_else(err)
+    };
+    Ok((k.trim().to_string(), num(lo)?, num(hi)?))
+}
+
+/// `drumval calibrate`.
+#[derive(Args)]
+pub struct CalibrateArgs {
+    /// The logs of one machine, fitted jointly.
+    #[arg(required = true)]
+    pub logs: Vec<PathBuf>,
+    #[command(flatten)]
+    pub model: ModelArgs,
+    #[command(flatten)]
+    pub ingest: IngestArgs,
+    /// Parameters to fit: Table I keys (k, c, m_u, M, I, tau, T_bias, T_amp, d1, ...), t0 (each run's spin start), sensor_y, sensor_z.
+    #[arg(long, value_delimiter = ',', default_value = "k,c,m_u")]
+    pub fit: Vec<String>,
+    /// Bounds of a fitted parameter, e.g. `--bounds k=2000:5000` (default: physical ones).
+    #[arg(long = "bounds", value_name = "KEY=LO:HI", value_parser = bound, allow_hyphen_values = true)]
+    pub bounds: Vec<(String, f64, f64)>,
+    /// Held-out logs scored with the initial and the calibrated model.
+    #[arg(long, num_args = 1..)]
+    pub validate: Vec<PathBuf>,
+    /// Initial points to try (the given one, then each parameter scaled by 0.8, 1.25, 0.67, 1.5); the best fit is kept.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=32))]
+    pub starts: u32,
+    /// Output directory (default: reports/<stem>-calibration).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
 }
 
 /// A batch's part `K/N`, `1 <= K <= N`.

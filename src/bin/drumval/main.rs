@@ -5,6 +5,7 @@
 mod analyze;
 mod args;
 mod batch;
+mod calibrate;
 mod config;
 mod exit;
 mod filter;
@@ -27,6 +28,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Analyze(a) => analyze::run(a),
         Command::Batch(a) => batch::run(a),
+        Command::Calibrate(a) => calibrate::run(a),
         Command::Merge(a) => merge::run(a),
         Command::Config(a) => config::run(a),
         Command::Inspect(a) => inspect::run(a),
