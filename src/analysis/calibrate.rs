@@ -36,8 +36,8 @@ pub struct CalibrateOptions {
     pub analyze: AnalyzeOptions,
     /// The parameters to fit: Table I keys, `t0` (each run's spin start),
     /// `lag` (each run's alignment), `sensor_y`, `sensor_z` (the mount
-    /// point, m). Each run's `p0` and `lag` are always
-    /// fitted with them.
+    /// point, m). Each run's phase, `lag` and `tau` are always fitted with
+    /// them.
     pub fit: Vec<String>,
     /// Bounds given, `(name, lo, hi)`.
     pub bounds: Vec<(String, f64, f64)>,
@@ -60,10 +60,16 @@ impl Default for CalibrateOptions {
     }
 }
 
-/// Each run's nuisances, fitted with any set: the unbalance's angle at the
-/// start and the alignment shift. The analysis estimated both with the
-/// initial model, whose phase lag they then carry.
-const NUISANCES: [&str; 2] = ["p0", "lag"];
+/// Each run's nuisances, fitted with any set: the unbalance's phase, the
+/// alignment shift and the drive's time constant. The analysis estimated
+/// them with the initial model and the log's clock, whose errors they would
+/// carry into the parameters (docs/model.md §10).
+const NUISANCES: [&str; 3] = ["phase", "lag", "tau"];
+
+/// The covariance's bandwidth, s: several times the residuals'
+/// correlation time (the 1 Hz high-pass's, and the modes' ring-down in the
+/// run-up).
+const BANDWIDTH_S: f64 = 2.0;
 
 /// Where a fitted value goes.
 #[derive(Debug, Clone, PartialEq)]
@@ -72,10 +78,16 @@ enum Target {
     Model(String),
     /// Run `i`'s spin start.
     SpinStart(usize),
-    /// Run `i`'s unbalance angle at the start.
+    /// Run `i`'s unbalance phase: its angle at the start `p0` plus the
+    /// turn the alignment shift adds at the plateau, `p0 + s·Ω·lag`. With
+    /// `p0` and `lag` as they are, the steady window sees only their sum
+    /// (correlation −0.997) and the fit stalls along it; in these
+    /// coordinates the two are apart.
     UnbalanceAngle(usize),
     /// Run `i`'s alignment shift, s.
     Lag(usize),
+    /// Run `i`'s drive time constant (Eq. 48), s.
+    DriveTau(usize),
     /// The mount point's coordinate (0: y, 1: z), shared.
     Mount(usize),
 }
@@ -178,7 +190,7 @@ fn unit(name: &str) -> &'static str {
         "T_amp" | "T_bias" => "N m",
         "T_omega" => "rad/s",
         "N_rpm" => "rpm",
-        "p0" => "rad",
+        "p0" | "phase" => "rad",
         "lag" => "s",
         _ => "m",
     }
@@ -203,8 +215,12 @@ fn initial(target: &Target, runs: &[Analysis]) -> f64 {
     match target {
         Target::Model(k) => runs[0].params.get(k).unwrap_or(f64::NAN),
         Target::SpinStart(i) => runs[*i].params.t0,
-        Target::UnbalanceAngle(i) => runs[*i].params.p0,
+        Target::UnbalanceAngle(i) => {
+            let a = &runs[*i];
+            a.params.p0 + turn(&a.params, a, a.replay.lag)
+        }
         Target::Lag(i) => runs[*i].replay.lag,
+        Target::DriveTau(i) => runs[*i].params.tau,
         Target::Mount(j) => runs[0].replay.recon.sensor_position_m[*j],
     }
 }
@@ -251,8 +267,9 @@ fn parameters(opts: &CalibrateOptions, runs: &[Analysis]) -> Result<Vec<Paramete
         };
         let targets: Vec<(String, Target)> = match key.as_str() {
             "t0" => per_run(Target::SpinStart),
-            "p0" => per_run(Target::UnbalanceAngle),
+            "phase" | "p0" => per_run(Target::UnbalanceAngle),
             "lag" => per_run(Target::Lag),
+            "tau" => per_run(Target::DriveTau),
             "sensor_y" => vec![(key.clone(), Target::Mount(0))],
             "sensor_z" => vec![(key.clone(), Target::Mount(1))],
             k if KEYS.contains(&k) && k != "gravity" => vec![(key.clone(), Target::Model(key.clone()))],
@@ -348,19 +365,32 @@ fn apply(
     a: &Analysis,
 ) -> (crate::model::Params, super::analyze::Replay) {
     let (mut p, mut replay) = (a.params, a.replay.clone());
+    let mut phase = None;
     for (q, v) in params.iter().zip(x) {
         match &q.target {
             Target::Model(k) => {
                 p.set_value(k, *v);
             }
             Target::SpinStart(j) if *j == i => p.t0 = *v,
-            Target::UnbalanceAngle(j) if *j == i => p.p0 = *v,
+            Target::UnbalanceAngle(j) if *j == i => phase = Some(*v),
             Target::Lag(j) if *j == i => replay.lag = *v,
-            Target::SpinStart(_) | Target::UnbalanceAngle(_) | Target::Lag(_) => {}
+            Target::DriveTau(j) if *j == i => p.tau = *v,
+            Target::SpinStart(_)
+            | Target::UnbalanceAngle(_)
+            | Target::Lag(_)
+            | Target::DriveTau(_) => {}
             Target::Mount(j) => replay.recon.sensor_position_m[*j] = *v,
         }
     }
+    if let Some(ph) = phase {
+        p.p0 = ph - turn(&p, a, replay.lag);
+    }
     (p, replay)
+}
+
+/// The unbalance's turn at the plateau speed over the shift `lag`, rad.
+fn turn(p: &crate::model::Params, a: &Analysis, lag: f64) -> f64 {
+    a.direction.value.sign() * p.N_rpm * std::f64::consts::PI / 30.0 * lag
 }
 
 /// Each run's model seen like its log with the values `x`.
@@ -442,9 +472,14 @@ fn solve(runs: &[RunFit], params: &[Parameter], starts: usize) -> Option<(Fit, u
 
 /// Set each parameter's value and 95 % interval from the fit and the HAC
 /// covariance; the correlation matrix (NaN where it cannot be had).
-fn intervals(params: &mut [Parameter], fit: &Fit, segments: &[(usize, usize)]) -> Correlation {
+fn intervals(
+    params: &mut [Parameter],
+    fit: &Fit,
+    segments: &[(usize, usize)],
+    bandwidth: usize,
+) -> Correlation {
     let n = params.len();
-    let cov = super::hac::covariance(&fit.jacobian, &fit.residuals, segments);
+    let cov = super::hac::covariance(&fit.jacobian, &fit.residuals, segments, bandwidth);
     let sd: Vec<f64> = (0..n)
         .map(|i| cov.as_ref().map_or(f64::NAN, |c| c[(i, i)].max(0.0).sqrt()))
         .collect();
@@ -476,7 +511,7 @@ fn warnings(params: &[Parameter], corr: &Correlation, fit: &Fit) -> Vec<String> 
     let nuisance = |p: &Parameter| {
         matches!(
             p.target,
-            Target::UnbalanceAngle(_) | Target::Lag(_) | Target::SpinStart(_)
+            Target::UnbalanceAngle(_) | Target::Lag(_) | Target::SpinStart(_) | Target::DriveTau(_)
         )
     };
     for (i, p) in params.iter().enumerate() {
@@ -605,7 +640,13 @@ pub fn calibrate(
     let (fit, evaluations) = solve(&runs, &params, opts.starts).ok_or_else(|| {
         bad("the model cannot be simulated at the initial parameters (are they physical?)".into())
     })?;
-    let correlation = intervals(&mut params, &fit, &segments(&runs));
+    // A bandwidth of BANDWIDTH_S at the slowest log's rate.
+    let fs = before
+        .iter()
+        .map(|a| a.replay.fs)
+        .fold(f64::INFINITY, f64::min);
+    let bandwidth = ((BANDWIDTH_S * fs).round() as usize).max(1);
+    let correlation = intervals(&mut params, &fit, &segments(&runs), bandwidth);
     let warnings = warnings(&params, &correlation, &fit);
     let fitted = seen_all(&runs, &params, &fit.x).unwrap_or_default();
     let residual = residual_table(&runs, &fitted);
@@ -613,7 +654,10 @@ pub fn calibrate(
         .iter()
         .filter_map(|p| match &p.target {
             Target::Model(_) | Target::Mount(_) => Some((p.name.clone(), p.value)),
-            Target::SpinStart(_) | Target::UnbalanceAngle(_) | Target::Lag(_) => None,
+            Target::SpinStart(_)
+            | Target::UnbalanceAngle(_)
+            | Target::Lag(_)
+            | Target::DriveTau(_) => None,
         })
         .collect();
     let mut cal = Calibration {

@@ -1,72 +1,75 @@
 //! Parameter covariance for correlated residuals: the heteroskedasticity-
 //! and autocorrelation-consistent (HAC) sandwich of Newey and West (1987),
 //! `Cov = A⁻¹ Ω A⁻¹` with `A = JᵀJ` and
-//! `Ω = Σ_seg Σ_{|k|≤L} w_k Σ_i g_i g_{i+k}ᵀ`, `g_i = J_iᵀ r_i`, Bartlett
-//! weights `w_k = 1 − |k|/(L+1)`. Residuals of filtered, integrated signals
+//! `Ω = Σ_seg Σ_{|k|≤L} (1 − |k|/(L+1)) Σ_i g_i g_{i+k}ᵀ`,
+//! `g_i = J_iᵀ r_i` (Bartlett weights; each segment one signal of one run,
+//! its cross-covariances by FFT). Residuals of filtered, integrated signals
 //! are correlated over hundreds of samples; the naive `s²(JᵀJ)⁻¹` then
-//! understates the spread by the square root of the correlation length.
-//! Each segment (one signal of one run) gets its own bandwidth `L`: twice
-//! the lag at which its residuals' autocorrelation first falls below 0.05.
+//! understates the spread by about the square root of the correlation
+//! length. The bandwidth `L` must span that length.
 
 use nalgebra::DMatrix;
 
-/// The bandwidth of a segment's residuals `r`: twice the first lag whose
-/// autocorrelation is below 0.05, at least 1 and at most half the segment.
-pub fn bandwidth(r: &[f64]) -> usize {
-    let n = r.len();
-    let m = r.iter().sum::<f64>() / n.max(1) as f64;
-    let c0: f64 = r.iter().map(|v| (v - m).powi(2)).sum();
-    if n < 4 || c0 <= 0.0 {
-        return 1;
-    }
-    let lag = (1..n / 2)
-        .find(|&k| {
-            let ck: f64 = (0..n - k).map(|i| (r[i] - m) * (r[i + k] - m)).sum();
-            ck / c0 < 0.05
-        })
-        .unwrap_or(n / 4);
-    (2 * lag).clamp(1, n / 2)
-}
-
-/// The HAC covariance of the parameters from the Jacobian `jac` (rows the
+/// The covariance of the parameters from the Jacobian `jac` (rows the
 /// residuals) and the residuals `r`, split into `segments` (index ranges
-/// of independent series); `None` where `JᵀJ` is singular.
+/// of independent series), with the Bartlett kernel over `bandwidth`
+/// samples; `None` where `JᵀJ` is singular.
 pub fn covariance(
     jac: &[Vec<f64>],
     r: &[f64],
     segments: &[(usize, usize)],
+    bandwidth: usize,
 ) -> Option<DMatrix<f64>> {
     let p = jac.first()?.len();
     let j = DMatrix::from_fn(r.len(), p, |i, k| jac[i][k]);
     let a_inv = (j.transpose() * &j).try_inverse()?;
     let mut omega = DMatrix::<f64>::zeros(p, p);
     for &(lo, hi) in segments {
-        let l = bandwidth(&r[lo..hi]);
-        let g: Vec<Vec<f64>> = (lo..hi)
-            .map(|i| jac[i].iter().map(|v| v * r[i]).collect())
-            .collect();
-        for k in 0..=l.min(g.len().saturating_sub(1)) {
-            let w = if k == 0 {
-                1.0
-            } else {
-                1.0 - k as f64 / (l + 1) as f64
-            };
-            let mut gk = DMatrix::<f64>::zeros(p, p);
-            for i in 0..g.len() - k {
-                for a in 0..p {
-                    for b in 0..p {
-                        gk[(a, b)] += g[i][a] * g[i + k][b];
-                    }
-                }
-            }
-            omega += if k == 0 {
-                gk
-            } else {
-                (&gk + gk.transpose()) * w
-            };
-        }
+        omega += long_run(jac, r, (lo, hi), bandwidth);
     }
     Some(&a_inv * omega * &a_inv)
+}
+
+/// `Σ_{|k|≤L} (1 − |k|/(L+1)) Σ_i g_i g_{i+k}ᵀ` of one segment, each
+/// cross-covariance of the scores' components by FFT.
+fn long_run(jac: &[Vec<f64>], r: &[f64], (lo, hi): (usize, usize), l: usize) -> DMatrix<f64> {
+    use rustfft::{num_complex::Complex64, FftPlanner};
+    let p = jac[lo].len();
+    let n = hi - lo;
+    let len = (2 * n).next_power_of_two();
+    let mut planner = FftPlanner::new();
+    let (fwd, inv) = (planner.plan_fft_forward(len), planner.plan_fft_inverse(len));
+    let spectra: Vec<Vec<Complex64>> = (0..p)
+        .map(|a| {
+            let mut g: Vec<Complex64> = (lo..hi)
+                .map(|i| Complex64::new(jac[i][a] * r[i], 0.0))
+                .collect();
+            g.resize(len, Complex64::new(0.0, 0.0));
+            fwd.process(&mut g);
+            g
+        })
+        .collect();
+    let l = l.min(n - 1);
+    let mut out = DMatrix::<f64>::zeros(p, p);
+    for a in 0..p {
+        for b in a..p {
+            // c(k) = Σ_i g_a(i) g_b(i + k), k ≥ 0 at [k], k < 0 at [len + k].
+            let mut c: Vec<Complex64> = spectra[a]
+                .iter()
+                .zip(&spectra[b])
+                .map(|(x, y)| x.conj() * y)
+                .collect();
+            inv.process(&mut c);
+            let w = |k: usize| 1.0 - k as f64 / (l + 1) as f64;
+            let mut v = c[0].re;
+            for k in 1..=l {
+                v += w(k) * (c[k].re + c[len - k].re);
+            }
+            out[(a, b)] = v / len as f64;
+            out[(b, a)] = out[(a, b)];
+        }
+    }
+    out
 }
 
 #[cfg(test)]
@@ -96,7 +99,8 @@ mod tests {
         let m = x.iter().sum::<f64>() / n as f64;
         let r: Vec<f64> = x.iter().map(|v| v - m).collect();
         let jac = vec![vec![1.0]; n];
-        let cov = covariance(&jac, &r, &[(0, n)]).unwrap();
+        // A bandwidth of 500 samples, 25 correlation lengths.
+        let cov = covariance(&jac, &r, &[(0, n)], 500).unwrap();
         // σ² of the innovations 1, process variance 1/(1−ρ²); the long-run
         // variance of the mean is 1/((1−ρ)² n).
         let truth = (1.0 / ((1.0 - rho).powi(2) * n as f64)).sqrt();

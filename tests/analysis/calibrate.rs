@@ -90,10 +90,9 @@ fn the_default_fit_recovers_the_suspension_of_twelve_runs() {
             total += 1;
         }
     }
-    // Measured: 25 of 36. The misses are a bias of +0.3 to +1 % in k that
-    // the log's timing (TIMER latency, clock rate) leaves, which no
-    // variance-based interval holds (docs/model.md §10).
-    assert!(covered * 10 >= total * 6, "coverage {covered}/{total}");
+    // The bar: the truth inside the 95 % interval in at least 80 %
+    // of the cases (measured: 30 of 36).
+    assert!(covered * 10 >= total * 8, "coverage {covered}/{total}");
     let _ = std::fs::remove_dir_all(dir);
 }
 
@@ -125,10 +124,9 @@ fn a_joint_fit_is_tighter_and_a_held_out_run_scores_better() {
             width(&two, n)
         );
     }
-    assert!(
-        joint.parameters.iter().any(|p| p.name == "p0[a]")
-            && joint.parameters.iter().any(|p| p.name == "p0[b]")
-    );
+    for n in ["phase[a]", "phase[b]", "lag[a]", "tau[b]"] {
+        assert!(joint.parameters.iter().any(|p| p.name == n), "{n}");
+    }
     for h in one.validation.iter().filter(|h| h.signal != "alpha") {
         assert!(
             h.nrmse[1] < 0.5 * h.nrmse[0],
