@@ -305,7 +305,8 @@ fn parameters(opts: &CalibrateOptions, runs: &[Analysis]) -> Result<Vec<Paramete
     Ok(out)
 }
 
-fn stem(p: &Path) -> String {
+/// A run's name: its log's file stem.
+pub fn stem(p: &Path) -> String {
     p.file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default()

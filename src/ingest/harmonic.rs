@@ -144,13 +144,10 @@ pub(crate) fn onto(track: &ToneTrack, t: &[f64], x: &[f64], at: &[f64]) -> Optio
             out[j] += bl.eval(*tau, &mut row, &mut drow);
         }
     }
-    Some((out, spread(&residual) / spread(x).max(f64::MIN_POSITIVE)))
-}
-
-/// The standard deviation of `v`.
-fn spread(v: &[f64]) -> f64 {
-    let m = v.iter().sum::<f64>() / v.len() as f64;
-    (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len() as f64).sqrt()
+    Some((
+        out,
+        super::resample::spread(&residual) / super::resample::spread(x).max(f64::MIN_POSITIVE),
+    ))
 }
 
 #[cfg(test)]

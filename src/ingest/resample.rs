@@ -246,7 +246,7 @@ fn retime_from_tone(
 }
 
 /// The standard deviation of the finite values of `v`.
-fn spread(v: &[f64]) -> f64 {
+pub(super) fn spread(v: &[f64]) -> f64 {
     let f: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
     let m = f.iter().sum::<f64>() / f.len().max(1) as f64;
     (f.iter().map(|x| (x - m).powi(2)).sum::<f64>() / f.len().max(1) as f64).sqrt()

@@ -435,13 +435,9 @@ pub(crate) fn build(
 /// (`values` at stamps `s`, s).
 fn tone_track(s: &[f64], values: &[Vec<f64>]) -> super::harmonic::ToneTrack {
     let (st, vals) = sorted(s, values);
-    let spread = |v: &Vec<f64>| {
-        let m = v.iter().sum::<f64>() / v.len().max(1) as f64;
-        v.iter().map(|x| (x - m).powi(2)).sum::<f64>()
-    };
     vals.iter()
         .filter(|v| v.iter().all(|x| x.is_finite()))
-        .max_by(|a, b| spread(a).total_cmp(&spread(b)))
+        .max_by(|a, b| super::resample::spread(a).total_cmp(&super::resample::spread(b)))
         .map(|v| super::harmonic::ToneTrack::from_lead(&st, v))
         .unwrap_or_default()
 }

@@ -6,7 +6,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use crate::analysis::calibrate::Calibration;
+use crate::analysis::calibrate::{stem, Calibration};
 use crate::analysis::Analysis;
 use crate::error::{Error, Result};
 
@@ -49,12 +49,6 @@ pub fn write_calibration(
         let html = render(cal, before);
         crate::output::write_atomic(&dir.join("report.html"), |w| w.write_all(html.as_bytes()))
     })
-}
-
-fn stem(p: &Path) -> String {
-    p.file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default()
 }
 
 fn num(v: f64) -> String {
