@@ -1150,7 +1150,7 @@ fn metrics(a: &Analysis) -> Metrics {
         measured: MeasuredSummary {
             y_rms_m: r(&a.measured[0]),
             z_rms_m: r(&a.measured[1]),
-            alpha_rms_rad: r(&a.measured[2]),
+            alpha_rms_rad: a.replay.gyro.then(|| r(&a.measured[2])),
             alpha_bias_rad: a.bias.map(|b| b.value_rad),
             alpha_bias_ci95_rad: a.bias.map(|b| b.ci95_rad),
             alpha_bias_reliable: a.alpha_bias_reliable,

@@ -217,7 +217,7 @@ impl RunRow {
             alpha_bias_simulated_no_bias_torque_rad: no_b,
             y_rms_m: Some(m.y_rms_m),
             z_rms_m: Some(m.z_rms_m),
-            alpha_rms_rad: Some(m.alpha_rms_rad),
+            alpha_rms_rad: m.alpha_rms_rad,
             y_nrmse: Some(a.comparison[0].nrmse),
             z_nrmse: Some(a.comparison[1].nrmse),
             alpha_nrmse: Some(a.comparison[2].nrmse),

@@ -103,8 +103,9 @@ pub struct MeasuredSummary {
     pub y_rms_m: f64,
     /// RMS of z about its mean, m.
     pub z_rms_m: f64,
-    /// RMS of alpha about its mean, rad.
-    pub alpha_rms_rad: f64,
+    /// RMS of alpha about its mean, rad; `null` without a gyro, where
+    /// alpha's oscillation is not measured.
+    pub alpha_rms_rad: Option<f64>,
     /// The alpha bias (docs/model.md §7.5), rad.
     pub alpha_bias_rad: Option<f64>,
     /// Its 95 % interval, rad.

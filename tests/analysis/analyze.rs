@@ -193,6 +193,11 @@ fn the_accelerometer_only_run_gives_y_z_and_the_bias() {
     }
     assert_eq!(m["tub"]["orbit_direction"], "ccw");
     assert!(m["comparison"]["alpha"]["nrmse"].is_null());
+    assert!(
+        m["measured"]["alpha_rms_rad"].is_null(),
+        "{}",
+        m["measured"]
+    );
     let b = m["measured"]["alpha_bias_rad"].as_f64().unwrap();
     let bt = tr["alpha_bias_rad"].as_f64().unwrap();
     let ci = m["measured"]["alpha_bias_ci95_rad"].as_array().unwrap();
