@@ -273,8 +273,8 @@ struct Loaded {
 fn load(path: &Path, opts: &AnalyzeOptions) -> Result<Loaded> {
     let sidecar = super::sidecar::load_for(path)?;
     let mut ingest = opts.ingest.clone();
-    ingest.accel_range_g = ingest.accel_range_g.or(sidecar.accel_range_g);
-    ingest.gyro_range_dps = ingest.gyro_range_dps.or(sidecar.gyro_range_dps);
+    ingest.accel_range_g = ingest.accel_range_g.or(sidecar.values.accel_range_g);
+    ingest.gyro_range_dps = ingest.gyro_range_dps.or(sidecar.values.gyro_range_dps);
     let recording = crate::ingest::load(path, &ingest)?;
     let mut log = recording.log.clone();
     if let Some(p) = &sidecar.path {
@@ -289,7 +289,7 @@ fn load(path: &Path, opts: &AnalyzeOptions) -> Result<Loaded> {
     let fs = recording.require_rate()?;
     let mut recon = opts.recon.clone();
     if !opts.sensor_position_given {
-        if let Some(p) = sidecar.sensor_position_m {
+        if let Some(p) = sidecar.values.sensor_position_m {
             recon.sensor_position_m = p;
         }
     }
@@ -329,7 +329,7 @@ fn timing(
     let onset = vibration_onset(t, &m.ay, fs);
     let spin_start = pick(
         opts.overrides.spin_start_s,
-        run.sidecar.spin_start_s,
+        run.sidecar.values.spin_start_s,
         || onset.map(|v| Sourced::new(v, Source::Estimated("onset of vibration"))),
     )
     .ok_or_else(|| AnalysisError::NoSpin {
@@ -369,8 +369,10 @@ fn timing(
         f_track * 60.0,
         Source::Estimated("spectral tracking, the plateau's median"),
     );
-    let speed =
-        pick(opts.overrides.speed_rpm, run.sidecar.rpm, || Some(tracked)).unwrap_or(tracked);
+    let speed = pick(opts.overrides.speed_rpm, run.sidecar.values.rpm, || {
+        Some(tracked)
+    })
+    .unwrap_or(tracked);
     let rest = (t_first + 0.2, spin_start.value - 0.2);
     if rest.1 - rest.0 < 2.0 {
         log.warn("analyze", format!("only {:.1} s of rest before the spin; the alpha bias needs a rest reference (≥ 10 s for 1e-4 rad)", (rest.1 - rest.0).max(0.0)));
@@ -406,9 +408,11 @@ fn tub_direction(
         format!("orbit direction {orbit} (strength {strength:+.3})"),
     );
     let estimated = Sourced::new(orbit, Source::Estimated("orbit sense"));
-    let direction = pick(opts.overrides.direction, run.sidecar.direction, || {
-        Some(estimated)
-    })
+    let direction = pick(
+        opts.overrides.direction,
+        run.sidecar.values.direction,
+        || Some(estimated),
+    )
     .unwrap_or(estimated);
     if direction.value != orbit {
         log.warn(
@@ -528,7 +532,7 @@ fn run_params(
         d.apply(&mut params);
     }
     let given_mu = opts.overrides.unbalance_kg.map(|v| v.value);
-    if let Some(mu) = given_mu.or(sidecar.unbalance_mass_kg) {
+    if let Some(mu) = given_mu.or(sidecar.values.unbalance_mass_kg) {
         params.m_u = mu;
     }
     let mut torque = torque_given(opts, sidecar, &params);
@@ -588,17 +592,17 @@ fn torque_given(opts: &AnalyzeOptions, sidecar: &Sidecar, params: &Params) -> [S
     [
         pick(
             o.torque_amp_nm,
-            sidecar.torque_amp_nm,
+            sidecar.values.torque_amp_nm,
             config(0, params.T_amp),
         ),
         pick(
             o.torque_omega_rad_s,
-            sidecar.torque_omega_rad_s,
+            sidecar.values.torque_omega_rad_s,
             config(1, params.T_omega),
         ),
         pick(
             o.torque_bias_nm,
-            sidecar.torque_bias_nm,
+            sidecar.values.torque_bias_nm,
             config(2, params.T_bias),
         ),
     ]

@@ -85,30 +85,7 @@ pub struct Table {
     pub rows: Vec<(usize, Vec<Value>)>,
 }
 
-/// What a manifest row gives for its run, each value optional.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct RunValues {
-    /// The tub direction.
-    pub direction: Option<Direction>,
-    /// The plateau speed, rpm.
-    pub rpm: Option<f64>,
-    /// The unbalance mass, kg.
-    pub unbalance_mass_kg: Option<f64>,
-    /// The spin start, s on the log's clock.
-    pub spin_start_s: Option<f64>,
-    /// The accelerometer full scale, g.
-    pub accel_range_g: Option<f64>,
-    /// The gyro full scale, °/s.
-    pub gyro_range_dps: Option<f64>,
-    /// The sensor's mount position `[y, z]`, m.
-    pub sensor_position_m: Option<[f64; 2]>,
-    /// Eq. 47 amplitude A, N·m.
-    pub torque_amp_nm: Option<f64>,
-    /// Eq. 47 frequency Ω, rad/s.
-    pub torque_omega_rad_s: Option<f64>,
-    /// Eq. 47 bias B for ccw, N·m.
-    pub torque_bias_nm: Option<f64>,
-}
+pub use super::sidecar::RunValues;
 
 impl RunValues {
     /// Put these values into a run's options, each with the manifest as

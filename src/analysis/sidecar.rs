@@ -11,34 +11,40 @@ use std::path::{Path, PathBuf};
 use crate::error::ConfigError;
 use crate::model::Direction;
 
+/// What a lab notebook gives for its run, each value optional: the keys a
+/// sidecar and a manifest row share.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RunValues {
+    /// The tub direction.
+    pub direction: Option<Direction>,
+    /// The plateau speed, rpm.
+    pub rpm: Option<f64>,
+    /// The unbalance mass, kg.
+    pub unbalance_mass_kg: Option<f64>,
+    /// The spin start, s on the log's clock.
+    pub spin_start_s: Option<f64>,
+    /// The accelerometer full scale, g.
+    pub accel_range_g: Option<f64>,
+    /// The gyro full scale, °/s.
+    pub gyro_range_dps: Option<f64>,
+    /// The sensor's mount position `[y, z]`, m.
+    pub sensor_position_m: Option<[f64; 2]>,
+    /// Eq. 47 amplitude A, N·m.
+    pub torque_amp_nm: Option<f64>,
+    /// Eq. 47 frequency Ω, rad/s.
+    pub torque_omega_rad_s: Option<f64>,
+    /// Eq. 47 bias B for ccw, N·m.
+    pub torque_bias_nm: Option<f64>,
+}
+
 /// What a sidecar says.
 #[derive(Debug, Clone, Default)]
 pub struct Sidecar {
     /// The file read; `None` where the log has no sidecar.
     pub path: Option<PathBuf>,
-    /// `direction`: the tub direction.
-    pub direction: Option<Direction>,
-    /// `rpm`: the plateau tub speed, rpm (positive).
-    pub rpm: Option<f64>,
-    /// `unbalance_mass_kg`: the unbalance mass `m_u`, kg.
-    pub unbalance_mass_kg: Option<f64>,
-    /// `spin_start_s`: the time the tub starts, s on the TIMER clock where
-    /// the log has one.
-    pub spin_start_s: Option<f64>,
-    /// `accel_range_g`: the accelerometer full scale, g.
-    pub accel_range_g: Option<f64>,
-    /// `gyro_range_dps`: the gyro full scale, °/s.
-    pub gyro_range_dps: Option<f64>,
-    /// `sensor_position_m`: the sensor's mount position on the drum
-    /// `[y, z]`, m from the drum centre.
-    pub sensor_position_m: Option<[f64; 2]>,
-    /// `torque_amp_nm`: the Eq. 47 amplitude `A`, N·m.
-    pub torque_amp_nm: Option<f64>,
-    /// `torque_omega_rad_s`: the Eq. 47 frequency `Ω`, rad/s.
-    pub torque_omega_rad_s: Option<f64>,
-    /// `torque_bias_nm`: the Eq. 47 bias `B` for ccw, N·m (the run's bias is
-    /// `s·B`).
-    pub torque_bias_nm: Option<f64>,
+    /// Its values (`spin_start_s` is on the TIMER clock where the log has
+    /// one; `torque_bias_nm` is `B` for ccw, the run's bias `s·B`).
+    pub values: RunValues,
     /// Keys the sidecar has that drumval does not read.
     pub unknown_keys: Vec<String>,
 }
@@ -86,7 +92,7 @@ pub fn parse(text: &str) -> Result<Sidecar, String> {
             Some(v) => Err(format!("{k} = {v}: expected a number")),
         }
     };
-    let mut s = Sidecar {
+    let mut run = RunValues {
         rpm: num("rpm")?,
         unbalance_mass_kg: num("unbalance_mass_kg")?,
         spin_start_s: num("spin_start_s")?,
@@ -102,7 +108,7 @@ pub fn parse(text: &str) -> Result<Sidecar, String> {
             .as_str()
             .and_then(|s| s.parse::<Direction>().ok())
             .ok_or_else(|| format!("direction = {v}: expected \"ccw\" or \"cw\""))?;
-        s.direction = Some(d);
+        run.direction = Some(d);
     }
     if let Some(v) = doc.get("sensor_position_m") {
         let arr = v
@@ -111,11 +117,11 @@ pub fn parse(text: &str) -> Result<Sidecar, String> {
             .ok_or_else(|| format!("sensor_position_m = {v}: expected [y, z] in m"))?;
         let f = |x: &toml::Value| x.as_float().or_else(|| x.as_integer().map(|i| i as f64));
         match (f(&arr[0]), f(&arr[1])) {
-            (Some(a), Some(b)) => s.sensor_position_m = Some([a, b]),
+            (Some(a), Some(b)) => run.sensor_position_m = Some([a, b]),
             _ => return Err(format!("sensor_position_m = {v}: expected [y, z] in m")),
         }
     }
-    if let Some(r) = s.rpm {
+    if let Some(r) = run.rpm {
         if r <= 0.0 {
             return Err(format!("rpm = {r}: expected a positive speed"));
         }
@@ -132,10 +138,14 @@ pub fn parse(text: &str) -> Result<Sidecar, String> {
         "torque_omega_rad_s",
         "torque_bias_nm",
     ];
-    s.unknown_keys = doc
+    let unknown_keys = doc
         .keys()
         .filter(|k| !KNOWN.contains(&k.as_str()))
         .cloned()
         .collect();
-    Ok(s)
+    Ok(Sidecar {
+        path: None,
+        values: run,
+        unknown_keys,
+    })
 }

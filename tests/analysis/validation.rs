@@ -201,7 +201,7 @@ fn the_order_track_matches_the_truth() {
         let (h, cols) = common::read_csv(&data(&format!("{stem}.truth.csv")));
         let t = common::col(&h, &cols, "t");
         let mut p = Params::paper();
-        p.t0 = a.sidecar.spin_start_s.unwrap();
+        p.t0 = a.sidecar.values.spin_start_s.unwrap();
         let o = &a.order_track;
         let frames: Vec<usize> = (0..o.t_s.len())
             .filter(|&i| o.t_s[i] > a.steady.0 && o.t_s[i] < a.steady.1)
