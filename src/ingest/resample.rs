@@ -67,13 +67,7 @@ pub(super) fn irregular(kind: TimeKind, stamps: &[f64], p50_s: f64, b: f64) -> O
 
 /// The median positive interval of increasing `stamps`.
 pub(super) fn median_period(stamps: &[f64]) -> f64 {
-    let mut d: Vec<f64> = stamps
-        .windows(2)
-        .map(|w| w[1] - w[0])
-        .filter(|d| *d > 0.0)
-        .collect();
-    d.sort_by(f64::total_cmp);
-    d.get(d.len() / 2).copied().unwrap_or(f64::NAN)
+    super::timebase::median_positive_step(stamps)
 }
 
 /// The uniform grid from `first` to `last` at period `b`.

@@ -30,18 +30,115 @@ use crate::processing::ProcessingLog;
 /// 2^32 ms: where an Arduino `millis()` rolls over, in seconds.
 const MILLIS_WRAP_S: f64 = 4_294_967.296;
 
-fn percentile(sorted: &[f64], p: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let i = ((sorted.len() - 1) as f64 * p).round() as usize;
-    sorted[i.min(sorted.len() - 1)]
+/// The rank `round((n − 1)·p)` of `n` values.
+fn rank(n: usize, p: f64) -> usize {
+    (((n - 1) as f64 * p).round() as usize).min(n - 1)
 }
 
-fn sorted(v: impl IntoIterator<Item = f64>) -> Vec<f64> {
-    let mut s: Vec<f64> = v.into_iter().collect();
-    s.sort_by(f64::total_cmp);
-    s
+/// The quantiles `ps` of the values that `values()` yields: those at ranks
+/// `round((n − 1)·p)` in `f64::total_cmp` order, what indexing the sorted
+/// values gives (NaN where there are none). Found in O(n) without a copy
+/// of the values: they are counted by the top 16 bits of their order key,
+/// and only the bucket that holds a rank is gathered and selected.
+fn quantiles<const N: usize, I: Iterator<Item = f64>>(
+    values: impl Fn() -> I,
+    ps: [f64; N],
+) -> [f64; N] {
+    // The order key: increasing in total_cmp order.
+    let key = |x: f64| {
+        let b = x.to_bits();
+        if b >> 63 == 1 {
+            !b
+        } else {
+            b | 1 << 63
+        }
+    };
+    let bucket = |x: f64| (key(x) >> 48) as usize;
+    let mut counts = vec![0usize; 1 << 16];
+    let mut n = 0;
+    for x in values() {
+        counts[bucket(x)] += 1;
+        n += 1;
+    }
+    if n == 0 {
+        return [f64::NAN; N];
+    }
+    let mut gathered = Vec::new();
+    ps.map(|p| {
+        let r = rank(n, p);
+        let (mut below, mut b) = (0, 0);
+        while below + counts[b] <= r {
+            below += counts[b];
+            b += 1;
+        }
+        gathered.clear();
+        gathered.extend(values().filter(|&x| bucket(x) == b));
+        *gathered.select_nth_unstable_by(r - below, f64::total_cmp).1
+    })
+}
+
+/// The median positive step of `s`.
+pub(super) fn median_positive_step(s: &[f64]) -> f64 {
+    step_quantiles(s, |d| d > 0.0, [0.5])[0]
+}
+
+/// The quantiles `ps` (as [`quantiles`] gives them) of the steps `d` of
+/// `s` that `keep(d)`. A clock's steps are few distinct values (its
+/// period, give or take the rounding of its stamps), and then they are
+/// counted in one pass.
+fn step_quantiles<const N: usize>(
+    s: &[f64],
+    keep: impl Fn(f64) -> bool + Copy,
+    ps: [f64; N],
+) -> [f64; N] {
+    let steps = || s.windows(2).map(|w| w[1] - w[0]).filter(move |d| keep(*d));
+    let Some(counted) = count_distinct(steps()) else {
+        return quantiles(steps, ps);
+    };
+    let n: usize = counted.iter().map(|c| c.1).sum();
+    ps.map(|p| {
+        if n == 0 {
+            return f64::NAN;
+        }
+        let i = rank(n, p);
+        let mut below = 0;
+        counted
+            .iter()
+            .find(|c| {
+                below += c.1;
+                below > i
+            })
+            .map_or(f64::NAN, |c| c.0)
+    })
+}
+
+/// The distinct values of `v` (by their bits) with their counts, in
+/// `f64::total_cmp` order, if there are at most 128 of them.
+fn count_distinct(v: impl Iterator<Item = f64>) -> Option<Vec<(f64, usize)>> {
+    const SLOTS: usize = 256;
+    let (mut keys, mut counts) = ([0u64; SLOTS], [0usize; SLOTS]);
+    let mut distinct = 0;
+    for x in v {
+        let bits = x.to_bits();
+        let mut h = ((bits ^ (bits >> 29)).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 56) as usize;
+        while counts[h] != 0 && keys[h] != bits {
+            h = (h + 1) % SLOTS;
+        }
+        if counts[h] == 0 {
+            distinct += 1;
+            if distinct > SLOTS / 2 {
+                return None;
+            }
+            keys[h] = bits;
+        }
+        counts[h] += 1;
+    }
+    let mut out: Vec<(f64, usize)> = (0..SLOTS)
+        .filter(|&h| counts[h] != 0)
+        .map(|h| (f64::from_bits(keys[h]), counts[h]))
+        .collect();
+    out.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Some(out)
 }
 
 /// Least-squares line `s = a + b·k`.
@@ -71,16 +168,18 @@ pub fn sample_index(s: &[f64]) -> Vec<i64> {
     if n < 2 {
         return (0..n as i64).collect();
     }
-    let diffs: Vec<f64> = s.windows(2).map(|w| w[1] - w[0]).collect();
-    let zero = diffs.iter().filter(|d| **d <= 0.0).count();
+    let diffs = || s.windows(2).map(|w| w[1] - w[0]);
+    let zero = diffs().filter(|d| *d <= 0.0).count();
     let span = s[n - 1] - s[0];
-    let pos = sorted(diffs.iter().copied().filter(|d| *d > 0.0));
-    let quantum = percentile(&pos, 0.02);
     let coarse = zero * 100 > n;
-    let dt0 = if coarse || pos.is_empty() {
+    // With every step positive, the median step is the positives' one.
+    let [quantum, pos_median] = step_quantiles(s, |d| d > 0.0, [0.02, 0.5]);
+    let dt0 = if coarse || pos_median.is_nan() {
         span / (n - 1) as f64
+    } else if zero == 0 {
+        pos_median
     } else {
-        percentile(&sorted(diffs.iter().copied()), 0.5)
+        step_quantiles(s, |_| true, [0.5])[0]
     };
     if dt0.is_nan() || dt0 <= 0.0 {
         return (0..n as i64).collect();
@@ -88,9 +187,9 @@ pub fn sample_index(s: &[f64]) -> Vec<i64> {
     let mut k = Vec::with_capacity(n);
     k.push(0i64);
     if coarse {
-        for d in &diffs {
+        for d in diffs() {
             let prev = *k.last().unwrap_or(&0);
-            let step = if *d > quantum + 1.5 * dt0 {
+            let step = if d > quantum + 1.5 * dt0 {
                 ((d - quantum) / dt0).round().max(1.0) as i64
             } else {
                 1
@@ -99,25 +198,27 @@ pub fn sample_index(s: &[f64]) -> Vec<i64> {
         }
         return k;
     }
-    for d in &diffs {
+    for d in diffs() {
         let prev = *k.last().unwrap_or(&0);
         k.push(prev + ((d / dt0).round() as i64).max(1));
     }
+    // A refit that leaves every index as it was would repeat itself.
     for _ in 0..3 {
         let (a, b) = fit_line(&k, s);
         if b.is_nan() || b <= 0.0 {
             break;
         }
-        let mut prev = i64::MIN;
-        for (i, si) in s.iter().enumerate() {
-            let ki = ((si - a) / b).round() as i64;
-            let ki = if i == 0 { ki } else { ki.max(prev + 1) };
-            k[i] = ki;
-            prev = ki;
+        let k0 = ((s[0] - a) / b).round() as i64;
+        let (mut prev, mut changed) = (i64::MIN, false);
+        for (i, (si, ki)) in s.iter().zip(k.iter_mut()).enumerate() {
+            let new = ((si - a) / b).round() as i64;
+            let new = if i == 0 { new } else { new.max(prev + 1) };
+            prev = new;
+            changed |= *ki != new - k0;
+            *ki = new - k0;
         }
-        let k0 = k[0];
-        for ki in k.iter_mut() {
-            *ki -= k0;
+        if !changed {
+            break;
         }
     }
     k
@@ -125,13 +226,13 @@ pub fn sample_index(s: &[f64]) -> Vec<i64> {
 
 /// Rows in time order: split at backward steps; segments that chain in time
 /// (a PLX-DAQ ring buffer) are sorted; overlapping ones (a device reset, or
-/// a millis rollover) are unwrapped. Returns (row order, stamps, reordered
-/// rows, resets).
+/// a millis rollover) are unwrapped. Returns (the row order where it is
+/// not the file's, stamps, reordered rows, resets).
 fn order_rows(
-    s: &[f64],
+    s: Vec<f64>,
     millis: bool,
     log: &mut ProcessingLog,
-) -> (Vec<usize>, Vec<f64>, usize, usize) {
+) -> (Option<Vec<usize>>, Vec<f64>, usize, usize) {
     let n = s.len();
     let mut bounds = vec![0];
     for i in 1..n {
@@ -142,17 +243,14 @@ fn order_rows(
     bounds.push(n);
     let segs: Vec<(usize, usize)> = bounds.windows(2).map(|w| (w[0], w[1])).collect();
     if segs.len() == 1 {
-        return ((0..n).collect(), s.to_vec(), 0, 0);
+        return (None, s, 0, 0);
     }
     let mut by_start = segs.clone();
     by_start.sort_by(|a, b| s[a.0].total_cmp(&s[b.0]));
     // A ring buffer's segments join seamlessly in time (the next one starts
     // about one sample period after the previous one ends); after a device
     // reset they do not.
-    let dt = percentile(
-        &sorted(s.windows(2).map(|w| w[1] - w[0]).filter(|d| *d > 0.0)),
-        0.5,
-    );
+    let dt = median_positive_step(&s);
     let chains = by_start.windows(2).all(|w| {
         let gap = s[w[1].0] - s[w[0].1 - 1];
         gap > 0.0 && gap <= 10.0 * dt
@@ -168,7 +266,7 @@ fn order_rows(
                 segs.len()
             ),
         );
-        return (order, stamps, moved, 0);
+        return (Some(order), stamps, moved, 0);
     }
     // Unwrap: each later segment continues after the previous one.
     let mut stamps = s.to_vec();
@@ -204,7 +302,7 @@ fn order_rows(
             *v += shift;
         }
     }
-    ((0..n).collect(), stamps, 0, resets)
+    (None, stamps, 0, resets)
 }
 
 /// The longest gap filled from the local model: longer ones are an
@@ -220,10 +318,7 @@ fn close_long_gaps(stamps: &mut [f64], log: &mut ProcessingLog) -> usize {
     if n < 3 {
         return 0;
     }
-    let dt = percentile(
-        &sorted(stamps.windows(2).map(|w| w[1] - w[0]).filter(|d| *d > 0.0)),
-        0.5,
-    );
+    let dt = median_positive_step(stamps);
     if dt.is_nan() || dt <= 0.0 {
         return 0;
     }
@@ -712,20 +807,22 @@ fn order_in_time(
     } else {
         0.0
     };
-    let raw: Vec<f64> = data[ci].iter().map(|v| (v - origin) * scale).collect();
-    let (order, mut stamps, reordered, resets) = order_rows(&raw, kind == TimeKind::Millis, log);
-    drop(raw);
+    // The clock column becomes the stamps (times are not channels).
+    let mut raw = std::mem::take(&mut data[ci]);
+    if scale != 1.0 || origin != 0.0 {
+        raw.iter_mut().for_each(|v| *v = (*v - origin) * scale);
+    }
+    let (order, mut stamps, reordered, resets) = order_rows(raw, kind == TimeKind::Millis, log);
     let interruptions = close_long_gaps(&mut stamps, log);
     info.reordered_rows = reordered;
     info.resets = resets + interruptions;
-    if reordered > 0 {
+    if let Some(order) = order.filter(|_| reordered > 0) {
         for col in data.iter_mut() {
             if col.len() == n {
                 *col = order.iter().map(|&i| col[i]).collect();
             }
         }
     }
-    drop(order);
     stamps
 }
 
@@ -743,21 +840,20 @@ struct Deduped {
 /// before) from the `n`-row columns of `data` and from `stamps`.
 fn drop_duplicates(
     data: &mut [Vec<f64>],
-    stamps: Vec<f64>,
+    mut stamps: Vec<f64>,
     n: usize,
     info: &mut TimeBaseInfo,
     log: &mut ProcessingLog,
 ) -> Deduped {
-    let mut keep = vec![true; n];
-    let mut dup_stamps = 0;
-    for i in 1..n {
-        if stamps[i] == stamps[i - 1] {
-            dup_stamps += 1;
-            if data.iter().all(|c| c.len() != n || c[i] == c[i - 1]) {
-                keep[i] = false;
-            }
-        }
-    }
+    let repeated = |s: &[f64], i: usize| s[i] == s[i - 1];
+    let dup_stamps = (1..n).filter(|&i| repeated(&stamps, i)).count();
+    let keep: Vec<bool> = (0..n)
+        .map(|i| {
+            let same = || data.iter().all(|c| c.len() != n || c[i] == c[i - 1]);
+            i == 0 || !(repeated(&stamps, i) && same())
+        })
+        .take(if dup_stamps == 0 { 0 } else { n })
+        .collect();
     let dups = keep.iter().filter(|k| !**k).count();
     if dups > 0 {
         info.duplicate_rows = dups;
@@ -765,22 +861,16 @@ fn drop_duplicates(
             "ingest",
             format!("dropped {dups} duplicated row(s) (same stamp and values as the row before)"),
         );
-        for col in data.iter_mut() {
-            if col.len() == n {
-                let mut j = 0;
-                col.retain(|_| {
-                    j += 1;
-                    keep[j - 1]
-                });
-            }
-        }
+        let retain = |col: &mut Vec<f64>| {
+            let mut j = 0;
+            col.retain(|_| {
+                j += 1;
+                keep[j - 1]
+            });
+        };
+        data.iter_mut().filter(|c| c.len() == n).for_each(retain);
+        retain(&mut stamps);
     }
-    let stamps: Vec<f64> = stamps
-        .iter()
-        .zip(&keep)
-        .filter(|(_, k)| **k)
-        .map(|(s, _)| *s)
-        .collect();
     Deduped {
         stamps,
         dup_stamps,
@@ -807,13 +897,13 @@ struct TimeLine {
 
 /// p50 and p99 of |stamp − (a + b·k)|, in ms.
 fn jitter(stamps: &[f64], k: &[i64], a: f64, b: f64) -> [f64; 2] {
-    let r = sorted(
+    let residuals = || {
         stamps
             .iter()
             .zip(k)
-            .map(|(s, &kk)| ((s - (a + b * kk as f64)) * 1e3).abs()),
-    );
-    [percentile(&r, 0.5), percentile(&r, 0.99)]
+            .map(move |(s, &kk)| ((s - (a + b * kk as f64)) * 1e3).abs())
+    };
+    quantiles(residuals, [0.5, 0.99])
 }
 
 /// Index the stamps of the clock `(kind, ci)` and fit the time line; with
@@ -1083,5 +1173,61 @@ mod tests {
         let out = fill_gaps(&known_k, &x, 400, Some(f));
         assert!((out[200] - full[200]).abs() < 1e-9);
         assert!((out[201] - full[201]).abs() < 1e-9);
+    }
+
+    /// The counted and the bucketed quantiles are the sorted values at
+    /// the ranks, bit for bit, for steps with few and with many distinct
+    /// values (signed zeros, negatives and repeats among them).
+    #[test]
+    fn quantiles_are_the_sorted_values_at_the_ranks() {
+        let mut seed: u64 = 11;
+        let mut next = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let ps = [0.0, 0.02, 0.5, 0.99, 1.0];
+        for case in 0..6 {
+            let n = [2, 3, 17, 1000, 50_000, 200_000][case];
+            let s: Vec<f64> = (0..n)
+                .scan(0.0, |t, i| {
+                    let u = next();
+                    *t += match case % 3 {
+                        // A clock in whole ms with the odd repeat and gap.
+                        0 => [0.0, 0.005, 0.005, 0.005, 0.010][(u * 5.0) as usize],
+                        // Jitter: every step distinct, some backwards.
+                        1 => 0.005 + 0.004 * (u - 0.6),
+                        _ => [0.0, -0.0, 1e-3, 2e-3][i % 4] * u.round(),
+                    };
+                    Some(*t)
+                })
+                .collect();
+            for keep in [|d: f64| d > 0.0, |_: f64| true] {
+                let mut sorted: Vec<f64> = s
+                    .windows(2)
+                    .map(|w| w[1] - w[0])
+                    .filter(|d| keep(*d))
+                    .collect();
+                sorted.sort_by(f64::total_cmp);
+                let want = ps.map(|p| {
+                    sorted
+                        .get(((sorted.len().max(1) - 1) as f64 * p).round() as usize)
+                        .map_or(u64::MAX, |v| v.to_bits())
+                });
+                let steps = || s.windows(2).map(|w| w[1] - w[0]).filter(move |d| keep(*d));
+                let got = step_quantiles(&s, keep, ps).map(|v| {
+                    if v.is_nan() {
+                        u64::MAX
+                    } else {
+                        v.to_bits()
+                    }
+                });
+                assert_eq!(got, want, "case {case}, counted");
+                let got =
+                    quantiles(steps, ps).map(|v| if v.is_nan() { u64::MAX } else { v.to_bits() });
+                assert_eq!(got, want, "case {case}, bucketed");
+            }
+        }
     }
 }
