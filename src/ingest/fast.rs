@@ -91,7 +91,7 @@ struct Slots<'c> {
 impl Slots<'_> {
     /// Store `cell` in column `j` at `slot`; `false` for a time in a
     /// column the plan has no kinds for.
-    #[inline]
+    #[inline(always)]
     fn put(&mut self, j: usize, slot: usize, cell: Fast) -> bool {
         let (bits, kind) = match cell {
             Fast::Empty => (EMPTY_BITS, KIND_VALUE),
@@ -181,6 +181,42 @@ fn time(f: &[u8]) -> Option<Fast> {
     parse_time_of_day(s).map(|v| Fast::Time(KIND_TOD, v))
 }
 
+/// Exact powers of ten, `POW10[i]` = 10^i: every one is an f64.
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// A plain decimal `[+-]digits[.digits]` at the start of `b` (a digit on
+/// at least one side of the point, no exponent), and the bytes it used,
+/// where its digits make an integer `m` below 2^53 and it has at most 22
+/// after the point. Then `m / 10^f` is one correctly rounded division of
+/// two exact values (Clinger's fast path), so the value is bit for bit
+/// the one a correct parser gives; `None` leaves the field to one.
+#[inline]
+fn plain_decimal(b: &[u8]) -> Option<(f64, usize)> {
+    let neg = b.first() == Some(&b'-');
+    let mut i = usize::from(matches!(b.first(), Some(b'-' | b'+')));
+    let (mut m, mut digits, mut frac) = (0u64, 0usize, None);
+    while let Some(&c) = b.get(i) {
+        match c {
+            b'0'..=b'9' => {
+                m = m.wrapping_mul(10).wrapping_add(u64::from(c - b'0'));
+                digits += 1;
+            }
+            b'.' if frac.is_none() => frac = Some(digits),
+            _ => break,
+        }
+        i += 1;
+    }
+    let f = frac.map_or(0, |at| digits - at);
+    if digits == 0 || digits > 15 || f >= POW10.len() || matches!(b.get(i), Some(b'e' | b'E')) {
+        return None;
+    }
+    let v = m as f64 / POW10[f];
+    Some((if neg { -v } else { v }, i))
+}
+
 /// The field that starts at `p` of line `b`, and where it ends (at a
 /// delimiter or the end); `None` if it is not a plain number or time.
 #[inline]
@@ -188,6 +224,12 @@ fn field(b: &[u8], p: usize, delim: impl Fn(u8) -> bool, comma: bool) -> Option<
     let first = b[p];
     if !(first.is_ascii_digit() || matches!(first, b'-' | b'+' | b'.')) {
         return None;
+    }
+    if let Some((v, used)) = plain_decimal(&b[p..]) {
+        let e = p + used;
+        if e == b.len() || delim(b[e]) {
+            return Some((Fast::Num(v), e));
+        }
     }
     if let Ok((v, used)) = fast_float2::parse_partial::<f64, _>(&b[p..]) {
         let e = p + used;
@@ -215,6 +257,7 @@ fn field(b: &[u8], p: usize, delim: impl Fn(u8) -> bool, comma: bool) -> Option<
 /// Parse line `b` into `out` at `slot` if it is regular, and describe it;
 /// `None` for the careful path. With `ws`, fields are split at runs of
 /// white space (and there are no empty fields), else at `delim`.
+#[inline(always)]
 fn regular(
     b: &[u8],
     delim: impl Fn(u8) -> bool + Copy,
@@ -321,31 +364,49 @@ fn scan_chunk<'a>(
     c
 }
 
-/// Read the file at `path` whole, a large one in slices on the rayon pool
-/// (the pages of the buffer are faulted in and filled on both cores).
-pub(super) fn read_file(path: &Path) -> std::io::Result<Vec<u8>> {
-    #[cfg(unix)]
-    {
-        use std::io::{Read, Seek, SeekFrom};
-        use std::os::unix::fs::FileExt;
-        let mut f = std::fs::File::open(path)?;
-        let len = usize::try_from(f.metadata()?.len()).unwrap_or(usize::MAX);
-        if len >= 4 * MIN_CHUNK {
-            let mut buf = vec![0u8; len];
-            let part = len.div_ceil(rayon::current_num_threads().clamp(1, 8));
-            let read = buf
-                .par_chunks_mut(part)
-                .enumerate()
-                .try_for_each(|(i, c)| f.read_exact_at(c, (i * part) as u64));
-            if read.is_ok() {
-                // Whatever was added since, as a whole read would have had it.
-                f.seek(SeekFrom::Start(len as u64))?;
-                f.read_to_end(&mut buf)?;
-                return Ok(buf);
-            }
+/// A log's bytes, as [`read_file`] gives them.
+pub(super) enum FileBytes {
+    /// A large file, mapped from the page cache.
+    Mapped(memmap2::Mmap),
+    /// A small file, read.
+    Read(Vec<u8>),
+}
+
+impl std::ops::Deref for FileBytes {
+    type Target = [u8];
+    fn deref(&self) -> &[u8] {
+        match self {
+            Self::Mapped(m) => m,
+            Self::Read(v) => v,
         }
     }
-    std::fs::read(path)
+}
+
+/// Files from this size are mapped rather than read.
+const MAP_BYTES: u64 = 4 << 20;
+
+/// The bytes of the file at `path`. A large one is mapped and its pages
+/// populated in one call: no copy, and no fresh memory to fault in (which
+/// costs more than the parse of a clean log). Like every reader that maps
+/// files (ripgrep's, polars'), this trusts that no other program truncates
+/// the log while it is read.
+pub(super) fn read_file(path: &Path) -> std::io::Result<FileBytes> {
+    let f = std::fs::File::open(path)?;
+    if f.metadata()?.len() >= MAP_BYTES {
+        // SAFETY: the map is read-only and private, and lives no longer
+        // than the read of the log; see above for the one assumption.
+        let map = unsafe {
+            memmap2::MmapOptions::new()
+                .populate()
+                .map_copy_read_only(&f)
+        };
+        if let Ok(m) = map {
+            return Ok(FileBytes::Mapped(m));
+        }
+    }
+    let mut v = Vec::new();
+    std::io::Read::read_to_end(&mut &f, &mut v)?;
+    Ok(FileBytes::Read(v))
 }
 
 /// Chunks of at least this many bytes go to the pool.
