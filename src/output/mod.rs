@@ -32,11 +32,11 @@ pub fn write_atomic(
 ) -> Result<(), Error> {
     let tmp = temp_path(target);
     let res = (|| {
-        let f = std::fs::File::create(&tmp)?;
+        let f = Writeback::new(std::fs::File::create(&tmp)?);
         let mut w = std::io::BufWriter::new(f);
         fill(&mut w)?;
         let f = w.into_inner().map_err(|e| e.into_error())?;
-        f.sync_all()?;
+        f.file.sync_all()?;
         std::fs::rename(&tmp, target)
     })();
     res.map_err(|source| {
@@ -47,6 +47,61 @@ pub fn write_atomic(
         }
     })
 }
+
+/// A file being written that has the kernel start writing back each
+/// `WRITEBACK_BYTES` as they arrive, so that the disk works while the rest
+/// is formatted and the closing sync waits for the tail alone.
+struct Writeback {
+    file: std::fs::File,
+    written: u64,
+    started: u64,
+}
+
+/// How much is written before its write-back is started.
+const WRITEBACK_BYTES: u64 = 8 << 20;
+
+impl Writeback {
+    fn new(file: std::fs::File) -> Self {
+        Self {
+            file,
+            written: 0,
+            started: 0,
+        }
+    }
+}
+
+impl Write for Writeback {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.file.write(buf)?;
+        self.written += n as u64;
+        if self.written - self.started >= WRITEBACK_BYTES {
+            start_writeback(&self.file, self.started, self.written - self.started);
+            self.started = self.written;
+        }
+        Ok(n)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.file.flush()
+    }
+}
+
+/// Start (not wait for) the write-back of `len` bytes of `file` from
+/// `offset`: `sync_file_range(SYNC_FILE_RANGE_WRITE)`. Advisory: a
+/// failure shows in the closing `fsync`.
+#[cfg(target_os = "linux")]
+fn start_writeback(file: &std::fs::File, offset: u64, len: u64) {
+    use std::os::fd::AsRawFd;
+    let (Ok(offset), Ok(len)) = (i64::try_from(offset), i64::try_from(len)) else {
+        return;
+    };
+    // SAFETY: the descriptor is open for the call, which only queues I/O.
+    unsafe {
+        libc::sync_file_range(file.as_raw_fd(), offset, len, libc::SYNC_FILE_RANGE_WRITE);
+    }
+}
+
+#[cfg(not(target_os = "linux"))]
+fn start_writeback(_: &std::fs::File, _: u64, _: u64) {}
 
 /// Write a CSV atomically, its rows written by `fill` through a
 /// [`CsvWriter`].
