@@ -31,7 +31,7 @@ impl ToneTrack {
     /// The track of the lead channel `x` sampled at `t` (s, increasing),
     /// block by block of eight samples over a window of 88.
     pub(crate) fn from_lead(t: &[f64], x: &[f64]) -> ToneTrack {
-        let b = super::resample::median_period(t);
+        let b = super::timebase::median_positive_step(t);
         let mut track = ToneTrack::default();
         for i0 in (0..t.len()).step_by(8) {
             let (lo, hi) = (i0.saturating_sub(40), (i0 + 48).min(t.len()));
@@ -105,7 +105,7 @@ pub(crate) fn onto(track: &ToneTrack, t: &[f64], x: &[f64], at: &[f64]) -> Optio
     if t.len() < 2 || x.iter().any(|v| !v.is_finite()) {
         return None;
     }
-    let b = super::resample::median_period(t);
+    let b = super::timebase::median_positive_step(t);
     let mut residual = x.to_vec();
     // Each block: the index of its first sample and its fit.
     let mut blocks: Vec<(usize, Option<Block>)> = Vec::new();
@@ -178,7 +178,7 @@ mod tests {
         let at = super::super::resample::grid(
             t[0],
             t[t.len() - 1],
-            super::super::resample::median_period(&t),
+            super::super::timebase::median_positive_step(&t),
         );
         let track = ToneTrack::from_lead(&t, &x);
         let (got, carried) = onto(&track, &t, &x, &at).unwrap();

@@ -14,6 +14,7 @@
 //! tone; the error grows as `(2π f h)⁴`).
 
 use super::columns::{ColumnSpec, Role, TimeKind};
+use super::timebase::median_positive_step;
 use super::timebase::OnGrid;
 use super::TimeBaseInfo;
 use crate::processing::ProcessingLog;
@@ -63,11 +64,6 @@ pub(super) fn irregular(kind: TimeKind, stamps: &[f64], p50_s: f64, b: f64) -> O
             q * 1e3
         )
     })
-}
-
-/// The median positive interval of increasing `stamps`.
-pub(super) fn median_period(stamps: &[f64]) -> f64 {
-    super::timebase::median_positive_step(stamps)
 }
 
 /// The uniform grid from `first` to `last` at period `b`.
@@ -129,7 +125,7 @@ pub(super) fn resample(
         .first()
         .map(|&i| super::harmonic::ToneTrack::from_lead(stamps, &data[i]))
         .unwrap_or_default();
-    let b = median_period(stamps);
+    let b = median_positive_step(stamps);
     let time = grid(stamps[0], stamps[stamps.len() - 1], b);
     for w in stamps.windows(2) {
         if w[1] - w[0] > GAP_PERIODS * b {
@@ -296,7 +292,7 @@ mod tests {
         }
         let f = |t: f64| (2.0 * std::f64::consts::PI * 5.0 * t).sin();
         let values: Vec<f64> = stamps.iter().map(|&s| f(s)).collect();
-        let b = median_period(&stamps);
+        let b = median_positive_step(&stamps);
         let at = grid(stamps[0], stamps[stamps.len() - 1], b);
         let got = spline_onto(&stamps, &values, &at).unwrap();
         let err = (got

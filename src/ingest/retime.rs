@@ -171,7 +171,7 @@ pub(crate) fn retime(stamps: &[f64], channels: &[&[f64]], q: f64) -> Option<Reti
     {
         return None;
     }
-    let b = super::resample::median_period(stamps);
+    let b = super::timebase::median_positive_step(stamps);
     let mut t = stamps.to_vec();
     for _ in 0..ROUNDS {
         let inc = fast_part(&round(&t, channels, b, q));

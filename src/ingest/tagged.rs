@@ -498,7 +498,7 @@ fn record(
             .collect();
         let mut s = seconds(kind, &raw, origin);
         s.sort_by(f64::total_cmp);
-        rates.insert(tag.clone(), 1.0 / super::resample::median_period(&s));
+        rates.insert(tag.clone(), 1.0 / super::timebase::median_positive_step(&s));
     }
     log.repair(
         "ingest",

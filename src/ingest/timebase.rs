@@ -37,9 +37,10 @@ fn rank(n: usize, p: f64) -> usize {
 
 /// The quantiles `ps` of the values that `values()` yields: those at ranks
 /// `round((n − 1)·p)` in `f64::total_cmp` order, what indexing the sorted
-/// values gives (NaN where there are none). Found in O(n) without a copy
-/// of the values: they are counted by the top 16 bits of their order key,
-/// and only the bucket that holds a rank is gathered and selected.
+/// values gives (NaN where there are none). Found in O(n), and for many
+/// values without a copy of them: they are counted by the top 16 bits of
+/// their order key, and only the bucket that holds a rank is gathered and
+/// selected.
 fn quantiles<const N: usize, I: Iterator<Item = f64>>(
     values: impl Fn() -> I,
     ps: [f64; N],
@@ -53,15 +54,19 @@ fn quantiles<const N: usize, I: Iterator<Item = f64>>(
             b | 1 << 63
         }
     };
-    let bucket = |x: f64| (key(x) >> 48) as usize;
-    let mut counts = vec![0usize; 1 << 16];
-    let mut n = 0;
-    for x in values() {
-        counts[bucket(x)] += 1;
-        n += 1;
-    }
+    let n = values().count();
     if n == 0 {
         return [f64::NAN; N];
+    }
+    if n < 1 << 16 {
+        // Fewer values than buckets: selected in a copy.
+        let mut v: Vec<f64> = values().collect();
+        return ps.map(|p| *v.select_nth_unstable_by(rank(n, p), f64::total_cmp).1);
+    }
+    let bucket = |x: f64| (key(x) >> 48) as usize;
+    let mut counts = vec![0usize; 1 << 16];
+    for x in values() {
+        counts[bucket(x)] += 1;
     }
     let mut gathered = Vec::new();
     ps.map(|p| {
@@ -1189,7 +1194,7 @@ mod tests {
         };
         let ps = [0.0, 0.02, 0.5, 0.99, 1.0];
         for case in 0..6 {
-            let n = [2, 3, 17, 1000, 50_000, 200_000][case];
+            let n = [2, 3, 17, 1000, 100_000, 200_000][case];
             let s: Vec<f64> = (0..n)
                 .scan(0.0, |t, i| {
                     let u = next();
@@ -1197,7 +1202,7 @@ mod tests {
                         // A clock in whole ms with the odd repeat and gap.
                         0 => [0.0, 0.005, 0.005, 0.005, 0.010][(u * 5.0) as usize],
                         // Jitter: every step distinct, some backwards.
-                        1 => 0.005 + 0.004 * (u - 0.6),
+                        1 => 0.005 + 0.012 * (u - 0.6),
                         _ => [0.0, -0.0, 1e-3, 2e-3][i % 4] * u.round(),
                     };
                     Some(*t)
