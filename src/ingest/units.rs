@@ -6,6 +6,7 @@
 //! gravity magnitude at rest (1 g in g, 9.81 in m/s², 16384/… in counts)
 //! and reported as detected.
 
+use rayon::prelude::*;
 use serde::Serialize;
 
 use super::columns::{unit_hint, ColumnSpec, Role, TimeKind};
@@ -223,17 +224,22 @@ fn rest_magnitude(mags: &[f64]) -> f64 {
     if n <= w {
         return median(mags.to_vec());
     }
+    // Each window's spread on the pool; the first of the quietest wins.
+    let starts: Vec<usize> = (0..=n - w).step_by(w / 2).collect();
+    let rel: Vec<f64> = starts
+        .par_iter()
+        .map(|&start| {
+            let win = &mags[start..start + w];
+            let mean = win.iter().sum::<f64>() / w as f64;
+            let var = win.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / w as f64;
+            var.sqrt() / mean.abs().max(1e-300)
+        })
+        .collect();
     let mut best = (f64::INFINITY, 0usize);
-    let mut start = 0;
-    while start + w <= n {
-        let win = &mags[start..start + w];
-        let mean = win.iter().sum::<f64>() / w as f64;
-        let var = win.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / w as f64;
-        let rel = var.sqrt() / mean.abs().max(1e-300);
-        if rel < best.0 {
-            best = (rel, start);
+    for (&r, &start) in rel.iter().zip(&starts) {
+        if r < best.0 {
+            best = (r, start);
         }
-        start += w / 2;
     }
     median(mags[best.1..best.1 + w].to_vec())
 }
@@ -246,6 +252,7 @@ fn rest_magnitude(mags: &[f64]) -> f64 {
 pub fn detect_accel_unit(axes: &[&[f64]], range_g: Option<f64>) -> (Unit, String) {
     let n = axes.first().map_or(0, |a| a.len());
     let mags: Vec<f64> = (0..n)
+        .into_par_iter()
         .filter(|&i| axes.iter().all(|a| a[i].abs() < 32767.0))
         .map(|i| axes.iter().map(|a| a[i] * a[i]).sum::<f64>().sqrt())
         .collect();

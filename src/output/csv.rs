@@ -108,17 +108,30 @@ impl<W: Write> CsvWriter<W> {
         self.flush_buf()?;
         let rows = (BLOCK_VALUES / columns.len().max(1)).max(1);
         let blocks: Vec<usize> = (0..n).step_by(rows).collect();
-        // The blocks' buffers are reused batch after batch: fresh pages
-        // cost more than the formatting on a virtual machine.
-        let mut bufs: Vec<Vec<u8>> = vec![Vec::new(); BATCH_BLOCKS];
-        for batch in blocks.chunks(BATCH_BLOCKS) {
+        let batches: Vec<&[usize]> = blocks.chunks(BATCH_BLOCKS).collect();
+        let format = |bufs: &mut Vec<Vec<u8>>, batch: &[usize]| {
             bufs.par_iter_mut().zip(batch).for_each(|(buf, &start)| {
                 buf.clear();
                 block(buf, columns, start..n.min(start + rows));
             });
-            for b in &bufs[..batch.len()] {
-                self.out.write_all(b)?;
-            }
+        };
+        // Two sets of block buffers, reused batch after batch (fresh pages
+        // cost more than the formatting on a virtual machine): one batch is
+        // written out while the next is formatted on the pool.
+        let mut ready: Vec<Vec<u8>> = vec![Vec::new(); BATCH_BLOCKS];
+        let mut next: Vec<Vec<u8>> = vec![Vec::new(); BATCH_BLOCKS];
+        format(&mut ready, batches[0]);
+        for (i, batch) in batches.iter().enumerate() {
+            let out = &mut self.out;
+            std::thread::scope(|s| {
+                if let Some(following) = batches.get(i + 1) {
+                    s.spawn(|| format(&mut next, following));
+                }
+                ready[..batch.len()]
+                    .iter()
+                    .try_for_each(|b| out.write_all(b))
+            })?;
+            std::mem::swap(&mut ready, &mut next);
         }
         Ok(())
     }
@@ -330,8 +343,10 @@ mod tests {
 
     #[test]
     fn long_tables_in_blocks_equal_row_by_row() {
-        let a: Vec<f64> = (0..40_000).map(|i| i as f64 / 7.0).collect();
-        let b: Vec<f64> = (0..40_000).map(|i| (i as f64).sin() * 1e-9).collect();
+        // 37 blocks: two whole batches and a part, each written while the
+        // next is formatted.
+        let a: Vec<f64> = (0..300_000).map(|i| i as f64 / 7.0).collect();
+        let b: Vec<f64> = (0..300_000).map(|i| (i as f64).sin() * 1e-9).collect();
         let mut blocks = Vec::new();
         let mut w = CsvWriter::new(&mut blocks);
         w.text("a").text("b").end().unwrap();
