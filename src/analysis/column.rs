@@ -140,10 +140,10 @@ pub fn integrate(job: &IntegrateJob, opts: &IngestOptions) -> Result<Column> {
 }
 
 /// Sample times: the file's own where its rate was used, else `k/fs`.
-fn time_for(col: &Column) -> Vec<f64> {
+fn time_for(col: &Column) -> std::borrow::Cow<'_, [f64]> {
     let rec = &col.recording;
     match rec.timebase.sample_rate_hz {
-        Some(r) if (r - col.fs).abs() <= 1e-9 * r => rec.time.clone(),
+        Some(r) if (r - col.fs).abs() <= 1e-9 * r => std::borrow::Cow::Borrowed(&rec.time),
         _ => (0..col.data.len()).map(|i| i as f64 / col.fs).collect(),
     }
 }
