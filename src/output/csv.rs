@@ -325,13 +325,23 @@ mod tests {
             843.0 + 6545.0 / 16384.0,
             -(1132395413295727.0 + 0.25),
         ];
+        // Powers of two and their small odd multiples, small and large:
+        // exact values with few digits, so ties in the exponent's layouts
+        // (2^-25 = 2.98023223876953125e-8 has 18 digits, the last a 5).
+        for k in -80..=80 {
+            for m in [1.0, 3.0, 5.0, 7.0, -3.0] {
+                specials.push(m * 2f64.powi(k));
+            }
+        }
         for i in 0..400_000u64 {
             s = s
                 .wrapping_mul(6364136223846793005)
                 .wrapping_add(1442695040888963407);
-            specials.push(match i % 3 {
+            specials.push(match i % 4 {
                 0 => f64::from_bits(s),
                 1 => (s >> 11) as f64 / (1u64 << 53) as f64 * 1e3,
+                // Displacements, angles and their rates: 1e-14 to 1e-4.
+                2 => (s >> 11) as f64 / (1u64 << 53) as f64 * 10f64.powi(-4 - (s % 11) as i32),
                 // Few fractional bits: where ties live.
                 _ => ((s >> 24) as f64 / 1024.0) * if s & 1 == 0 { 1.0 } else { -1e-3 },
             });
