@@ -149,7 +149,10 @@ fn count_distinct(v: impl Iterator<Item = f64>) -> Option<Vec<(f64, usize)>> {
 /// Least-squares line `s = a + b·k`.
 pub fn fit_line(k: &[i64], s: &[f64]) -> (f64, f64) {
     let n = k.len() as f64;
-    let mk = k.iter().map(|&x| x as f64).sum::<f64>() / n;
+    // Σk in integers: while the sum stays below 2^53 every partial sum
+    // of the f64 form is exact too, so this is its value, in a pass that
+    // vectorises.
+    let mk = index_sum(k) / n;
     let ms = s.iter().sum::<f64>() / n;
     let (mut sxx, mut sxy) = (0.0, 0.0);
     for (&ki, &si) in k.iter().zip(s) {
@@ -161,6 +164,36 @@ pub fn fit_line(k: &[i64], s: &[f64]) -> (f64, f64) {
     (ms - b * mk, b)
 }
 
+/// `Σ k` as f64 summed in order, the same value: in integers where the
+/// sum of magnitudes stays below 2^53 (then every partial sum is exact).
+fn index_sum(k: &[i64]) -> f64 {
+    let exact = k
+        .iter()
+        .try_fold(0u64, |a, &x| a.checked_add(x.unsigned_abs()))
+        .is_some_and(|a| a < 1 << 53);
+    if exact {
+        k.iter().sum::<i64>() as f64
+    } else {
+        k.iter().map(|&x| x as f64).sum()
+    }
+}
+
+/// `x.round() as i64`: half away from zero, saturating, NaN to 0; without
+/// the call to libm's `round` (x86-64's baseline has no rounding
+/// instruction). `x − trunc(x)` is exact for every finite `x`.
+#[inline]
+fn round_to_i64(x: f64) -> i64 {
+    let t = x as i64;
+    let frac = x - t as f64;
+    if frac >= 0.5 {
+        t.saturating_add(1)
+    } else if frac <= -0.5 {
+        t.saturating_sub(1)
+    } else {
+        t
+    }
+}
+
 /// Integer sample index of each stamp (non-decreasing stamps), with gaps.
 ///
 /// Where the clock resolves single samples, indices come from rounding the
@@ -169,9 +202,15 @@ pub fn fit_line(k: &[i64], s: &[f64]) -> (f64, f64) {
 /// stamps), the rows are taken as consecutive except across a step larger
 /// than the clock's quantum plus 1.5 periods.
 pub fn sample_index(s: &[f64]) -> Vec<i64> {
+    indexed(s).0
+}
+
+/// [`sample_index`], with the line fitted to the indices where the last
+/// refit already gave it (it left every index as it was).
+fn indexed(s: &[f64]) -> (Vec<i64>, Option<(f64, f64)>) {
     let n = s.len();
     if n < 2 {
-        return (0..n as i64).collect();
+        return ((0..n as i64).collect(), None);
     }
     let diffs = || s.windows(2).map(|w| w[1] - w[0]);
     let zero = diffs().filter(|d| *d <= 0.0).count();
@@ -187,7 +226,7 @@ pub fn sample_index(s: &[f64]) -> Vec<i64> {
         step_quantiles(s, |_| true, [0.5])[0]
     };
     if dt0.is_nan() || dt0 <= 0.0 {
-        return (0..n as i64).collect();
+        return ((0..n as i64).collect(), None);
     }
     let mut k = Vec::with_capacity(n);
     k.push(0i64);
@@ -201,32 +240,39 @@ pub fn sample_index(s: &[f64]) -> Vec<i64> {
             };
             k.push(prev + step);
         }
-        return k;
+        return (k, None);
     }
     for d in diffs() {
         let prev = *k.last().unwrap_or(&0);
-        k.push(prev + ((d / dt0).round() as i64).max(1));
+        k.push(prev + round_to_i64(d / dt0).max(1));
     }
-    // A refit that leaves every index as it was would repeat itself.
+    let fit = refit(s, &mut k);
+    (k, fit)
+}
+
+/// Refit the line and re-round the indices `k` of the stamps `s` against
+/// it, up to three times; the line, where the last refit left every index
+/// as it was (a further one would repeat itself).
+fn refit(s: &[f64], k: &mut [i64]) -> Option<(f64, f64)> {
     for _ in 0..3 {
-        let (a, b) = fit_line(&k, s);
+        let (a, b) = fit_line(k, s);
         if b.is_nan() || b <= 0.0 {
-            break;
+            return None;
         }
-        let k0 = ((s[0] - a) / b).round() as i64;
+        let k0 = round_to_i64((s[0] - a) / b);
         let (mut prev, mut changed) = (i64::MIN, false);
         for (i, (si, ki)) in s.iter().zip(k.iter_mut()).enumerate() {
-            let new = ((si - a) / b).round() as i64;
+            let new = round_to_i64((si - a) / b);
             let new = if i == 0 { new } else { new.max(prev + 1) };
             prev = new;
             changed |= *ki != new - k0;
             *ki = new - k0;
         }
         if !changed {
-            break;
+            return Some((a, b));
         }
     }
-    k
+    None
 }
 
 /// Rows in time order: split at backward steps; segments that chain in time
@@ -921,8 +967,8 @@ fn fit_time_line(
     timer: Option<usize>,
     log: &mut ProcessingLog,
 ) -> TimeLine {
-    let k = sample_index(stamps);
-    let (a, b) = fit_line(&k, stamps);
+    let (k, fit) = indexed(stamps);
+    let (a, b) = fit.unwrap_or_else(|| fit_line(&k, stamps));
     let jit = jitter(stamps, &k, a, b);
     let source = format!("{} ('{}')", kind_name(kind), cols[ci].name);
     let mut line = TimeLine {
@@ -1138,6 +1184,55 @@ fn rate_from_time_of_day(tod: &[f64]) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn rounding_without_libm_is_round() {
+        // Halves either side of zero, the last values below a half, the
+        // integers past 2^52 and 2^63, the infinities and NaN.
+        let mut xs = vec![
+            0.5,
+            -0.5,
+            1.5,
+            -2.5,
+            0.49999999999999994,
+            -0.49999999999999994,
+            4503599627370495.5,
+            4503599627370497.0,
+            9.223372036854775e18,
+            9.3e18,
+            -9.3e18,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            -0.0,
+        ];
+        let mut s: u64 = 0x2545F4914F6CDD1D;
+        for i in 0..200_000 {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            let u = (s >> 11) as f64 / (1u64 << 53) as f64;
+            xs.push(match i % 3 {
+                0 => (u - 0.5) * 2e6,
+                // Exact halves.
+                1 => ((s >> 40) as f64 - 8e6) + 0.5,
+                _ => f64::from_bits(s),
+            });
+        }
+        for x in xs {
+            assert_eq!(round_to_i64(x), x.round() as i64, "{x:e}");
+        }
+    }
+
+    #[test]
+    fn index_sum_is_the_f64_sum_in_order() {
+        let small: Vec<i64> = (0..100_000).map(|i| i * 3 - 7).collect();
+        let large = vec![1i64 << 52, 3, 1 << 52, -5];
+        for k in [&small[..], &large[..], &[5][..]] {
+            let in_order: f64 = k.iter().map(|&x| x as f64).sum();
+            assert_eq!(index_sum(k).to_bits(), in_order.to_bits());
+        }
+    }
 
     #[test]
     fn index_with_gap_and_jitter() {
