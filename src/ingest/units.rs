@@ -248,15 +248,17 @@ fn rest_magnitude(mags: &[f64]) -> f64 {
 ///
 /// Candidates: g (1), m/s² (9.81), counts at ±2/4/8/16 g. The median
 /// magnitude over unclipped rows is compared on a log scale; a match within
-/// 30 % decides. Returns the unit and how it was decided.
+/// 30 % decides. With one axis there is no magnitude, and the unit is
+/// assumed from the size of the values. Returns the unit and how it was
+/// decided.
 pub fn detect_accel_unit(axes: &[&[f64]], range_g: Option<f64>) -> (Unit, String) {
-    let n = axes.first().map_or(0, |a| a.len());
-    let mags: Vec<f64> = (0..n)
-        .into_par_iter()
-        .filter(|&i| axes.iter().all(|a| a[i].abs() < 32767.0))
-        .map(|i| axes.iter().map(|a| a[i] * a[i]).sum::<f64>().sqrt())
-        .collect();
-    let m = rest_magnitude(&mags);
+    // One axis has no gravity magnitude: |a| at rest is gravity's share
+    // along it, which depends on how the sensor sits.
+    let m = if axes.len() >= 2 {
+        rest_magnitude(&magnitudes(axes))
+    } else {
+        f64::NAN
+    };
     let integer = axes
         .iter()
         .all(|a| a.iter().take(2000).all(|x| x.fract() == 0.0));
@@ -266,7 +268,7 @@ pub fn detect_accel_unit(axes: &[&[f64]], range_g: Option<f64>) -> (Unit, String
             cands.push((Unit::AccelCounts { range_g: r }, accel_lsb_per_g(r)));
         }
     }
-    if axes.len() >= 2 && m.is_finite() && m > 0.0 {
+    if m.is_finite() && m > 0.0 {
         let best = cands
             .iter()
             .map(|(u, g)| (*u, (m / g).ln().abs()))
@@ -289,28 +291,47 @@ pub fn detect_accel_unit(axes: &[&[f64]], range_g: Option<f64>) -> (Unit, String
         .flat_map(|a| a.iter())
         .fold(0.0f64, |p, x| p.max(x.abs()));
     let r = range_g.unwrap_or(2.0);
+    let why = if axes.len() < 2 {
+        "one axis only, so there is no gravity magnitude to go by".to_string()
+    } else if m.is_finite() {
+        format!("gravity magnitude {m:.3} matches no unit")
+    } else {
+        "every row is clipped, so gravity cannot be measured".to_string()
+    };
     if peak > 100.0 || (integer && peak > 20.0) {
         (
             Unit::AccelCounts { range_g: r },
             format!(
-                "assumed: values up to {peak:.0} look like raw counts, at ±{r} g{}; {}",
+                "assumed: values up to {peak:.0} look like raw counts, at ±{r} g{}; {why}",
                 if range_g.is_some() {
                     " (configured)"
                 } else {
                     " (the MPU6050 default; set the range if it differs)"
                 },
-                if m.is_finite() {
-                    format!("gravity magnitude {m:.3} matches no unit")
-                } else {
-                    "every row is clipped, so gravity cannot be measured".to_string()
-                }
             ),
         )
     } else if peak > 25.0 {
-        (Unit::MPerS2, format!("assumed: values up to {peak:.1} look like m/s^2; gravity magnitude {m:.3} matches no unit"))
+        (
+            Unit::MPerS2,
+            format!("assumed: values up to {peak:.1} look like m/s^2; {why}"),
+        )
     } else {
-        (Unit::G, format!("assumed: values up to {peak:.2} look like g; gravity magnitude {m:.3} matches no unit"))
+        (
+            Unit::G,
+            format!("assumed: values up to {peak:.2} look like g; {why}"),
+        )
     }
+}
+
+/// The magnitude `|a|` of each row whose axes are all inside the int16
+/// range (a clipped row's magnitude is not gravity's).
+fn magnitudes(axes: &[&[f64]]) -> Vec<f64> {
+    let n = axes.first().map_or(0, |a| a.len());
+    (0..n)
+        .into_par_iter()
+        .filter(|&i| axes.iter().all(|a| a[i].abs() < 32767.0))
+        .map(|i| axes.iter().map(|a| a[i] * a[i]).sum::<f64>().sqrt())
+        .collect()
 }
 
 /// The gyro unit: counts when the accelerometer is in counts (or the values
@@ -615,6 +636,24 @@ mod tests {
         assert_eq!(
             detect_accel_unit(&[&x, &y, &x], None).0,
             Unit::AccelCounts { range_g: 8.0 }
+        );
+    }
+
+    #[test]
+    fn one_axis_is_assumed_from_its_size_and_says_why() {
+        // 1 g along the one axis: no magnitude to match, so the unit is
+        // assumed from the values, and the reason is the single axis.
+        let y = vec![1.01; 50];
+        let (unit, why) = detect_accel_unit(&[&y], None);
+        assert_eq!(unit, Unit::G);
+        assert_eq!(
+            why,
+            "assumed: values up to 1.01 look like g; one axis only, so there is no gravity magnitude to go by"
+        );
+        let y = vec![16384.0; 50];
+        assert_eq!(
+            detect_accel_unit(&[&y], None).0,
+            Unit::AccelCounts { range_g: 2.0 }
         );
     }
 
