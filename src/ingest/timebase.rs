@@ -1227,7 +1227,7 @@ mod tests {
     #[test]
     fn index_sum_is_the_f64_sum_in_order() {
         let small: Vec<i64> = (0..100_000).map(|i| i * 3 - 7).collect();
-        let large = vec![1i64 << 52, 3, 1 << 52, -5];
+        let large = [1i64 << 52, 3, 1 << 52, -5];
         for k in [&small[..], &large[..], &[5][..]] {
             let in_order: f64 = k.iter().map(|&x| x as f64).sum();
             assert_eq!(index_sum(k).to_bits(), in_order.to_bits());
