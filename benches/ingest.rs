@@ -20,6 +20,10 @@ use std::time::Instant;
 
 use drumval::ingest::{load, IngestOptions, Recording};
 
+/// The binary's allocator, so that `load` here is the binary's.
+#[global_allocator]
+static ALLOC: drumval::alloc::LargePages = drumval::alloc::LargePages;
+
 const ROWS: usize = 2_000_000;
 const FS: f64 = 200.0;
 

@@ -5,8 +5,8 @@
 //! the layers below it:
 //!
 //! 1. [`error`] (every stage's errors and the exit codes), [`processing`]
-//!    (the log of every repair, filter and estimate) and [`output`]
-//!    (atomic file writers);
+//!    (the log of every repair, filter and estimate), [`output`] (atomic
+//!    file writers) and [`alloc`] (the binary's allocator);
 //! 2. [`signal`] (filters, integration, spectra) and [`ode`] (the solvers);
 //! 3. [`ingest`] (logs to a [`Recording`]) and [`model`] (the drum and the
 //!    MPU6050 on it);
@@ -23,6 +23,7 @@
 // Every public item is documented.
 #![deny(missing_docs)]
 
+pub mod alloc;
 pub mod analysis;
 pub mod error;
 pub mod ingest;

@@ -4,6 +4,11 @@
 
 use std::io::Write;
 
+/// The binary's allocator, so that the peak is the binary's (huge pages
+/// where the system offers them).
+#[global_allocator]
+static ALLOC: drumval::alloc::LargePages = drumval::alloc::LargePages;
+
 fn vm_hwm_bytes() -> Option<u64> {
     let s = std::fs::read_to_string("/proc/self/status").ok()?;
     let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;

@@ -23,6 +23,10 @@ use clap::Parser;
 
 use args::{Cli, Command};
 
+/// Large blocks on huge pages where Linux offers them (see the module).
+#[global_allocator]
+static ALLOC: drumval::alloc::LargePages = drumval::alloc::LargePages;
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
