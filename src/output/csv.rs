@@ -167,9 +167,11 @@ pub(crate) fn push_f64(out: &mut Vec<u8>, v: f64, digits: &mut zmij::Buffer) {
         out.extend_from_slice(s);
         return;
     }
-    // zmij's exponent (`e-7`, `e+16`, `e-324`) ends its output.
-    // (A short loop: a slice's `contains` is a call to memchr.)
-    if s.iter().rev().take(5).any(|&b| b == b'e') {
+    // zmij writes an exponent (`e-7`, `e+16`) outside 1e-5 <= |v| < 1e16,
+    // where the shortest digits' decimal exponent leaves -5..=15; known
+    // from `v`, so its fresh output is not searched for the `e`.
+    let a = v.abs();
+    if a != 0.0 && !(1e-5..1e16).contains(&a) {
         return push_scientific(out, v, s);
     }
     // Plain already; `Display` drops a `.0`.
@@ -325,6 +327,13 @@ mod tests {
             843.0 + 6545.0 / 16384.0,
             -(1132395413295727.0 + 0.25),
         ];
+        // A few steps either side of where zmij's layout turns to an
+        // exponent.
+        for edge in [1e-5f64, 1e16, -1e-5, -1e16] {
+            for d in -3i64..=3 {
+                specials.push(f64::from_bits((edge.to_bits() as i64 + d) as u64));
+            }
+        }
         // Powers of two and their small odd multiples, small and large:
         // exact values with few digits, so ties in the exponent's layouts
         // (2^-25 = 2.98023223876953125e-8 has 18 digits, the last a 5).
