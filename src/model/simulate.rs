@@ -1,7 +1,9 @@
 //! Simulating a run: the drum from rest at its static state, the tub
 //! starting at `t0` (a break for the solver), output at any requested times
 //! (for example the log's own timestamps), with the rates, accelerations and
-//! each element's length, tension and inclination.
+//! each element's length, tension and inclination: all at once
+//! ([`simulate_drum`]), or streamed to a consumer while the solve runs
+//! ([`simulate_drum_streamed`]).
 
 use serde::Serialize;
 
@@ -104,15 +106,137 @@ pub fn simulate_drum(
     let stats = states_into(drum, x0, times, opts, &mut tr.states)?;
     tr.stats = stats.into();
     for i in 0..n {
-        let mut dx = [0.0; 6];
-        drum.rhs(times[i], &tr.states[i], &mut dx);
-        tr.accel[i] = [dx[3], dx[4], dx[5]];
-        tr.elements[i] = drum.suspension(&tr.states[i]).1;
-        if tr.states[i].iter().any(|v| !v.is_finite()) {
-            return Err(ModelError::Solver(OdeError::NotFinite { t: times[i] }));
-        }
+        (tr.accel[i], tr.elements[i]) = derived(drum, times[i], &tr.states[i])?;
     }
     Ok(tr)
+}
+
+/// The accelerations and the element record at a sample `(t, x)`; an error
+/// where the state is not finite.
+fn derived(drum: &Drum, t: f64, x: &State) -> Result<([f64; 3], Elements), ModelError> {
+    finite(t, x)?;
+    Ok(accel_and_elements(drum, t, x))
+}
+
+/// An error where the state `x` at `t` is not finite.
+fn finite(t: f64, x: &State) -> Result<(), ModelError> {
+    match x.iter().all(|v| v.is_finite()) {
+        true => Ok(()),
+        false => Err(ModelError::Solver(OdeError::NotFinite { t })),
+    }
+}
+
+/// The accelerations and the element record at a sample `(t, x)`.
+fn accel_and_elements(drum: &Drum, t: f64, x: &State) -> ([f64; 3], Elements) {
+    let mut dx = [0.0; 6];
+    drum.rhs(t, x, &mut dx);
+    ([dx[3], dx[4], dx[5]], drum.suspension(x).1)
+}
+
+/// A sample as the solve hands it over: the state, its accelerations and
+/// its element record.
+type Derived = (State, [f64; 3], Elements);
+
+/// One sample of a streamed simulation ([`simulate_drum_streamed`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Sample<'a> {
+    /// Its time, s.
+    pub t: f64,
+    /// `(y, z, α, y', z', α')`.
+    pub state: &'a State,
+    /// `(y'', z'', α'')`.
+    pub accel: &'a [f64; 3],
+    /// Each element's length, rate, tension and inclination.
+    pub elements: &'a Elements,
+}
+
+/// Why a streamed simulation stopped.
+#[derive(Debug)]
+pub enum Streamed<E> {
+    /// The model or the solve failed.
+    Model(ModelError),
+    /// The consumer of the samples failed.
+    Sink(E),
+}
+
+/// Samples handed from the solve to the consumer at a time.
+const STREAM_CHUNK: usize = 256;
+
+/// [`simulate_drum`], with each sample handed to `sample`, in order, as
+/// soon as the solve has passed it: the solve (and each sample's
+/// accelerations and element record) runs on a second thread and `sample`
+/// on this one, so that what consumes the trajectory (formatting and
+/// writing it) overlaps the solve instead of following it. The same
+/// trajectory as [`simulate_drum`], bit for bit. A failure of `sample`
+/// stops the consumption; the solve's own error comes first.
+pub fn simulate_drum_streamed<E>(
+    drum: &Drum,
+    x0: State,
+    times: &[f64],
+    opts: &SolverOptions,
+    mut sample: impl FnMut(&Sample<'_>) -> Result<(), E>,
+) -> Result<Trajectory, Streamed<E>> {
+    let n = times.len();
+    let mut tr = Trajectory {
+        t: times.to_vec(),
+        states: Vec::with_capacity(n),
+        accel: Vec::with_capacity(n),
+        elements: Vec::with_capacity(n),
+        stats: SolverStatsOut::default(),
+    };
+    let (solved, consumed) = std::thread::scope(|s| {
+        let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<Derived>>(n / STREAM_CHUNK + 1);
+        let solver = s.spawn(move || {
+            let mut chunk = Vec::with_capacity(STREAM_CHUNK);
+            let stats = states_each(drum, x0, times, opts, |i, x| {
+                let (accel, elements) = accel_and_elements(drum, times[i], x);
+                chunk.push((*x, accel, elements));
+                if chunk.len() == STREAM_CHUNK {
+                    // A consumer that has stopped takes no more.
+                    let full = std::mem::replace(&mut chunk, Vec::with_capacity(STREAM_CHUNK));
+                    let _ = tx.send(full);
+                }
+            });
+            let _ = tx.send(chunk);
+            stats
+        });
+        let consumed = consume(times, rx, &mut tr, &mut sample);
+        (solver.join(), consumed)
+    });
+    let stats = match solved {
+        Ok(r) => r.map_err(Streamed::Model)?,
+        Err(panic) => std::panic::resume_unwind(panic),
+    };
+    consumed?;
+    tr.stats = stats.into();
+    Ok(tr)
+}
+
+/// The streamed samples in `rx`, checked, recorded into `tr` and handed to
+/// `sample`, until the solve ends or something fails.
+fn consume<E>(
+    times: &[f64],
+    rx: std::sync::mpsc::Receiver<Vec<Derived>>,
+    tr: &mut Trajectory,
+    sample: &mut impl FnMut(&Sample<'_>) -> Result<(), E>,
+) -> Result<(), Streamed<E>> {
+    for chunk in rx {
+        for (x, accel, elements) in chunk {
+            let t = times[tr.states.len()];
+            finite(t, &x).map_err(Streamed::Model)?;
+            sample(&Sample {
+                t,
+                state: &x,
+                accel: &accel,
+                elements: &elements,
+            })
+            .map_err(Streamed::Sink)?;
+            tr.states.push(x);
+            tr.accel.push(accel);
+            tr.elements.push(elements);
+        }
+    }
+    Ok(())
 }
 
 /// The states alone at `times` (ascending), into `states` (as long as
@@ -125,6 +249,18 @@ pub fn states_into(
     opts: &SolverOptions,
     states: &mut [State],
 ) -> Result<SolverStats, ModelError> {
+    states_each(drum, x0, times, opts, |i, x| states[i] = *x)
+}
+
+/// The states at `times` (ascending), each handed to `each(index, state)`
+/// in order, from `x0` at `times[0]` or 0, whichever is earlier.
+fn states_each(
+    drum: &Drum,
+    x0: State,
+    times: &[f64],
+    opts: &SolverOptions,
+    each: impl FnMut(usize, &State),
+) -> Result<SolverStats, ModelError> {
     let Some(&first) = times.first() else {
         return Ok(SolverStats::default());
     };
@@ -136,7 +272,7 @@ pub fn states_into(
         times,
         &drum.breaks(),
         opts,
-        |i, x| states[i] = *x,
+        each,
     )?)
 }
 

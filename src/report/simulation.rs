@@ -31,7 +31,7 @@ pub struct SimulateJob {
 /// the accelerations, `theta1..theta4`, then element lengths and tensions),
 /// and with `plots`, the paper's Figs. 20–23 and 27. Returns the trajectory.
 pub fn simulate(job: &SimulateJob) -> Result<crate::model::Trajectory> {
-    use crate::model::simulate::{simulate, uniform_times};
+    use crate::model::simulate::{simulate_drum_streamed, uniform_times, Streamed};
     let times = uniform_times(job.duration_s, job.fs)?;
     let opts = crate::model::SolverOptions {
         method: job.method,
@@ -39,45 +39,48 @@ pub fn simulate(job: &SimulateJob) -> Result<crate::model::Trajectory> {
         atol: job.rtol * 1e-3,
         ..Default::default()
     };
-    let tr = simulate(&job.params, job.direction, &times, &opts)?;
-    let mut names: Vec<String> = [
-        "t",
-        "y",
-        "z",
-        "alpha",
-        "y_dot",
-        "z_dot",
-        "alpha_dot",
-        "y_ddot",
-        "z_ddot",
-        "alpha_ddot",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    let mut cols: Vec<Vec<f64>> = vec![tr.t.clone()];
-    for j in 0..6 {
-        cols.push(tr.column(j));
-    }
-    for j in 0..3 {
-        cols.push(tr.accel.iter().map(|a| a[j]).collect());
-    }
-    for (label, get) in [
-        (
-            "theta",
-            (|e: &crate::model::dynamics::Elements, i: usize| e.theta[i]) as fn(&_, usize) -> f64,
-        ),
-        ("length", |e, i| e.length[i]),
-        ("tension", |e, i| e.tension[i]),
-    ] {
-        for i in 0..4 {
-            names.push(format!("{label}{}", i + 1));
-            cols.push(tr.elements.iter().map(|e| get(e, i)).collect());
+    job.params.validate()?;
+    let drum = crate::model::Drum::new(job.params, job.direction.sign());
+    // Each row is written as the solve passes it; a failed solve leaves
+    // no file (the write is abandoned) and is the error reported.
+    let mut solved = None;
+    let written = crate::output::write_csv_with(&job.out, |w| {
+        for name in COLUMNS {
+            w.text(name);
         }
-    }
-    let name_refs: Vec<&str> = names.iter().map(|s| s.as_str()).collect();
-    let col_refs: Vec<&[f64]> = cols.iter().map(|c| c.as_slice()).collect();
-    crate::output::write_csv(&job.out, &name_refs, &col_refs)?;
+        w.end()?;
+        let streamed = simulate_drum_streamed(&drum, [0.0; 6], &times, &opts, |row| {
+            w.num(row.t);
+            for v in row.state.iter().chain(row.accel) {
+                w.num(*v);
+            }
+            let e = row.elements;
+            for v in e.theta.iter().chain(&e.length).chain(&e.tension) {
+                w.num(*v);
+            }
+            w.end()
+        });
+        let failed = std::io::Error::other("the simulation failed");
+        match streamed {
+            Ok(tr) => solved = Some(Ok(tr)),
+            Err(Streamed::Sink(e)) => return Err(e),
+            Err(Streamed::Model(e)) => {
+                solved = Some(Err(e));
+                return Err(failed);
+            }
+        }
+        Ok(())
+    });
+    let tr = match (solved, written) {
+        (Some(Err(e)), _) => return Err(e.into()),
+        (_, Err(e)) => return Err(e),
+        (Some(Ok(tr)), Ok(())) => tr,
+        (None, Ok(())) => {
+            return Err(Error::Internal(
+                "simulate: the CSV was written without the simulation".into(),
+            ))
+        }
+    };
     if let Some(dir) = &job.plots {
         std::fs::create_dir_all(dir).map_err(|source| Error::Output {
             path: dir.clone(),
@@ -87,6 +90,32 @@ pub fn simulate(job: &SimulateJob) -> Result<crate::model::Trajectory> {
     }
     Ok(tr)
 }
+
+/// The CSV's columns, in order.
+const COLUMNS: [&str; 22] = [
+    "t",
+    "y",
+    "z",
+    "alpha",
+    "y_dot",
+    "z_dot",
+    "alpha_dot",
+    "y_ddot",
+    "z_ddot",
+    "alpha_ddot",
+    "theta1",
+    "theta2",
+    "theta3",
+    "theta4",
+    "length1",
+    "length2",
+    "length3",
+    "length4",
+    "tension1",
+    "tension2",
+    "tension3",
+    "tension4",
+];
 
 /// Figs. 20–22 (y, z, α against time), Fig. 23 (the orbit) and Fig. 27 (θ_i),
 /// written into `dir`; returns the files written.

@@ -11,7 +11,9 @@ use drumval::model::geometry::Geometry;
 use drumval::model::modes::modes;
 use drumval::model::paper_form;
 use drumval::model::params::Params;
-use drumval::model::simulate::{simulate, simulate_drum, uniform_times};
+use drumval::model::simulate::{
+    simulate, simulate_drum, simulate_drum_streamed, uniform_times, Streamed,
+};
 use drumval::ode::{solve_at, Method, Rhs, SolverOptions};
 
 fn freqs(p: &Params) -> Vec<f64> {
@@ -388,4 +390,99 @@ fn impossible_parameters_are_clear_errors() {
         .unwrap_err()
         .to_string()
         .contains("expected true or false"));
+}
+
+#[test]
+fn a_streamed_simulation_is_the_simulation_bit_for_bit() {
+    // The run-up with the Eq. 47 torque, both ways: every sample handed
+    // over in order, and the same states, accelerations and element
+    // records as the simulation written after the solve.
+    let drum = Drum::new(Params::paper(), -1.0);
+    let times = uniform_times(8.0, 250.0).unwrap();
+    let opts = SolverOptions {
+        rtol: 1e-9,
+        atol: 1e-12,
+        ..Default::default()
+    };
+    let whole = simulate_drum(&drum, [0.0; 6], &times, &opts).unwrap();
+    let mut seen = Vec::new();
+    let streamed = simulate_drum_streamed(&drum, [0.0; 6], &times, &opts, |s| {
+        seen.push((s.t, *s.state, s.elements.tension));
+        Ok::<(), ()>(())
+    })
+    .unwrap();
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(seen.len(), times.len());
+    assert_eq!(streamed.stats.steps, whole.stats.steps);
+    for i in 0..times.len() {
+        assert_eq!(seen[i].0, times[i]);
+        assert_eq!(bits(&seen[i].1), bits(&whole.states[i]), "state {i}");
+        assert_eq!(
+            bits(&seen[i].2),
+            bits(&whole.elements[i].tension),
+            "tension {i}"
+        );
+        assert_eq!(bits(&streamed.accel[i]), bits(&whole.accel[i]), "accel {i}");
+        assert_eq!(
+            bits(&streamed.elements[i].theta),
+            bits(&whole.elements[i].theta),
+            "theta {i}"
+        );
+        assert_eq!(bits(&streamed.states[i]), bits(&whole.states[i]));
+    }
+}
+
+#[test]
+fn a_streamed_simulation_stops_at_the_consumers_failure_and_reports_the_solvers() {
+    let drum = Drum::new(Params::paper(), 1.0);
+    let times = uniform_times(4.0, 100.0).unwrap();
+    let opts = SolverOptions::default();
+    // The consumer fails at the 101st sample: it is not called again.
+    let mut calls = 0;
+    let r = simulate_drum_streamed(&drum, [0.0; 6], &times, &opts, |_| {
+        calls += 1;
+        if calls == 101 {
+            Err("disk full")
+        } else {
+            Ok(())
+        }
+    });
+    assert!(matches!(r, Err(Streamed::Sink("disk full"))));
+    assert_eq!(calls, 101);
+    // A solve that cannot start hands over nothing and says why; the
+    // report's writer then leaves no file behind.
+    let bad = SolverOptions {
+        rtol: 0.0,
+        ..Default::default()
+    };
+    let mut calls = 0;
+    let r = simulate_drum_streamed(&drum, [0.0; 6], &times, &bad, |_| {
+        calls += 1;
+        Ok::<(), ()>(())
+    });
+    match r {
+        Err(Streamed::Model(e)) => {
+            assert!(e.to_string().contains("expected rtol > 0"), "{e}")
+        }
+        other => panic!("expected the solver's error, got {other:?}"),
+    }
+    assert_eq!(calls, 0);
+    let out = std::env::temp_dir().join(format!("drumval-streamed-{}.csv", std::process::id()));
+    let job = drumval::report::simulation::SimulateJob {
+        params: Params::paper(),
+        direction: Direction::Ccw,
+        duration_s: 1.0,
+        fs: 100.0,
+        rtol: 0.0,
+        method: Method::Adams,
+        out: out.clone(),
+        plots: None,
+    };
+    let e = drumval::report::simulation::simulate(&job).unwrap_err();
+    assert!(e.to_string().contains("expected rtol > 0"), "{e}");
+    let dir = std::fs::read_dir(std::env::temp_dir()).unwrap();
+    let name = format!("drumval-streamed-{}.csv", std::process::id());
+    assert!(!dir
+        .filter_map(|e| e.ok())
+        .any(|e| e.file_name().to_string_lossy().contains(&name)));
 }
