@@ -54,7 +54,11 @@ fn quantiles<const N: usize, I: Iterator<Item = f64>>(
             b | 1 << 63
         }
     };
-    let n = values().count();
+    // A slice's map knows its length; a filter is counted.
+    let n = match values().size_hint() {
+        (lo, Some(hi)) if lo == hi => lo,
+        _ => values().count(),
+    };
     if n == 0 {
         return [f64::NAN; N];
     }
@@ -68,17 +72,25 @@ fn quantiles<const N: usize, I: Iterator<Item = f64>>(
     for x in values() {
         counts[bucket(x)] += 1;
     }
-    let mut gathered = Vec::new();
-    ps.map(|p| {
+    // Each rank's bucket and the values below it; the buckets' values are
+    // gathered in one pass and each rank selected among its own.
+    let at = ps.map(|p| {
         let r = rank(n, p);
         let (mut below, mut b) = (0, 0);
         while below + counts[b] <= r {
             below += counts[b];
             b += 1;
         }
-        gathered.clear();
-        gathered.extend(values().filter(|&x| bucket(x) == b));
-        *gathered.select_nth_unstable_by(r - below, f64::total_cmp).1
+        (b, r - below)
+    });
+    let gathered: Vec<f64> = values()
+        .filter(|&x| at.iter().any(|&(b, _)| bucket(x) == b))
+        .collect();
+    let mut own = Vec::new();
+    at.map(|(b, r)| {
+        own.clear();
+        own.extend(gathered.iter().copied().filter(|&x| bucket(x) == b));
+        *own.select_nth_unstable_by(r, f64::total_cmp).1
     })
 }
 
@@ -1323,6 +1335,13 @@ mod tests {
                 let got = quantiles(steps, ps).map(bits);
                 assert_eq!(got, want, "case {case}, bucketed");
             }
+            // Values of a known count (a slice's map, as the jitter's
+            // residuals): the count is not taken by a pass.
+            let mut sorted: Vec<f64> = s.iter().map(|x| x * 3.0).collect();
+            sorted.sort_by(f64::total_cmp);
+            let want = ps.map(|p| bits(sorted[((sorted.len() - 1) as f64 * p).round() as usize]));
+            let got = quantiles(|| s.iter().map(|x| x * 3.0), ps).map(bits);
+            assert_eq!(got, want, "case {case}, sized");
         }
     }
 }
