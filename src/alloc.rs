@@ -5,15 +5,17 @@
 //! (the column store, the stamps, the sample index, the time grid), each
 //! written once soon after it is allocated. The first write to each 4 KB
 //! page is a page fault, and on a virtual machine a fault costs about as
-//! much as parsing a row. With `madvise(MADV_HUGEPAGE)` a block's aligned
-//! 2 MB stretches are faulted in whole: one fault instead of 512 (on the
-//! benchmark machine, `inspect` of a 2,000,000-row log took 25,300 faults
-//! and 0.21 s, and 7,400 faults and 0.17 s with glibc's equivalent
-//! tunable). The advice applies where `/sys/kernel/mm/transparent_hugepage/
-//! enabled` is `madvise` or `always`, and does nothing under `never` or
-//! on other systems. The memory itself comes from, and goes back to, the
-//! system allocator; only blocks of [`LARGE_BYTES`] and more are advised,
-//! so small blocks cost one comparison more.
+//! much as parsing a row. With `madvise(MADV_HUGEPAGE)` the aligned 2 MB
+//! stretches of a block are faulted in whole when first written: one fault
+//! instead of 512 (docs/benchmarks.md, ingest, gives the measured effect).
+//! Pages written before the advice keep their size: those of a block that
+//! the system allocator serves from memory it already had, which it clears
+//! (`alloc_zeroed`) or copies into (a moving `realloc`). The advice applies
+//! where `/sys/kernel/mm/transparent_hugepage/enabled` is `madvise` or
+//! `always`, and does nothing under `never` or on other systems. The
+//! memory itself comes from, and goes back to, the system allocator; only
+//! blocks of [`LARGE_BYTES`] and more are advised, so small blocks cost one
+//! comparison more.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 

@@ -39,8 +39,8 @@ fn rank(n: usize, p: f64) -> usize {
 /// `round((n − 1)·p)` in `f64::total_cmp` order, what indexing the sorted
 /// values gives (NaN where there are none). Found in O(n), and for many
 /// values without a copy of them: they are counted by the top 16 bits of
-/// their order key, and only the bucket that holds a rank is gathered and
-/// selected.
+/// their order key, and only the buckets that hold a rank are gathered, in
+/// one pass, and selected in.
 fn quantiles<const N: usize, I: Iterator<Item = f64>>(
     values: impl Fn() -> I,
     ps: [f64; N],
@@ -72,8 +72,7 @@ fn quantiles<const N: usize, I: Iterator<Item = f64>>(
     for x in values() {
         counts[bucket(x)] += 1;
     }
-    // Each rank's bucket and the values below it; the buckets' values are
-    // gathered in one pass and each rank selected among its own.
+    // Each rank's bucket and its rank within it.
     let at = ps.map(|p| {
         let r = rank(n, p);
         let (mut below, mut b) = (0, 0);
@@ -83,14 +82,19 @@ fn quantiles<const N: usize, I: Iterator<Item = f64>>(
         }
         (b, r - below)
     });
-    let gathered: Vec<f64> = values()
-        .filter(|&x| at.iter().any(|&(b, _)| bucket(x) == b))
-        .collect();
-    let mut own = Vec::new();
+    // The chosen buckets' values, gathered in one pass. Buckets are
+    // ranges of the order, so in the gathered values a rank lies past
+    // every value of the chosen buckets below its own.
+    let mut chosen = vec![false; 1 << 16];
+    for &(b, _) in &at {
+        chosen[b] = true;
+    }
+    let mut gathered: Vec<f64> = values().filter(|&x| chosen[bucket(x)]).collect();
     at.map(|(b, r)| {
-        own.clear();
-        own.extend(gathered.iter().copied().filter(|&x| bucket(x) == b));
-        *own.select_nth_unstable_by(r, f64::total_cmp).1
+        let before: usize = (0..b).filter(|&c| chosen[c]).map(|c| counts[c]).sum();
+        *gathered
+            .select_nth_unstable_by(before + r, f64::total_cmp)
+            .1
     })
 }
 
@@ -161,9 +165,7 @@ fn count_distinct(v: impl Iterator<Item = f64>) -> Option<Vec<(f64, usize)>> {
 /// Least-squares line `s = a + b·k`.
 pub fn fit_line(k: &[i64], s: &[f64]) -> (f64, f64) {
     let n = k.len() as f64;
-    // Σk in integers: while the sum stays below 2^53 every partial sum
-    // of the f64 form is exact too, so this is its value, in a pass that
-    // vectorises.
+    // Σk in integers where that is exactly the f64 sum.
     let mk = index_sum(k) / n;
     let ms = s.iter().sum::<f64>() / n;
     let (mut sxx, mut sxy) = (0.0, 0.0);
@@ -176,14 +178,12 @@ pub fn fit_line(k: &[i64], s: &[f64]) -> (f64, f64) {
     (ms - b * mk, b)
 }
 
-/// `Σ k` as f64 summed in order, the same value: in integers where the
-/// sum of magnitudes stays below 2^53 (then every partial sum is exact).
+/// `Σ k` as f64 summed in order, the same value: in integers where
+/// `max |k| · len` stays below 2^53 (then every partial sum, in integers or
+/// in f64, is exact); both passes vectorise.
 fn index_sum(k: &[i64]) -> f64 {
-    let exact = k
-        .iter()
-        .try_fold(0u64, |a, &x| a.checked_add(x.unsigned_abs()))
-        .is_some_and(|a| a < 1 << 53);
-    if exact {
+    let largest = k.iter().map(|x| x.unsigned_abs()).max().unwrap_or(0);
+    if u128::from(largest) * (k.len() as u128) < 1 << 53 {
         k.iter().sum::<i64>() as f64
     } else {
         k.iter().map(|&x| x as f64).sum()

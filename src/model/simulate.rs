@@ -135,7 +135,7 @@ fn accel_and_elements(drum: &Drum, t: f64, x: &State) -> ([f64; 3], Elements) {
 
 /// A sample as the solve hands it over: the state, its accelerations and
 /// its element record.
-type Derived = (State, [f64; 3], Elements);
+type Row = (State, [f64; 3], Elements);
 
 /// One sample of a streamed simulation ([`simulate_drum_streamed`]).
 #[derive(Debug, Clone, Copy)]
@@ -185,16 +185,21 @@ pub fn simulate_drum_streamed<E>(
         stats: SolverStatsOut::default(),
     };
     let (solved, consumed) = std::thread::scope(|s| {
-        let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<Derived>>(n / STREAM_CHUNK + 1);
+        let (tx, rx) = std::sync::mpsc::channel::<Vec<Row>>();
         let solver = s.spawn(move || {
             let mut chunk = Vec::with_capacity(STREAM_CHUNK);
+            // Whether the consumer still takes samples: once it has
+            // stopped, the solve runs on for its own result alone.
+            let mut taken = true;
             let stats = states_each(drum, x0, times, opts, |i, x| {
+                if !taken {
+                    return;
+                }
                 let (accel, elements) = accel_and_elements(drum, times[i], x);
                 chunk.push((*x, accel, elements));
                 if chunk.len() == STREAM_CHUNK {
-                    // A consumer that has stopped takes no more.
                     let full = std::mem::replace(&mut chunk, Vec::with_capacity(STREAM_CHUNK));
-                    let _ = tx.send(full);
+                    taken = tx.send(full).is_ok();
                 }
             });
             let _ = tx.send(chunk);
@@ -216,7 +221,7 @@ pub fn simulate_drum_streamed<E>(
 /// `sample`, until the solve ends or something fails.
 fn consume<E>(
     times: &[f64],
-    rx: std::sync::mpsc::Receiver<Vec<Derived>>,
+    rx: std::sync::mpsc::Receiver<Vec<Row>>,
     tr: &mut Trajectory,
     sample: &mut impl FnMut(&Sample<'_>) -> Result<(), E>,
 ) -> Result<(), Streamed<E>> {

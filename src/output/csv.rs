@@ -168,8 +168,9 @@ pub(crate) fn push_f64(out: &mut Vec<u8>, v: f64, digits: &mut zmij::Buffer) {
         return;
     }
     // zmij writes an exponent (`e-7`, `e+16`) outside 1e-5 <= |v| < 1e16,
-    // where the shortest digits' decimal exponent leaves -5..=15; known
-    // from `v`, so its fresh output is not searched for the `e`.
+    // where the shortest digits' decimal exponent leaves -5..=15 (zmij's
+    // own choice, not Schubfach's: the Display test, with the values
+    // either side of both bounds, fails if a release moves it).
     let a = v.abs();
     if a != 0.0 && !(1e-5..1e16).contains(&a) {
         return push_scientific(out, v, s);

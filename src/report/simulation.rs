@@ -39,11 +39,13 @@ pub fn simulate(job: &SimulateJob) -> Result<crate::model::Trajectory> {
         atol: job.rtol * 1e-3,
         ..Default::default()
     };
+    // The parameters are checked before the output is opened, so that a
+    // bad one is the error reported.
     job.params.validate()?;
     let drum = crate::model::Drum::new(job.params, job.direction.sign());
-    // Each row is written as the solve passes it; a failed solve leaves
-    // no file (the write is abandoned) and is the error reported.
-    let mut solved = None;
+    // Each row is written as the solve passes it; a failed solve abandons
+    // the write (the target stays as it was) and is the error reported.
+    let (mut tr, mut failed) = (crate::model::Trajectory::default(), None);
     let written = crate::output::write_csv_with(&job.out, |w| {
         for name in COLUMNS {
             w.text(name);
@@ -60,27 +62,22 @@ pub fn simulate(job: &SimulateJob) -> Result<crate::model::Trajectory> {
             }
             w.end()
         });
-        let failed = std::io::Error::other("the simulation failed");
         match streamed {
-            Ok(tr) => solved = Some(Ok(tr)),
-            Err(Streamed::Sink(e)) => return Err(e),
+            Ok(done) => {
+                tr = done;
+                Ok(())
+            }
+            Err(Streamed::Sink(e)) => Err(e),
             Err(Streamed::Model(e)) => {
-                solved = Some(Err(e));
-                return Err(failed);
+                failed = Some(e);
+                Err(std::io::Error::other("the simulation failed"))
             }
         }
-        Ok(())
     });
-    let tr = match (solved, written) {
-        (Some(Err(e)), _) => return Err(e.into()),
-        (_, Err(e)) => return Err(e),
-        (Some(Ok(tr)), Ok(())) => tr,
-        (None, Ok(())) => {
-            return Err(Error::Internal(
-                "simulate: the CSV was written without the simulation".into(),
-            ))
-        }
-    };
+    if let Some(e) = failed {
+        return Err(e.into());
+    }
+    written?;
     if let Some(dir) = &job.plots {
         std::fs::create_dir_all(dir).map_err(|source| Error::Output {
             path: dir.clone(),
