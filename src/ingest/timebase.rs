@@ -246,7 +246,7 @@ fn indexed(s: &[f64]) -> (Vec<i64>, Option<(f64, f64)>) {
         for d in diffs() {
             let prev = *k.last().unwrap_or(&0);
             let step = if d > quantum + 1.5 * dt0 {
-                ((d - quantum) / dt0).round().max(1.0) as i64
+                round_to_i64((d - quantum) / dt0).max(1)
             } else {
                 1
             };
