@@ -252,16 +252,7 @@ enum Kind {
 }
 
 fn column_kind(table: &RawTable, j: usize) -> Kind {
-    let (mut num, mut tod, mut dt, mut text) = (0, 0, 0, 0);
-    for c in table.rows.column(j).into_iter().flat_map(|c| c.iter()) {
-        match c {
-            CellRef::Num(_) => num += 1,
-            CellRef::TimeOfDay(_) => tod += 1,
-            CellRef::DateTime(_) => dt += 1,
-            CellRef::Text(_) => text += 1,
-            CellRef::Empty => {}
-        }
-    }
+    let [num, tod, dt, text] = table.rows.column(j).map_or([0; 4], |c| c.kind_counts());
     let max = *[num, tod, dt, text].iter().max().unwrap_or(&0);
     if max == 0 {
         Kind::Empty
@@ -548,7 +539,16 @@ pub(crate) fn extract(
             c.role,
             Role::Time(TimeKind::TimeOfDay) | Role::Time(TimeKind::Iso)
         );
-        let column = table.rows.take_column(c.index);
+        let mut column = table.rows.take_column(c.index);
+        if !want_time {
+            match column.into_finite_numbers() {
+                Ok(v) => {
+                    out.push(v);
+                    continue;
+                }
+                Err(back) => column = back,
+            }
+        }
         let block = &table.rows;
         let v = column.into_values(|i, cell| {
             let x = match (cell, want_time) {

@@ -213,7 +213,8 @@ fn plain_decimal(b: &[u8]) -> Option<(f64, usize)> {
     if digits == 0 || digits > 15 || f >= POW10.len() || matches!(b.get(i), Some(b'e' | b'E')) {
         return None;
     }
-    let v = m as f64 / POW10[f];
+    // `m` < 10^15 < 2^63: the signed conversion is exact and one instruction.
+    let v = m as i64 as f64 / POW10[f];
     Some((if neg { -v } else { v }, i))
 }
 
@@ -622,25 +623,37 @@ impl Scan<'_> {
 
 /// Column `v` (and its kinds `k`) with each kept row `r` taken from the
 /// slot of its line `locs[r]`, in place (`locs` ascends and a row's slot
-/// is at or after it, so no slot is read after it is written); the rows
-/// `irregular` (ascending) get an empty placeholder.
+/// is at or after it, so no slot is read after it is written; rows of
+/// consecutive lines move up together); the rows `irregular` (ascending)
+/// then get an empty placeholder.
 fn gather(
     mut v: Vec<f64>,
     mut k: Option<Vec<u8>>,
     locs: &[u32],
     irregular: &[(usize, &str)],
 ) -> DataColumn {
-    let mut next = irregular.iter().map(|x| x.0).peekable();
-    for (r, &line) in locs.iter().enumerate() {
-        let s = line as usize - 1;
-        let placeholder = next.next_if_eq(&r).is_some();
-        v[r] = if placeholder {
-            f64::from_bits(EMPTY_BITS)
-        } else {
-            v[s]
-        };
+    let slot = |r: usize| locs[r] as usize - 1;
+    let consecutive = locs
+        .last()
+        .is_some_and(|&last| (last - locs[0]) as usize + 1 == locs.len());
+    if consecutive {
+        let from = slot(0)..slot(0) + locs.len();
+        v.copy_within(from.clone(), 0);
         if let Some(k) = &mut k {
-            k[r] = if placeholder { KIND_VALUE } else { k[s] };
+            k.copy_within(from, 0);
+        }
+    } else {
+        for r in 0..locs.len() {
+            v[r] = v[slot(r)];
+            if let Some(k) = &mut k {
+                k[r] = k[slot(r)];
+            }
+        }
+    }
+    for &(r, _) in irregular {
+        v[r] = f64::from_bits(EMPTY_BITS);
+        if let Some(k) = &mut k {
+            k[r] = KIND_VALUE;
         }
     }
     v.truncate(locs.len());
@@ -702,6 +715,48 @@ mod tests {
         ] {
             assert_eq!(number(t.as_bytes()), None, "{t}");
         }
+    }
+
+    /// Decimals of every length up to 20 digits, with the point anywhere
+    /// and a delimiter or the line's end after them: the eight-at-a-time
+    /// digit runs give `str::parse`'s bits and stop where the number does.
+    #[test]
+    fn plain_decimals_of_every_length() {
+        let mut s: u64 = 11;
+        let mut next = || {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            s >> 33
+        };
+        let mut taken = 0;
+        for _ in 0..200_000 {
+            let len = 1 + (next() % 20) as usize;
+            let mut f: String = (0..len)
+                .map(|_| char::from(b'0' + (next() % 10) as u8))
+                .collect();
+            if next() % 4 != 0 {
+                f.insert(next() as usize % (len + 1), '.');
+            }
+            if next() % 3 == 0 {
+                f.insert(0, '-');
+            }
+            let tail = [",1", "", ";", "x"][(next() % 4) as usize];
+            let line = format!("{f}{tail}");
+            let got = plain_decimal(line.as_bytes());
+            let digits = f.bytes().filter(u8::is_ascii_digit).count();
+            if digits > 15 || f == "." || f == "-." {
+                assert_eq!(got, None, "{line:?}");
+                continue;
+            }
+            let (v, used) = got.unwrap_or_else(|| panic!("{line:?} not taken"));
+            taken += 1;
+            assert_eq!(used, f.len(), "{line:?}");
+            assert_eq!(v.to_bits(), f.parse::<f64>().unwrap().to_bits(), "{line:?}");
+        }
+        assert!(taken > 100_000, "only {taken} taken");
+        assert_eq!(plain_decimal(b"12345678.25e3"), None);
+        assert_eq!(plain_decimal(b"0.000000001"), Some((1e-9, 11)));
     }
 
     #[test]

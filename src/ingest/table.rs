@@ -216,6 +216,43 @@ impl DataColumn {
         (0..self.len()).map(move |i| self.get(i))
     }
 
+    /// How many cells are numbers, times of day, date-times and texts, in
+    /// that order (empties are not counted). A column without time cells
+    /// is counted from its bits alone, in a pass that vectorises.
+    pub fn kind_counts(&self) -> [usize; 4] {
+        if self.kinds.is_some() {
+            let mut n = [0; 4];
+            for c in self.iter() {
+                match c {
+                    CellRef::Num(_) => n[0] += 1,
+                    CellRef::TimeOfDay(_) => n[1] += 1,
+                    CellRef::DateTime(_) => n[2] += 1,
+                    CellRef::Text(_) => n[3] += 1,
+                    CellRef::Empty => {}
+                }
+            }
+            return n;
+        }
+        let (mut empty, mut text) = (0usize, 0usize);
+        for v in &self.values {
+            let tag = v.to_bits() & TAG_MASK;
+            empty += usize::from(tag == EMPTY_BITS);
+            text += usize::from(tag == TEXT_TAG);
+        }
+        [self.len() - empty - text, 0, 0, text]
+    }
+
+    /// The values, where every cell is a finite number (no empty, text or
+    /// time cell, none of which is a finite value); else the column back.
+    pub fn into_finite_numbers(self) -> Result<Vec<f64>, Self> {
+        let finite = self.values.iter().fold(true, |ok, v| ok & v.is_finite());
+        if self.kinds.is_none() && finite {
+            Ok(self.values)
+        } else {
+            Err(self)
+        }
+    }
+
     /// The values, with `decode(row, cell)` giving each one (or an error);
     /// done in place, so the column's memory becomes the result's.
     pub fn into_values<E>(
@@ -594,7 +631,16 @@ fn keep_data_rows(
         .unwrap_or(first_data);
     let mut keep = Vec::with_capacity(n - first_data);
     let mut widest = 0;
+    // The usual row, data-like and of a width kept as it is, in one
+    // comparison of its description (a data-like row is never text-like).
+    let usual =
+        RowInfo::new(data_width, true, false).0..=RowInfo::new(2 * data_width + 8, true, false).0;
     for (i, r) in info.iter().enumerate().skip(first_data) {
+        if usual.contains(&r.0) {
+            keep.push(i as u32);
+            widest = widest.max(r.width());
+            continue;
+        }
         let w = r.width();
         if w == 0 {
             *skipped.entry("empty row".into()).or_default() += 1;
@@ -683,4 +729,57 @@ fn cell_texts(cells: &[Cell]) -> Vec<String> {
             other => other.describe(),
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A column's counts by kind, and its finite numbers, whichever way
+    /// they are found: with and without a time cell, each kind in turn.
+    #[test]
+    fn kind_counts_and_finite_numbers() {
+        let cells = [
+            CellRef::Num(1.5),
+            CellRef::Empty,
+            CellRef::Text("on"),
+            CellRef::Num(f64::NAN),
+            CellRef::Num(-0.0),
+            CellRef::Num(f64::INFINITY),
+            CellRef::Text("off"),
+        ];
+        let mut col = DataColumn::default();
+        for (i, c) in cells.iter().enumerate() {
+            col.push(i, *c);
+        }
+        assert_eq!(col.kind_counts(), [4, 0, 0, 2]);
+        let col = col.into_finite_numbers().unwrap_err();
+        col.push_time_and_count();
+        let mut plain = DataColumn::default();
+        for (i, v) in [1.0, -2.5, 1e300, 0.0].into_iter().enumerate() {
+            plain.push(i, CellRef::Num(v));
+        }
+        assert_eq!(plain.kind_counts(), [4, 0, 0, 0]);
+        assert_eq!(
+            plain.into_finite_numbers().unwrap(),
+            [1.0, -2.5, 1e300, 0.0]
+        );
+        for bad in [CellRef::Empty, CellRef::Num(f64::NAN), CellRef::Text("x")] {
+            let mut c = DataColumn::default();
+            c.push(0, CellRef::Num(1.0));
+            c.push(1, bad);
+            assert!(c.into_finite_numbers().is_err());
+        }
+    }
+
+    impl DataColumn {
+        /// Add a time of day and a date-time: the per-row path counts them.
+        fn push_time_and_count(mut self) {
+            let n = self.len();
+            self.push(n, CellRef::TimeOfDay(3600.0));
+            self.push(n + 1, CellRef::DateTime(1e9));
+            assert_eq!(self.kind_counts(), [4, 1, 1, 2]);
+            assert!(self.into_finite_numbers().is_err());
+        }
+    }
 }
