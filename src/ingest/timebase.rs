@@ -206,6 +206,45 @@ fn round_to_i64(x: f64) -> i64 {
     }
 }
 
+/// The least step `d` that `round_to_i64(d / dt0).max(1)` counts as two
+/// or more samples (`dt0` > 0): every smaller step, zero and negative ones
+/// included, counts as one, so it needs no division. The quotient, rounded
+/// once, never falls as `d` grows, so the boundary is one double, found
+/// from `1.5·dt0` within a few ulps; `-inf` (every step is divided) where
+/// it is not found.
+fn first_step_of_two(dt0: f64) -> f64 {
+    let counts_two = |d: f64| d / dt0 >= 1.5;
+    let mut d = 1.5 * dt0;
+    for _ in 0..16 {
+        if !d.is_finite() {
+            break;
+        }
+        match (counts_two(d), counts_two(d.next_down())) {
+            (true, false) => return d,
+            (true, true) => d = d.next_down(),
+            (false, _) => d = d.next_up(),
+        }
+    }
+    f64::NEG_INFINITY
+}
+
+/// `round_to_i64(x / b)`, with `inv` = 1/b: from the product `q = x·inv`
+/// where `q` lies well inside an integer's rounding interval, else by the
+/// division. `q` is within 3.4e-16·|q| of `x / b` (three roundings of
+/// 2^-53 each), so where it is further than 1e-12·|q| from every
+/// half-integer both round to the same integer.
+#[inline]
+fn rounded_quotient(x: f64, b: f64, inv: f64) -> i64 {
+    let q = x * inv;
+    let r = round_to_i64(q);
+    // Below 2^52, `r` is exact as a double and so is `q − r`.
+    if q.abs() < 4.5e15 && 0.5 - (q - r as f64).abs() > 1e-12 * q.abs() {
+        r
+    } else {
+        round_to_i64(x / b)
+    }
+}
+
 /// Integer sample index of each stamp (non-decreasing stamps), with gaps.
 ///
 /// Where the clock resolves single samples, indices come from rounding the
@@ -214,12 +253,22 @@ fn round_to_i64(x: f64) -> i64 {
 /// stamps), the rows are taken as consecutive except across a step larger
 /// than the clock's quantum plus 1.5 periods.
 pub fn sample_index(s: &[f64]) -> Vec<i64> {
-    indexed(s).0
+    indexed(s, None).0
+}
+
+/// The 2 % and 50 % quantiles of a clock's positive steps: its quantum
+/// and, on a clock that resolves single samples, its period.
+type PositiveSteps = [f64; 2];
+
+/// The [`PositiveSteps`] of the stamps `s`.
+fn positive_steps(s: &[f64]) -> PositiveSteps {
+    step_quantiles(s, |d| d > 0.0, [0.02, 0.5])
 }
 
 /// [`sample_index`], with the line fitted to the indices where the last
-/// refit already gave it (it left every index as it was).
-fn indexed(s: &[f64]) -> (Vec<i64>, Option<(f64, f64)>) {
+/// refit already gave it (it left every index as it was); `steps` are the
+/// stamps' [`PositiveSteps`] where they are known.
+fn indexed(s: &[f64], steps: Option<PositiveSteps>) -> (Vec<i64>, Option<(f64, f64)>) {
     let n = s.len();
     if n < 2 {
         return ((0..n as i64).collect(), None);
@@ -229,7 +278,7 @@ fn indexed(s: &[f64]) -> (Vec<i64>, Option<(f64, f64)>) {
     let span = s[n - 1] - s[0];
     let coarse = zero * 100 > n;
     // With every step positive, the median step is the positives' one.
-    let [quantum, pos_median] = step_quantiles(s, |d| d > 0.0, [0.02, 0.5]);
+    let [quantum, pos_median] = steps.unwrap_or_else(|| positive_steps(s));
     let dt0 = if coarse || pos_median.is_nan() {
         span / (n - 1) as f64
     } else if zero == 0 {
@@ -254,9 +303,15 @@ fn indexed(s: &[f64]) -> (Vec<i64>, Option<(f64, f64)>) {
         }
         return (k, None);
     }
+    let two = first_step_of_two(dt0);
     for d in diffs() {
         let prev = *k.last().unwrap_or(&0);
-        k.push(prev + round_to_i64(d / dt0).max(1));
+        let step = if d < two {
+            1
+        } else {
+            round_to_i64(d / dt0).max(1)
+        };
+        k.push(prev + step);
     }
     let fit = refit(s, &mut k);
     (k, fit)
@@ -271,10 +326,11 @@ fn refit(s: &[f64], k: &mut [i64]) -> Option<(f64, f64)> {
         if b.is_nan() || b <= 0.0 {
             return None;
         }
-        let k0 = round_to_i64((s[0] - a) / b);
+        let inv = 1.0 / b;
+        let k0 = rounded_quotient(s[0] - a, b, inv);
         let (mut prev, mut changed) = (i64::MIN, false);
         for (i, (si, ki)) in s.iter().zip(k.iter_mut()).enumerate() {
-            let new = round_to_i64((si - a) / b);
+            let new = rounded_quotient(si - a, b, inv);
             let new = if i == 0 { new } else { new.max(prev + 1) };
             prev = new;
             changed |= *ki != new - k0;
@@ -375,15 +431,18 @@ pub const MAX_FILL_S: f64 = 1.0;
 /// Close forward jumps of more than `max(MAX_FILL_S, 100 periods)`: the
 /// later stamps are moved back to one sample period after the earlier ones.
 /// A logger that stopped for minutes did not drop millions of rows, and
-/// filling them would invent data (and memory). Returns how many were closed.
-fn close_long_gaps(stamps: &mut [f64], log: &mut ProcessingLog) -> usize {
+/// filling them would invent data (and memory). Returns how many were
+/// closed, and the stamps' [`PositiveSteps`] where none was (a closed gap
+/// changes a step).
+fn close_long_gaps(stamps: &mut [f64], log: &mut ProcessingLog) -> (usize, Option<PositiveSteps>) {
     let n = stamps.len();
     if n < 3 {
-        return 0;
+        return (0, None);
     }
-    let dt = median_positive_step(stamps);
+    let steps = positive_steps(stamps);
+    let dt = steps[1];
     if dt.is_nan() || dt <= 0.0 {
-        return 0;
+        return (0, Some(steps));
     }
     let limit = MAX_FILL_S.max(100.0 * dt);
     let mut closed = 0;
@@ -403,9 +462,11 @@ fn close_long_gaps(stamps: &mut [f64], log: &mut ProcessingLog) -> usize {
             );
             shift += d - dt;
         }
-        stamps[i] -= shift;
+        if shift != 0.0 {
+            stamps[i] -= shift;
+        }
     }
-    closed
+    (closed, (closed == 0).then_some(steps))
 }
 
 /// Fill missing samples `k` of `x` (known at `known_k`) on the grid 0..len.
@@ -686,7 +747,8 @@ pub fn build(
             ),
         });
     }
-    let stamps = order_in_time(&mut data, kind, ci, n, &mut info, log);
+    // Dropping a duplicate (a zero step) leaves the positive steps as they were.
+    let (stamps, steps) = order_in_time(&mut data, kind, ci, n, &mut info, log);
     let Deduped {
         stamps,
         dup_stamps,
@@ -712,7 +774,7 @@ pub fn build(
             ),
         );
     }
-    let line = fit_time_line(cols, &data, &stamps, (kind, ci), clocks.timer, log);
+    let line = fit_time_line(cols, &data, (&stamps, steps), (kind, ci), clocks.timer, log);
     let (b, jit) = line.device;
     if let Some(why) = super::resample::irregular(kind, &stamps, jit[0] * 1e-3, b) {
         log.detect("ingest", why);
@@ -727,7 +789,7 @@ pub fn build(
             log,
         ));
     }
-    Ok(onto_grid(cols, data, line, kind, opts, info, log))
+    Ok(onto_grid(cols, (data, stamps), line, kind, opts, info, log))
 }
 
 /// The time base of a log without a sample clock: the rate as given, or
@@ -851,7 +913,8 @@ fn drop_unstamped(
 
 /// The stamps of clock column `ci` in seconds and in time order (a ring
 /// buffer sorted, a rollover or reset unwrapped, long gaps closed), with
-/// the `n`-row columns of `data` put in the same order.
+/// the `n`-row columns of `data` put in the same order; and their
+/// [`PositiveSteps`] where they were found on the final stamps.
 fn order_in_time(
     data: &mut [Vec<f64>],
     kind: TimeKind,
@@ -859,7 +922,7 @@ fn order_in_time(
     n: usize,
     info: &mut TimeBaseInfo,
     log: &mut ProcessingLog,
-) -> Vec<f64> {
+) -> (Vec<f64>, Option<PositiveSteps>) {
     let scale = match kind {
         TimeKind::Millis => 1e-3,
         TimeKind::Micros => 1e-6,
@@ -876,7 +939,7 @@ fn order_in_time(
         raw.iter_mut().for_each(|v| *v = (*v - origin) * scale);
     }
     let (order, mut stamps, reordered, resets) = order_rows(raw, kind == TimeKind::Millis, log);
-    let interruptions = close_long_gaps(&mut stamps, log);
+    let (interruptions, steps) = close_long_gaps(&mut stamps, log);
     info.reordered_rows = reordered;
     info.resets = resets + interruptions;
     if let Some(order) = order.filter(|_| reordered > 0) {
@@ -886,7 +949,7 @@ fn order_in_time(
             }
         }
     }
-    stamps
+    (stamps, steps)
 }
 
 /// The stamps left by [`drop_duplicates`], and what it counted.
@@ -974,12 +1037,12 @@ fn jitter(stamps: &[f64], k: &[i64], a: f64, b: f64) -> [f64; 2] {
 fn fit_time_line(
     cols: &[ColumnSpec],
     data: &[Vec<f64>],
-    stamps: &[f64],
+    (stamps, steps): (&[f64], Option<PositiveSteps>),
     (kind, ci): (TimeKind, usize),
     timer: Option<usize>,
     log: &mut ProcessingLog,
 ) -> TimeLine {
-    let (k, fit) = indexed(stamps);
+    let (k, fit) = indexed(stamps, steps);
     let (a, b) = fit.unwrap_or_else(|| fit_line(&k, stamps));
     let jit = jitter(stamps, &k, a, b);
     let source = format!("{} ('{}')", kind_name(kind), cols[ci].name);
@@ -1050,11 +1113,12 @@ fn scale_from_timer(
     }
 }
 
-/// Put every column on the uniform grid of `line` (gaps recorded and
-/// filled), report the time base, and finish `info`.
+/// Put every column of `data` on the uniform grid of `line` (gaps
+/// recorded and filled), report the time base, and finish `info`; the grid
+/// is written into the memory of the `stamps`, which it replaces.
 fn onto_grid(
     cols: &[ColumnSpec],
-    mut data: Vec<Vec<f64>>,
+    (mut data, stamps): (Vec<Vec<f64>>, Vec<f64>),
     line: TimeLine,
     kind: TimeKind,
     opts: &IngestOptions,
@@ -1080,7 +1144,10 @@ fn onto_grid(
         }
     }
     fill_columns(cols, &mut data, &k, len, fs, opts, &mut info, log);
-    let time: Vec<f64> = (0..len).map(|i| a + b * i as f64).collect();
+    // The grid takes the stamps' memory: no fresh pages to fault in.
+    let mut time = stamps;
+    time.clear();
+    time.extend((0..len).map(|i| a + b * i as f64));
     log.estimate(
         "ingest",
         format!(
@@ -1290,6 +1357,85 @@ mod tests {
     /// The counted and the bucketed quantiles are the sorted values at
     /// the ranks, bit for bit, for steps with few and with many distinct
     /// values (zeros, negatives and repeats among them).
+    /// The boundary step counts steps exactly as the division does: at
+    /// it, an ulp either side, and over random periods and steps.
+    /// The quotient rounded from the product is the divided one: on
+    /// random stamps, and an ulp or two either side of the half-integers.
+    #[test]
+    fn rounded_quotient_is_the_divided_one() {
+        let mut seed: u64 = 9;
+        let mut next = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut near = 0;
+        for _ in 0..200_000 {
+            let b = 10f64.powf(-6.0 + 8.0 * next());
+            let inv = 1.0 / b;
+            let k = (next() * 4e6) as i64 - 1_000_000;
+            let mut x = (k as f64 + 0.5) * b;
+            for _ in 0..(next() * 4.0) as usize {
+                x = if next() < 0.5 {
+                    x.next_up()
+                } else {
+                    x.next_down()
+                };
+            }
+            for x in [
+                x,
+                x.next_up(),
+                x.next_down(),
+                b * k as f64 * (1.0 + 1e-9 * next()),
+            ] {
+                let want = round_to_i64(x / b);
+                near += usize::from(x * inv != x / b);
+                assert_eq!(rounded_quotient(x, b, inv), want, "{x} / {b}");
+            }
+        }
+        assert!(near > 1000, "{near}");
+        for x in [
+            f64::NAN,
+            f64::INFINITY,
+            -f64::INFINITY,
+            1e300,
+            -1e300,
+            0.0,
+            -0.0,
+        ] {
+            assert_eq!(
+                rounded_quotient(x, 3e-3, 1.0 / 3e-3),
+                round_to_i64(x / 3e-3)
+            );
+        }
+    }
+
+    #[test]
+    fn steps_below_the_boundary_are_one_sample() {
+        let mut seed: u64 = 5;
+        let mut next = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let by_division = |d: f64, dt0: f64| round_to_i64(d / dt0).max(1);
+        for _ in 0..20_000 {
+            let dt0 = 10f64.powf(-7.0 + 10.0 * next());
+            let two = first_step_of_two(dt0);
+            assert!(two.is_finite(), "{dt0}");
+            assert_eq!(by_division(two, dt0), 2, "{dt0}");
+            assert_eq!(by_division(two.next_down(), dt0), 1, "{dt0}");
+            for _ in 0..20 {
+                let d = dt0 * 4.0 * (next() - 0.25);
+                let step = if d < two { 1 } else { by_division(d, dt0) };
+                assert_eq!(step, by_division(d, dt0), "{d} / {dt0}");
+            }
+        }
+        assert_eq!(first_step_of_two(f64::MAX), f64::NEG_INFINITY);
+    }
+
     #[test]
     fn quantiles_are_the_sorted_values_at_the_ranks() {
         let mut seed: u64 = 11;
