@@ -353,6 +353,7 @@ fn is_word(head: &str, word: &str) -> bool {
 /// the `LABEL` line taken aside; `st` counts them. Both paths of the
 /// reader run every line through it, one line at a time, so that no list
 /// of all lines is ever held.
+#[inline]
 pub(super) fn filter_line<'a>(raw: &'a str, n: usize, st: &mut LineStats<'a>) -> Option<&'a str> {
     let line = raw.trim_end_matches('\r').trim_start_matches('\u{feff}');
     // A line that opens with a digit, a sign or a point is neither blank,
@@ -365,6 +366,14 @@ pub(super) fn filter_line<'a>(raw: &'a str, n: usize, st: &mut LineStats<'a>) ->
         st.lines += 1;
         return Some(line);
     }
+    filter_other_line(line, n, st)
+}
+
+/// [`filter_line`] for a line (its `\r` and BOM trimmed) that does not
+/// open like a number: out of the way of the data lines' path.
+#[cold]
+#[inline(never)]
+fn filter_other_line<'a>(line: &'a str, n: usize, st: &mut LineStats<'a>) -> Option<&'a str> {
     let t = line.trim();
     if t.is_empty() {
         return None;
