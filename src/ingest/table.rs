@@ -538,14 +538,21 @@ pub fn shape(
 
 /// The most common width among data-like rows; ties go to the wider one.
 /// Widths under 64 are counted in an array (a log has millions of rows
-/// and a handful of widths), wider ones in a map.
+/// and a handful of widths), wider ones in a map; a run of rows alike is
+/// counted at once (not a row at a time into the same counter).
 pub(super) fn common_width(info: &[RowInfo]) -> usize {
     let mut small = [0usize; 64];
     let mut wide: BTreeMap<usize, usize> = BTreeMap::new();
-    for r in info.iter().filter(|r| r.data_like()) {
+    let mut rest = info;
+    while let Some((&r, after)) = rest.split_first() {
+        let run = 1 + after.iter().take_while(|x| x.0 == r.0).count();
+        rest = &rest[run..];
+        if !r.data_like() {
+            continue;
+        }
         match small.get_mut(r.width()) {
-            Some(n) => *n += 1,
-            None => *wide.entry(r.width()).or_default() += 1,
+            Some(n) => *n += run,
+            None => *wide.entry(r.width()).or_default() += run,
         }
     }
     small
