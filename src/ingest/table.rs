@@ -779,6 +779,27 @@ mod tests {
         }
     }
 
+    /// The most common data width, counted in runs: runs of every length,
+    /// text rows between them, a tie going to the wider width, and widths
+    /// past the array's 64.
+    #[test]
+    fn common_width_counts_runs() {
+        let data = |w| RowInfo::new(w, true, false);
+        let text = RowInfo::new(9, false, true);
+        let mut info = vec![text];
+        info.extend([data(3); 5]);
+        info.extend([data(2), text, data(2), data(2)]);
+        info.extend([text; 20]);
+        info.extend([data(2); 2]);
+        assert_eq!(common_width(&info), 3, "5 of width 3 against 5 of 2, a tie");
+        info.push(data(2));
+        assert_eq!(common_width(&info), 2, "6 of width 2");
+        info.extend([data(100); 7]);
+        assert_eq!(common_width(&info), 100);
+        assert_eq!(common_width(&[text, text]), 0);
+        assert_eq!(common_width(&[]), 0);
+    }
+
     impl DataColumn {
         /// Add a time of day and a date-time: the per-row path counts them.
         fn push_time_and_count(mut self) {
