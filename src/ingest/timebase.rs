@@ -206,6 +206,24 @@ fn round_to_i64(x: f64) -> i64 {
     }
 }
 
+/// The next double above `x` (`f64::next_up`, which is newer than the
+/// crate's minimum Rust).
+fn next_up(x: f64) -> f64 {
+    if x.is_nan() || x == f64::INFINITY {
+        return x;
+    }
+    if x == 0.0 {
+        return f64::from_bits(1);
+    }
+    let b = x.to_bits();
+    f64::from_bits(if x > 0.0 { b + 1 } else { b - 1 })
+}
+
+/// The next double below `x` (`f64::next_down`).
+fn next_down(x: f64) -> f64 {
+    -next_up(-x)
+}
+
 /// The least step `d` that `round_to_i64(d / dt0).max(1)` counts as two
 /// or more samples (`dt0` > 0): every smaller step, zero and negative ones
 /// included, counts as one, so it needs no division. The quotient, rounded
@@ -219,10 +237,10 @@ fn first_step_of_two(dt0: f64) -> f64 {
         if !d.is_finite() {
             break;
         }
-        match (counts_two(d), counts_two(d.next_down())) {
+        match (counts_two(d), counts_two(next_down(d))) {
             (true, false) => return d,
-            (true, true) => d = d.next_down(),
-            (false, _) => d = d.next_up(),
+            (true, true) => d = next_down(d),
+            (false, _) => d = next_up(d),
         }
     }
     f64::NEG_INFINITY
@@ -1357,6 +1375,24 @@ mod tests {
     /// The counted and the bucketed quantiles are the sorted values at
     /// the ranks, bit for bit, for steps with few and with many distinct
     /// values (zeros, negatives and repeats among them).
+    /// The neighbours of a double, as std's `next_up` / `next_down` give
+    /// them, across zero, subnormals and the largest values.
+    #[test]
+    fn next_doubles() {
+        assert_eq!(next_up(1.0), 1.0 + f64::EPSILON);
+        assert_eq!(next_down(1.0), 1.0 - f64::EPSILON / 2.0);
+        assert_eq!(next_up(0.0).to_bits(), 1);
+        assert_eq!(next_up(-0.0).to_bits(), 1);
+        assert_eq!(next_down(0.0), -f64::from_bits(1));
+        assert_eq!(next_up(-f64::from_bits(1)), -0.0);
+        assert_eq!(next_up(f64::MAX), f64::INFINITY);
+        assert_eq!(next_down(-f64::MAX), f64::NEG_INFINITY);
+        assert_eq!(next_up(f64::INFINITY), f64::INFINITY);
+        assert_eq!(next_down(f64::NEG_INFINITY), f64::NEG_INFINITY);
+        assert!(next_up(f64::NAN).is_nan());
+        assert_eq!(next_up(-1.5), -1.5 + f64::EPSILON);
+    }
+
     /// The boundary step counts steps exactly as the division does: at
     /// it, an ulp either side, and over random periods and steps.
     /// The quotient rounded from the product is the divided one: on
@@ -1378,15 +1414,15 @@ mod tests {
             let mut x = (k as f64 + 0.5) * b;
             for _ in 0..(next() * 4.0) as usize {
                 x = if next() < 0.5 {
-                    x.next_up()
+                    next_up(x)
                 } else {
-                    x.next_down()
+                    next_down(x)
                 };
             }
             for x in [
                 x,
-                x.next_up(),
-                x.next_down(),
+                next_up(x),
+                next_down(x),
                 b * k as f64 * (1.0 + 1e-9 * next()),
             ] {
                 let want = round_to_i64(x / b);
@@ -1426,7 +1462,7 @@ mod tests {
             let two = first_step_of_two(dt0);
             assert!(two.is_finite(), "{dt0}");
             assert_eq!(by_division(two, dt0), 2, "{dt0}");
-            assert_eq!(by_division(two.next_down(), dt0), 1, "{dt0}");
+            assert_eq!(by_division(next_down(two), dt0), 1, "{dt0}");
             for _ in 0..20 {
                 let d = dt0 * 4.0 * (next() - 0.25);
                 let step = if d < two { 1 } else { by_division(d, dt0) };
