@@ -213,7 +213,8 @@ fn plain_decimal(b: &[u8]) -> Option<(f64, usize)> {
     if digits == 0 || digits > 15 || f >= POW10.len() || matches!(b.get(i), Some(b'e' | b'E')) {
         return None;
     }
-    // `m` < 10^15 < 2^63: the signed conversion is exact and one instruction.
+    // `m` < 10^15: below 2^63, so the signed conversion (one instruction)
+    // takes it whole, and below 2^53, so the double holds it exactly.
     let v = m as i64 as f64 / POW10[f];
     Some((if neg { -v } else { v }, i))
 }
@@ -718,8 +719,8 @@ mod tests {
     }
 
     /// Decimals of every length up to 20 digits, with the point anywhere
-    /// and a delimiter or the line's end after them: the eight-at-a-time
-    /// digit runs give `str::parse`'s bits and stop where the number does.
+    /// and a delimiter or the line's end after them: the digit loop gives
+    /// `str::parse`'s bits and stops where the number does.
     #[test]
     fn plain_decimals_of_every_length() {
         let mut s: u64 = 11;
@@ -745,7 +746,7 @@ mod tests {
             let line = format!("{f}{tail}");
             let got = plain_decimal(line.as_bytes());
             let digits = f.bytes().filter(u8::is_ascii_digit).count();
-            if digits > 15 || f == "." || f == "-." {
+            if digits > 15 {
                 assert_eq!(got, None, "{line:?}");
                 continue;
             }
@@ -757,6 +758,42 @@ mod tests {
         assert!(taken > 100_000, "only {taken} taken");
         assert_eq!(plain_decimal(b"12345678.25e3"), None);
         assert_eq!(plain_decimal(b"0.000000001"), Some((1e-9, 11)));
+    }
+
+    /// Kept rows moved into place as a row-by-row copy moves them, for
+    /// consecutive and for scattered lines, with placeholders for the
+    /// irregular rows among them; values and kinds alike.
+    #[test]
+    fn gather_moves_rows_as_a_row_by_row_copy() {
+        let slots: Vec<f64> = (0..40).map(|i| i as f64 * 1.5 - 7.0).collect();
+        let kinds: Vec<u8> = (0..40).map(|i| (i % 3) as u8).collect();
+        let all_locs: [&[u32]; 4] = [&[3, 4, 5, 6, 7, 8], &[2, 3, 5, 9, 10, 30], &[1], &[]];
+        for locs in all_locs {
+            for irregular in [&[][..], &[(0usize, "x"), (2, "y")][..]] {
+                let irregular: Vec<(usize, &str)> = irregular
+                    .iter()
+                    .copied()
+                    .filter(|x| x.0 < locs.len())
+                    .collect();
+                let (mut v, mut k) = (Vec::new(), Vec::new());
+                for (r, &line) in locs.iter().enumerate() {
+                    let s = line as usize - 1;
+                    let placeholder = irregular.iter().any(|x| x.0 == r);
+                    v.push(if placeholder {
+                        f64::from_bits(EMPTY_BITS)
+                    } else {
+                        slots[s]
+                    });
+                    k.push(if placeholder { KIND_VALUE } else { kinds[s] });
+                }
+                let want = DataColumn::from_parts(v, Some(k));
+                let got = gather(slots.clone(), Some(kinds.clone()), locs, &irregular);
+                assert_eq!(got.len(), locs.len());
+                for r in 0..locs.len() {
+                    assert_eq!(got.get(r), want.get(r), "{locs:?} row {r}");
+                }
+            }
+        }
     }
 
     #[test]

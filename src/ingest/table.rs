@@ -242,8 +242,9 @@ impl DataColumn {
         [self.len() - empty - text, 0, 0, text]
     }
 
-    /// The values, where every cell is a finite number (no empty, text or
-    /// time cell, none of which is a finite value); else the column back.
+    /// The values, where every cell is a finite number: no empty or text
+    /// cell (both are NaN-boxed, so not finite) and no time cell (the
+    /// column has no kinds); else the column back.
     pub fn into_finite_numbers(self) -> Result<Vec<f64>, Self> {
         let finite = self.values.iter().fold(true, |ok, v| ok & v.is_finite());
         if self.kinds.is_none() && finite {
@@ -539,7 +540,7 @@ pub fn shape(
 /// The most common width among data-like rows; ties go to the wider one.
 /// Widths under 64 are counted in an array (a log has millions of rows
 /// and a handful of widths), wider ones in a map; a run of rows alike is
-/// counted at once (not a row at a time into the same counter).
+/// counted at once, so that each counter takes one add per run.
 pub(super) fn common_width(info: &[RowInfo]) -> usize {
     let mut small = [0usize; 64];
     let mut wide: BTreeMap<usize, usize> = BTreeMap::new();
@@ -638,12 +639,15 @@ fn keep_data_rows(
         .unwrap_or(first_data);
     let mut keep = Vec::with_capacity(n - first_data);
     let mut widest = 0;
-    // The usual row, data-like and of a width kept as it is, in one
-    // comparison of its description (a data-like row is never text-like).
-    let usual =
+    // A data row, kept: data-like (never text-like as well) and from
+    // `data_width` to the overlong bound wide, in one comparison of its
+    // description. Cells past the data's width (a status word on one row)
+    // belong to columns that are mostly empty; the columns stage sorts
+    // them out.
+    let data_rows =
         RowInfo::new(data_width, true, false).0..=RowInfo::new(2 * data_width + 8, true, false).0;
     for (i, r) in info.iter().enumerate().skip(first_data) {
-        if usual.contains(&r.0) {
+        if data_rows.contains(&r.0) {
             keep.push(i as u32);
             widest = widest.max(r.width());
             continue;
@@ -662,13 +666,6 @@ fn keep_data_rows(
                     2 * data_width + 8
                 ))
                 .or_default() += 1;
-            continue;
-        }
-        if is_data(r, data_width) {
-            // Cells past the usual width (a status word on one row) belong to
-            // columns that are mostly empty; the columns stage sorts them out.
-            keep.push(i as u32);
-            widest = widest.max(w);
             continue;
         }
         let last_row = i == n - 1;
@@ -760,8 +757,12 @@ mod tests {
             col.push(i, *c);
         }
         assert_eq!(col.kind_counts(), [4, 0, 0, 2]);
-        let col = col.into_finite_numbers().unwrap_err();
-        col.push_time_and_count();
+        let mut col = col.into_finite_numbers().unwrap_err();
+        // A time of day and a date-time: the per-row path counts them.
+        col.push(7, CellRef::TimeOfDay(3600.0));
+        col.push(8, CellRef::DateTime(1e9));
+        assert_eq!(col.kind_counts(), [4, 1, 1, 2]);
+        assert!(col.into_finite_numbers().is_err());
         let mut plain = DataColumn::default();
         for (i, v) in [1.0, -2.5, 1e300, 0.0].into_iter().enumerate() {
             plain.push(i, CellRef::Num(v));
@@ -798,16 +799,5 @@ mod tests {
         assert_eq!(common_width(&info), 100);
         assert_eq!(common_width(&[text, text]), 0);
         assert_eq!(common_width(&[]), 0);
-    }
-
-    impl DataColumn {
-        /// Add a time of day and a date-time: the per-row path counts them.
-        fn push_time_and_count(mut self) {
-            let n = self.len();
-            self.push(n, CellRef::TimeOfDay(3600.0));
-            self.push(n + 1, CellRef::DateTime(1e9));
-            assert_eq!(self.kind_counts(), [4, 1, 1, 2]);
-            assert!(self.into_finite_numbers().is_err());
-        }
     }
 }

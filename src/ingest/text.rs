@@ -370,8 +370,9 @@ pub(super) fn filter_line<'a>(raw: &'a str, n: usize, st: &mut LineStats<'a>) ->
 }
 
 /// [`filter_line`] for a line (its `\r` and BOM trimmed) that does not
-/// open like a number: out of the way of the data lines' path.
-#[cold]
+/// open like a number: a header, a comment, a PLX-DAQ word (a `DATA,`
+/// line among them) or a line that opens with a quote or a space. Kept
+/// out of line, so that the test for a number inlines where it is called.
 #[inline(never)]
 fn filter_other_line<'a>(line: &'a str, n: usize, st: &mut LineStats<'a>) -> Option<&'a str> {
     let t = line.trim();

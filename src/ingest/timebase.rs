@@ -248,14 +248,18 @@ fn first_step_of_two(dt0: f64) -> f64 {
 
 /// `round_to_i64(x / b)`, with `inv` = 1/b: from the product `q = x·inv`
 /// where `q` lies well inside an integer's rounding interval, else by the
-/// division. `q` is within 3.4e-16·|q| of `x / b` (three roundings of
-/// 2^-53 each), so where it is further than 1e-12·|q| from every
-/// half-integer both round to the same integer.
+/// division. Where `1/b` is a normal double, `q` is within 3.4e-16·|q|
+/// of `x / b` (three roundings of 2^-53 each: `1/b`, the product, the
+/// quotient); a subnormal `1/b` (`b` above 2^1022) adds at most 9e-16·|q|,
+/// its spacing against its size. Either is far inside the guard: where `q`
+/// is further than 1e-12·|q| from every half-integer, both round to the
+/// same integer.
 #[inline]
 fn rounded_quotient(x: f64, b: f64, inv: f64) -> i64 {
     let q = x * inv;
     let r = round_to_i64(q);
-    // Below 2^52, `r` is exact as a double and so is `q − r`.
+    // Within this range `r` and `q − r` are exact doubles (a larger |q|
+    // fails the guard in any case).
     if q.abs() < 4.5e15 && 0.5 - (q - r as f64).abs() > 1e-12 * q.abs() {
         r
     } else {
@@ -1162,7 +1166,8 @@ fn onto_grid(
         }
     }
     fill_columns(cols, &mut data, &k, len, fs, opts, &mut info, log);
-    // The grid takes the stamps' memory: no fresh pages to fault in.
+    // The grid takes the stamps' memory (it grows past it only where
+    // dropped rows are filled).
     let mut time = stamps;
     time.clear();
     time.extend((0..len).map(|i| a + b * i as f64));
@@ -1372,11 +1377,8 @@ mod tests {
         assert!((out[201] - full[201]).abs() < 1e-9);
     }
 
-    /// The counted and the bucketed quantiles are the sorted values at
-    /// the ranks, bit for bit, for steps with few and with many distinct
-    /// values (zeros, negatives and repeats among them).
-    /// The neighbours of a double, as std's `next_up` / `next_down` give
-    /// them, across zero, subnormals and the largest values.
+    /// The neighbours of a double, the values std's `next_up` and
+    /// `next_down` give, across zero, subnormals and the largest values.
     #[test]
     fn next_doubles() {
         assert_eq!(next_up(1.0), 1.0 + f64::EPSILON);
@@ -1384,7 +1386,7 @@ mod tests {
         assert_eq!(next_up(0.0).to_bits(), 1);
         assert_eq!(next_up(-0.0).to_bits(), 1);
         assert_eq!(next_down(0.0), -f64::from_bits(1));
-        assert_eq!(next_up(-f64::from_bits(1)), -0.0);
+        assert_eq!(next_up(-f64::from_bits(1)).to_bits(), (-0.0f64).to_bits());
         assert_eq!(next_up(f64::MAX), f64::INFINITY);
         assert_eq!(next_down(-f64::MAX), f64::NEG_INFINITY);
         assert_eq!(next_up(f64::INFINITY), f64::INFINITY);
@@ -1393,8 +1395,6 @@ mod tests {
         assert_eq!(next_up(-1.5), -1.5 + f64::EPSILON);
     }
 
-    /// The boundary step counts steps exactly as the division does: at
-    /// it, an ulp either side, and over random periods and steps.
     /// The quotient rounded from the product is the divided one: on
     /// random stamps, and an ulp or two either side of the half-integers.
     #[test]
@@ -1447,6 +1447,39 @@ mod tests {
         }
     }
 
+    /// Dropping duplicated rows (zero steps, either zero) leaves the
+    /// positive steps' quantiles as they were, bit for bit, as the time
+    /// base assumes when it finds them once.
+    #[test]
+    fn duplicates_leave_the_positive_steps() {
+        let mut seed: u64 = 17;
+        let mut next = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for n in [10, 1000, 100_000] {
+            let mut s = vec![-0.0];
+            let mut kept = vec![-0.0];
+            for _ in 1..n {
+                let last = *s.last().unwrap_or(&0.0);
+                if next() < 0.2 {
+                    // A duplicate: the same stamp, or the other zero.
+                    s.push(if last == 0.0 { 0.0 } else { last });
+                } else {
+                    let t = last + 0.005 * (1.0 + 0.3 * (next() - 0.5));
+                    s.push(t);
+                    kept.push(t);
+                }
+            }
+            let bits = |q: PositiveSteps| q.map(f64::to_bits);
+            assert_eq!(bits(positive_steps(&s)), bits(positive_steps(&kept)), "{n}");
+        }
+    }
+
+    /// The boundary step counts steps exactly as the division does: at
+    /// it, an ulp either side, and over random periods and steps.
     #[test]
     fn steps_below_the_boundary_are_one_sample() {
         let mut seed: u64 = 5;
@@ -1465,13 +1498,15 @@ mod tests {
             assert_eq!(by_division(next_down(two), dt0), 1, "{dt0}");
             for _ in 0..20 {
                 let d = dt0 * 4.0 * (next() - 0.25);
-                let step = if d < two { 1 } else { by_division(d, dt0) };
-                assert_eq!(step, by_division(d, dt0), "{d} / {dt0}");
+                assert_eq!(d >= two, by_division(d, dt0) >= 2, "{d} / {dt0}");
             }
         }
         assert_eq!(first_step_of_two(f64::MAX), f64::NEG_INFINITY);
     }
 
+    /// The counted and the bucketed quantiles are the sorted values at
+    /// the ranks, bit for bit, for steps with few and with many distinct
+    /// values (zeros, negatives and repeats among them).
     #[test]
     fn quantiles_are_the_sorted_values_at_the_ranks() {
         let mut seed: u64 = 11;
