@@ -1336,6 +1336,17 @@ mod tests {
         }
     }
 
+    /// Uniform draws in [0, 1) from a 64-bit LCG seeded with `seed`: the
+    /// tests' reproducible random stamps.
+    fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
     #[test]
     fn index_with_gap_and_jitter() {
         let mut s = Vec::new();
@@ -1399,13 +1410,7 @@ mod tests {
     /// random stamps, and an ulp or two either side of the half-integers.
     #[test]
     fn rounded_quotient_is_the_divided_one() {
-        let mut seed: u64 = 9;
-        let mut next = move || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = uniform(9);
         let mut near = 0;
         for _ in 0..200_000 {
             let b = 10f64.powf(-6.0 + 8.0 * next());
@@ -1452,13 +1457,7 @@ mod tests {
     /// base assumes when it finds them once.
     #[test]
     fn duplicates_leave_the_positive_steps() {
-        let mut seed: u64 = 17;
-        let mut next = move || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = uniform(17);
         for n in [10, 1000, 100_000] {
             let mut s = vec![-0.0];
             let mut kept = vec![-0.0];
@@ -1482,13 +1481,7 @@ mod tests {
     /// it, an ulp either side, and over random periods and steps.
     #[test]
     fn steps_below_the_boundary_are_one_sample() {
-        let mut seed: u64 = 5;
-        let mut next = move || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = uniform(5);
         let by_division = |d: f64, dt0: f64| round_to_i64(d / dt0).max(1);
         for _ in 0..20_000 {
             let dt0 = 10f64.powf(-7.0 + 10.0 * next());
@@ -1509,13 +1502,7 @@ mod tests {
     /// values (zeros, negatives and repeats among them).
     #[test]
     fn quantiles_are_the_sorted_values_at_the_ranks() {
-        let mut seed: u64 = 11;
-        let mut next = move || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = uniform(11);
         let ps = [0.0, 0.02, 0.5, 0.99, 1.0];
         // A quantile's bits, with every NaN (no values) as one.
         let bits = |v: f64| if v.is_nan() { u64::MAX } else { v.to_bits() };
