@@ -34,6 +34,7 @@ mod harmonic;
 // The cell table every reader fills, and the text reader: no API (the
 // cell type is re-exported as [`Cell`]).
 mod fast;
+mod quantile;
 mod resample;
 mod retime;
 mod table;

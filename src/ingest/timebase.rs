@@ -23,143 +23,19 @@
 
 use std::path::Path;
 
+use rayon::prelude::*;
+
 use super::columns::{ColumnSpec, Role, TimeKind};
+use super::quantile::{quantiles, spans, step_quantiles};
 use super::{IngestError, IngestOptions, TimeBaseInfo};
 use crate::processing::ProcessingLog;
 
 /// 2^32 ms: where an Arduino `millis()` rolls over, in seconds.
 const MILLIS_WRAP_S: f64 = 4_294_967.296;
 
-/// The rank `round((n − 1)·p)` of `n` values.
-fn rank(n: usize, p: f64) -> usize {
-    (((n - 1) as f64 * p).round() as usize).min(n - 1)
-}
-
-/// The quantiles `ps` of the values that `values()` yields: those at ranks
-/// `round((n − 1)·p)` in `f64::total_cmp` order, what indexing the sorted
-/// values gives (NaN where there are none). Found in O(n), and for many
-/// values without a copy of them: they are counted by the top 16 bits of
-/// their order key, and only the buckets that hold a rank are gathered, in
-/// one pass, and selected in.
-fn quantiles<const N: usize, I: Iterator<Item = f64>>(
-    values: impl Fn() -> I,
-    ps: [f64; N],
-) -> [f64; N] {
-    // The order key: increasing in total_cmp order.
-    let key = |x: f64| {
-        let b = x.to_bits();
-        if b >> 63 == 1 {
-            !b
-        } else {
-            b | 1 << 63
-        }
-    };
-    // A slice's map knows its length; a filter is counted.
-    let n = match values().size_hint() {
-        (lo, Some(hi)) if lo == hi => lo,
-        _ => values().count(),
-    };
-    if n == 0 {
-        return [f64::NAN; N];
-    }
-    if n < 1 << 16 {
-        // Fewer values than buckets: selected in a copy.
-        let mut v: Vec<f64> = values().collect();
-        return ps.map(|p| *v.select_nth_unstable_by(rank(n, p), f64::total_cmp).1);
-    }
-    let bucket = |x: f64| (key(x) >> 48) as usize;
-    let mut counts = vec![0usize; 1 << 16];
-    for x in values() {
-        counts[bucket(x)] += 1;
-    }
-    // Each rank's bucket and its rank within it.
-    let at = ps.map(|p| {
-        let r = rank(n, p);
-        let (mut below, mut b) = (0, 0);
-        while below + counts[b] <= r {
-            below += counts[b];
-            b += 1;
-        }
-        (b, r - below)
-    });
-    // The chosen buckets' values, gathered in one pass. Buckets are
-    // ranges of the order, so in the gathered values a rank lies past
-    // every value of the chosen buckets below its own.
-    let mut chosen = vec![false; 1 << 16];
-    for &(b, _) in &at {
-        chosen[b] = true;
-    }
-    let mut gathered: Vec<f64> = values().filter(|&x| chosen[bucket(x)]).collect();
-    at.map(|(b, r)| {
-        let before: usize = (0..b).filter(|&c| chosen[c]).map(|c| counts[c]).sum();
-        *gathered
-            .select_nth_unstable_by(before + r, f64::total_cmp)
-            .1
-    })
-}
-
 /// The median positive step of `s`.
 pub(super) fn median_positive_step(s: &[f64]) -> f64 {
     step_quantiles(s, |d| d > 0.0, [0.5])[0]
-}
-
-/// The quantiles `ps` (as [`quantiles`] gives them) of the steps `d` of
-/// `s` that `keep(d)`. A clock's steps are few distinct values (its
-/// period, give or take the rounding of its stamps), and then they are
-/// counted in one pass.
-fn step_quantiles<const N: usize>(
-    s: &[f64],
-    keep: impl Fn(f64) -> bool + Copy,
-    ps: [f64; N],
-) -> [f64; N] {
-    let steps = || s.windows(2).map(|w| w[1] - w[0]).filter(move |d| keep(*d));
-    let Some(counted) = count_distinct(steps()) else {
-        return quantiles(steps, ps);
-    };
-    let n: usize = counted.iter().map(|c| c.1).sum();
-    ps.map(|p| {
-        if n == 0 {
-            return f64::NAN;
-        }
-        let i = rank(n, p);
-        let mut below = 0;
-        counted
-            .iter()
-            .find(|c| {
-                below += c.1;
-                below > i
-            })
-            .map_or(f64::NAN, |c| c.0)
-    })
-}
-
-/// The distinct values of `v` (by their bits) with their counts, in
-/// `f64::total_cmp` order, if there are at most 128 of them.
-fn count_distinct(v: impl Iterator<Item = f64>) -> Option<Vec<(f64, usize)>> {
-    const SLOTS: usize = 256;
-    let (mut keys, mut counts) = ([0u64; SLOTS], [0usize; SLOTS]);
-    let mut distinct = 0;
-    for x in v {
-        let bits = x.to_bits();
-        let mut h = ((bits ^ (bits >> 29)).wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 56) as usize;
-        while counts[h] != 0 && keys[h] != bits {
-            h = (h + 1) % SLOTS;
-        }
-        if counts[h] == 0 {
-            distinct += 1;
-            if distinct > SLOTS / 2 {
-                return None;
-            }
-            keys[h] = bits;
-        }
-        counts[h] += 1;
-    }
-    let mut out: Vec<(f64, usize)> = (0..SLOTS)
-        .filter(|&h| counts[h] != 0)
-        .map(|h| (f64::from_bits(keys[h]), counts[h]))
-        .collect();
-    out.sort_by(|a, b| a.0.total_cmp(&b.0));
-    Some(out)
 }
 
 /// Least-squares line `s = a + b·k`.
@@ -311,9 +187,9 @@ fn indexed(s: &[f64], steps: Option<PositiveSteps>) -> (Vec<i64>, Option<(f64, f
     if dt0.is_nan() || dt0 <= 0.0 {
         return ((0..n as i64).collect(), None);
     }
-    let mut k = Vec::with_capacity(n);
-    k.push(0i64);
     if coarse {
+        let mut k = Vec::with_capacity(n);
+        k.push(0i64);
         for d in diffs() {
             let prev = *k.last().unwrap_or(&0);
             let step = if d > quantum + 1.5 * dt0 {
@@ -325,18 +201,59 @@ fn indexed(s: &[f64], steps: Option<PositiveSteps>) -> (Vec<i64>, Option<(f64, f
         }
         return (k, None);
     }
+    let mut k = index_by_steps(s, dt0);
+    let fit = refit(s, &mut k);
+    (k, fit)
+}
+
+/// The index of each stamp of `s` from its steps at the period `dt0`:
+/// `k[0] = 0`, and each step adds `round(d / dt0)`, at least 1. Each span
+/// of the pool indexes its stamps from 0, and is then moved on by the
+/// steps of the spans before it (integer sums: any split gives the same).
+fn index_by_steps(s: &[f64], dt0: f64) -> Vec<i64> {
     let two = first_step_of_two(dt0);
-    for d in diffs() {
-        let prev = *k.last().unwrap_or(&0);
-        let step = if d < two {
+    let step = |d: f64| {
+        if d < two {
             1
         } else {
             round_to_i64(d / dt0).max(1)
-        };
-        k.push(prev + step);
+        }
+    };
+    let mut k = vec![0i64; s.len()];
+    let spans = spans(s.len().saturating_sub(1));
+    let mut parts = Vec::with_capacity(spans.len());
+    let mut rest = &mut k[1..];
+    for r in &spans {
+        let (part, tail) = std::mem::take(&mut rest).split_at_mut(r.len());
+        parts.push((r.clone(), part));
+        rest = tail;
     }
-    let fit = refit(s, &mut k);
-    (k, fit)
+    let ends: Vec<i64> = parts
+        .into_par_iter()
+        .map(|(r, part)| {
+            let mut prev = 0i64;
+            for (out, w) in part.iter_mut().zip(s[r.start..r.end + 1].windows(2)) {
+                prev += step(w[1] - w[0]);
+                *out = prev;
+            }
+            prev
+        })
+        .collect();
+    let mut offset = 0i64;
+    let offsets: Vec<i64> = ends
+        .iter()
+        .map(|e| {
+            let o = offset;
+            offset += e;
+            o
+        })
+        .collect();
+    k[1..]
+        .par_chunks_mut(spans.first().map_or(1, |r| r.len().max(1)))
+        .zip(offsets)
+        .filter(|(_, o)| *o != 0)
+        .for_each(|(part, o)| part.iter_mut().for_each(|x| *x += o));
+    k
 }
 
 /// Refit the line and re-round the indices `k` of the stamps `s` against
@@ -350,6 +267,9 @@ fn refit(s: &[f64], k: &mut [i64]) -> Option<(f64, f64)> {
         }
         let inv = 1.0 / b;
         let k0 = rounded_quotient(s[0] - a, b, inv);
+        if rounds_as_before(s, k, |x| rounded_quotient(x - a, b, inv) - k0) {
+            return Some((a, b));
+        }
         let (mut prev, mut changed) = (i64::MIN, false);
         for (i, (si, ki)) in s.iter().zip(k.iter_mut()).enumerate() {
             let new = rounded_quotient(si - a, b, inv);
@@ -365,6 +285,44 @@ fn refit(s: &[f64], k: &mut [i64]) -> Option<(f64, f64)> {
     None
 }
 
+/// The rows `i` whose stamp is below the one before, ascending.
+fn backward_steps(s: &[f64]) -> Vec<usize> {
+    let found: Vec<Vec<usize>> = spans(s.len().saturating_sub(1))
+        .into_par_iter()
+        .map(|r| r.map(|i| i + 1).filter(|&i| s[i] < s[i - 1]).collect())
+        .collect();
+    found.concat()
+}
+
+/// Whether re-rounding leaves every index `k` of the stamps `s` as it is:
+/// `new(s)` of the first, and after it `max(new(s), previous + 1)`. Read
+/// in spans of the pool, each starting from its first stamp's `new`; that
+/// is its index where it is above the previous span's last one, and
+/// where it is not, `false` sends the caller to the rounding in order.
+fn rounds_as_before(s: &[f64], k: &[i64], new: impl Fn(f64) -> i64 + Sync) -> bool {
+    let ends: Vec<Option<(i64, i64)>> = spans(s.len())
+        .into_par_iter()
+        .map(|r| {
+            let first = new(s[r.start]);
+            let mut prev = first;
+            if k[r.start] != first {
+                return None;
+            }
+            for i in r.start + 1..r.end {
+                prev = new(s[i]).max(prev + 1);
+                if k[i] != prev {
+                    return None;
+                }
+            }
+            Some((first, prev))
+        })
+        .collect();
+    ends.windows(2).all(|w| match (w[0], w[1]) {
+        (Some((_, last)), Some((first, _))) => first > last,
+        _ => false,
+    }) && ends.iter().all(Option::is_some)
+}
+
 /// Rows in time order: split at backward steps; segments that chain in time
 /// (a PLX-DAQ ring buffer) are sorted; overlapping ones (a device reset, or
 /// a millis rollover) are unwrapped. Returns (the row order where it is
@@ -376,11 +334,7 @@ fn order_rows(
 ) -> (Option<Vec<usize>>, Vec<f64>, usize, usize) {
     let n = s.len();
     let mut bounds = vec![0];
-    for i in 1..n {
-        if s[i] < s[i - 1] {
-            bounds.push(i);
-        }
-    }
+    bounds.extend(backward_steps(&s));
     bounds.push(n);
     let segs: Vec<(usize, usize)> = bounds.windows(2).map(|w| (w[0], w[1])).collect();
     if segs.len() == 1 {
@@ -467,9 +421,17 @@ fn close_long_gaps(stamps: &mut [f64], log: &mut ProcessingLog) -> (usize, Optio
         return (0, Some(steps));
     }
     let limit = MAX_FILL_S.max(100.0 * dt);
+    // Before the first long gap nothing moves.
+    let first = spans(n - 1).into_par_iter().find_map_first(|r| {
+        r.map(|i| i + 1)
+            .find(|&i| stamps[i] - stamps[i - 1] > limit)
+    });
+    let Some(first) = first else {
+        return (0, Some(steps));
+    };
     let mut closed = 0;
     let mut shift = 0.0;
-    for i in 1..n {
+    for i in first..n {
         // stamps[i - 1] is already moved; stamps[i] not yet.
         let d = stamps[i] - shift - stamps[i - 1];
         if d > limit {
@@ -1045,13 +1007,13 @@ struct TimeLine {
 
 /// p50 and p99 of |stamp − (a + b·k)|, in ms.
 fn jitter(stamps: &[f64], k: &[i64], a: f64, b: f64) -> [f64; 2] {
-    let residuals = || {
-        stamps
+    let residuals = |r: std::ops::Range<usize>| {
+        stamps[r.clone()]
             .iter()
-            .zip(k)
+            .zip(&k[r])
             .map(move |(s, &kk)| ((s - (a + b * kk as f64)) * 1e3).abs())
     };
-    quantiles(residuals, [0.5, 0.99])
+    quantiles(stamps.len().min(k.len()), residuals, [0.5, 0.99])
 }
 
 /// Index the stamps of the clock `(kind, ci)` and fit the time line; with
@@ -1169,8 +1131,13 @@ fn onto_grid(
     // The grid takes the stamps' memory (it grows past it only where
     // dropped rows are filled).
     let mut time = stamps;
-    time.clear();
-    time.extend((0..len).map(|i| a + b * i as f64));
+    time.resize(len, 0.0);
+    let size = spans(len).first().map_or(1, |r| r.len().max(1));
+    time.par_chunks_mut(size).enumerate().for_each(|(c, part)| {
+        for (j, t) in part.iter_mut().enumerate() {
+            *t = a + b * (c * size + j) as f64;
+        }
+    });
     log.estimate(
         "ingest",
         format!(
@@ -1285,6 +1252,7 @@ fn rate_from_time_of_day(tod: &[f64]) -> Option<f64> {
 
 #[cfg(test)]
 mod tests {
+    use super::super::quantile::uniform;
     use super::*;
 
     #[test]
@@ -1336,15 +1304,119 @@ mod tests {
         }
     }
 
-    /// Uniform draws in [0, 1) from a 64-bit LCG seeded with `seed`: the
-    /// tests' reproducible random stamps.
-    fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
-        move || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
+    /// Stamps of a 200 Hz clock over `n` rows, rounded to `quantum` s, with
+    /// jitter of a third of a period, a dropped row in 50, a repeat in 70
+    /// and a step back in 40,000: every case the passes meet.
+    fn messy_stamps(n: usize, quantum: f64, seed: u64) -> Vec<f64> {
+        let mut next = uniform(seed);
+        let (mut t, mut stamp) = (0.0, 0.0);
+        (0..n)
+            .map(|i| {
+                let u = next();
+                if u < 0.014 {
+                    return stamp;
+                }
+                t += match i {
+                    _ if u < 0.034 => 0.010,
+                    _ if i % 40_000 == 39_999 => -0.3,
+                    _ => 0.005,
+                };
+                stamp = ((t + 0.0017 * (next() - 0.5)) / quantum).round() * quantum;
+                stamp
+            })
+            .collect()
+    }
+
+    /// The indices by steps, one span or many, are the running sum of the
+    /// rounded steps taken in order.
+    #[test]
+    fn index_by_steps_is_the_running_sum() {
+        for (n, seed) in [(2, 1), (1000, 2), (300_001, 3)] {
+            let s = messy_stamps(n, 1e-3, seed);
+            for dt0 in [0.005, 0.0049, 0.0123] {
+                let two = first_step_of_two(dt0);
+                let mut want = vec![0i64];
+                for w in s.windows(2) {
+                    let d = w[1] - w[0];
+                    let step = if d < two {
+                        1
+                    } else {
+                        round_to_i64(d / dt0).max(1)
+                    };
+                    want.push(want[want.len() - 1] + step);
+                }
+                assert_eq!(index_by_steps(&s, dt0), want, "{n} rows, {dt0}");
+            }
         }
+    }
+
+    /// The parallel check says "as before" exactly where re-rounding in
+    /// order leaves every index: on indices that round alike, on one
+    /// index moved, and where rounding is pushed on by the one before
+    /// across the spans' boundaries (a repeated stamp on each).
+    #[test]
+    fn rounds_as_before_where_rounding_in_order_does() {
+        let in_order = |s: &[f64], k: &[i64], new: &dyn Fn(f64) -> i64| {
+            let mut prev = i64::MIN;
+            s.iter().zip(k).enumerate().all(|(i, (&x, &ki))| {
+                let n = if i == 0 { new(x) } else { new(x).max(prev + 1) };
+                prev = n;
+                n == ki
+            })
+        };
+        let n = 300_001;
+        let mut s: Vec<f64> = (0..n).map(|i| i as f64 * 0.005).collect();
+        let new = |x: f64| round_to_i64(x / 0.005);
+        let k: Vec<i64> = (0..n as i64).collect();
+        assert!(rounds_as_before(&s, &k, new) && in_order(&s, &k, &new));
+        let mut moved = k.clone();
+        moved[n / 2] += 1;
+        assert!(!rounds_as_before(&s, &moved, new) && !in_order(&s, &moved, &new));
+        // Each span's first stamp repeats the one before: in order it is
+        // pushed to the next index, which the spans cannot see.
+        for r in spans(n).iter().skip(1) {
+            s[r.start] = s[r.start - 1];
+        }
+        let pushed: Vec<i64> = {
+            let mut prev = i64::MIN;
+            s.iter()
+                .enumerate()
+                .map(|(i, &x)| {
+                    prev = if i == 0 { new(x) } else { new(x).max(prev + 1) };
+                    prev
+                })
+                .collect()
+        };
+        assert!(in_order(&s, &pushed, &new));
+        assert!(!rounds_as_before(&s, &pushed, new));
+    }
+
+    /// The backward steps found in spans are those found in order, and a
+    /// long gap past the first span is closed as in order.
+    #[test]
+    fn backward_steps_and_long_gaps_across_spans() {
+        let mut s = messy_stamps(300_001, 1e-3, 9);
+        let want: Vec<usize> = (1..s.len()).filter(|&i| s[i] < s[i - 1]).collect();
+        assert_eq!(backward_steps(&s), want);
+        assert_eq!(want.len(), 7);
+        // Sorted, with one jump of 5 s late in the log.
+        s.sort_by(f64::total_cmp);
+        let at = 250_000;
+        s[at..].iter_mut().for_each(|t| *t += 5.0);
+        let mut log = ProcessingLog::new();
+        let mut closed = s.clone();
+        let (count, steps) = close_long_gaps(&mut closed, &mut log);
+        assert_eq!((count, steps), (1, None));
+        let dt = positive_steps(&s)[1];
+        let shift = s[at] - s[at - 1] - dt;
+        for (i, (c, o)) in closed.iter().zip(&s).enumerate() {
+            let want = if i < at { *o } else { o - shift };
+            assert_eq!(c.to_bits(), want.to_bits(), "row {i}");
+        }
+        assert!(log
+            .steps()
+            .iter()
+            .any(|e| e.message.contains(&format!("data row {}", at + 1))));
     }
 
     #[test]
@@ -1495,57 +1567,5 @@ mod tests {
             }
         }
         assert_eq!(first_step_of_two(f64::MAX), f64::NEG_INFINITY);
-    }
-
-    /// The counted and the bucketed quantiles are the sorted values at
-    /// the ranks, bit for bit, for steps with few and with many distinct
-    /// values (zeros, negatives and repeats among them).
-    #[test]
-    fn quantiles_are_the_sorted_values_at_the_ranks() {
-        let mut next = uniform(11);
-        let ps = [0.0, 0.02, 0.5, 0.99, 1.0];
-        // A quantile's bits, with every NaN (no values) as one.
-        let bits = |v: f64| if v.is_nan() { u64::MAX } else { v.to_bits() };
-        for case in 0..6 {
-            let n = [2, 3, 17, 1000, 100_000, 200_000][case];
-            let s: Vec<f64> = (0..n)
-                .scan(0.0, |t, i| {
-                    let u = next();
-                    *t += match case % 3 {
-                        // A clock in whole ms with the odd repeat and gap.
-                        0 => [0.0, 0.005, 0.005, 0.005, 0.010][(u * 5.0) as usize],
-                        // Jitter: every step distinct, some backwards.
-                        1 => 0.005 + 0.012 * (u - 0.6),
-                        _ => [0.0, 0.0, 1e-3, 2e-3][i % 4] * u.round(),
-                    };
-                    Some(*t)
-                })
-                .collect();
-            for keep in [|d: f64| d > 0.0, |_: f64| true] {
-                let mut sorted: Vec<f64> = s
-                    .windows(2)
-                    .map(|w| w[1] - w[0])
-                    .filter(|d| keep(*d))
-                    .collect();
-                sorted.sort_by(f64::total_cmp);
-                let want = ps.map(|p| {
-                    sorted
-                        .get(((sorted.len().max(1) - 1) as f64 * p).round() as usize)
-                        .map_or(u64::MAX, |v| v.to_bits())
-                });
-                let steps = || s.windows(2).map(|w| w[1] - w[0]).filter(move |d| keep(*d));
-                let got = step_quantiles(&s, keep, ps).map(bits);
-                assert_eq!(got, want, "case {case}, counted");
-                let got = quantiles(steps, ps).map(bits);
-                assert_eq!(got, want, "case {case}, bucketed");
-            }
-            // Values of a known count (a slice's map, as the jitter's
-            // residuals): the count is not taken by a pass.
-            let mut sorted: Vec<f64> = s.iter().map(|x| x * 3.0).collect();
-            sorted.sort_by(f64::total_cmp);
-            let want = ps.map(|p| bits(sorted[((sorted.len() - 1) as f64 * p).round() as usize]));
-            let got = quantiles(|| s.iter().map(|x| x * 3.0), ps).map(bits);
-            assert_eq!(got, want, "case {case}, sized");
-        }
     }
 }
