@@ -583,19 +583,28 @@ impl Scan<'_> {
             ..
         } = self;
         drop(info);
-        // The kept rows that took the careful path, by row.
-        let mut irregular = Vec::new();
-        let mut ci = 0;
-        for (r, d) in keep.iter_mut().enumerate() {
-            let i = *d as usize;
-            while careful.get(ci).is_some_and(|c| c.0 < i) {
-                ci += 1;
-            }
-            if careful.get(ci).is_some_and(|c| c.0 == i) {
-                irregular.push((r, careful[ci].1));
-            }
-            *d = lines[i];
-        }
+        // The kept rows that took the careful path, by row, found in
+        // parallel spans of the rows (each in order).
+        const SPAN: usize = 1 << 16;
+        let irregular: Vec<(usize, &str)> = keep
+            .par_chunks_mut(SPAN)
+            .enumerate()
+            .flat_map_iter(|(c, part)| {
+                let mut found = Vec::new();
+                let mut ci = careful.partition_point(|x| x.0 < part[0] as usize);
+                for (j, d) in part.iter_mut().enumerate() {
+                    let i = *d as usize;
+                    while careful.get(ci).is_some_and(|x| x.0 < i) {
+                        ci += 1;
+                    }
+                    if careful.get(ci).is_some_and(|x| x.0 == i) {
+                        found.push((c * SPAN + j, careful[ci].1));
+                    }
+                    *d = lines[i];
+                }
+                found
+            })
+            .collect();
         drop(lines);
         let locs = keep;
         let rows = locs.len();

@@ -4,6 +4,8 @@
 
 use std::collections::BTreeMap;
 
+use rayon::prelude::*;
+
 use super::Format;
 
 pub use crate::error::{column_letters, Location};
@@ -622,6 +624,17 @@ struct Kept {
     widest: usize,
 }
 
+/// The widest of the rows `info` where every one's description lies in
+/// `range`, else `None`; read in parallel.
+fn widest_if_all_in(info: &[RowInfo], range: &std::ops::RangeInclusive<u32>) -> Option<usize> {
+    info.par_chunks(1 << 16)
+        .map(|c| {
+            c.iter()
+                .try_fold(0, |w, r| range.contains(&r.0).then(|| w.max(r.width())))
+        })
+        .try_reduce(|| 0, |a, b| Some(a.max(b)))
+}
+
 /// Walk the rows from `first_data` on: keep the data rows, and count every
 /// other row in `skipped` by its reason.
 fn keep_data_rows(
@@ -646,6 +659,11 @@ fn keep_data_rows(
     // them out.
     let data_rows =
         RowInfo::new(data_width, true, false).0..=RowInfo::new(2 * data_width + 8, true, false).0;
+    if let Some(widest) = widest_if_all_in(&info[first_data..], &data_rows) {
+        // A clean log: every row from the first data row on is kept.
+        let keep = (first_data..n).into_par_iter().map(|i| i as u32).collect();
+        return Kept { keep, widest };
+    }
     for (i, r) in info.iter().enumerate().skip(first_data) {
         if data_rows.contains(&r.0) {
             keep.push(i as u32);
