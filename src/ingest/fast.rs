@@ -34,6 +34,10 @@ struct Plan {
     dialect: Dialect,
     width: usize,
     time: Vec<bool>,
+    /// The delimiter byte where lines of plain numbers are parsed up to
+    /// their `\n` in one go (a one-byte delimiter, a decimal point, no
+    /// time columns); else lines are found first.
+    to_newline: Option<u8>,
 }
 
 impl Plan {
@@ -65,10 +69,17 @@ impl Plan {
                 time[j] |= is_time;
             }
         }
+        let to_newline = match dialect.delim {
+            Delim::Char(d) if d.is_ascii() && !dialect.decimal_comma && !time.contains(&true) => {
+                (width > 0).then_some(d as u8)
+            }
+            _ => None,
+        };
         Self {
             dialect,
             width,
             time,
+            to_newline,
         }
     }
 }
@@ -309,6 +320,78 @@ fn regular(
     (width > 0).then(|| RowInfo::new(width, true, false))
 }
 
+/// A plain number at the start of `b` (as [`field`] reads one: finite,
+/// by the fast path or `fast_float2`), and the bytes it used.
+#[inline(always)]
+fn plain_number(b: &[u8]) -> Option<(f64, usize)> {
+    if let Some(r) = plain_decimal(b) {
+        return Some(r);
+    }
+    match fast_float2::parse_partial::<f64, _>(b) {
+        Ok((v, used)) if v.is_finite() => Some((v, used)),
+        _ => None,
+    }
+}
+
+/// The line at the start of `b` (the rest of a chunk) parsed up to its
+/// `\n` (or `\r\n`, or the chunk's end) into `out` at `slot`, where it
+/// opens like a number and every field is a plain number or empty, split
+/// at `delim`: its description, the length of the line without its line
+/// break, and whether that was `\r\n`. Such a line is one that
+/// [`filter_line`] passes whole and [`regular`] parses to the same cells;
+/// `None` sends every other line there.
+#[inline(always)]
+fn plain_line(
+    b: &[u8],
+    delim: u8,
+    out: &mut Slots<'_>,
+    slot: usize,
+) -> Option<(RowInfo, usize, bool)> {
+    let opens = b
+        .first()
+        .is_some_and(|&c| c.is_ascii_digit() || matches!(c, b'-' | b'+' | b'.'));
+    if !opens {
+        return None;
+    }
+    let w0 = out.cols.len();
+    let (mut p, mut j, mut width) = (0, 0, 0);
+    loop {
+        let at = b.get(p).copied();
+        let (cell, end) = if at.is_none() || at == Some(delim) || at == Some(b'\n') {
+            (Fast::Empty, p)
+        } else if at == Some(b'\r') {
+            return None;
+        } else {
+            let (v, used) = plain_number(&b[p..])?;
+            if j >= w0 {
+                return None;
+            }
+            width = j + 1;
+            (Fast::Num(v), p + used)
+        };
+        if j < w0 {
+            out.put(j, slot, cell);
+        }
+        j += 1;
+        match b.get(end) {
+            Some(&c) if c == delim => p = end + 1,
+            Some(b'\n') | None => {
+                for k in j..w0 {
+                    out.put(k, slot, Fast::Empty);
+                }
+                return Some((RowInfo::new(width, true, false), end, false));
+            }
+            Some(b'\r') if b.get(end + 1) == Some(&b'\n') => {
+                for k in j..w0 {
+                    out.put(k, slot, Fast::Empty);
+                }
+                return Some((RowInfo::new(width, true, false), end, true));
+            }
+            _ => return None,
+        }
+    }
+}
+
 /// What one chunk found, in line order.
 #[derive(Default)]
 struct Chunk<'a> {
@@ -337,6 +420,17 @@ fn scan_chunk<'a>(
     let (mut pos, mut n) = (start, first);
     let comma = plan.dialect.decimal_comma;
     while pos < end {
+        if let Some(d) = plan.to_newline {
+            if let Some((info, len, crlf)) = plain_line(&bytes[pos..end], d, &mut out, n - first) {
+                c.crlf |= crlf;
+                c.stats.lines += 1;
+                c.info.push(info);
+                c.lines.push(u32::try_from(n).unwrap_or(u32::MAX));
+                pos += len + 1 + usize::from(crlf);
+                n += 1;
+                continue;
+            }
+        }
         let nl = memchr::memchr(b'\n', &bytes[pos..end]).map(|i| pos + i);
         let stop = nl.unwrap_or(end);
         let raw = &text[pos..stop];
@@ -464,6 +558,13 @@ pub(super) struct Scan<'a> {
 
 /// Pass 2 over `text` in `dialect`, planned from the sniffer's `sample`.
 pub(super) fn scan<'a>(text: &'a str, dialect: Dialect, sample: &[&str]) -> Scan<'a> {
+    scan_with(text, dialect, sample, true)
+}
+
+/// [`scan`], with lines of plain numbers parsed up to their line break in
+/// one go where `to_newline` and the plan allows (else every line is found
+/// first, then filtered and parsed).
+fn scan_with<'a>(text: &'a str, dialect: Dialect, sample: &[&str], to_newline: bool) -> Scan<'a> {
     let bytes = text.as_bytes();
     let bounds = chunk_bounds(bytes);
     let newlines: Vec<usize> = bounds
@@ -472,7 +573,8 @@ pub(super) fn scan<'a>(text: &'a str, dialect: Dialect, sample: &[&str]) -> Scan
         .collect();
     // One slot per line: the line after the last `\n` is one too.
     let slots = newlines.iter().sum::<usize>() + 1;
-    let plan = Plan::new(dialect, sample, slots, bytes.len());
+    let mut plan = Plan::new(dialect, sample, slots, bytes.len());
+    plan.to_newline = plan.to_newline.filter(|_| to_newline);
     let mut cols: Vec<Vec<f64>> = (0..plan.width).map(|_| vec![0.0; slots]).collect();
     let mut kinds: Vec<Option<Vec<u8>>> = plan
         .time
@@ -822,6 +924,104 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Lines parsed up to their line break in one go are described,
+    /// numbered and stored as when each line is found first: random texts
+    /// of numbers, empties, exponents, long and signed fields, times,
+    /// `inf`, comments, headers, blank and wide lines, `\r\n`, a lone
+    /// `\r`, spaces and a last line without a break, in each delimiter.
+    #[test]
+    fn lines_to_their_break_as_lines_found_first() {
+        let mut next = crate::ingest::quantile::uniform(5);
+        let mut pick = move |n: usize| (next() * n as f64) as usize;
+        const FIELDS: &[&str] = &[
+            "0",
+            "1.5",
+            "-2.25",
+            "+3",
+            ".5",
+            "7.",
+            "1e3",
+            "-1.5E-2",
+            "12345678901234567890",
+            "0.000000000000000000001",
+            "",
+            "-inf",
+            "nan",
+            "1,5",
+            " 4",
+            "5 ",
+            "x",
+            "-",
+            "12:00:01",
+        ];
+        let mut fused = 0;
+        const ENDS: &[&str] = &["\n", "\n", "\n", "\r\n", "\r\r\n", "\r", ",\n", ";\n"];
+        for case in 0..60 {
+            let d = [',', ';', '\t'][case % 3];
+            let mut text = String::from(["t", "x", "y"].join(&d.to_string()) + "\n");
+            for _ in 0..400 {
+                match pick(40) {
+                    0 => text.push_str("# a comment\n"),
+                    1 => text.push('\n'),
+                    2 => text.push_str(&format!("time{d}value\n")),
+                    _ => {
+                        let width = [3, 3, 3, 3, 2, 1, 4, 9][pick(8)];
+                        let plain = pick(3) > 0;
+                        let cells: Vec<String> = (0..width)
+                            .map(|_| {
+                                if plain {
+                                    format!("{:.*}", pick(10), (pick(1000) as f64 - 300.0) * 1.37)
+                                } else {
+                                    // Times (which turn the one-go parse off) in a
+                                    // quarter of the cases.
+                                    FIELDS[pick(FIELDS.len() - usize::from(case % 4 != 0))]
+                                        .to_string()
+                                }
+                            })
+                            .collect();
+                        text.push_str(&cells.join(&d.to_string()));
+                        text.push_str(if plain { "\n" } else { ENDS[pick(ENDS.len())] });
+                    }
+                }
+            }
+            if case % 2 == 1 {
+                text.push_str(&format!("1{d}2{d}3"));
+            }
+            let sample: Vec<&str> = text.lines().take(100).collect();
+            let dialect = Dialect {
+                delim: Delim::Char(d),
+                decimal_comma: false,
+            };
+            let a = scan_with(&text, dialect, &sample, true);
+            let b = scan_with(&text, dialect, &sample, false);
+            fused += usize::from(a.plan.to_newline.is_some());
+            assert_eq!(a.info, b.info, "case {case}");
+            assert_eq!(a.lines, b.lines, "case {case}");
+            assert_eq!(a.careful, b.careful, "case {case}");
+            assert_eq!(
+                (a.stats.lines, a.crlf),
+                (b.stats.lines, b.crlf),
+                "case {case}"
+            );
+            // The stored cells of the lines that were not careful.
+            let careful: Vec<usize> = a.careful.iter().map(|c| c.0).collect();
+            for (i, &line) in a.lines.iter().enumerate() {
+                if careful.binary_search(&i).is_ok() {
+                    continue;
+                }
+                let slot = line as usize - 1;
+                for (ca, cb) in a.cols.iter().zip(&b.cols) {
+                    assert_eq!(
+                        ca[slot].to_bits(),
+                        cb[slot].to_bits(),
+                        "case {case}, line {line}"
+                    );
+                }
+            }
+        }
+        assert!(fused >= 40, "{fused} of 60 cases parsed lines in one go");
     }
 
     /// A clean log takes the fast path: only its header line is careful.
