@@ -235,12 +235,20 @@ impl DataColumn {
             }
             return n;
         }
-        let (mut empty, mut text) = (0usize, 0usize);
-        for v in &self.values {
-            let tag = v.to_bits() & TAG_MASK;
-            empty += usize::from(tag == EMPTY_BITS);
-            text += usize::from(tag == TEXT_TAG);
-        }
+        // Counted in chunks on the pool, each in a pass that vectorises.
+        let (empty, text) = self
+            .values
+            .par_chunks(1 << 16)
+            .map(|c| {
+                c.iter().fold((0usize, 0usize), |(e, t), v| {
+                    let tag = v.to_bits() & TAG_MASK;
+                    (
+                        e + usize::from(tag == EMPTY_BITS),
+                        t + usize::from(tag == TEXT_TAG),
+                    )
+                })
+            })
+            .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
         [self.len() - empty - text, 0, 0, text]
     }
 
@@ -248,7 +256,10 @@ impl DataColumn {
     /// cell (both are NaN-boxed, so not finite) and no time cell (the
     /// column has no kinds); else the column back.
     pub fn into_finite_numbers(self) -> Result<Vec<f64>, Self> {
-        let finite = self.values.iter().fold(true, |ok, v| ok & v.is_finite());
+        let finite = self
+            .values
+            .par_chunks(1 << 16)
+            .all(|c| c.iter().fold(true, |ok, v| ok & v.is_finite()));
         if self.kinds.is_none() && finite {
             Ok(self.values)
         } else {
