@@ -960,7 +960,7 @@ mod tests {
         const ENDS: &[&str] = &["\n", "\n", "\n", "\r\n", "\r\r\n", "\r", ",\n", ";\n"];
         for case in 0..60 {
             let d = [',', ';', '\t'][case % 3];
-            let mut text = String::from(["t", "x", "y"].join(&d.to_string()) + "\n");
+            let mut text = ["t", "x", "y"].join(&d.to_string()) + "\n";
             for _ in 0..400 {
                 match pick(40) {
                     0 => text.push_str("# a comment\n"),
