@@ -20,6 +20,9 @@ use std::time::Instant;
 
 use drumval::ingest::{load, IngestOptions, Recording};
 
+mod common;
+use common::python;
+
 /// The binary's allocator, so that `load` here is the binary's.
 #[global_allocator]
 static ALLOC: drumval::alloc::LargePages = drumval::alloc::LargePages;
@@ -67,19 +70,6 @@ fn best_of<T>(n: usize, mut f: impl FnMut() -> T) -> (f64, T) {
         out = Some(o);
     }
     (best, out.unwrap())
-}
-
-/// Run a Python peer script; its JSON line, or why not.
-fn python(args: &[&str]) -> Result<serde_json::Value, String> {
-    let o = Command::new("python3")
-        .args(args)
-        .output()
-        .map_err(|e| format!("python3 not runnable ({e})"))?;
-    if !o.status.success() {
-        let err = String::from_utf8_lossy(&o.stderr);
-        return Err(err.lines().last().unwrap_or("").to_string());
-    }
-    serde_json::from_slice(&o.stdout).map_err(|e| e.to_string())
 }
 
 fn read_f64(path: &Path) -> Vec<f64> {

@@ -19,6 +19,8 @@ use drumval::model::simulate::{simulate, states_into, uniform_times};
 use drumval::model::Drum;
 use drumval::ode::{Method, SolverOptions};
 
+mod common;
+
 const DURATION: f64 = 60.0;
 const FS: f64 = 200.0;
 const RTOL: f64 = 1e-9;
@@ -101,15 +103,13 @@ fn main() {
             .collect();
     let out = std::env::temp_dir().join(format!("drumval-bench-model-{}.f64", std::process::id()));
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tools/scipy_model.py");
-    let res = std::process::Command::new("python3")
-        .args([
-            script,
-            &DURATION.to_string(),
-            &FS.to_string(),
-            &RTOL.to_string(),
-            out.to_str().unwrap(),
-        ])
-        .output();
+    let res = common::python(&[
+        script,
+        &DURATION.to_string(),
+        &FS.to_string(),
+        &RTOL.to_string(),
+        out.to_str().unwrap(),
+    ]);
     // drumval again after SciPy, and the best of both: the machine here has
     // slow spells of a second or more (both sides' times double in them),
     // and one falling on drumval's ten runs would decide the ratio.
@@ -133,8 +133,7 @@ fn main() {
         );
     }
     match res {
-        Ok(o) if o.status.success() => {
-            let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        Ok(v) => {
             let secs = v["seconds"].as_f64().unwrap();
             let bytes = std::fs::read(&out).unwrap();
             let sc: Vec<f64> = bytes
@@ -159,14 +158,7 @@ fn main() {
                 );
             }
         }
-        Ok(o) => println!(
-            "SciPy comparison skipped: {}",
-            String::from_utf8_lossy(&o.stderr)
-                .lines()
-                .last()
-                .unwrap_or("")
-        ),
-        Err(e) => println!("SciPy comparison skipped: python3 not runnable ({e})"),
+        Err(e) => println!("SciPy comparison skipped: {e}"),
     }
     std::fs::remove_file(&out).ok();
 }

@@ -12,6 +12,8 @@ use std::time::Instant;
 use drumval::signal::integrate::{Chain, ChainConfig, ChainOutput, Method};
 use drumval::signal::spectrum::welch;
 
+mod common;
+
 const N: usize = 10_000_000;
 const FS: f64 = 200.0;
 
@@ -85,20 +87,19 @@ fn compare_with_scipy() {
     let (t_welch, (_, p)) = best_of_3(|| welch(&x, FS, 512, 256).unwrap());
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tools/scipy_signal.py");
     let d_path = path.with_extension("scipy-displacement.f64");
-    let out = std::process::Command::new("python3")
-        .arg(script)
-        .arg(&path)
-        .arg(FS.to_string())
-        .arg(&d_path)
-        .output();
+    let out = common::python(&[
+        script,
+        path.to_str().unwrap(),
+        &FS.to_string(),
+        d_path.to_str().unwrap(),
+    ]);
     std::fs::remove_file(&path).ok();
     println!("\n== drumval vs SciPy, same input, {N} samples at {FS} Hz");
     println!(
         "drumval: chain {t_chain:.3} s (outputs reused; {t_fresh:.3} s with fresh outputs), welch {t_welch:.3} s"
     );
     match out {
-        Ok(o) if o.status.success() => {
-            let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        Ok(v) => {
             let (sc, sw) = (
                 v["chain_s"].as_f64().unwrap(),
                 v["welch_s"].as_f64().unwrap(),
@@ -129,14 +130,7 @@ fn compare_with_scipy() {
                 ((psum - ws) / ws).abs()
             );
         }
-        Ok(o) => println!(
-            "SciPy comparison skipped: {}",
-            String::from_utf8_lossy(&o.stderr)
-                .lines()
-                .last()
-                .unwrap_or("")
-        ),
-        Err(e) => println!("SciPy comparison skipped: python3 not runnable ({e})"),
+        Err(e) => println!("SciPy comparison skipped: {e}"),
     }
 }
 

@@ -15,6 +15,8 @@ use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
 
+mod common;
+
 const DURATION: &str = "30";
 const FS: &str = "100";
 const RTOL: &str = "1e-9";
@@ -81,15 +83,13 @@ fn main() {
     });
     let before = (best(&tmp, 20), shm.as_deref().map(|p| best(p, 20)));
     let sc_out = tmp.with_extension("scipy.f64");
-    let res = Command::new("python3")
-        .args([
-            concat!(env!("CARGO_MANIFEST_DIR"), "/tools/scipy_model.py"),
-            DURATION,
-            FS,
-            RTOL,
-            sc_out.to_str().unwrap(),
-        ])
-        .output();
+    let res = common::python(&[
+        concat!(env!("CARGO_MANIFEST_DIR"), "/tools/scipy_model.py"),
+        DURATION,
+        FS,
+        RTOL,
+        sc_out.to_str().unwrap(),
+    ]);
     let after = (best(&tmp, 20), shm.as_deref().map(|p| best(p, 20)));
     let disk = before.0.min(after.0);
     let ram = before.1.zip(after.1).map(|(a, b)| a.min(b));
@@ -105,8 +105,7 @@ fn main() {
         println!("drumval process, CSV into /dev/shm: {:.2} ms", r * 1e3);
     }
     match res {
-        Ok(o) if o.status.success() => {
-            let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        Ok(v) => {
             let secs = v["seconds"].as_f64().unwrap();
             let sc: Vec<f64> = std::fs::read(&sc_out)
                 .unwrap()
@@ -131,14 +130,7 @@ fn main() {
                 agreement(&tmp, &sc)
             );
         }
-        Ok(o) => println!(
-            "SciPy comparison skipped: {}",
-            String::from_utf8_lossy(&o.stderr)
-                .lines()
-                .last()
-                .unwrap_or("")
-        ),
-        Err(e) => println!("SciPy comparison skipped: python3 not runnable ({e})"),
+        Err(e) => println!("SciPy comparison skipped: {e}"),
     }
     for p in [Some(tmp.clone()), shm, Some(sc_out)].into_iter().flatten() {
         std::fs::remove_file(p).ok();
