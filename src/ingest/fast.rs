@@ -3,8 +3,9 @@
 //!
 //! The sniffer has the dialect and, from its sample, the data's width and
 //! which columns hold times. [`scan`] cuts the text into chunks at line
-//! ends, runs them on the rayon pool, and sends every line through the
-//! same line filter as before ([`filter_line`]). A data line whose fields
+//! ends and runs them on the rayon pool. A line of plain numbers is parsed
+//! up to its line break in one go ([`plain_line`]); every other line goes
+//! through the line filter ([`filter_line`]) first. A data line whose fields
 //! are all plain numbers, times or empty, and that is no wider than the
 //! sample's data, is *regular*: its numbers are parsed by `fast-float2`
 //! (correctly rounded, so bit for bit what `str::parse` gives) and written
@@ -70,7 +71,10 @@ impl Plan {
             }
         }
         let to_newline = match dialect.delim {
-            Delim::Char(d) if d.is_ascii() && !dialect.decimal_comma && !time.contains(&true) => {
+            // Not a byte that a number or a line break holds.
+            Delim::Char(d @ (',' | ';' | '\t'))
+                if !dialect.decimal_comma && !time.contains(&true) =>
+            {
                 (width > 0).then_some(d as u8)
             }
             _ => None,
@@ -320,8 +324,10 @@ fn regular(
     (width > 0).then(|| RowInfo::new(width, true, false))
 }
 
-/// A plain number at the start of `b` (as [`field`] reads one: finite,
-/// by the fast path or `fast_float2`), and the bytes it used.
+/// A plain number at the start of `b`, and the bytes it used: the plain
+/// decimal where there is one, else what `fast_float2` reads, if finite.
+/// [`field`] reads the same where the number ends at a delimiter or the
+/// line's end, the only case [`plain_line`] keeps.
 #[inline(always)]
 fn plain_number(b: &[u8]) -> Option<(f64, usize)> {
     if let Some(r) = plain_decimal(b) {
@@ -354,13 +360,12 @@ fn plain_line(
         return None;
     }
     let w0 = out.cols.len();
+    let crlf_at = |i: usize| b.get(i) == Some(&b'\r') && b.get(i + 1) == Some(&b'\n');
     let (mut p, mut j, mut width) = (0, 0, 0);
-    loop {
+    let (end, crlf) = loop {
         let at = b.get(p).copied();
-        let (cell, end) = if at.is_none() || at == Some(delim) || at == Some(b'\n') {
+        let (cell, end) = if at.is_none() || at == Some(delim) || at == Some(b'\n') || crlf_at(p) {
             (Fast::Empty, p)
-        } else if at == Some(b'\r') {
-            return None;
         } else {
             let (v, used) = plain_number(&b[p..])?;
             if j >= w0 {
@@ -375,21 +380,15 @@ fn plain_line(
         j += 1;
         match b.get(end) {
             Some(&c) if c == delim => p = end + 1,
-            Some(b'\n') | None => {
-                for k in j..w0 {
-                    out.put(k, slot, Fast::Empty);
-                }
-                return Some((RowInfo::new(width, true, false), end, false));
-            }
-            Some(b'\r') if b.get(end + 1) == Some(&b'\n') => {
-                for k in j..w0 {
-                    out.put(k, slot, Fast::Empty);
-                }
-                return Some((RowInfo::new(width, true, false), end, true));
-            }
+            Some(b'\n') | None => break (end, false),
+            _ if crlf_at(end) => break (end, true),
             _ => return None,
         }
+    };
+    for k in j..w0 {
+        out.put(k, slot, Fast::Empty);
     }
+    (width > 0).then(|| (RowInfo::new(width, true, false), end, crlf))
 }
 
 /// What one chunk found, in line order.
@@ -687,7 +686,7 @@ impl Scan<'_> {
         drop(info);
         // The kept rows that took the careful path, by row, found in
         // parallel spans of the rows (each in order).
-        const SPAN: usize = 1 << 16;
+        const SPAN: usize = super::POOL_CHUNK;
         let irregular: Vec<(usize, &str)> = keep
             .par_chunks_mut(SPAN)
             .enumerate()
@@ -926,15 +925,17 @@ mod tests {
         }
     }
 
-    /// Lines parsed up to their line break in one go are described,
-    /// numbered and stored as when each line is found first: random texts
-    /// of numbers, empties, exponents, long and signed fields, times,
-    /// `inf`, comments, headers, blank and wide lines, `\r\n`, a lone
-    /// `\r`, spaces and a last line without a break, in each delimiter.
-    #[test]
-    fn lines_to_their_break_as_lines_found_first() {
-        let mut next = crate::ingest::quantile::uniform(5);
-        let mut pick = move |n: usize| (next() * n as f64) as usize;
+    /// A random text for [`lines_to_their_break_as_lines_found_first`]:
+    /// a header, then `lines` lines of plain numbers (ending in `\n`,
+    /// `\r\n`, or a delimiter before either), of assorted fields and
+    /// endings, comments, blank lines, text and BOMs, split at `d`; times
+    /// among the fields where `times`.
+    fn random_text(
+        pick: &mut impl FnMut(usize) -> usize,
+        d: char,
+        lines: usize,
+        times: bool,
+    ) -> String {
         const FIELDS: &[&str] = &[
             "0",
             "1.5",
@@ -956,72 +957,142 @@ mod tests {
             "-",
             "12:00:01",
         ];
-        let mut fused = 0;
         const ENDS: &[&str] = &["\n", "\n", "\n", "\r\n", "\r\r\n", "\r", ",\n", ";\n"];
-        for case in 0..60 {
-            let d = [',', ';', '\t'][case % 3];
-            let mut text = ["t", "x", "y"].join(&d.to_string()) + "\n";
-            for _ in 0..400 {
-                match pick(40) {
-                    0 => text.push_str("# a comment\n"),
-                    1 => text.push('\n'),
-                    2 => text.push_str(&format!("time{d}value\n")),
-                    _ => {
-                        let width = [3, 3, 3, 3, 2, 1, 4, 9][pick(8)];
-                        let plain = pick(3) > 0;
-                        let cells: Vec<String> = (0..width)
-                            .map(|_| {
-                                if plain {
-                                    format!("{:.*}", pick(10), (pick(1000) as f64 - 300.0) * 1.37)
-                                } else {
-                                    // Times (which turn the one-go parse off) in a
-                                    // quarter of the cases.
-                                    FIELDS[pick(FIELDS.len() - usize::from(case % 4 != 0))]
-                                        .to_string()
-                                }
-                            })
-                            .collect();
-                        text.push_str(&cells.join(&d.to_string()));
-                        text.push_str(if plain { "\n" } else { ENDS[pick(ENDS.len())] });
-                    }
+        let d_s = d.to_string();
+        let mut text = ["t", "x", "y"].join(&d_s) + "\n";
+        for _ in 0..lines {
+            match pick(40) {
+                0 => text.push_str("# a comment\n"),
+                1 => text.push('\n'),
+                2 => text.push_str(&format!("time{d}value\n")),
+                3 => text.push_str(&format!("\u{feff}1{d}2{d}3\n")),
+                _ => {
+                    let width = [3, 3, 3, 3, 2, 1, 4, 9][pick(8)];
+                    let plain = pick(3) > 0;
+                    let cells: Vec<String> = (0..width)
+                        .map(|_| match plain {
+                            true => format!("{:.*}", pick(10), (pick(1000) as f64 - 300.0) * 1.37),
+                            false => FIELDS[pick(FIELDS.len() - usize::from(!times))].to_string(),
+                        })
+                        .collect();
+                    text.push_str(&cells.join(&d_s));
+                    let plain_end: String = match pick(4) {
+                        0 => "\n".into(),
+                        1 => "\r\n".into(),
+                        2 => format!("{d}\n"),
+                        _ => format!("{d}\r\n"),
+                    };
+                    text.push_str(if plain {
+                        &plain_end
+                    } else {
+                        ENDS[pick(ENDS.len())]
+                    });
                 }
             }
+        }
+        text
+    }
+
+    /// `text` scanned with and without lines parsed in one go: the same
+    /// descriptions, line numbers, careful lines, counts and stored cells
+    /// of the lines that were not careful; whether it was parsed in one go.
+    fn scans_alike(text: &str, dialect: Dialect, what: &str) -> bool {
+        let sample: Vec<&str> = text.lines().take(100).collect();
+        let a = scan_with(text, dialect, &sample, true);
+        let b = scan_with(text, dialect, &sample, false);
+        assert_eq!(a.info, b.info, "{what}");
+        assert_eq!(a.lines, b.lines, "{what}");
+        assert_eq!(a.careful, b.careful, "{what}");
+        assert_eq!((a.stats.lines, a.crlf), (b.stats.lines, b.crlf), "{what}");
+        let careful: Vec<usize> = a.careful.iter().map(|c| c.0).collect();
+        for (i, &line) in a.lines.iter().enumerate() {
+            if careful.binary_search(&i).is_ok() {
+                continue;
+            }
+            let slot = line as usize - 1;
+            for (ca, cb) in a.cols.iter().zip(&b.cols) {
+                assert_eq!(
+                    ca[slot].to_bits(),
+                    cb[slot].to_bits(),
+                    "{what}, line {line}"
+                );
+            }
+        }
+        a.plan.to_newline.is_some()
+    }
+
+    /// Lines parsed up to their line break in one go are described,
+    /// numbered and stored as when each line is found first, over random
+    /// texts ([`random_text`]) in each delimiter, with a last line without
+    /// a break, and one text of several chunks; a decimal comma turns the
+    /// one-go parse off.
+    #[test]
+    fn lines_to_their_break_as_lines_found_first() {
+        let mut next = crate::ingest::uniform(5);
+        let mut pick = move |n: usize| (next() * n as f64) as usize;
+        let mut fused = 0;
+        for case in 0..60 {
+            let d = [',', ';', '\t'][case % 3];
+            // Times (which turn the one-go parse off) in a quarter of the cases.
+            let mut text = random_text(&mut pick, d, 400, case % 4 == 0);
             if case % 2 == 1 {
                 text.push_str(&format!("1{d}2{d}3"));
             }
-            let sample: Vec<&str> = text.lines().take(100).collect();
             let dialect = Dialect {
                 delim: Delim::Char(d),
                 decimal_comma: false,
             };
-            let a = scan_with(&text, dialect, &sample, true);
-            let b = scan_with(&text, dialect, &sample, false);
-            fused += usize::from(a.plan.to_newline.is_some());
-            assert_eq!(a.info, b.info, "case {case}");
-            assert_eq!(a.lines, b.lines, "case {case}");
-            assert_eq!(a.careful, b.careful, "case {case}");
-            assert_eq!(
-                (a.stats.lines, a.crlf),
-                (b.stats.lines, b.crlf),
-                "case {case}"
-            );
-            // The stored cells of the lines that were not careful.
-            let careful: Vec<usize> = a.careful.iter().map(|c| c.0).collect();
-            for (i, &line) in a.lines.iter().enumerate() {
-                if careful.binary_search(&i).is_ok() {
-                    continue;
-                }
-                let slot = line as usize - 1;
-                for (ca, cb) in a.cols.iter().zip(&b.cols) {
-                    assert_eq!(
-                        ca[slot].to_bits(),
-                        cb[slot].to_bits(),
-                        "case {case}, line {line}"
-                    );
-                }
-            }
+            fused += usize::from(scans_alike(&text, dialect, &format!("case {case}")));
         }
         assert!(fused >= 40, "{fused} of 60 cases parsed lines in one go");
+        let big = random_text(&mut pick, ',', 250_000, false);
+        assert!(big.len() > 2 * MIN_CHUNK);
+        let comma = Dialect {
+            delim: Delim::Char(','),
+            decimal_comma: false,
+        };
+        assert!(scans_alike(&big, comma, "several chunks"));
+        let decimal_comma = Dialect {
+            delim: Delim::Char(';'),
+            decimal_comma: true,
+        };
+        assert!(!scans_alike(
+            &big.replace(',', ";"),
+            decimal_comma,
+            "decimal comma"
+        ));
+    }
+
+    /// Kept rows across many of the row mapping's spans, careful ones
+    /// among them (a field with a space before it, on either side of a
+    /// span's edge) and skipped text rows between them (one just before a
+    /// span's first row): every kept row's value lands at its place.
+    #[test]
+    fn careful_rows_across_spans_keep_their_places() {
+        const SPAN: usize = super::super::POOL_CHUNK;
+        let rows = 3 * SPAN + 1000;
+        let careful = |i: usize| i % 997 == 5 || [SPAN - 1, SPAN, 2 * SPAN].contains(&i);
+        let mut text = String::from("t,value\n");
+        for i in 0..rows {
+            if i % 1009 == 3 || i == 2 * SPAN {
+                text.push_str("marker,here\n");
+            }
+            let t = i as f64 / 100.0;
+            let space = if careful(i) { " " } else { "" };
+            text.push_str(&format!("{t:.2},{space}{i}\n"));
+        }
+        let rec = crate::ingest::load_bytes(
+            Path::new("spans.csv"),
+            text.as_bytes(),
+            &crate::ingest::IngestOptions::default(),
+        )
+        .unwrap();
+        let value = rec.channel_by_name("value").unwrap();
+        assert_eq!(value.data.len(), rows);
+        for (i, v) in value.data.iter().enumerate() {
+            assert_eq!(*v, i as f64, "row {i}");
+        }
+        assert_eq!(rec.time.len(), rows);
     }
 
     /// A clean log takes the fast path: only its header line is careful.

@@ -6,29 +6,37 @@
 //! in `f64::total_cmp` order, what indexing the sorted values gives. The
 //! values come from a *source* of positions (a slice's steps, or its
 //! residuals), each position giving at most one value; the source is read
-//! in spans on the pool's threads, and only counts, not values, are
-//! combined across spans, so the result is the same bits for any split.
+//! in spans on the pool's threads. Counts are added across spans, and the
+//! values near a rank are gathered from all of them in no set order: a
+//! rank of the `total_cmp` order names one bit pattern, so any split gives
+//! the same result.
 
 use std::ops::Range;
 
 use rayon::prelude::*;
 
-/// Fewer positions than this are read in one span.
-const PAR_MIN: usize = 1 << 16;
+/// Each span holds at least this many positions (but a lone one).
+const PAR_MIN: usize = super::POOL_CHUNK;
 
-/// `0..n` cut into consecutive spans for the pool: one for few positions.
+/// The length of the spans of `0..n` (the last may be shorter): two for
+/// each thread of the pool, up to 16, each of at least [`PAR_MIN`]
+/// positions; `n` itself where that makes one span.
+pub(super) fn span_size(n: usize) -> usize {
+    let pieces = (2 * rayon::current_num_threads())
+        .min(n / PAR_MIN)
+        .clamp(1, 16);
+    n.div_ceil(pieces).max(1)
+}
+
+/// `0..n` cut into consecutive spans of [`span_size`] for the pool (none
+/// for `n` = 0).
 pub(super) fn spans(n: usize) -> Vec<Range<usize>> {
-    let pieces = if n < PAR_MIN {
-        1
-    } else {
-        (2 * rayon::current_num_threads()).clamp(1, 16)
-    };
-    let size = n.div_ceil(pieces).max(1);
+    let size = span_size(n);
     (0..n).step_by(size).map(|a| a..(a + size).min(n)).collect()
 }
 
 /// The rank `round((n − 1)·p)` of `n` values.
-pub(super) fn rank(n: usize, p: f64) -> usize {
+fn rank(n: usize, p: f64) -> usize {
     (((n - 1) as f64 * p).round() as usize).min(n - 1)
 }
 
@@ -60,6 +68,9 @@ pub(super) fn quantiles<const N: usize, I>(
 where
     I: Iterator<Item = f64>,
 {
+    if positions == 0 {
+        return [f64::NAN; N];
+    }
     if positions < PAR_MIN {
         // Fewer values than buckets: selected in a copy.
         let mut v: Vec<f64> = values(0..positions).collect();
@@ -215,31 +226,29 @@ pub(super) fn step_quantiles<const N: usize>(
     })
 }
 
-/// Seeded uniform draws in [0, 1), for the ingest tests.
-#[cfg(test)]
-pub(super) fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
-    move || {
-        seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (seed >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
 #[cfg(test)]
 mod tests {
+    use super::super::uniform;
     use super::*;
 
-    /// Spans cover `0..n` in order, without overlap, at every size.
+    /// Spans cover `0..n` in order, without overlap, at every size, each
+    /// of about [`PAR_MIN`] positions or more where there are several.
     #[test]
     fn spans_cover_the_positions() {
-        for n in [0, 1, 2, PAR_MIN - 1, PAR_MIN, PAR_MIN + 1, 1_000_003] {
+        for n in [0, 1, 2, PAR_MIN, 2 * PAR_MIN - 1, 2 * PAR_MIN, 1_000_003] {
             let s = spans(n);
             assert_eq!(s.first().map_or(0, |r| r.start), 0, "{n}");
             assert_eq!(s.last().map_or(0, |r| r.end), n, "{n}");
             assert!(s.windows(2).all(|w| w[0].end == w[1].start), "{n}");
             assert!(s.iter().all(|r| !r.is_empty()), "{n}");
-            assert_eq!(s.len() > 1, n >= PAR_MIN, "{n}");
+            assert_eq!(s.len() > 1, n >= 2 * PAR_MIN, "{n}");
+            if s.len() > 1 {
+                assert!(s.iter().all(|r| r.len() >= PAR_MIN / 2), "{n}");
+                assert!(
+                    s[..s.len() - 1].iter().all(|r| r.len() == span_size(n)),
+                    "{n}"
+                );
+            }
         }
     }
 
@@ -298,22 +307,38 @@ mod tests {
             let got = quantiles(n, |r| s[r].iter().map(|x| x * 3.0), ps).map(bits);
             assert_eq!(got, want, "case {case}, every position");
         }
+        // Many positions, every value filtered out, and no positions: no
+        // quantile.
+        let none = quantiles(3 * PAR_MIN, |r| r.map(|i| i as f64).filter(|_| false), ps);
+        assert!(none.iter().all(|q| q.is_nan()));
+        assert!(quantiles(0, |r| r.map(|i| i as f64), ps)
+            .iter()
+            .all(|q| q.is_nan()));
     }
 
     /// Distinct values are counted across spans as in one: the same
-    /// values and counts in order, `None` from the 129th distinct value
-    /// on, wherever in the positions the values lie.
+    /// values and counts in order, and `None` from the 129th distinct
+    /// value on, where every span holds them all and where each span holds
+    /// few and only their union is too many.
     #[test]
     fn distinct_values_counted_across_spans() {
         let n = 4 * PAR_MIN + 7;
-        for distinct in [1, 2, 127, 128, 129, 400] {
-            // Each value once near the end (in the last span), the rest
-            // spread over every span; -0.0 and 0.0 are distinct.
+        let spans = spans(n);
+        assert!(spans.len() >= 2);
+        let span_of = |i: usize| spans.iter().position(|r| r.contains(&i)).unwrap();
+        let later = spans.len() - 1;
+        let cases = [1, 2, 127, 128, 129, 400].map(|d| (d, false));
+        for (distinct, apart) in cases.into_iter().chain([(128, true), (129, true)]) {
+            // Together: each value once near the end (in the last span),
+            // the rest spread over every span. Apart: the first span holds
+            // all but one value for each later span, which holds its own.
+            // -0.0 and 0.0 are distinct.
             let value = |i: usize| {
-                let v = if i + distinct >= n {
-                    i + distinct - n
-                } else {
-                    i % distinct
+                let v = match apart {
+                    false if i + distinct >= n => i + distinct - n,
+                    false => i % distinct,
+                    true if span_of(i) == 0 => i % (distinct - later),
+                    true => distinct - later + span_of(i) - 1,
                 };
                 if v == 0 {
                     -0.0
@@ -323,7 +348,7 @@ mod tests {
             };
             let got = count_distinct(n, |r| r.map(value));
             if distinct > MAX_DISTINCT {
-                assert!(got.is_none(), "{distinct}");
+                assert!(got.is_none(), "{distinct}, {apart}");
                 continue;
             }
             let mut want: Vec<(f64, usize)> = Vec::new();
@@ -337,7 +362,8 @@ mod tests {
             }
             let bits =
                 |v: &[(f64, usize)]| v.iter().map(|c| (c.0.to_bits(), c.1)).collect::<Vec<_>>();
-            assert_eq!(bits(&got.unwrap()), bits(&want), "{distinct}");
+            assert_eq!(want.len(), distinct, "{distinct}, {apart}");
+            assert_eq!(bits(&got.unwrap()), bits(&want), "{distinct}, {apart}");
         }
     }
 }

@@ -238,7 +238,7 @@ impl DataColumn {
         // Counted in chunks on the pool, each in a pass that vectorises.
         let (empty, text) = self
             .values
-            .par_chunks(1 << 16)
+            .par_chunks(super::POOL_CHUNK)
             .map(|c| {
                 c.iter().fold((0usize, 0usize), |(e, t), v| {
                     let tag = v.to_bits() & TAG_MASK;
@@ -258,7 +258,7 @@ impl DataColumn {
     pub fn into_finite_numbers(self) -> Result<Vec<f64>, Self> {
         let finite = self
             .values
-            .par_chunks(1 << 16)
+            .par_chunks(super::POOL_CHUNK)
             .all(|c| c.iter().fold(true, |ok, v| ok & v.is_finite()));
         if self.kinds.is_none() && finite {
             Ok(self.values)
@@ -638,7 +638,7 @@ struct Kept {
 /// The widest of the rows `info` where every one's description lies in
 /// `range`, else `None`; read in parallel.
 fn widest_if_all_in(info: &[RowInfo], range: &std::ops::RangeInclusive<u32>) -> Option<usize> {
-    info.par_chunks(1 << 16)
+    info.par_chunks(super::POOL_CHUNK)
         .map(|c| {
             c.iter()
                 .try_fold(0, |w, r| range.contains(&r.0).then(|| w.max(r.width())))
@@ -657,12 +657,6 @@ fn keep_data_rows(
     skipped: &mut BTreeMap<String, usize>,
 ) -> Kept {
     let n = info.len();
-    let last_data = info
-        .iter()
-        .rposition(|r| is_data(r, data_width))
-        .unwrap_or(first_data);
-    let mut keep = Vec::with_capacity(n - first_data);
-    let mut widest = 0;
     // A data row, kept: data-like (never text-like as well) and from
     // `data_width` to the overlong bound wide, in one comparison of its
     // description. Cells past the data's width (a status word on one row)
@@ -675,6 +669,12 @@ fn keep_data_rows(
         let keep = (first_data..n).into_par_iter().map(|i| i as u32).collect();
         return Kept { keep, widest };
     }
+    let last_data = info
+        .iter()
+        .rposition(|r| is_data(r, data_width))
+        .unwrap_or(first_data);
+    let mut keep = Vec::with_capacity(n - first_data);
+    let mut widest = 0;
     for (i, r) in info.iter().enumerate().skip(first_data) {
         if data_rows.contains(&r.0) {
             keep.push(i as u32);

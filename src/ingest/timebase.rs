@@ -26,7 +26,7 @@ use std::path::Path;
 use rayon::prelude::*;
 
 use super::columns::{ColumnSpec, Role, TimeKind};
-use super::quantile::{quantiles, spans, step_quantiles};
+use super::quantile::{quantiles, span_size, spans, step_quantiles};
 use super::{IngestError, IngestOptions, TimeBaseInfo};
 use crate::processing::ProcessingLog;
 
@@ -220,19 +220,18 @@ fn index_by_steps(s: &[f64], dt0: f64) -> Vec<i64> {
         }
     };
     let mut k = vec![0i64; s.len()];
-    let spans = spans(s.len().saturating_sub(1));
-    let mut parts = Vec::with_capacity(spans.len());
-    let mut rest = &mut k[1..];
-    for r in &spans {
-        let (part, tail) = std::mem::take(&mut rest).split_at_mut(r.len());
-        parts.push((r.clone(), part));
-        rest = tail;
+    if s.len() < 2 {
+        return k;
     }
-    let ends: Vec<i64> = parts
-        .into_par_iter()
-        .map(|(r, part)| {
+    // One chunk a span of the steps, the same chunks in both passes.
+    let size = span_size(s.len() - 1);
+    let ends: Vec<i64> = k[1..]
+        .par_chunks_mut(size)
+        .enumerate()
+        .map(|(c, part)| {
+            let first = c * size;
             let mut prev = 0i64;
-            for (out, w) in part.iter_mut().zip(s[r.start..r.end + 1].windows(2)) {
+            for (out, w) in part.iter_mut().zip(s[first..].windows(2)) {
                 prev += step(w[1] - w[0]);
                 *out = prev;
             }
@@ -249,7 +248,7 @@ fn index_by_steps(s: &[f64], dt0: f64) -> Vec<i64> {
         })
         .collect();
     k[1..]
-        .par_chunks_mut(spans.first().map_or(1, |r| r.len().max(1)))
+        .par_chunks_mut(size)
         .zip(offsets)
         .filter(|(_, o)| *o != 0)
         .for_each(|(part, o)| part.iter_mut().for_each(|x| *x += o));
@@ -1131,13 +1130,8 @@ fn onto_grid(
     // The grid takes the stamps' memory (it grows past it only where
     // dropped rows are filled).
     let mut time = stamps;
-    time.resize(len, 0.0);
-    let size = spans(len).first().map_or(1, |r| r.len().max(1));
-    time.par_chunks_mut(size).enumerate().for_each(|(c, part)| {
-        for (j, t) in part.iter_mut().enumerate() {
-            *t = a + b * (c * size + j) as f64;
-        }
-    });
+    time.clear();
+    time.par_extend((0..len).into_par_iter().map(|i| a + b * i as f64));
     log.estimate(
         "ingest",
         format!(
@@ -1252,7 +1246,7 @@ fn rate_from_time_of_day(tod: &[f64]) -> Option<f64> {
 
 #[cfg(test)]
 mod tests {
-    use super::super::quantile::uniform;
+    use super::super::uniform;
     use super::*;
 
     #[test]
@@ -1389,6 +1383,19 @@ mod tests {
         };
         assert!(in_order(&s, &pushed, &new));
         assert!(!rounds_as_before(&s, &pushed, new));
+        // The indices each span gives from its own first stamp: alike
+        // within every span, and only the spans' boundaries (a first index
+        // not above the last before it) tell them from rounding in order.
+        let by_span: Vec<i64> = {
+            let mut k = pushed.clone();
+            for r in spans(n).iter().skip(1) {
+                k[r.start] = new(s[r.start]);
+            }
+            k
+        };
+        assert!(spans(n).len() > 1 && by_span != pushed);
+        assert!(!in_order(&s, &by_span, &new));
+        assert!(!rounds_as_before(&s, &by_span, new));
     }
 
     /// The backward steps found in spans are those found in order, and a
