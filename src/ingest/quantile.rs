@@ -15,12 +15,13 @@ use std::ops::Range;
 
 use rayon::prelude::*;
 
-/// Each span holds at least this many positions (but a lone one).
+/// The fewest positions of a span, but the last (a little shorter at
+/// most) and a lone one.
 const PAR_MIN: usize = super::POOL_CHUNK;
 
 /// The length of the spans of `0..n` (the last may be shorter): two for
-/// each thread of the pool, up to 16, each of at least [`PAR_MIN`]
-/// positions; `n` itself where that makes one span.
+/// each thread of the pool, up to 16, and at most one for each
+/// [`PAR_MIN`] positions; `n` itself where that makes one span.
 pub(super) fn span_size(n: usize) -> usize {
     let pieces = (2 * rayon::current_num_threads())
         .min(n / PAR_MIN)
