@@ -36,8 +36,8 @@ struct Plan {
     width: usize,
     time: Vec<bool>,
     /// The delimiter byte where lines of plain numbers are parsed up to
-    /// their `\n` in one go (a one-byte delimiter, a decimal point, no
-    /// time columns); else lines are found first.
+    /// their `\n` in one go (`,`, `;` or tab, a decimal point, no time
+    /// columns); else lines are found first.
     to_newline: Option<u8>,
 }
 

@@ -35,21 +35,6 @@ mod harmonic;
 // cell type is re-exported as [`Cell`]).
 mod fast;
 mod quantile;
-
-/// The fewest items a pass hands to each task of the rayon pool: smaller
-/// inputs are read in one piece.
-const POOL_CHUNK: usize = 1 << 16;
-
-/// Seeded uniform draws in [0, 1), for the ingest tests.
-#[cfg(test)]
-fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
-    move || {
-        seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (seed >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
 mod resample;
 mod retime;
 mod table;
@@ -69,6 +54,21 @@ pub use columns::{parse_column_roles, Role, TimeKind};
 pub use table::Cell;
 pub use tagged::{parse_tags, Sensor, TagOption};
 pub use units::Unit;
+
+/// The fewest items a pass hands to each task of the rayon pool: smaller
+/// inputs are read in one piece.
+const POOL_CHUNK: usize = 1 << 16;
+
+/// Seeded uniform draws in [0, 1), for the ingest tests.
+#[cfg(test)]
+fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
+    move || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
 
 /// Options that steer ingest; all optional, detection fills the rest.
 #[derive(Debug, Clone, Default)]
