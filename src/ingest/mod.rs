@@ -165,8 +165,13 @@ pub struct TimeBaseInfo {
     pub sample_rate_hz: Option<f64>,
     /// Time from the first sample to the last, s; `None` without a rate.
     pub duration_s: Option<f64>,
-    /// |raw stamp − fitted time|, p50 and p99, in ms.
+    /// |raw stamp − fitted time|, p50 and p99, in ms: a steady clock's
+    /// jitter, or, where [`Self::resampled`], how far the stamps lie from
+    /// the best steady line.
     pub jitter_ms: Option<[f64; 2]>,
+    /// Whether the stamps fit no steady clock, so that every channel was
+    /// resampled from them onto a uniform grid (docs/model.md §7.2).
+    pub resampled: bool,
     /// Gaps (dropped rows) found: (time of the gap start in s, missing rows).
     pub gaps: Vec<(f64, usize)>,
     /// Dropped rows filled from the local harmonic model (docs/model.md
@@ -417,6 +422,7 @@ impl Recording {
             "sample_rate_hz": tb.sample_rate_hz,
             "duration_s": tb.duration_s,
             "jitter_ms": tb.jitter_ms.map(|j| json!({"p50": j[0], "p99": j[1]})),
+            "resampled": tb.resampled,
             "gaps": tb.gaps.iter().map(|(t, n)| json!({"t_s": t, "missing_rows": n})).collect::<Vec<_>>(),
             "filled_rows": tb.filled_rows,
             "reordered_rows": tb.reordered_rows,
@@ -477,8 +483,17 @@ impl Recording {
                 );
             }
         }
-        if let Some([p50, p99]) = tb.jitter_ms {
-            let _ = writeln!(s, "jitter      p50 {p50:.3} ms, p99 {p99:.3} ms");
+        match tb.jitter_ms {
+            Some([p50, p99]) if tb.resampled => {
+                let _ = writeln!(
+                    s,
+                    "stamps      off the best steady clock by p50 {p50:.3} ms, p99 {p99:.3} ms (hence resampled)"
+                );
+            }
+            Some([p50, p99]) => {
+                let _ = writeln!(s, "jitter      p50 {p50:.3} ms, p99 {p99:.3} ms");
+            }
+            None => {}
         }
         let _ = writeln!(
             s,

@@ -172,6 +172,7 @@ pub(super) fn resample(
     info.sample_rate_hz = Some(1.0 / b);
     info.duration_s = Some(time[time.len() - 1] - time[0]);
     info.jitter_ms = Some(jit);
+    info.resampled = true;
     (time, out, info)
 }
 

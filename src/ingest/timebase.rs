@@ -699,6 +699,7 @@ fn empty_info() -> TimeBaseInfo {
         filled_rows: 0,
         reordered_rows: 0,
         duplicate_rows: 0,
+        resampled: false,
         resets: 0,
     }
 }

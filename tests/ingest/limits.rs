@@ -208,6 +208,16 @@ fn the_tagged_run_with_a_wandering_loop_finds_its_plateau() {
     assert!(out.contains("A.X          accel_x      g"), "{out}");
     assert!(out.contains("G.Z          gyro_z       deg/s"), "{out}");
     assert!(out.contains("resampled from irregular stamps"), "{out}");
+    // Its stamps' distance from a steady clock is not called jitter.
+    assert!(
+        out.contains("stamps      off the best steady clock by p50 "),
+        "{out}"
+    );
+    assert!(!out.contains("jitter"), "{out}");
+    let (code, json, err) = common::drumval(&["inspect", "data/run12.csv", "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let j: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(j["resampled"], true, "{json}");
     let dir = temp_dir("run12");
     std::fs::copy(root.join("data/run12.csv"), dir.join("run12.csv")).unwrap();
     let notebook = std::fs::read_to_string(root.join("data/run12.toml")).unwrap();
@@ -260,4 +270,7 @@ fn a_steady_clock_is_not_resampled() {
         rec.timebase.source
     );
     assert!(!log_text(&rec).contains("refined the sample times"));
+    assert!(!rec.timebase.resampled);
+    assert!(rec.summary_text().contains("jitter      p50 "));
+    assert_eq!(rec.summary_json()["resampled"], false);
 }
