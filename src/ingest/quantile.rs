@@ -51,9 +51,14 @@ fn key(x: f64) -> u64 {
     }
 }
 
-/// The histogram's bucket of `x`: the top 16 bits of its order key.
+/// The histogram's buckets: the top bits of the order key.
+const BUCKET_BITS: u32 = 16;
+/// How many buckets; fewer positions than this are selected in a copy.
+const BUCKETS: usize = 1 << BUCKET_BITS;
+
+/// The histogram's bucket of `x`: the top [`BUCKET_BITS`] of its order key.
 fn bucket(x: f64) -> usize {
-    (key(x) >> 48) as usize
+    (key(x) >> (64 - BUCKET_BITS)) as usize
 }
 
 /// The quantiles `ps` of the values that `values(span)` yields over the
@@ -72,7 +77,7 @@ where
     if positions == 0 {
         return [f64::NAN; N];
     }
-    if positions < PAR_MIN {
+    if positions < BUCKETS {
         // Fewer values than buckets: selected in a copy.
         let mut v: Vec<f64> = values(0..positions).collect();
         if v.is_empty() {
@@ -85,7 +90,7 @@ where
     let counts = spans
         .par_iter()
         .map(|r| {
-            let mut c = vec![0usize; 1 << 16];
+            let mut c = vec![0usize; BUCKETS];
             values(r.clone()).for_each(|x| c[bucket(x)] += 1);
             c
         })
@@ -108,7 +113,7 @@ where
         }
         (b, r - below)
     });
-    let mut chosen = vec![false; 1 << 16];
+    let mut chosen = vec![false; BUCKETS];
     for &(b, _) in &at {
         chosen[b] = true;
     }
