@@ -3,13 +3,14 @@
 //!
 //! - `ingest::load` of a clean 2,000,000-row `t,x` CSV (43 MB, 200 Hz,
 //!   written here, deterministic), against `polars.read_csv` and
-//!   `pandas.read_csv` (tools/peer_csv.py);
+//!   `pandas.read_csv` (tools/peer_csv.py), taking turns round after round;
 //! - `drumval integrate` as a process on that file (read, the paper's chain
 //!   at order 4 and 1 Hz, write `t,input,velocity,displacement`), against
 //!   pandas and SciPy doing the same (tools/scipy_integrate.py).
 //!
-//! drumval is timed before and after its peers and the best of both is
-//! taken: the machine here has slow spells. `cargo bench --bench ingest`;
+//! The machine here has slow spells: drumval and the load's peers take
+//! turns in one loop, and drumval's integrate is timed before and after
+//! its peer and the best of both is taken. `cargo bench --bench ingest`;
 //! the peers from `pip install polars pandas scipy`, each skipped with a
 //! notice when missing.
 
@@ -18,10 +19,10 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
-use drumval::ingest::{load, IngestOptions, Recording};
+use drumval::ingest::{load, IngestOptions};
 
 mod common;
-use common::python;
+use common::{python, Peer};
 
 /// The binary's allocator, so that `load` here is the binary's.
 #[global_allocator]
@@ -80,53 +81,91 @@ fn read_f64(path: &Path) -> Vec<f64> {
         .collect()
 }
 
-fn ratio(peer: Option<f64>, ours: f64) -> String {
-    peer.map_or("-".into(), |p| format!("{:.2}x", p / ours))
+/// Rounds of the load comparison, after one round that warms every reader.
+const ROUNDS: usize = 9;
+
+/// The smallest and the median of `v` (not empty).
+fn best_and_median(v: &[f64]) -> (f64, f64) {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    (s[0], s[s.len() / 2])
 }
 
+/// drumval's load and each peer's read of `path` in turns, round after
+/// round: the best of each, and each round's peer time over drumval's,
+/// whose median stands against the slow spells that reach a round whole.
 fn compare_load(path: &Path) {
     let load_once = || load(path, &IngestOptions::default()).unwrap();
-    let (t1, rec): (f64, Recording) = best_of(5, load_once);
     let x_path = path.with_extension("polars-x.f64");
-    let peers = python(&[
-        concat!(env!("CARGO_MANIFEST_DIR"), "/tools/peer_csv.py"),
-        path.to_str().unwrap(),
-        "5",
-        x_path.to_str().unwrap(),
-    ]);
-    let (t2, _) = best_of(5, load_once);
-    let ours = t1.min(t2);
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tools/peer_csv.py");
+    let started = Peer::start(&[script, path.to_str().unwrap(), x_path.to_str().unwrap()]);
+    let (mut peer, hello) = match started {
+        Ok((p, h)) => (Some(p), h),
+        Err(e) => (None, serde_json::json!({ "error": e })),
+    };
+    let names: Vec<&str> = ["polars", "pandas"]
+        .into_iter()
+        .filter(|n| hello[n].is_string())
+        .collect();
+    let (mut ours, mut theirs) = (Vec::new(), vec![Vec::new(); names.len()]);
+    let mut rec = load_once();
+    for round in 0..=ROUNDS {
+        let t0 = Instant::now();
+        rec = load_once();
+        let t = t0.elapsed().as_secs_f64();
+        for (name, times) in names.iter().zip(&mut theirs) {
+            match peer.as_mut().map(|p| p.time(name)) {
+                Some(Ok(s)) if round > 0 => times.push(s),
+                Some(Err(e)) => {
+                    println!("peers stopped at round {round}: {name}: {e}");
+                    peer = None;
+                }
+                _ => {}
+            }
+        }
+        if round > 0 {
+            ours.push(t);
+        }
+    }
+    drop(peer);
     let size = std::fs::metadata(path).unwrap().len() as f64 / 1e6;
-    println!("\n== ingest of a clean {ROWS}-row t,x CSV ({size:.1} MB), same file, same run");
+    let (best, median) = best_and_median(&ours);
+    println!("\n== ingest of a clean {ROWS}-row t,x CSV ({size:.1} MB), same file, same run, {ROUNDS} rounds in turn after one to warm up");
     println!(
-        "drumval ingest::load: {ours:.3} s (best of 5 before the peers {t1:.3} s, after {t2:.3} s; {} samples at {:.3} Hz)",
+        "drumval ingest::load: best {best:.3} s, median {median:.3} s ({} samples at {:.3} Hz)",
         rec.len(),
         rec.timebase.sample_rate_hz.unwrap_or(f64::NAN)
     );
-    match peers {
-        Ok(v) => {
-            let (pl, pd) = (v["polars_s"].as_f64(), v["pandas_s"].as_f64());
-            println!(
-                "polars.read_csv {} (polars {}), pandas.read_csv {} (pandas {}), best of 5",
-                pl.map_or("-".into(), |s| format!("{s:.3} s")),
-                v["polars"].as_str().unwrap_or("missing"),
-                pd.map_or("-".into(), |s| format!("{s:.3} s")),
-                v["pandas"].as_str().unwrap_or("missing"),
-            );
-            println!(
-                "ratio (peer time / drumval time): polars {}, pandas {}",
-                ratio(pl, ours),
-                ratio(pd, ours)
-            );
-            let theirs = read_f64(&x_path);
-            let x = &rec.channel_by_name("x").unwrap().data;
-            let same = x.len() == theirs.len()
-                && x.iter()
-                    .zip(&theirs)
-                    .all(|(a, b)| a.to_bits() == b.to_bits());
-            println!("agreement: x bit-identical to polars' column: {same}");
-        }
-        Err(e) => println!("polars/pandas comparison skipped: {e}"),
+    for (name, times) in names.iter().zip(&theirs).filter(|(_, t)| !t.is_empty()) {
+        let (b, m) = best_and_median(times);
+        let paired: Vec<f64> = times.iter().zip(&ours).map(|(p, o)| p / o).collect();
+        let (lo, mid) = best_and_median(&paired);
+        let hi = paired.iter().copied().fold(f64::MIN, f64::max);
+        println!(
+            "{name}.read_csv ({name} {}): best {b:.3} s, median {m:.3} s",
+            hello[name].as_str().unwrap_or("?")
+        );
+        println!(
+            "ratio ({name} time / drumval time): of the bests {:.2}x; by round, median {mid:.2}x (from {lo:.2}x to {hi:.2}x)",
+            b / best
+        );
+    }
+    for missing in ["polars", "pandas"].iter().filter(|n| !names.contains(n)) {
+        let why = &hello[format!("{missing}_error")];
+        let why = why
+            .as_str()
+            .or(hello["error"].as_str())
+            .unwrap_or("not found");
+        println!("{missing} comparison skipped: {why}");
+    }
+    if names.contains(&"polars") {
+        let theirs = read_f64(&x_path);
+        let x = &rec.channel_by_name("x").unwrap().data;
+        let same = x.len() == theirs.len()
+            && x.iter()
+                .zip(&theirs)
+                .all(|(a, b)| a.to_bits() == b.to_bits());
+        println!("agreement: x bit-identical to polars' column: {same}");
     }
     std::fs::remove_file(&x_path).ok();
 }
