@@ -231,7 +231,9 @@ fn plain_decimal(b: &[u8]) -> Option<(f64, usize)> {
     // `m` < 10^15: below 2^63, so the signed conversion (one instruction)
     // takes it whole, and below 2^53, so the double holds it exactly.
     let v = m as i64 as f64 / POW10[f];
-    Some((if neg { -v } else { v }, i))
+    // The sign bit set, rather than a branch on a sign that varies from
+    // row to row (the same bits as `-v`, `-0` included).
+    Some((f64::from_bits(v.to_bits() | u64::from(neg) << 63), i))
 }
 
 /// The field that starts at `p` of line `b`, and where it ends (at a
@@ -868,6 +870,9 @@ mod tests {
         assert!(taken > 100_000, "only {taken} taken");
         assert_eq!(plain_decimal(b"12345678.25e3"), None);
         assert_eq!(plain_decimal(b"0.000000001"), Some((1e-9, 11)));
+        // A negative zero keeps its sign, as `str::parse` gives it.
+        let zero = plain_decimal(b"-0.000,").map(|(v, n)| (v.to_bits(), n));
+        assert_eq!(zero, Some(((-0.0f64).to_bits(), 6)));
     }
 
     /// Kept rows moved into place as a row-by-row copy moves them, for

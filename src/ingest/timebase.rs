@@ -172,7 +172,10 @@ fn indexed(s: &[f64], steps: Option<PositiveSteps>) -> (Vec<i64>, Option<(f64, f
         return ((0..n as i64).collect(), None);
     }
     let diffs = || s.windows(2).map(|w| w[1] - w[0]);
-    let zero = diffs().filter(|d| *d <= 0.0).count();
+    let zero: usize = spans(n - 1)
+        .into_par_iter()
+        .map(|r| r.filter(|&i| s[i + 1] - s[i] <= 0.0).count())
+        .sum();
     let span = s[n - 1] - s[0];
     let coarse = zero * 100 > n;
     // With every step positive, the median step is the positives' one.
@@ -1120,7 +1123,10 @@ fn onto_grid(
     let m = k.len();
     let fs = 1.0 / b;
     let len = (k[m - 1] + 1) as usize;
-    for w in k.windows(2) {
+    // The indices rise by at least one a row from 0, so they have no gap
+    // exactly where the last is m − 1.
+    let gapless = len == m;
+    for w in k.windows(2).filter(|_| !gapless) {
         let miss = (w[1] - w[0] - 1) as usize;
         if miss > 0 {
             info.gaps.push((a + b * (w[0] + 1) as f64, miss));
@@ -1177,7 +1183,7 @@ fn fill_columns(
         if col.len() != k.len() || matches!(spec.role, Role::Time(_) | Role::Text) {
             continue;
         }
-        let empties = col.iter().filter(|v| v.is_nan()).count();
+        let empties = col.par_iter().filter(|v| v.is_nan()).count();
         if dropped == 0 && empties == 0 {
             continue;
         }
