@@ -163,10 +163,19 @@ fn positive_steps(s: &[f64]) -> PositiveSteps {
     step_quantiles(s, |d| d > 0.0, [0.02, 0.5])
 }
 
+/// A line `s = a + b·k` fitted to the stamps, and the stamps' jitter about
+/// it (p50 and p99, ms) where it was found on the way.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Fitted {
+    a: f64,
+    b: f64,
+    jitter: Option<[f64; 2]>,
+}
+
 /// [`sample_index`], with the line fitted to the indices where the last
 /// refit already gave it (it left every index as it was); `steps` are the
 /// stamps' [`PositiveSteps`] where they are known.
-fn indexed(s: &[f64], steps: Option<PositiveSteps>) -> (Vec<i64>, Option<(f64, f64)>) {
+fn indexed(s: &[f64], steps: Option<PositiveSteps>) -> (Vec<i64>, Option<Fitted>) {
     let n = s.len();
     if n < 2 {
         return ((0..n as i64).collect(), None);
@@ -258,19 +267,29 @@ fn index_by_steps(s: &[f64], dt0: f64) -> Vec<i64> {
     k
 }
 
-/// Refit the line and re-round the indices `k` of the stamps `s` against
-/// it, up to three times; the line, where the last refit left every index
-/// as it was (a further one would repeat itself).
-fn refit(s: &[f64], k: &mut [i64]) -> Option<(f64, f64)> {
-    for _ in 0..3 {
+/// Refit the line and re-round the indices `k` (from 0, rising by at least
+/// one) of the stamps `s` against it, up to three times; the line, where
+/// the last refit left every index as it was (a further one would repeat
+/// itself). The first refit's jitter comes with it: where its largest
+/// distance shows that re-rounding keeps every index
+/// ([`surely_rounds_as_before`]), that read of the stamps is the only one.
+fn refit(s: &[f64], k: &mut [i64]) -> Option<Fitted> {
+    for round in 0..3 {
         let (a, b) = fit_line(k, s);
         if b.is_nan() || b <= 0.0 {
             return None;
         }
+        if round == 0 {
+            let [p50, p99, worst] = residual_quantiles(s, k, a, b);
+            if surely_rounds_as_before(s, k, (a, b), worst) {
+                let jitter = Some([p50, p99]);
+                return Some(Fitted { a, b, jitter });
+            }
+        }
         let inv = 1.0 / b;
         let k0 = rounded_quotient(s[0] - a, b, inv);
         if rounds_as_before(s, k, |x| rounded_quotient(x - a, b, inv) - k0) {
-            return Some((a, b));
+            return Some(Fitted { a, b, jitter: None });
         }
         let (mut prev, mut changed) = (i64::MIN, false);
         for (i, (si, ki)) in s.iter().zip(k.iter_mut()).enumerate() {
@@ -281,10 +300,27 @@ fn refit(s: &[f64], k: &mut [i64]) -> Option<(f64, f64)> {
             *ki = new - k0;
         }
         if !changed {
-            return Some((a, b));
+            return Some(Fitted { a, b, jitter: None });
         }
     }
     None
+}
+
+/// Whether every index `k` (from 0, rising by at least one) of the
+/// ascending stamps `s` is surely the one that re-rounding against the
+/// line `(a, b)` gives, from `worst`, the stamps' largest distance from
+/// the line in ms. Where it is below 0.45·b, each `(s − a)/b` lies within
+/// 0.45 of its `k` but for rounding, and the rounding of the distance and
+/// of the quotient adds at most about 16·2^-53 of the stamps' and the
+/// indices' size in periods; below 10^12 periods that is below 0.002, so
+/// each quotient rounds to its own `k`, the first to 0, and taking
+/// `max(new, previous + 1)` changes none. NaN says no.
+fn surely_rounds_as_before(s: &[f64], k: &[i64], (a, b): (f64, f64), worst: f64) -> bool {
+    let (Some(first), Some(last), Some(top)) = (s.first(), s.last(), k.last()) else {
+        return false;
+    };
+    let size = (first.abs().max(last.abs()) + a.abs()) / b + top.unsigned_abs() as f64;
+    worst * 1e-3 < 0.45 * b && size < 1e12
 }
 
 /// The rows `i` whose stamp is below the one before, ascending.
@@ -1010,13 +1046,20 @@ struct TimeLine {
 
 /// p50 and p99 of |stamp − (a + b·k)|, in ms.
 fn jitter(stamps: &[f64], k: &[i64], a: f64, b: f64) -> [f64; 2] {
+    let [p50, p99, _] = residual_quantiles(stamps, k, a, b);
+    [p50, p99]
+}
+
+/// p50, p99 and the largest of |stamp − (a + b·k)|, in ms (each rank's
+/// value is the same whichever other ranks are asked for).
+fn residual_quantiles(stamps: &[f64], k: &[i64], a: f64, b: f64) -> [f64; 3] {
     let residuals = |r: std::ops::Range<usize>| {
         stamps[r.clone()]
             .iter()
             .zip(&k[r])
             .map(move |(s, &kk)| ((s - (a + b * kk as f64)) * 1e3).abs())
     };
-    quantiles(stamps.len().min(k.len()), residuals, [0.5, 0.99])
+    quantiles(stamps.len().min(k.len()), residuals, [0.5, 0.99, 1.0])
 }
 
 /// Index the stamps of the clock `(kind, ci)` and fit the time line; with
@@ -1030,8 +1073,15 @@ fn fit_time_line(
     log: &mut ProcessingLog,
 ) -> TimeLine {
     let (k, fit) = indexed(stamps, steps);
-    let (a, b) = fit.unwrap_or_else(|| fit_line(&k, stamps));
-    let jit = jitter(stamps, &k, a, b);
+    let (a, b, jit) = match fit {
+        Some(Fitted { a, b, jitter: jit }) => {
+            (a, b, jit.unwrap_or_else(|| jitter(stamps, &k, a, b)))
+        }
+        None => {
+            let (a, b) = fit_line(&k, stamps);
+            (a, b, jitter(stamps, &k, a, b))
+        }
+    };
     let source = format!("{} ('{}')", kind_name(kind), cols[ci].name);
     let mut line = TimeLine {
         k,
@@ -1490,6 +1540,95 @@ mod tests {
         assert_eq!(next_down(f64::NEG_INFINITY), f64::NEG_INFINITY);
         assert!(next_up(f64::NAN).is_nan());
         assert_eq!(next_up(-1.5), -1.5 + f64::EPSILON);
+    }
+
+    /// [`refit`] as it was before its first round could rest on the
+    /// jitter's largest distance: every round re-rounds.
+    fn refit_rounding_every_round(s: &[f64], k: &mut [i64]) -> Option<(f64, f64)> {
+        for _ in 0..3 {
+            let (a, b) = fit_line(k, s);
+            if b.is_nan() || b <= 0.0 {
+                return None;
+            }
+            let inv = 1.0 / b;
+            let k0 = rounded_quotient(s[0] - a, b, inv);
+            let (mut prev, mut changed) = (i64::MIN, false);
+            for (i, (si, ki)) in s.iter().zip(k.iter_mut()).enumerate() {
+                let new = rounded_quotient(si - a, b, inv);
+                let new = if i == 0 { new } else { new.max(prev + 1) };
+                prev = new;
+                changed |= *ki != new - k0;
+                *ki = new - k0;
+            }
+            if !changed {
+                return Some((a, b));
+            }
+        }
+        None
+    }
+
+    /// On clocks from seconds to epoch milliseconds, with dropped rows,
+    /// jitter from none to 0.6 of a period, and a clock whose rate drifts
+    /// so that its ends lie 0.47 to 0.63 of a period off the line through
+    /// it (rounding moves them where the fit is worse than 0.5 there): the
+    /// same line and indices as
+    /// when every round re-rounds, the jitter where it comes with the line
+    /// the same as [`jitter`]'s, and both ways (resting on the largest
+    /// distance, and re-rounding) taken.
+    #[test]
+    fn refit_resting_on_the_largest_distance_changes_nothing() {
+        let mut next = uniform(21);
+        let (mut rested, mut rounded) = (0, 0);
+        for case in 0..120 {
+            let b = [0.005, 1.0, 5.0, 1e-3, 0.04][case % 5];
+            let t0 = [0.0, 12.5, 1.7e9, 1.7e12, -3.0][(case / 5) % 5];
+            let amp = [0.0, 0.01, 0.2, 0.44, 0.47, 0.52, 0.6][(case / 25 + case) % 7];
+            let n = if case % 11 == 0 {
+                70_000
+            } else {
+                300 + case * 37
+            };
+            // A parabola's best line leaves its ends 2/3 of its height off.
+            let drift = if case % 4 == 3 {
+                0.7 + 0.25 * next()
+            } else {
+                0.0
+            };
+            let half = n as f64 / 2.0;
+            let mut idx = 0i64;
+            let s: Vec<f64> = (0..n)
+                .map(|i| {
+                    idx += if next() < 0.02 {
+                        2 + (next() * 5.0) as i64
+                    } else {
+                        1
+                    };
+                    let bend = drift * ((i as f64 - half) / half).powi(2);
+                    t0 + b * (idx as f64 + bend + amp * (2.0 * next() - 1.0))
+                })
+                .collect();
+            let mut k = index_by_steps(&s, b);
+            let mut want_k = k.clone();
+            let want = refit_rounding_every_round(&s, &mut want_k);
+            let got = refit(&s, &mut k);
+            assert_eq!(k, want_k, "case {case}");
+            assert_eq!(got.map(|f| (f.a, f.b)), want, "case {case}");
+            match got {
+                Some(Fitted {
+                    a,
+                    b,
+                    jitter: Some(j),
+                }) => {
+                    rested += 1;
+                    assert_eq!(j, jitter(&s, &k, a, b), "case {case}");
+                }
+                _ => rounded += 1,
+            }
+        }
+        assert!(
+            rested > 25 && rounded > 20,
+            "{rested} rested, {rounded} re-rounded"
+        );
     }
 
     /// The quotient rounded from the product is the divided one: on
