@@ -40,9 +40,29 @@ pub(super) fn median_positive_step(s: &[f64]) -> f64 {
 
 /// Least-squares line `s = a + b·k`.
 pub fn fit_line(k: &[i64], s: &[f64]) -> (f64, f64) {
+    fit_line_with_sum(k, s, index_sum(k))
+}
+
+/// [`fit_line`] of indices that start at 0 and rise by at least one: `Σk`
+/// without a read where they are `0..n` (the last is n − 1) and the sum
+/// `n(n − 1)/2` is below 2^53, so that it is what [`index_sum`] gives.
+fn fit_rising_line(k: &[i64], s: &[f64]) -> (f64, f64) {
+    let n = k.len() as u64;
+    let iota = k.last().is_some_and(|&l| l as u64 + 1 == n)
+        && n.checked_mul(n).is_some_and(|q| q < 1 << 53);
+    let sum = if iota {
+        (n * n.saturating_sub(1) / 2) as f64
+    } else {
+        index_sum(k)
+    };
+    fit_line_with_sum(k, s, sum)
+}
+
+/// [`fit_line`] with `Σk` (as [`index_sum`] gives it) known.
+fn fit_line_with_sum(k: &[i64], s: &[f64], sum_k: f64) -> (f64, f64) {
     let n = k.len() as f64;
     // Σk in integers where that is exactly the f64 sum.
-    let mk = index_sum(k) / n;
+    let mk = sum_k / n;
     let ms = s.iter().sum::<f64>() / n;
     let (mut sxx, mut sxy) = (0.0, 0.0);
     for (&ki, &si) in k.iter().zip(s) {
@@ -235,33 +255,37 @@ fn index_by_steps(s: &[f64], dt0: f64) -> Vec<i64> {
     if s.len() < 2 {
         return k;
     }
-    // One chunk a span of the steps, the same chunks in both passes.
+    // One chunk a span of the steps, the same chunks in both passes. Each
+    // span counts on from the index it would start at if every step before
+    // it were one, and says how far its own steps went past one each.
     let size = span_size(s.len() - 1);
-    let ends: Vec<i64> = k[1..]
+    let excess: Vec<i64> = k[1..]
         .par_chunks_mut(size)
         .enumerate()
         .map(|(c, part)| {
             let first = c * size;
-            let mut prev = 0i64;
+            let mut prev = first as i64;
             for (out, w) in part.iter_mut().zip(s[first..].windows(2)) {
                 prev += step(w[1] - w[0]);
                 *out = prev;
             }
-            prev
+            prev - (first + part.len()) as i64
         })
         .collect();
-    let mut offset = 0i64;
-    let offsets: Vec<i64> = ends
+    // Then the spans after a longer step are moved on (none on a log
+    // without drops).
+    let mut behind = 0i64;
+    let moves: Vec<i64> = excess
         .iter()
         .map(|e| {
-            let o = offset;
-            offset += e;
+            let o = behind;
+            behind += e;
             o
         })
         .collect();
     k[1..]
         .par_chunks_mut(size)
-        .zip(offsets)
+        .zip(moves)
         .filter(|(_, o)| *o != 0)
         .for_each(|(part, o)| part.iter_mut().for_each(|x| *x += o));
     k
@@ -275,7 +299,7 @@ fn index_by_steps(s: &[f64], dt0: f64) -> Vec<i64> {
 /// ([`surely_rounds_as_before`]), that read of the stamps is the only one.
 fn refit(s: &[f64], k: &mut [i64]) -> Option<Fitted> {
     for round in 0..3 {
-        let (a, b) = fit_line(k, s);
+        let (a, b) = fit_rising_line(k, s);
         if b.is_nan() || b <= 0.0 {
             return None;
         }
@@ -1540,6 +1564,33 @@ mod tests {
         assert_eq!(next_down(f64::NEG_INFINITY), f64::NEG_INFINITY);
         assert!(next_up(f64::NAN).is_nan());
         assert_eq!(next_up(-1.5), -1.5 + f64::EPSILON);
+    }
+
+    /// The line through rising indices is [`fit_line`]'s, bit for bit,
+    /// where they are `0..n` (the sum taken without a read) and where they
+    /// are not.
+    #[test]
+    fn a_rising_line_is_the_fitted_line() {
+        let mut next = uniform(5);
+        for n in [1usize, 2, 3, 17, 1000, 100_003] {
+            let iota: Vec<i64> = (0..n as i64).collect();
+            let mut gapped = iota.clone();
+            for (i, x) in gapped.iter_mut().enumerate().skip(n / 2) {
+                *x += 1 + i as i64 % 3;
+            }
+            let s: Vec<f64> = (0..n)
+                .map(|i| 3.0 + 0.005 * i as f64 + 1e-4 * next())
+                .collect();
+            for k in [&iota, &gapped] {
+                let (a, b) = fit_rising_line(k, &s);
+                let (a0, b0) = fit_line(k, &s);
+                assert_eq!(
+                    (a.to_bits(), b.to_bits()),
+                    (a0.to_bits(), b0.to_bits()),
+                    "n {n}"
+                );
+            }
+        }
     }
 
     /// [`refit`] as it was before its first round could rest on the
