@@ -1019,7 +1019,10 @@ fn drop_duplicates(
     log: &mut ProcessingLog,
 ) -> Deduped {
     let repeated = |s: &[f64], i: usize| s[i] == s[i - 1];
-    let dup_stamps = (1..n).filter(|&i| repeated(&stamps, i)).count();
+    let dup_stamps: usize = spans(n.saturating_sub(1))
+        .into_par_iter()
+        .map(|r| r.filter(|&i| repeated(&stamps, i + 1)).count())
+        .sum();
     let keep: Vec<bool> = (0..n)
         .map(|i| {
             let same = || data.iter().all(|c| c.len() != n || c[i] == c[i - 1]);

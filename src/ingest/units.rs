@@ -286,10 +286,7 @@ pub fn detect_accel_unit(axes: &[&[f64]], range_g: Option<f64>) -> (Unit, String
         }
     }
     // No gravity to go by (offsets removed, or one axis only).
-    let peak = axes
-        .iter()
-        .flat_map(|a| a.iter())
-        .fold(0.0f64, |p, x| p.max(x.abs()));
+    let peak = peak_abs(axes);
     let r = range_g.unwrap_or(2.0);
     let why = if axes.len() < 2 {
         "one axis only, so there is no gravity magnitude to go by".to_string()
@@ -337,10 +334,7 @@ fn magnitudes(axes: &[&[f64]]) -> Vec<f64> {
 /// The gyro unit: counts when the accelerometer is in counts (or the values
 /// are large integers), rad/s beside m/s² (SI loggers), else °/s.
 pub fn detect_gyro_unit(axes: &[&[f64]], accel: Option<Unit>, range_dps: f64) -> (Unit, String) {
-    let peak = axes
-        .iter()
-        .flat_map(|a| a.iter())
-        .fold(0.0f64, |p, x| p.max(x.abs()));
+    let peak = peak_abs(axes);
     let integer = axes
         .iter()
         .all(|a| a.iter().take(2000).all(|x| x.fract() == 0.0));
@@ -369,7 +363,15 @@ pub fn detect_gyro_unit(axes: &[&[f64]], accel: Option<Unit>, range_dps: f64) ->
 /// Count samples at full scale: at or beyond 99.9 % of it.
 pub fn count_clipped(data: &[f64], full_scale: f64) -> usize {
     let lim = full_scale * 0.999;
-    data.iter().filter(|x| x.abs() >= lim).count()
+    data.par_iter().filter(|x| x.abs() >= lim).count()
+}
+
+/// The largest |x| over `axes` (0 where there is none; NaN is passed
+/// over), read on the pool: a maximum is the same in any order.
+fn peak_abs(axes: &[&[f64]]) -> f64 {
+    axes.iter()
+        .map(|a| a.par_iter().map(|x| x.abs()).reduce(|| 0.0, f64::max))
+        .fold(0.0, f64::max)
 }
 
 /// For data in g or m/s² with an unknown range: the range at whose full
@@ -380,7 +382,7 @@ fn detect_range_from_plateau(data: &[f64], unit: Unit) -> Option<f64> {
         Unit::MPerS2 => G,
         _ => return None,
     };
-    let peak = data.iter().fold(0.0f64, |p, x| p.max(x.abs()));
+    let peak = peak_abs(&[data]);
     for r in ACCEL_RANGES_G {
         let fs = r * scale;
         if (peak - fs).abs() <= 0.002 * fs && count_clipped(data, fs) >= 3 {
