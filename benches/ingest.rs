@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::Instant;
 
-use drumval::ingest::{load, IngestOptions};
+use drumval::ingest::{load, IngestOptions, Recording};
 
 mod common;
 use common::{python, Peer};
@@ -88,31 +88,35 @@ const ROUNDS: usize = 9;
 fn best_and_median(v: &[f64]) -> (f64, f64) {
     let mut s = v.to_vec();
     s.sort_by(f64::total_cmp);
-    (s[0], s[s.len() / 2])
+    let n = s.len();
+    let median = if n % 2 == 1 {
+        s[n / 2]
+    } else {
+        (s[n / 2 - 1] + s[n / 2]) / 2.0
+    };
+    (s[0], median)
 }
 
-/// drumval's load and each peer's read of `path` in turns, round after
-/// round: the best of each, and each round's peer time over drumval's,
-/// whose median stands against the slow spells that reach a round whole.
-fn compare_load(path: &Path) {
-    let load_once = || load(path, &IngestOptions::default()).unwrap();
-    let x_path = path.with_extension("polars-x.f64");
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tools/peer_csv.py");
-    let started = Peer::start(&[script, path.to_str().unwrap(), x_path.to_str().unwrap()]);
-    let (mut peer, hello) = match started {
-        Ok((p, h)) => (Some(p), h),
-        Err(e) => (None, serde_json::json!({ "error": e })),
-    };
-    let names: Vec<&str> = ["polars", "pandas"]
-        .into_iter()
-        .filter(|n| hello[n].is_string())
-        .collect();
+/// drumval's load of `path` and a read by each of `names` with `peer`, in
+/// turns, a round to warm up and then [`ROUNDS`]: drumval's times, each
+/// reader's, and drumval's last recording. A peer that fails stops the
+/// peers' reads there, with its reason printed.
+fn take_turns(
+    path: &Path,
+    mut peer: Option<Peer>,
+    names: &[&str],
+) -> (Vec<f64>, Vec<Vec<f64>>, Recording) {
     let (mut ours, mut theirs) = (Vec::new(), vec![Vec::new(); names.len()]);
-    let mut rec = load_once();
+    let mut rec = None;
     for round in 0..=ROUNDS {
+        // The recording before is freed outside the time of this load.
+        drop(rec.take());
         let t0 = Instant::now();
-        rec = load_once();
+        rec = Some(load(path, &IngestOptions::default()).unwrap());
         let t = t0.elapsed().as_secs_f64();
+        if round > 0 {
+            ours.push(t);
+        }
         for (name, times) in names.iter().zip(&mut theirs) {
             match peer.as_mut().map(|p| p.time(name)) {
                 Some(Ok(s)) if round > 0 => times.push(s),
@@ -123,11 +127,26 @@ fn compare_load(path: &Path) {
                 _ => {}
             }
         }
-        if round > 0 {
-            ours.push(t);
-        }
     }
-    drop(peer);
+    (ours, theirs, rec.unwrap())
+}
+
+/// drumval's load and each peer's read of `path` in turns, round after
+/// round: the best of each, and each round's peer time over drumval's,
+/// whose median stands against the slow spells that reach a round whole.
+fn compare_load(path: &Path) {
+    let x_path = path.with_extension("polars-x.f64");
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tools/peer_csv.py");
+    let started = Peer::start(&[script, path.to_str().unwrap(), x_path.to_str().unwrap()]);
+    let (peer, hello) = match started {
+        Ok((p, h)) => (Some(p), h),
+        Err(e) => (None, serde_json::json!({ "error": e })),
+    };
+    let names: Vec<&str> = ["polars", "pandas"]
+        .into_iter()
+        .filter(|n| hello[n].is_string())
+        .collect();
+    let (ours, theirs, rec) = take_turns(path, peer, &names);
     let size = std::fs::metadata(path).unwrap().len() as f64 / 1e6;
     let (best, median) = best_and_median(&ours);
     println!("\n== ingest of a clean {ROWS}-row t,x CSV ({size:.1} MB), same file, same run, {ROUNDS} rounds in turn after one to warm up");
@@ -158,12 +177,14 @@ fn compare_load(path: &Path) {
             .unwrap_or("not found");
         println!("{missing} comparison skipped: {why}");
     }
-    if names.contains(&"polars") {
-        let theirs = read_f64(&x_path);
+    let polars_x = read_f64(&x_path);
+    if polars_x.is_empty() {
+        println!("agreement: skipped, polars wrote no x column");
+    } else {
         let x = &rec.channel_by_name("x").unwrap().data;
-        let same = x.len() == theirs.len()
+        let same = x.len() == polars_x.len()
             && x.iter()
-                .zip(&theirs)
+                .zip(&polars_x)
                 .all(|(a, b)| a.to_bits() == b.to_bits());
         println!("agreement: x bit-identical to polars' column: {same}");
     }

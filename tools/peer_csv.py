@@ -37,6 +37,8 @@ for line in sys.stdin:
     if name not in readers:
         print(json.dumps({"error": f"no reader {name!r}"}), flush=True)
         continue
+    # The frame before is freed here, outside the time of this read.
+    df = None
     t0 = time.perf_counter()
     df = readers[name](path)
     s = time.perf_counter() - t0

@@ -28,6 +28,9 @@ pub struct Peer {
     child: std::process::Child,
     input: std::process::ChildStdin,
     output: std::io::Lines<std::io::BufReader<std::process::ChildStdout>>,
+    /// The peer's error output, read to its end on a thread of its own so
+    /// that a peer with much to say never blocks on a full pipe.
+    errors: Option<std::thread::JoinHandle<String>>,
 }
 
 #[allow(dead_code)]
@@ -46,10 +49,17 @@ impl Peer {
             .map_err(|e| format!("python3 not runnable ({e})"))?;
         let input = child.stdin.take().ok_or("no stdin")?;
         let stdout = child.stdout.take().ok_or("no stdout")?;
+        let mut stderr = child.stderr.take().ok_or("no stderr")?;
+        let errors = std::thread::spawn(move || {
+            let mut err = String::new();
+            let _ = std::io::Read::read_to_string(&mut stderr, &mut err);
+            err
+        });
         let mut peer = Self {
             child,
             input,
             output: std::io::BufReader::new(stdout).lines(),
+            errors: Some(errors),
         };
         let hello = peer.reply()?;
         Ok((peer, hello))
@@ -72,14 +82,16 @@ impl Peer {
         }
     }
 
-    /// The last line of the peer's error output, once it has ended.
+    /// The last line of the peer's error output, once it has been ended
+    /// (it may still be running where its answer could not be read).
     fn failure(&mut self) -> String {
-        use std::io::Read;
+        let _ = self.child.kill();
         let _ = self.child.wait();
-        let mut err = String::new();
-        if let Some(mut e) = self.child.stderr.take() {
-            let _ = e.read_to_string(&mut err);
-        }
+        let err = self
+            .errors
+            .take()
+            .and_then(|h| h.join().ok())
+            .unwrap_or_default();
         err.lines().last().unwrap_or("the peer ended").to_string()
     }
 }

@@ -48,7 +48,9 @@ pub fn fit_line(k: &[i64], s: &[f64]) -> (f64, f64) {
 /// `n(n − 1)/2` is below 2^53, so that it is what [`index_sum`] gives.
 fn fit_rising_line(k: &[i64], s: &[f64]) -> (f64, f64) {
     let n = k.len() as u64;
-    let iota = k.last().is_some_and(|&l| l as u64 + 1 == n)
+    let iota = k
+        .last()
+        .is_some_and(|&l| u64::try_from(l).is_ok_and(|l| l + 1 == n))
         && n.checked_mul(n).is_some_and(|q| q < 1 << 53);
     let sum = if iota {
         (n * n.saturating_sub(1) / 2) as f64
@@ -61,7 +63,6 @@ fn fit_rising_line(k: &[i64], s: &[f64]) -> (f64, f64) {
 /// [`fit_line`] with `Σk` (as [`index_sum`] gives it) known.
 fn fit_line_with_sum(k: &[i64], s: &[f64], sum_k: f64) -> (f64, f64) {
     let n = k.len() as f64;
-    // Σk in integers where that is exactly the f64 sum.
     let mk = sum_k / n;
     let ms = s.iter().sum::<f64>() / n;
     let (mut sxx, mut sxy) = (0.0, 0.0);
@@ -240,8 +241,10 @@ fn indexed(s: &[f64], steps: Option<PositiveSteps>) -> (Vec<i64>, Option<Fitted>
 
 /// The index of each stamp of `s` from its steps at the period `dt0`:
 /// `k[0] = 0`, and each step adds `round(d / dt0)`, at least 1. Each span
-/// of the pool indexes its stamps from 0, and is then moved on by the
-/// steps of the spans before it (integer sums: any split gives the same).
+/// of the pool indexes its stamps from its own position, as if every step
+/// before it were one, and is then moved on by how far the steps of the
+/// spans before it went past one each (integer sums: any split gives the
+/// same).
 fn index_by_steps(s: &[f64], dt0: f64) -> Vec<i64> {
     let two = first_step_of_two(dt0);
     let step = |d: f64| {
@@ -296,7 +299,10 @@ fn index_by_steps(s: &[f64], dt0: f64) -> Vec<i64> {
 /// the last refit left every index as it was (a further one would repeat
 /// itself). The first refit's jitter comes with it: where its largest
 /// distance shows that re-rounding keeps every index
-/// ([`surely_rounds_as_before`]), that read of the stamps is the only one.
+/// ([`surely_rounds_as_before`]), that read of the stamps is the only one;
+/// where it does not (a clock that jitters or drifts by nearly half a
+/// period, or stamps beyond 10^13 periods), that read is spent and the
+/// re-rounding and the jitter read the stamps again.
 fn refit(s: &[f64], k: &mut [i64]) -> Option<Fitted> {
     for round in 0..3 {
         let (a, b) = fit_rising_line(k, s);
@@ -306,8 +312,12 @@ fn refit(s: &[f64], k: &mut [i64]) -> Option<Fitted> {
         if round == 0 {
             let [p50, p99, worst] = residual_quantiles(s, k, a, b);
             if surely_rounds_as_before(s, k, (a, b), worst) {
-                let jitter = Some([p50, p99]);
-                return Some(Fitted { a, b, jitter });
+                let found = Some([p50, p99]);
+                return Some(Fitted {
+                    a,
+                    b,
+                    jitter: found,
+                });
             }
         }
         let inv = 1.0 / b;
@@ -331,20 +341,22 @@ fn refit(s: &[f64], k: &mut [i64]) -> Option<Fitted> {
 }
 
 /// Whether every index `k` (from 0, rising by at least one) of the
-/// ascending stamps `s` is surely the one that re-rounding against the
-/// line `(a, b)` gives, from `worst`, the stamps' largest distance from
-/// the line in ms. Where it is below 0.45·b, each `(s − a)/b` lies within
-/// 0.45 of its `k` but for rounding, and the rounding of the distance and
-/// of the quotient adds at most about 16·2^-53 of the stamps' and the
-/// indices' size in periods; below 10^12 periods that is below 0.002, so
-/// each quotient rounds to its own `k`, the first to 0, and taking
-/// `max(new, previous + 1)` changes none. NaN says no.
+/// stamps `s` is surely the one that re-rounding against the line
+/// `(a, b)` gives, from `worst`, the stamps' largest distance from the
+/// line in ms. Where it is below 0.45·b, each `(s − a)/b` lies within 0.45
+/// of its `k` but for rounding, and the rounding of the distance and of
+/// the quotient adds at most about 16·2^-53 of the size in periods of the
+/// stamps, `a` and the indices (the ends' stamps and the last index bound
+/// every stamp's, given the distance); below 10^13 periods that is below
+/// 0.018, so each quotient rounds to its own `k`, the first to 0, and
+/// taking `max(new, previous + 1)` changes none. NaN and infinities say
+/// no.
 fn surely_rounds_as_before(s: &[f64], k: &[i64], (a, b): (f64, f64), worst: f64) -> bool {
     let (Some(first), Some(last), Some(top)) = (s.first(), s.last(), k.last()) else {
         return false;
     };
     let size = (first.abs().max(last.abs()) + a.abs()) / b + top.unsigned_abs() as f64;
-    worst * 1e-3 < 0.45 * b && size < 1e12
+    worst * 1e-3 < 0.45 * b && size < 1e13
 }
 
 /// The rows `i` whose stamp is below the one before, ascending.
@@ -1202,12 +1214,13 @@ fn onto_grid(
     let len = (k[m - 1] + 1) as usize;
     // The indices rise by at least one a row from 0, so they have no gap
     // exactly where the last is m − 1.
-    let gapless = len == m;
-    for w in k.windows(2).filter(|_| !gapless) {
-        let miss = (w[1] - w[0] - 1) as usize;
-        if miss > 0 {
-            info.gaps.push((a + b * (w[0] + 1) as f64, miss));
-            info.filled_rows += miss;
+    if len != m {
+        for w in k.windows(2) {
+            let miss = (w[1] - w[0] - 1) as usize;
+            if miss > 0 {
+                info.gaps.push((a + b * (w[0] + 1) as f64, miss));
+                info.filled_rows += miss;
+            }
         }
     }
     fill_columns(cols, &mut data, &k, len, fs, opts, &mut info, log);
@@ -1621,14 +1634,14 @@ mod tests {
         None
     }
 
-    /// On clocks from seconds to epoch milliseconds, with dropped rows,
-    /// jitter from none to 0.6 of a period, and a clock whose rate drifts
-    /// so that its ends lie 0.47 to 0.63 of a period off the line through
-    /// it (rounding moves them where the fit is worse than 0.5 there): the
-    /// same line and indices as
-    /// when every round re-rounds, the jitter where it comes with the line
-    /// the same as [`jitter`]'s, and both ways (resting on the largest
-    /// distance, and re-rounding) taken.
+    /// On clocks from seconds to epoch milliseconds (up to 1.7e15
+    /// periods), with dropped rows, jitter from none to 0.6 of a period,
+    /// and a clock whose rate drifts so that its ends lie 0.47 to 0.63 of a
+    /// period off the line through it (rounding moves them where the fit
+    /// is worse than 0.5 there), some logs of several spans: the same line
+    /// and indices, bit for bit, as when every round re-rounds, the jitter
+    /// where it comes with the line the same as [`jitter`]'s, and both ways
+    /// (resting on the largest distance, and re-rounding) taken.
     #[test]
     fn refit_resting_on_the_largest_distance_changes_nothing() {
         let mut next = uniform(21);
@@ -1637,8 +1650,9 @@ mod tests {
             let b = [0.005, 1.0, 5.0, 1e-3, 0.04][case % 5];
             let t0 = [0.0, 12.5, 1.7e9, 1.7e12, -3.0][(case / 5) % 5];
             let amp = [0.0, 0.01, 0.2, 0.44, 0.47, 0.52, 0.6][(case / 25 + case) % 7];
+            // Some of several spans of the pool.
             let n = if case % 11 == 0 {
-                70_000
+                300_000
             } else {
                 300 + case * 37
             };
@@ -1666,7 +1680,8 @@ mod tests {
             let want = refit_rounding_every_round(&s, &mut want_k);
             let got = refit(&s, &mut k);
             assert_eq!(k, want_k, "case {case}");
-            assert_eq!(got.map(|f| (f.a, f.b)), want, "case {case}");
+            let bits = |(a, b): (f64, f64)| (a.to_bits(), b.to_bits());
+            assert_eq!(got.map(|f| bits((f.a, f.b))), want.map(bits), "case {case}");
             match got {
                 Some(Fitted {
                     a,
@@ -1674,7 +1689,8 @@ mod tests {
                     jitter: Some(j),
                 }) => {
                     rested += 1;
-                    assert_eq!(j, jitter(&s, &k, a, b), "case {case}");
+                    let want = jitter(&s, &k, a, b).map(f64::to_bits);
+                    assert_eq!(j.map(f64::to_bits), want, "case {case}");
                 }
                 _ => rounded += 1,
             }
