@@ -325,19 +325,28 @@ fn refit(s: &[f64], k: &mut [i64]) -> Option<Fitted> {
         if rounds_as_before(s, k, |x| rounded_quotient(x - a, b, inv) - k0) {
             return Some(Fitted { a, b, jitter: None });
         }
-        let (mut prev, mut changed) = (i64::MIN, false);
-        for (i, (si, ki)) in s.iter().zip(k.iter_mut()).enumerate() {
-            let new = rounded_quotient(si - a, b, inv);
-            let new = if i == 0 { new } else { new.max(prev + 1) };
-            prev = new;
-            changed |= *ki != new - k0;
-            *ki = new - k0;
-        }
-        if !changed {
+        if !reround(s, k, (a, b)) {
             return Some(Fitted { a, b, jitter: None });
         }
     }
     None
+}
+
+/// Re-round the indices `k` of the stamps `s` against the line `(a, b)`,
+/// in order: the first's quotient is 0, and each after it at least one
+/// past the one before; whether any index changed.
+fn reround(s: &[f64], k: &mut [i64], (a, b): (f64, f64)) -> bool {
+    let inv = 1.0 / b;
+    let k0 = rounded_quotient(s[0] - a, b, inv);
+    let (mut prev, mut changed) = (i64::MIN, false);
+    for (i, (si, ki)) in s.iter().zip(k.iter_mut()).enumerate() {
+        let new = rounded_quotient(si - a, b, inv);
+        let new = if i == 0 { new } else { new.max(prev + 1) };
+        prev = new;
+        changed |= *ki != new - k0;
+        *ki = new - k0;
+    }
+    changed
 }
 
 /// Whether every index `k` (from 0, rising by at least one) of the
@@ -1610,24 +1619,15 @@ mod tests {
     }
 
     /// [`refit`] as it was before its first round could rest on the
-    /// jitter's largest distance: every round re-rounds.
+    /// jitter's largest distance or any round on the check that rounds in
+    /// spans: every round re-rounds in order.
     fn refit_rounding_every_round(s: &[f64], k: &mut [i64]) -> Option<(f64, f64)> {
         for _ in 0..3 {
             let (a, b) = fit_line(k, s);
             if b.is_nan() || b <= 0.0 {
                 return None;
             }
-            let inv = 1.0 / b;
-            let k0 = rounded_quotient(s[0] - a, b, inv);
-            let (mut prev, mut changed) = (i64::MIN, false);
-            for (i, (si, ki)) in s.iter().zip(k.iter_mut()).enumerate() {
-                let new = rounded_quotient(si - a, b, inv);
-                let new = if i == 0 { new } else { new.max(prev + 1) };
-                prev = new;
-                changed |= *ki != new - k0;
-                *ki = new - k0;
-            }
-            if !changed {
+            if !reround(s, k, (a, b)) {
                 return Some((a, b));
             }
         }
