@@ -312,20 +312,17 @@ fn refit(s: &[f64], k: &mut [i64]) -> Option<Fitted> {
         if round == 0 {
             let [p50, p99, worst] = residual_quantiles(s, k, a, b);
             if surely_rounds_as_before(s, k, (a, b), worst) {
-                let found = Some([p50, p99]);
                 return Some(Fitted {
                     a,
                     b,
-                    jitter: found,
+                    jitter: Some([p50, p99]),
                 });
             }
         }
         let inv = 1.0 / b;
         let k0 = rounded_quotient(s[0] - a, b, inv);
-        if rounds_as_before(s, k, |x| rounded_quotient(x - a, b, inv) - k0) {
-            return Some(Fitted { a, b, jitter: None });
-        }
-        if !reround(s, k, (a, b)) {
+        let kept = rounds_as_before(s, k, |x| rounded_quotient(x - a, b, inv) - k0);
+        if kept || !reround(s, k, (a, b)) {
             return Some(Fitted { a, b, jitter: None });
         }
     }
