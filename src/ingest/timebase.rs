@@ -202,10 +202,7 @@ fn indexed(s: &[f64], steps: Option<PositiveSteps>) -> (Vec<i64>, Option<Fitted>
         return ((0..n as i64).collect(), None);
     }
     let diffs = || s.windows(2).map(|w| w[1] - w[0]);
-    let zero: usize = spans(n - 1)
-        .into_par_iter()
-        .map(|r| r.filter(|&i| s[i + 1] - s[i] <= 0.0).count())
-        .sum();
+    let zero = count_steps(s, |before, after| after - before <= 0.0);
     let span = s[n - 1] - s[0];
     let coarse = zero * 100 > n;
     // With every step positive, the median step is the positives' one.
@@ -363,6 +360,15 @@ fn surely_rounds_as_before(s: &[f64], k: &[i64], (a, b): (f64, f64), worst: f64)
     };
     let size = (first.abs().max(last.abs()) + a.abs()) / b + top.unsigned_abs() as f64;
     worst * 1e-3 < 0.45 * b && size < 1e13
+}
+
+/// How many steps of `s` (each stamp and the one after it) are `counted`,
+/// read in the pool's spans (an integer sum: any split gives the same).
+fn count_steps(s: &[f64], counted: impl Fn(f64, f64) -> bool + Sync) -> usize {
+    spans(s.len().saturating_sub(1))
+        .into_par_iter()
+        .map(|r| r.filter(|&i| counted(s[i], s[i + 1])).count())
+        .sum()
 }
 
 /// The rows `i` whose stamp is below the one before, ascending.
@@ -1037,10 +1043,7 @@ fn drop_duplicates(
     log: &mut ProcessingLog,
 ) -> Deduped {
     let repeated = |s: &[f64], i: usize| s[i] == s[i - 1];
-    let dup_stamps: usize = spans(n.saturating_sub(1))
-        .into_par_iter()
-        .map(|r| r.filter(|&i| repeated(&stamps, i + 1)).count())
-        .sum();
+    let dup_stamps = count_steps(&stamps, |before, after| after == before);
     let keep: Vec<bool> = (0..n)
         .map(|i| {
             let same = || data.iter().all(|c| c.len() != n || c[i] == c[i - 1]);
