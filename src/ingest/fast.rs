@@ -404,19 +404,18 @@ struct Chunk<'a> {
 }
 
 /// Scan the `lines` lines of `text[start..end]`, the first of them line
-/// `first` (1-based, slot 0 of `out`).
+/// `first` (1-based, slot 0 of `out`), after what `c` (the findings of
+/// the lines before, if any) holds.
 fn scan_chunk<'a>(
     text: &'a str,
     (start, end, first, lines): (usize, usize, usize, usize),
     plan: &Plan,
     mut out: Slots<'_>,
+    mut c: Chunk<'a>,
 ) -> Chunk<'a> {
     let bytes = text.as_bytes();
-    let mut c = Chunk {
-        info: Vec::with_capacity(lines),
-        lines: Vec::with_capacity(lines),
-        ..Default::default()
-    };
+    c.info.reserve_exact(lines);
+    c.lines.reserve_exact(lines);
     let mut cells = Vec::new();
     let (mut pos, mut n) = (start, first);
     let comma = plan.dialect.decimal_comma;
@@ -552,9 +551,11 @@ pub(super) struct Scan<'a> {
     /// Whether a line ends in `\r\n`.
     pub(super) crlf: bool,
     plan: Plan,
-    /// The regular lines' cells, by column, at slot `line - 1`.
+    /// The regular lines' cells, by column, at slot `line - 1 - lead`.
     cols: Vec<Vec<f64>>,
     kinds: Vec<Option<Vec<u8>>>,
+    /// The lines before the first slot: 1 where line 1 is no data row.
+    lead: usize,
 }
 
 /// Pass 2 over `text` in `dialect`, planned from the sniffer's `sample`.
@@ -576,6 +577,9 @@ fn scan_with<'a>(text: &'a str, dialect: Dialect, sample: &[&str], to_newline: b
     let slots = newlines.iter().sum::<usize>() + 1;
     let mut plan = Plan::new(dialect, sample, slots, bytes.len());
     plan.to_newline = plan.to_newline.filter(|_| to_newline);
+    let (bounds, newlines, head) = lead_line(text, &plan, bounds, newlines);
+    let lead = usize::from(head.is_some());
+    let slots = slots - lead;
     let mut cols: Vec<Vec<f64>> = (0..plan.width).map(|_| vec![0.0; slots]).collect();
     let mut kinds: Vec<Option<Vec<u8>>> = plan
         .time
@@ -595,7 +599,8 @@ fn scan_with<'a>(text: &'a str, dialect: Dialect, sample: &[&str], to_newline: b
         .map(|k| k.as_mut().map(|k| windows(k, &sizes).into_iter()))
         .collect();
     let mut jobs = Vec::with_capacity(sizes.len());
-    let mut first = 1;
+    let mut first = 1 + lead;
+    let mut head = head;
     for (k, w) in bounds.windows(2).enumerate() {
         let out = Slots {
             cols: col_w.iter_mut().filter_map(Iterator::next).collect(),
@@ -604,20 +609,62 @@ fn scan_with<'a>(text: &'a str, dialect: Dialect, sample: &[&str], to_newline: b
                 .map(|k| k.as_mut().and_then(Iterator::next))
                 .collect(),
         };
-        jobs.push(((w[0], w[1], first, sizes[k]), out));
+        jobs.push((
+            (w[0], w[1], first, sizes[k]),
+            out,
+            head.take().unwrap_or_default(),
+        ));
         first += newlines[k];
     }
     let chunks: Vec<Chunk<'a>> = if jobs.len() == 1 {
         jobs.into_iter()
-            .map(|(r, out)| scan_chunk(text, r, &plan, out))
+            .map(|(r, out, c)| scan_chunk(text, r, &plan, out, c))
             .collect()
     } else {
         jobs.into_par_iter()
-            .map(|(r, out)| scan_chunk(text, r, &plan, out))
+            .map(|(r, out, c)| scan_chunk(text, r, &plan, out, c))
             .collect()
     };
     drop((col_w, kind_w));
-    merge(chunks, plan, cols, kinds)
+    let mut scan = merge(chunks, plan, cols, kinds);
+    scan.lead = lead;
+    scan
+}
+
+/// Line 1 of `text` scanned on its own where it is not a data row (a
+/// header, a preamble line, an empty line): its findings, with the chunk
+/// `bounds` and `newlines` from line 2 on, so that the column store's
+/// slots start at line 2 and the data rows need not move up when the
+/// block is made. A line that is not data-like is never kept as a data
+/// row, so it needs no slot. `None` (and `bounds`, `newlines` as they
+/// were) where line 1 is data-like, is the whole text, or is longer than
+/// the first chunk.
+fn lead_line<'a>(
+    text: &'a str,
+    plan: &Plan,
+    mut bounds: Vec<usize>,
+    mut newlines: Vec<usize>,
+) -> (Vec<usize>, Vec<usize>, Option<Chunk<'a>>) {
+    let bytes = text.as_bytes();
+    let Some(nl) = memchr::memchr(b'\n', bytes) else {
+        return (bounds, newlines, None);
+    };
+    let after = nl + 1;
+    if plan.width == 0 || after >= bounds[1] || newlines[0] == 0 {
+        return (bounds, newlines, None);
+    }
+    // With no columns to write into, the line takes the careful path.
+    let none = Slots {
+        cols: Vec::new(),
+        kinds: Vec::new(),
+    };
+    let head = scan_chunk(text, (0, after, 1, 1), plan, none, Chunk::default());
+    if head.info.iter().any(|r| r.data_like()) {
+        return (bounds, newlines, None);
+    }
+    bounds[0] = after;
+    newlines[0] -= 1;
+    (bounds, newlines, Some(head))
 }
 
 /// The chunks' findings as one [`Scan`]: the first chunk's vectors grow
@@ -653,6 +700,7 @@ fn merge<'a>(
         plan,
         cols,
         kinds,
+        lead: 0,
     }
 }
 
@@ -683,6 +731,7 @@ impl Scan<'_> {
             plan,
             cols,
             kinds,
+            lead,
             ..
         } = self;
         drop(info);
@@ -715,7 +764,7 @@ impl Scan<'_> {
             .into_par_iter()
             .zip(kinds)
             .take(width)
-            .map(|(v, k)| gather(v, k, &locs, &irregular))
+            .map(|(v, k)| gather(v, k, (&locs, lead), &irregular))
             .collect();
         while columns.len() < width {
             columns.push(DataColumn::from_parts(
@@ -735,25 +784,29 @@ impl Scan<'_> {
 }
 
 /// Column `v` (and its kinds `k`) with each kept row `r` taken from the
-/// slot of its line `locs[r]`, in place (`locs` ascends and a row's slot
-/// is at or after it, so no slot is read after it is written; rows of
-/// consecutive lines move up together); the rows `irregular` (ascending)
-/// then get an empty placeholder.
+/// slot of its line `locs[r]` (slot `line − 1 − lead`; no kept row lies
+/// in the `lead` lines), in place (`locs` ascends and a row's slot is at
+/// or after it, so no slot is read after it is written; rows of
+/// consecutive lines move up together, and stay where they are from slot
+/// 0); the rows `irregular` (ascending) then get an empty placeholder.
 fn gather(
     mut v: Vec<f64>,
     mut k: Option<Vec<u8>>,
-    locs: &[u32],
+    (locs, lead): (&[u32], usize),
     irregular: &[(usize, &str)],
 ) -> DataColumn {
-    let slot = |r: usize| locs[r] as usize - 1;
+    debug_assert!(locs.first().is_none_or(|&l| l as usize > lead));
+    let slot = |r: usize| locs[r] as usize - 1 - lead;
     let consecutive = locs
         .last()
         .is_some_and(|&last| (last - locs[0]) as usize + 1 == locs.len());
     if consecutive {
         let from = slot(0)..slot(0) + locs.len();
-        v.copy_within(from.clone(), 0);
-        if let Some(k) = &mut k {
-            k.copy_within(from, 0);
+        if from.start > 0 {
+            v.copy_within(from.clone(), 0);
+            if let Some(k) = &mut k {
+                k.copy_within(from, 0);
+            }
         }
     } else {
         for r in 0..locs.len() {
@@ -877,35 +930,53 @@ mod tests {
 
     /// Kept rows moved into place as a row-by-row copy moves them, for
     /// consecutive and for scattered lines, with placeholders for the
-    /// irregular rows among them; values and kinds alike.
+    /// irregular rows among them, with slots from line 1 and from line 2
+    /// (a lead line); values and kinds alike.
     #[test]
     fn gather_moves_rows_as_a_row_by_row_copy() {
         let slots: Vec<f64> = (0..40).map(|i| i as f64 * 1.5 - 7.0).collect();
         let kinds: Vec<u8> = (0..40).map(|i| (i % 3) as u8).collect();
-        let all_locs: [&[u32]; 4] = [&[3, 4, 5, 6, 7, 8], &[2, 3, 5, 9, 10, 30], &[1], &[]];
-        for locs in all_locs {
-            for irregular in [&[][..], &[(0usize, "x"), (2, "y")][..]] {
-                let irregular: Vec<(usize, &str)> = irregular
-                    .iter()
-                    .copied()
-                    .filter(|x| x.0 < locs.len())
-                    .collect();
-                let (mut v, mut k) = (Vec::new(), Vec::new());
-                for (r, &line) in locs.iter().enumerate() {
-                    let s = line as usize - 1;
-                    let placeholder = irregular.iter().any(|x| x.0 == r);
-                    v.push(if placeholder {
-                        f64::from_bits(EMPTY_BITS)
-                    } else {
-                        slots[s]
-                    });
-                    k.push(if placeholder { KIND_VALUE } else { kinds[s] });
-                }
-                let want = DataColumn::from_parts(v, Some(k));
-                let got = gather(slots.clone(), Some(kinds.clone()), locs, &irregular);
-                assert_eq!(got.len(), locs.len());
-                for r in 0..locs.len() {
-                    assert_eq!(got.get(r), want.get(r), "{locs:?} row {r}");
+        let all_locs: [&[u32]; 6] = [
+            &[3, 4, 5, 6, 7, 8],
+            &[2, 3, 4, 5],
+            &[2, 3, 5, 9, 10, 30],
+            &[1],
+            &[2],
+            &[],
+        ];
+        for lead in [0, 1] {
+            for locs in all_locs
+                .iter()
+                .filter(|l| l.first().is_none_or(|&f| f > lead))
+            {
+                for irregular in [&[][..], &[(0usize, "x"), (2, "y")][..]] {
+                    let irregular: Vec<(usize, &str)> = irregular
+                        .iter()
+                        .copied()
+                        .filter(|x| x.0 < locs.len())
+                        .collect();
+                    let (mut v, mut k) = (Vec::new(), Vec::new());
+                    for (r, &line) in locs.iter().enumerate() {
+                        let s = (line - 1 - lead) as usize;
+                        let placeholder = irregular.iter().any(|x| x.0 == r);
+                        v.push(if placeholder {
+                            f64::from_bits(EMPTY_BITS)
+                        } else {
+                            slots[s]
+                        });
+                        k.push(if placeholder { KIND_VALUE } else { kinds[s] });
+                    }
+                    let want = DataColumn::from_parts(v, Some(k));
+                    let got = gather(
+                        slots.clone(),
+                        Some(kinds.clone()),
+                        (locs, lead as usize),
+                        &irregular,
+                    );
+                    assert_eq!(got.len(), locs.len());
+                    for r in 0..locs.len() {
+                        assert_eq!(got.get(r), want.get(r), "{locs:?} lead {lead} row {r}");
+                    }
                 }
             }
         }
@@ -1009,12 +1080,13 @@ mod tests {
         assert_eq!(a.lines, b.lines, "{what}");
         assert_eq!(a.careful, b.careful, "{what}");
         assert_eq!((a.stats.lines, a.crlf), (b.stats.lines, b.crlf), "{what}");
+        assert_eq!(a.lead, b.lead, "{what}");
         let careful: Vec<usize> = a.careful.iter().map(|c| c.0).collect();
         for (i, &line) in a.lines.iter().enumerate() {
             if careful.binary_search(&i).is_ok() {
                 continue;
             }
-            let slot = line as usize - 1;
+            let slot = line as usize - 1 - a.lead;
             for (ca, cb) in a.cols.iter().zip(&b.cols) {
                 assert_eq!(
                     ca[slot].to_bits(),
