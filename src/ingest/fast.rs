@@ -481,21 +481,18 @@ impl std::ops::Deref for FileBytes {
 /// Files from this size are mapped rather than read.
 const MAP_BYTES: u64 = 4 << 20;
 
-/// The bytes of the file at `path`. A large one is mapped and its pages
-/// populated in one call: no copy, and no fresh memory to fault in (which
-/// costs more than the parse of a clean log). Like every reader that maps
-/// files (ripgrep's, polars'), this trusts that no other program truncates
-/// the log while it is read.
+/// The bytes of the file at `path`. A large one is mapped: no copy, and
+/// no fresh memory to fault in (which costs more than the parse of a
+/// clean log). Its pages are mapped in as they are first read, by the
+/// pool's threads of the UTF-8 check, rather than all up front on one.
+/// Like every reader that maps files (ripgrep's, polars'), this trusts
+/// that no other program truncates the log while it is read.
 pub(super) fn read_file(path: &Path) -> std::io::Result<FileBytes> {
     let f = std::fs::File::open(path)?;
     if f.metadata()?.len() >= MAP_BYTES {
         // SAFETY: the map is read-only and private, and lives no longer
         // than the read of the log; see above for the one assumption.
-        let map = unsafe {
-            memmap2::MmapOptions::new()
-                .populate()
-                .map_copy_read_only(&f)
-        };
+        let map = unsafe { memmap2::MmapOptions::new().map_copy_read_only(&f) };
         if let Ok(m) = map {
             return Ok(FileBytes::Mapped(m));
         }
