@@ -484,7 +484,8 @@ const MAP_BYTES: u64 = 4 << 20;
 /// The bytes of the file at `path`. A large one is mapped: no copy, and
 /// no fresh memory to fault in (which costs more than the parse of a
 /// clean log). Its pages are mapped in as they are first read, by the
-/// pool's threads of the UTF-8 check, rather than all up front on one.
+/// UTF-8 check (on the pool's threads, for a text of several of its
+/// pieces), rather than all up front on one thread.
 /// Like every reader that maps files (ripgrep's, polars'), this trusts
 /// that no other program truncates the log while it is read.
 pub(super) fn read_file(path: &Path) -> std::io::Result<FileBytes> {
