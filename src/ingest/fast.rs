@@ -4,8 +4,10 @@
 //! The sniffer has the dialect and, from its sample, the data's width and
 //! which columns hold times. [`scan`] cuts the text into chunks at line
 //! ends and runs them on the rayon pool. A line of plain numbers is parsed
-//! up to its line break in one go ([`plain_line`]); every other line goes
-//! through the line filter ([`filter_line`]) first. A data line whose fields
+//! up to its line break in one go ([`plain_line`]; on x86-64 with AVX2 a
+//! line of up to 63 bytes is read from byte-class masks first, by
+//! [`masked`], which leaves any line it is unsure of to `plain_line`);
+//! every other line goes through the line filter ([`filter_line`]) first. A data line whose fields
 //! are all plain numbers, times or empty, and that is no wider than the
 //! sample's data, is *regular*: its numbers are parsed by `fast-float2`
 //! (correctly rounded, so bit for bit what `str::parse` gives) and written
@@ -29,6 +31,9 @@ use super::table::{
 };
 use super::text::{filter_line, parse_iso, parse_time_of_day, Delim, Dialect, LineStats};
 
+#[cfg(target_arch = "x86_64")]
+mod masked;
+
 /// What the sample says of the data: the dialect, how many columns the
 /// regular lines fill, and which of them hold times.
 struct Plan {
@@ -39,6 +44,9 @@ struct Plan {
     /// their `\n` in one go (`,`, `;` or tab, a decimal point, no time
     /// columns); else lines are found first.
     to_newline: Option<u8>,
+    /// Whether such lines are read from byte-class masks first
+    /// ([`masked::plain_line`]): on x86-64 where the CPU has AVX2.
+    masked: bool,
 }
 
 impl Plan {
@@ -84,6 +92,7 @@ impl Plan {
             width,
             time,
             to_newline,
+            masked: false,
         }
     }
 }
@@ -408,6 +417,56 @@ struct Chunk<'a> {
 /// the lines before, if any) holds.
 fn scan_chunk<'a>(
     text: &'a str,
+    range: (usize, usize, usize, usize),
+    plan: &Plan,
+    out: Slots<'_>,
+    c: Chunk<'a>,
+) -> Chunk<'a> {
+    #[cfg(target_arch = "x86_64")]
+    if plan.masked {
+        // SAFETY: `masked` is set only where the CPU has AVX2.
+        return unsafe { scan_chunk_avx2(text, range, plan, out, c) };
+    }
+    scan_chunk_as::<false>(text, range, plan, out, c)
+}
+
+/// [`scan_chunk`] with lines read from masks first.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn scan_chunk_avx2<'a>(
+    text: &'a str,
+    range: (usize, usize, usize, usize),
+    plan: &Plan,
+    out: Slots<'_>,
+    c: Chunk<'a>,
+) -> Chunk<'a> {
+    scan_chunk_as::<true>(text, range, plan, out, c)
+}
+
+/// [`masked::plain_line`] where `MASKED` (only ever in [`scan_chunk_avx2`]),
+/// else `None`.
+#[inline(always)]
+fn masked_line<const MASKED: bool>(
+    text: &[u8],
+    (pos, end): (usize, usize),
+    delim: u8,
+    out: &mut Slots<'_>,
+    slot: usize,
+) -> Option<(RowInfo, usize, bool)> {
+    #[cfg(target_arch = "x86_64")]
+    if MASKED {
+        // SAFETY: `MASKED` is true only in `scan_chunk_avx2`, called where
+        // the CPU has AVX2.
+        return unsafe { masked::plain_line(text, pos, end, delim, out, slot) };
+    }
+    let _ = (text, pos, end, delim, out, slot);
+    None
+}
+
+/// [`scan_chunk`], with lines read from masks first where `MASKED`.
+#[inline(always)]
+fn scan_chunk_as<'a, const MASKED: bool>(
+    text: &'a str,
     (start, end, first, lines): (usize, usize, usize, usize),
     plan: &Plan,
     mut out: Slots<'_>,
@@ -421,7 +480,10 @@ fn scan_chunk<'a>(
     let comma = plan.dialect.decimal_comma;
     while pos < end {
         if let Some(d) = plan.to_newline {
-            if let Some((info, len, crlf)) = plain_line(&bytes[pos..end], d, &mut out, n - first) {
+            let slot = n - first;
+            let read = masked_line::<MASKED>(bytes, (pos, end), d, &mut out, slot)
+                .or_else(|| plain_line(&bytes[pos..end], d, &mut out, slot));
+            if let Some((info, len, crlf)) = read {
                 c.crlf |= crlf;
                 c.stats.lines += 1;
                 c.info.push(info);
@@ -558,13 +620,20 @@ pub(super) struct Scan<'a> {
 
 /// Pass 2 over `text` in `dialect`, planned from the sniffer's `sample`.
 pub(super) fn scan<'a>(text: &'a str, dialect: Dialect, sample: &[&str]) -> Scan<'a> {
-    scan_with(text, dialect, sample, true)
+    scan_with(text, dialect, sample, true, true)
 }
 
 /// [`scan`], with lines of plain numbers parsed up to their line break in
 /// one go where `to_newline` and the plan allows (else every line is found
-/// first, then filtered and parsed).
-fn scan_with<'a>(text: &'a str, dialect: Dialect, sample: &[&str], to_newline: bool) -> Scan<'a> {
+/// first, then filtered and parsed), and read from masks first where
+/// `masked` and the CPU allows.
+fn scan_with<'a>(
+    text: &'a str,
+    dialect: Dialect,
+    sample: &[&str],
+    to_newline: bool,
+    masked: bool,
+) -> Scan<'a> {
     let bytes = text.as_bytes();
     let bounds = chunk_bounds(bytes);
     let newlines: Vec<usize> = bounds
@@ -575,6 +644,12 @@ fn scan_with<'a>(text: &'a str, dialect: Dialect, sample: &[&str], to_newline: b
     let slots = newlines.iter().sum::<usize>() + 1;
     let mut plan = Plan::new(dialect, sample, slots, bytes.len());
     plan.to_newline = plan.to_newline.filter(|_| to_newline);
+    #[cfg(target_arch = "x86_64")]
+    {
+        plan.masked = masked && plan.to_newline.is_some() && masked::available();
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = masked;
     let (bounds, newlines, head) = lead_line(text, &plan, bounds, newlines);
     let lead = usize::from(head.is_some());
     let slots = slots - lead;
@@ -1067,13 +1142,10 @@ mod tests {
         text
     }
 
-    /// `text` scanned with and without lines parsed in one go: the same
-    /// descriptions, line numbers, careful lines, counts and stored cells
-    /// of the lines that were not careful; whether it was parsed in one go.
-    fn scans_alike(text: &str, dialect: Dialect, what: &str) -> bool {
-        let sample: Vec<&str> = text.lines().take(100).collect();
-        let a = scan_with(text, dialect, &sample, true);
-        let b = scan_with(text, dialect, &sample, false);
+    /// Scan `a` found and stored what `b` did: the same descriptions, line
+    /// numbers, careful lines, counts and stored cells of the lines that
+    /// were not careful.
+    fn same_scan(a: &Scan<'_>, b: &Scan<'_>, what: &str) {
         assert_eq!(a.info, b.info, "{what}");
         assert_eq!(a.lines, b.lines, "{what}");
         assert_eq!(a.careful, b.careful, "{what}");
@@ -1093,7 +1165,25 @@ mod tests {
                 );
             }
         }
-        a.plan.to_newline.is_some()
+    }
+
+    /// `text` scanned with lines parsed in one go, with and without the
+    /// masks, and with every line found first: all alike ([`same_scan`]);
+    /// whether it was parsed in one go.
+    fn scans_alike(text: &str, dialect: Dialect, what: &str) -> bool {
+        let sample: Vec<&str> = text.lines().take(100).collect();
+        let masked = scan_with(text, dialect, &sample, true, true);
+        let fused = scan_with(text, dialect, &sample, true, false);
+        let found = scan_with(text, dialect, &sample, false, false);
+        same_scan(&masked, &found, &format!("{what}, masked"));
+        same_scan(&fused, &found, &format!("{what}, in one go"));
+        #[cfg(target_arch = "x86_64")]
+        assert_eq!(
+            masked.plan.masked,
+            masked.plan.to_newline.is_some() && masked::available(),
+            "{what}"
+        );
+        fused.plan.to_newline.is_some()
     }
 
     /// Lines parsed up to their line break in one go are described,
