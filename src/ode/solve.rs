@@ -269,6 +269,10 @@ pub fn solve_at<const N: usize, S: OdeSystem<N>>(
         out(next, &y0);
         next += 1;
     }
+    if next == times.len() {
+        // Every output is at the start: nothing to integrate.
+        return Ok(SolverStats::default());
+    }
     let mut segs: Vec<f64> = breaks
         .iter()
         .copied()
@@ -449,5 +453,30 @@ mod tests {
         )
         .unwrap();
         assert!(maxe < 1e-8, "{maxe}");
+    }
+
+    #[test]
+    fn outputs_only_at_the_start_take_no_step() {
+        // A run shorter than half a sample period has its one sample at
+        // the start: the initial state, by every method, with no step.
+        let s = Osc {
+            w: 2.0,
+            zeta: 0.1,
+            f: 1.0,
+            wf: 3.0,
+        };
+        for method in [Method::Dp54, Method::Dop853, Method::Adams] {
+            let mut got = Vec::new();
+            let opts = SolverOptions {
+                method,
+                ..Default::default()
+            };
+            let stats = solve_at(&s, 0.5, [1.0, -2.0], &[0.5, 0.5], &[0.7], &opts, |i, x| {
+                got.push((i, *x))
+            })
+            .unwrap();
+            assert_eq!(got, vec![(0, [1.0, -2.0]), (1, [1.0, -2.0])], "{method:?}");
+            assert_eq!((stats.steps, stats.evaluations), (0, 0), "{method:?}");
+        }
     }
 }

@@ -258,3 +258,19 @@ fn bad_model_input_is_a_clear_error() {
     std::fs::remove_file(&cfg).ok();
     assert!(!out.exists());
 }
+
+#[test]
+fn simulate_shorter_than_half_a_period_writes_the_start() {
+    // 1 ms at 100 Hz: the one sample is t = 0, the drum at rest.
+    let out = std::env::temp_dir().join(format!("drumval-sim-short-{}.csv", std::process::id()));
+    let o = out.to_str().unwrap();
+    let (code, _, err) =
+        common::drumval(&["simulate", "--duration", "0.001", "--fs", "100", "--out", o]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("(1 samples; 0 steps, 0 rejected)"), "{err}");
+    let text = std::fs::read_to_string(&out).unwrap();
+    let rows: Vec<&str> = text.lines().collect();
+    assert_eq!(rows.len(), 2, "{text}");
+    assert!(rows[1].starts_with("0,0,0,0,0,0,0,"), "{}", rows[1]);
+    std::fs::remove_file(&out).ok();
+}
