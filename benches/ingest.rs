@@ -6,7 +6,11 @@
 //!   `pandas.read_csv` (tools/peer_csv.py), taking turns round after round;
 //! - `drumval integrate` as a process on that file (read, the paper's chain
 //!   at order 4 and 1 Hz, write `t,input,velocity,displacement`), against
-//!   pandas and SciPy doing the same (tools/scipy_integrate.py).
+//!   pandas and SciPy doing the same (tools/scipy_integrate.py);
+//! - the load again, against the same peers, on the same run written as
+//!   many loggers print it, its numbers varying in length from row to row
+//!   (no goal; it shows what a parse that relies on predicted lengths
+//!   loses).
 //!
 //! The machine here has slow spells: drumval and the load's peers take
 //! turns in one loop, and drumval's integrate is timed before and after
@@ -45,6 +49,26 @@ fn write_log(path: &Path) {
         let noise = ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5;
         let x = (2.0 * std::f64::consts::PI * 17.55 * t).sin() + 0.02 * noise;
         writeln!(w, "{t:.3},{x:.9}").unwrap();
+    }
+}
+
+/// The same run as [`write_log`] as many loggers print it, the numbers
+/// varying in length from row to row: `t` in its shortest form (`0.005`,
+/// `0.01`, `1`), `x` with 3 to 9 decimals, trailing zeros dropped.
+fn write_varying_log(path: &Path) {
+    let mut w = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    writeln!(w, "t,x").unwrap();
+    let mut s: u64 = 0x9E3779B97F4A7C15;
+    for i in 0..ROWS {
+        let t = i as f64 / FS;
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let noise = ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5;
+        let x = (2.0 * std::f64::consts::PI * 17.55 * t).sin() + 0.02 * noise;
+        let x = format!("{x:.*}", 3 + (s >> 7) as usize % 7);
+        let x = x.trim_end_matches('0').trim_end_matches('.');
+        writeln!(w, "{t},{x}").unwrap();
     }
 }
 
@@ -134,7 +158,7 @@ fn take_turns(
 /// drumval's load and each peer's read of `path` in turns, round after
 /// round: the best of each, and each round's peer time over drumval's,
 /// whose median stands against the slow spells that reach a round whole.
-fn compare_load(path: &Path) {
+fn compare_load(path: &Path, what: &str) {
     let x_path = path.with_extension("polars-x.f64");
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tools/peer_csv.py");
     let started = Peer::start(&[script, path.to_str().unwrap(), x_path.to_str().unwrap()]);
@@ -149,7 +173,7 @@ fn compare_load(path: &Path) {
     let (ours, theirs, rec) = take_turns(path, peer, &names);
     let size = std::fs::metadata(path).unwrap().len() as f64 / 1e6;
     let (best, median) = best_and_median(&ours);
-    println!("\n== ingest of a clean {ROWS}-row t,x CSV ({size:.1} MB), same file, same run, {ROUNDS} rounds in turn after one to warm up");
+    println!("\n== ingest of a {what} {ROWS}-row t,x CSV ({size:.1} MB), same file, same run, {ROUNDS} rounds in turn after one to warm up");
     println!(
         "drumval ingest::load: best {best:.3} s, median {median:.3} s ({} samples at {:.3} Hz)",
         rec.len(),
@@ -268,7 +292,9 @@ fn main() {
     divan::main();
     let path = log_path();
     write_log(&path);
-    compare_load(&path);
+    compare_load(&path, "clean");
     compare_integrate(&path);
+    write_varying_log(&path);
+    compare_load(&path, "clean, numbers of varying length,");
     std::fs::remove_file(&path).ok();
 }
