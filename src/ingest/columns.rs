@@ -581,12 +581,18 @@ pub(crate) fn extract(
                 }
             };
             if !x.is_finite() {
+                // `inf` is also what a number past the doubles' range reads as.
+                let expected = if x.is_infinite() {
+                    "a finite number (a value beyond ±1.8e308 reads as infinite; drop or repair the row)"
+                } else {
+                    "a finite number (drop or repair the row)"
+                };
                 return Err(IngestError::BadCell {
                     path: path.to_path_buf(),
                     loc: block.cell_loc(i, c.index),
                     column: c.name.clone(),
                     found: format!("{x}"),
-                    expected: "a finite number (drop or repair the row)".into(),
+                    expected: expected.into(),
                 });
             }
             Ok(x)

@@ -92,6 +92,30 @@ fn nan_and_inf() {
     );
 }
 
+/// A number past the doubles' range reads as infinite: the message says so
+/// rather than leave the user to look for an `inf` the file does not hold.
+#[test]
+fn a_number_beyond_the_doubles_range_is_named_as_infinite() {
+    let text = format!("t,x\n0,1\n0.01,2e400\n0.02,3\n0.03,{}\n", "9".repeat(400));
+    let e = drumval::ingest::load_bytes(
+        std::path::Path::new("overflow.csv"),
+        text.as_bytes(),
+        &IngestOptions::default(),
+    )
+    .unwrap_err()
+    .to_string();
+    assert_contains(
+        &e,
+        &[
+            "overflow.csv",
+            "line 3",
+            "column 'x'",
+            "found 'inf'",
+            "a value beyond ±1.8e308 reads as infinite",
+        ],
+    );
+}
+
 #[test]
 fn single_row() {
     assert_contains(
