@@ -17,9 +17,9 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Shown};
 use crate::model::sensor::{read, Biases, Rng, SensorModel};
-use crate::model::simulate::simulate;
+use crate::model::simulate::{simulate, MAX_SAMPLES};
 use crate::model::{Direction, Params, SolverOptions};
 use crate::output::write_atomic;
 
@@ -205,6 +205,14 @@ fn check(cfg: &SynthConfig) -> Result<()> {
         return bad(format!(
             "synth: fs {} Hz, duration {} s, rest {} s: expected fs > 0 and duration > rest ≥ 0",
             cfg.fs, cfg.duration_s, cfg.rest_s
+        ));
+    }
+    let periods = (cfg.duration_s * cfg.fs).round();
+    if periods.is_nan() || periods > MAX_SAMPLES as f64 {
+        return bad(format!(
+            "synth: duration {} s at {} Hz is {periods:.3e} samples: expected at most {MAX_SAMPLES} (a shorter duration or a lower rate)",
+            Shown(cfg.duration_s),
+            Shown(cfg.fs)
         ));
     }
     if !(0.0..0.5).contains(&cfg.drop_rate) {

@@ -24,6 +24,23 @@ pub const EXIT_SOME_FAILED: i32 = 3;
 /// written, with the warning).
 pub const EXIT_NOT_CONVERGED: i32 = 4;
 
+/// A number as a message shows it: in exponent form where it is very large
+/// or very small (`1e-20`, `1e300`), else as `Display` writes it (`30`,
+/// `0.005`), rather than a line of zeros.
+#[derive(Debug, Clone, Copy)]
+pub struct Shown(pub f64);
+
+impl std::fmt::Display for Shown {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let a = self.0.abs();
+        if a != 0.0 && a.is_finite() && !(1e-4..1e7).contains(&a) {
+            write!(f, "{:e}", self.0)
+        } else {
+            write!(f, "{}", self.0)
+        }
+    }
+}
+
 /// Any drumval library error.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
@@ -164,7 +181,7 @@ pub enum SignalError {
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum OdeError {
     /// Tolerances that cannot be met.
-    #[error("rtol {rtol} / atol {atol}: expected rtol > 0 and atol ≥ 0")]
+    #[error("rtol {} / atol {}: expected rtol ≥ 2.2e-14 (100 ε, below which no step's error can be told from rounding) and atol ≥ 0", Shown(*.rtol), Shown(*.atol))]
     Tolerance {
         /// Relative tolerance.
         rtol: f64,

@@ -11,7 +11,7 @@ use super::dynamics::{Drum, Elements, State};
 use super::excitation::Direction;
 use super::params::Params;
 use super::ModelError;
-use crate::error::OdeError;
+use crate::error::{OdeError, Shown};
 use crate::ode::{solve_at, SolverOptions, SolverStats};
 
 /// Model output at each requested time.
@@ -281,13 +281,27 @@ fn states_each(
     )?)
 }
 
-/// Uniform times `0, 1/fs, …` up to `duration`.
+/// The most sample periods one run is simulated over: its trajectory (the
+/// states, accelerations and element records, about 200 bytes a sample) is
+/// held whole, about 4 GB at this count.
+pub const MAX_SAMPLES: usize = 20_000_000;
+
+/// Uniform times `0, 1/fs, …` up to `duration`, at most
+/// [`MAX_SAMPLES`] periods.
 pub fn uniform_times(duration: f64, fs: f64) -> Result<Vec<f64>, ModelError> {
     if !(duration.is_finite() && duration > 0.0 && fs.is_finite() && fs > 0.0) {
         return Err(ModelError::Param(format!(
             "duration {duration} s at {fs} Hz: expected a positive duration and rate"
         )));
     }
-    let n = (duration * fs).round() as usize + 1;
+    let periods = (duration * fs).round();
+    if periods.is_nan() || periods > MAX_SAMPLES as f64 {
+        return Err(ModelError::Param(format!(
+            "duration {} s at {} Hz is {periods:.3e} samples: expected at most {MAX_SAMPLES} (a shorter duration or a lower rate)",
+            Shown(duration),
+            Shown(fs)
+        )));
+    }
+    let n = periods as usize + 1;
     Ok((0..n).map(|i| i as f64 / fs).collect())
 }

@@ -20,4 +20,4 @@ mod dp54;
 pub(crate) mod elementary;
 mod solve;
 
-pub use solve::{solve_at, Method, OdeSystem, Rhs, SolverOptions, SolverStats};
+pub use solve::{solve_at, Method, OdeSystem, Rhs, SolverOptions, SolverStats, MIN_RTOL};

@@ -80,13 +80,18 @@ crate::error::choice! {
     }
 }
 
+/// The smallest relative tolerance: 100 ε, as SciPy's `solve_ivp` floors
+/// it; below it the error estimate is rounding and no step passes.
+pub const MIN_RTOL: f64 = 100.0 * f64::EPSILON;
+
 /// Tolerances and limits. The default is Dormand–Prince 5(4) at rtol 1e-9,
 /// atol 1e-12, no step limit and a budget of 5·10^7 steps.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SolverOptions {
     /// The integration method.
     pub method: Method,
-    /// Relative tolerance of the local error estimate, per state (> 0).
+    /// Relative tolerance of the local error estimate, per state (at least
+    /// [`MIN_RTOL`]).
     pub rtol: f64,
     /// Absolute tolerance of the local error estimate, per state, in each
     /// state's unit (≥ 0). A state's error is scaled by
@@ -252,7 +257,7 @@ pub fn solve_at<const N: usize, S: OdeSystem<N>>(
     opts: &SolverOptions,
     mut out: impl FnMut(usize, &[f64; N]),
 ) -> Result<SolverStats, OdeError> {
-    if !(opts.rtol > 0.0 && opts.atol >= 0.0) {
+    if !(opts.rtol >= MIN_RTOL && opts.atol >= 0.0) {
         return Err(OdeError::Tolerance {
             rtol: opts.rtol,
             atol: opts.atol,
@@ -453,6 +458,31 @@ mod tests {
         )
         .unwrap();
         assert!(maxe < 1e-8, "{maxe}");
+    }
+
+    #[test]
+    fn a_tolerance_below_rounding_is_refused_before_any_step() {
+        let s = Osc {
+            w: 2.0,
+            zeta: 0.0,
+            f: 0.0,
+            wf: 0.0,
+        };
+        for (rtol, ok) in [(1e-20, false), (0.0, false), (MIN_RTOL, true)] {
+            let opts = SolverOptions {
+                rtol,
+                atol: 1e-15,
+                ..Default::default()
+            };
+            let r = solve_at(&s, 0.0, [1.0, 0.0], &[0.1], &[], &opts, |_, _| {});
+            match r {
+                Ok(_) => assert!(ok, "rtol {rtol} passed"),
+                Err(e) => {
+                    assert!(!ok, "rtol {rtol}: {e}");
+                    assert!(e.to_string().contains("expected rtol ≥ 2.2e-14"), "{e}");
+                }
+            }
+        }
     }
 
     #[test]

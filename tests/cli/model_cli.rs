@@ -274,3 +274,66 @@ fn simulate_shorter_than_half_a_period_writes_the_start() {
     assert!(rows[1].starts_with("0,0,0,0,0,0,0,"), "{}", rows[1]);
     std::fs::remove_file(&out).ok();
 }
+
+#[test]
+fn simulate_refuses_runs_past_its_sample_limit_and_tolerances_below_rounding() {
+    let out = std::env::temp_dir().join(format!("drumval-sim-limits-{}.csv", std::process::id()));
+    let o = out.to_str().unwrap();
+    // 1e9 s at 100 Hz would hold 1e11 samples; 1e300 s overflows a count.
+    for (duration, samples) in [("1e9", "1.000e11 samples"), ("1e300", "1.000e302 samples")] {
+        let (code, _, err) = common::drumval(&[
+            "simulate",
+            "--duration",
+            duration,
+            "--fs",
+            "100",
+            "--out",
+            o,
+        ]);
+        assert_eq!(code, 2, "{duration}: {err}");
+        assert!(
+            err.contains(samples) && err.contains("expected at most 20000000"),
+            "{duration}: {err}"
+        );
+        assert!(!out.exists(), "{duration}: a file was written");
+    }
+    let (code, _, err) = common::drumval(&[
+        "simulate",
+        "--duration",
+        "1",
+        "--fs",
+        "100",
+        "--rtol",
+        "1e-20",
+        "--out",
+        o,
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("rtol 1e-20") && err.contains("expected rtol ≥ 2.2e-14"),
+        "{err}"
+    );
+    assert!(!out.exists(), "a file was written");
+}
+
+#[test]
+fn synth_refuses_runs_past_the_sample_limit() {
+    let dir = std::env::temp_dir().join(format!("drumval-synth-limit-{}", std::process::id()));
+    let out = dir.join("run.csv");
+    for duration in ["1e9", "1e300"] {
+        let (code, _, err) = common::drumval(&[
+            "synth",
+            "--duration",
+            duration,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 2, "{duration}: {err}");
+        assert!(
+            err.contains(&format!("synth: duration {duration} s at 200 Hz"))
+                && err.contains("expected at most 20000000"),
+            "{duration}: {err}"
+        );
+        assert!(!out.exists(), "{duration}: a log was written");
+    }
+}

@@ -462,7 +462,7 @@ fn a_streamed_simulation_stops_at_the_consumers_failure_and_reports_the_solvers(
     });
     match r {
         Err(Streamed::Model(e)) => {
-            assert!(e.to_string().contains("expected rtol > 0"), "{e}")
+            assert!(e.to_string().contains("expected rtol ≥ 2.2e-14"), "{e}")
         }
         other => panic!("expected the solver's error, got {other:?}"),
     }
@@ -479,7 +479,7 @@ fn a_streamed_simulation_stops_at_the_consumers_failure_and_reports_the_solvers(
         plots: None,
     };
     let e = drumval::report::simulation::simulate(&job).unwrap_err();
-    assert!(e.to_string().contains("expected rtol > 0"), "{e}");
+    assert!(e.to_string().contains("expected rtol ≥ 2.2e-14"), "{e}");
     let dir = std::fs::read_dir(std::env::temp_dir()).unwrap();
     let name = format!("drumval-streamed-{}.csv", std::process::id());
     assert!(!dir
