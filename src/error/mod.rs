@@ -144,7 +144,7 @@ pub enum SignalError {
     #[error("filter order {0}: expected 1 to 10")]
     Order(usize),
     /// A cutoff outside (0, fs/2).
-    #[error("cutoff {cutoff} Hz at fs {fs} Hz: expected 0 < cutoff < fs/2 = {nyq} Hz")]
+    #[error("cutoff {} Hz at fs {} Hz: expected 0 < cutoff < fs/2 = {} Hz", Shown(*.cutoff), Shown(*.fs), Shown(*.nyq))]
     Cutoff {
         /// The cutoff asked for, Hz.
         cutoff: f64,
@@ -154,7 +154,7 @@ pub enum SignalError {
         nyq: f64,
     },
     /// A band whose edges are out of order or out of range.
-    #[error("band {lo}..{hi} Hz: expected 0 < low < high < fs/2")]
+    #[error("band {}..{} Hz: expected 0 < low < high < fs/2", Shown(*.lo), Shown(*.hi))]
     Band {
         /// Lower edge, Hz.
         lo: f64,
@@ -162,7 +162,7 @@ pub enum SignalError {
         hi: f64,
     },
     /// A sample rate that is not positive and finite.
-    #[error("sample rate {0} Hz: expected a positive finite rate")]
+    #[error("sample rate {} Hz: expected a positive finite rate", Shown(*.0))]
     Rate(f64),
     /// A signal shorter than the zero-phase filter's padding.
     #[error("signal of {len} samples is too short for zero-phase filtering with padlen {padlen}: expected more than {padlen}")]

@@ -181,4 +181,27 @@ fn integrate_velocity_only_and_bad_options() {
         err.contains("invalid value '12' for '--order <ORDER>': 12 is not in 1..=10"),
         "{err}"
     );
+    // A taper past 1 is refused, not clamped to a Hann window.
+    let (code, _, err) = common::drumval(&[
+        "integrate",
+        case.to_str().unwrap(),
+        "--column",
+        "AcX",
+        "--highpass",
+        "1",
+        "--order",
+        "2",
+        "--method",
+        "spectral",
+        "--taper",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("invalid value '2' for '--taper <TAPER>': '2' is not a fraction from 0 to 1"),
+        "{err}"
+    );
+    assert!(!out.exists());
 }

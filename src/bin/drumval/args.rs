@@ -41,6 +41,14 @@ fn positive(s: &str) -> Result<f64, String> {
     }
 }
 
+/// A fraction from 0 to 1.
+fn fraction(s: &str) -> Result<f64, String> {
+    match finite(s)? {
+        v if (0.0..=1.0).contains(&v) => Ok(v),
+        _ => Err(format!("'{s}' is not a fraction from 0 to 1")),
+    }
+}
+
 /// Two finite numbers `A,B`, nothing more and nothing less.
 pub fn pair(s: &str) -> Result<[f64; 2], String> {
     let parts: Vec<&str> = s.split(',').collect();
@@ -391,7 +399,7 @@ pub struct IntegrateArgs {
     #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u32).range(1..=2))]
     pub times: u32,
     /// Tukey taper fraction for the spectral method, 0 to 1.
-    #[arg(long, default_value_t = 0.0, value_parser = finite)]
+    #[arg(long, default_value_t = 0.0, value_parser = fraction)]
     pub taper: f64,
     /// The CSV to write.
     #[arg(long)]
