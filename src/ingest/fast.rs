@@ -7,12 +7,12 @@
 //! up to its line break in one go ([`plain_line`]; on x86-64 with AVX2 a
 //! line of up to 63 bytes is read from byte-class masks first, by
 //! [`masked`], which leaves any line it is unsure of to `plain_line`);
-//! every other line goes through the line filter ([`filter_line`]) first. A data line whose fields
-//! are all plain numbers, times or empty, and that is no wider than the
-//! sample's data, is *regular*: its numbers are parsed by `fast-float2`
-//! (correctly rounded, so bit for bit what `str::parse` gives) and written
-//! into the column store at its line's slot, with no trim, no copy and no
-//! cell. Every other line (quotes, spaces around a field, text, `nan`,
+//! every other line goes through the line filter ([`filter_line`]) first.
+//! A data line whose fields are all plain numbers, times or empty, and that
+//! is no wider than the sample's data, is *regular*: its numbers are parsed
+//! by `fast-float2` (correctly rounded, so bit for bit what `str::parse`
+//! gives) and written into the column store at its line's slot, with no
+//! trim, no copy and no cell. Every other line (quotes, spaces around a field, text, `nan`,
 //! `inf`, a row wider than the data, ...) is *irregular* and takes the
 //! careful path: [`Dialect::parse`] and [`RowInfo::of`] describe it, and
 //! its cells are parsed again after [`shape`](super::table::shape) has
@@ -412,9 +412,9 @@ struct Chunk<'a> {
     crlf: bool,
 }
 
-/// Scan the `lines` lines of `text[start..end]`, the first of them line
-/// `first` (1-based, slot 0 of `out`), after what `c` (the findings of
-/// the lines before, if any) holds.
+/// Scan `range`, `(start, end, first, lines)`: the `lines` lines of
+/// `text[start..end]`, the first of them line `first` (1-based, slot 0 of
+/// `out`), after what `c` (the findings of the lines before, if any) holds.
 fn scan_chunk<'a>(
     text: &'a str,
     range: (usize, usize, usize, usize),

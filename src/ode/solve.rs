@@ -84,8 +84,8 @@ crate::error::choice! {
 /// it; below it the error estimate is rounding and no step passes.
 pub const MIN_RTOL: f64 = 100.0 * f64::EPSILON;
 
-/// Tolerances and limits. The default is Dormand–Prince 5(4) at rtol 1e-9,
-/// atol 1e-12, no step limit and a budget of 5·10^7 steps.
+/// Tolerances and limits. The default is Adams PECE at rtol 1e-9, atol
+/// 1e-12, no step limit and a budget of 5·10^7 steps.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SolverOptions {
     /// The integration method.
