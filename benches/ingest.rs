@@ -35,19 +35,26 @@ static ALLOC: drumval::alloc::LargePages = drumval::alloc::LargePages;
 const ROWS: usize = 2_000_000;
 const FS: f64 = 200.0;
 
-/// The `t,x` log: `t` in ms steps as `%.3f`, `x` a 17.55 Hz tone with
-/// noise as `%.9f`.
-fn write_log(path: &Path) {
-    let mut w = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
-    writeln!(w, "t,x").unwrap();
+/// The bench's run, row by row: `t` in 5 ms steps, `x` a 17.55 Hz tone
+/// with noise, and the row's draw of the random sequence.
+fn run_rows() -> impl Iterator<Item = (f64, f64, u64)> {
     let mut s: u64 = 0x9E3779B97F4A7C15;
-    for i in 0..ROWS {
+    (0..ROWS).map(move |i| {
         let t = i as f64 / FS;
         s = s
             .wrapping_mul(6364136223846793005)
             .wrapping_add(1442695040888963407);
         let noise = ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5;
         let x = (2.0 * std::f64::consts::PI * 17.55 * t).sin() + 0.02 * noise;
+        (t, x, s)
+    })
+}
+
+/// The `t,x` log: `t` as `%.3f`, `x` as `%.9f`.
+fn write_log(path: &Path) {
+    let mut w = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
+    writeln!(w, "t,x").unwrap();
+    for (t, x, _) in run_rows() {
         writeln!(w, "{t:.3},{x:.9}").unwrap();
     }
 }
@@ -58,14 +65,7 @@ fn write_log(path: &Path) {
 fn write_varying_log(path: &Path) {
     let mut w = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
     writeln!(w, "t,x").unwrap();
-    let mut s: u64 = 0x9E3779B97F4A7C15;
-    for i in 0..ROWS {
-        let t = i as f64 / FS;
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        let noise = ((s >> 11) as f64 / (1u64 << 53) as f64) - 0.5;
-        let x = (2.0 * std::f64::consts::PI * 17.55 * t).sin() + 0.02 * noise;
+    for (t, x, s) in run_rows() {
         let x = format!("{x:.*}", 3 + (s >> 7) as usize % 7);
         let x = x.trim_end_matches('0').trim_end_matches('.');
         writeln!(w, "{t},{x}").unwrap();
