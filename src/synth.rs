@@ -17,9 +17,9 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use crate::error::{Error, Result, Shown};
+use crate::error::{Error, Result};
 use crate::model::sensor::{read, Biases, Rng, SensorModel};
-use crate::model::simulate::{simulate, MAX_SAMPLES};
+use crate::model::simulate::{sample_periods, simulate};
 use crate::model::{Direction, Params, SolverOptions};
 use crate::output::write_atomic;
 
@@ -207,13 +207,8 @@ fn check(cfg: &SynthConfig) -> Result<()> {
             cfg.fs, cfg.duration_s, cfg.rest_s
         ));
     }
-    let periods = (cfg.duration_s * cfg.fs).round();
-    if periods.is_nan() || periods > MAX_SAMPLES as f64 {
-        return bad(format!(
-            "synth: duration {} s at {} Hz is {periods:.3e} samples: expected at most {MAX_SAMPLES} (a shorter duration or a lower rate)",
-            Shown(cfg.duration_s),
-            Shown(cfg.fs)
-        ));
+    if let Err(m) = sample_periods(cfg.duration_s, cfg.fs) {
+        return bad(format!("synth: {m}"));
     }
     if !(0.0..0.5).contains(&cfg.drop_rate) {
         return bad(format!(

@@ -286,6 +286,20 @@ fn states_each(
 /// held whole, about 4 GB at this count.
 pub const MAX_SAMPLES: usize = 20_000_000;
 
+/// The sample periods in `duration` at `fs` (rounded), where there are at
+/// most [`MAX_SAMPLES`]; else what is wrong, as a message.
+pub fn sample_periods(duration: f64, fs: f64) -> Result<usize, String> {
+    let periods = (duration * fs).round();
+    if periods.is_nan() || periods > MAX_SAMPLES as f64 {
+        return Err(format!(
+            "duration {} s at {} Hz is {periods:.3e} samples: expected at most {MAX_SAMPLES} (a shorter duration or a lower rate)",
+            Shown(duration),
+            Shown(fs)
+        ));
+    }
+    Ok(periods as usize)
+}
+
 /// Uniform times `0, 1/fs, …` up to `duration`, at most
 /// [`MAX_SAMPLES`] periods.
 pub fn uniform_times(duration: f64, fs: f64) -> Result<Vec<f64>, ModelError> {
@@ -294,14 +308,6 @@ pub fn uniform_times(duration: f64, fs: f64) -> Result<Vec<f64>, ModelError> {
             "duration {duration} s at {fs} Hz: expected a positive duration and rate"
         )));
     }
-    let periods = (duration * fs).round();
-    if periods.is_nan() || periods > MAX_SAMPLES as f64 {
-        return Err(ModelError::Param(format!(
-            "duration {} s at {} Hz is {periods:.3e} samples: expected at most {MAX_SAMPLES} (a shorter duration or a lower rate)",
-            Shown(duration),
-            Shown(fs)
-        )));
-    }
-    let n = periods as usize + 1;
+    let n = sample_periods(duration, fs).map_err(ModelError::Param)? + 1;
     Ok((0..n).map(|i| i as f64 / fs).collect())
 }
