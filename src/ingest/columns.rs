@@ -128,17 +128,32 @@ pub fn parse_column_roles(spec: &str) -> Result<Vec<(Role, String)>, IngestError
         spec: spec.to_string(),
         detail,
     };
-    let mut out = Vec::new();
+    let mut out: Vec<(Role, String)> = Vec::new();
     for part in spec.split(',').filter(|p| !p.trim().is_empty()) {
-        let (role, name) = part
+        let (given, name) = part
             .split_once('=')
             .ok_or_else(|| err(format!("'{part}' is not role=name")))?;
-        let role = Role::parse(role).ok_or_else(|| {
+        let role = Role::parse(given).ok_or_else(|| {
             err(format!(
-                "unknown role '{role}'; expected ax, ay, az, gx, gy, gz, millis, micros, timer, time or iso"
+                "unknown role '{given}'; expected ax, ay, az, gx, gy, gz, millis, micros, timer, time or iso"
             ))
         })?;
-        out.push((role, name.trim().to_string()));
+        let name = name.trim().to_string();
+        // Either would leave one column or one role to whichever came last.
+        if let Some((_, first)) = out.iter().find(|(r, _)| *r == role && role != Role::Other) {
+            return Err(err(format!(
+                "role '{}' is given twice ('{first}' and '{name}'); expected each role once",
+                given.trim()
+            )));
+        }
+        if let Some((r, _)) = out.iter().find(|(_, n)| *n == name) {
+            return Err(err(format!(
+                "column '{name}' is given two roles ({} and {}); expected one role a column",
+                r.name(),
+                role.name()
+            )));
+        }
+        out.push((role, name));
     }
     Ok(out)
 }
@@ -620,5 +635,27 @@ mod tests {
         assert_eq!(role_from_name("Tmp"), Some(Role::Temperature));
         assert_eq!(role_from_name("motor_state"), None);
         assert_eq!(unit_hint("AcX (m/s^2)").as_deref(), Some("m/s^2"));
+    }
+
+    #[test]
+    fn column_roles_name_each_role_and_each_column_once() {
+        let ok = parse_column_roles("ax=AcX, gz=GyZ,millis=ms,other=T1,other=T2").unwrap();
+        assert_eq!(ok.len(), 5);
+        assert_eq!(ok[1], (Role::GyroZ, "GyZ".to_string()));
+        let msg = |spec: &str| parse_column_roles(spec).unwrap_err().to_string();
+        let twice = msg("ax=AcX,accel_x=AcY");
+        assert!(
+            twice.contains(
+                "role 'accel_x' is given twice ('AcX' and 'AcY'); expected each role once"
+            ),
+            "{twice}"
+        );
+        let both = msg("ax=AcX,gz=AcX");
+        assert!(
+            both.contains(
+                "column 'AcX' is given two roles (accel_x and gyro_z); expected one role a column"
+            ),
+            "{both}"
+        );
     }
 }

@@ -28,6 +28,7 @@ use rayon::prelude::*;
 use super::columns::{ColumnSpec, Role, TimeKind};
 use super::quantile::{quantiles, span_size, spans, step_quantiles};
 use super::{IngestError, IngestOptions, TimeBaseInfo};
+use crate::error::Shown;
 use crate::processing::ProcessingLog;
 
 /// 2^32 ms: where an Arduino `millis()` rolls over, in seconds.
@@ -806,6 +807,16 @@ pub fn build(
         // No sample clock.
         return build_without_clock(path, cols, data, n, clocks.tod, opts, log);
     };
+    if let Some(r) = opts.rate_hz {
+        log.warn(
+            "ingest",
+            format!(
+                "a sample rate of {} Hz was given, but the log has a clock ('{}'): the times come from the clock and the rate given is not used",
+                Shown(r),
+                cols[ci].name
+            ),
+        );
+    }
     let mut info = empty_info();
     let unstamped = drop_unstamped(cols, &mut data, ci, n, log);
     let n = n - unstamped;

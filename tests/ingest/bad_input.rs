@@ -116,6 +116,28 @@ fn a_number_beyond_the_doubles_range_is_named_as_infinite() {
     );
 }
 
+/// A sample rate given for a log that has a clock is not used, and the
+/// log says so rather than leave the user to think it was.
+#[test]
+fn a_rate_given_for_a_log_with_a_clock_is_named_unused() {
+    let text: String = std::iter::once("t,x\n".to_string())
+        .chain((0..50).map(|i| format!("{},{}\n", i as f64 / 100.0, i % 7)))
+        .collect();
+    let opts = IngestOptions {
+        rate_hz: Some(250.0),
+        ..Default::default()
+    };
+    let rec =
+        drumval::ingest::load_bytes(std::path::Path::new("clocked.csv"), text.as_bytes(), &opts)
+            .unwrap();
+    assert!((rec.timebase.sample_rate_hz.unwrap() - 100.0).abs() < 1e-9);
+    let said: Vec<&str> = rec.log.steps().iter().map(|s| s.message.as_str()).collect();
+    assert!(
+        said.contains(&"a sample rate of 250 Hz was given, but the log has a clock ('t'): the times come from the clock and the rate given is not used"),
+        "{said:?}"
+    );
+}
+
 #[test]
 fn single_row() {
     assert_contains(
