@@ -146,7 +146,10 @@ pub fn parse_column_roles(spec: &str) -> Result<Vec<(Role, String)>, IngestError
                 given.trim()
             )));
         }
-        if let Some((r, _)) = out.iter().find(|(_, n)| *n == name) {
+        if let Some((r, _)) = out
+            .iter()
+            .find(|(_, n)| *n == name || normalize(n) == normalize(&name))
+        {
             return Err(err(format!(
                 "column '{name}' is given two roles ({} and {}); expected one role a column",
                 r.name(),
@@ -650,10 +653,10 @@ mod tests {
             ),
             "{twice}"
         );
-        let both = msg("ax=AcX,gz=AcX");
+        let both = msg("ax=AcX,gz=acx");
         assert!(
             both.contains(
-                "column 'AcX' is given two roles (accel_x and gyro_z); expected one role a column"
+                "column 'acx' is given two roles (accel_x and gyro_z); expected one role a column"
             ),
             "{both}"
         );
