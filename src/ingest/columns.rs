@@ -146,10 +146,8 @@ pub fn parse_column_roles(spec: &str) -> Result<Vec<(Role, String)>, IngestError
                 given.trim()
             )));
         }
-        if let Some((r, _)) = out
-            .iter()
-            .find(|(_, n)| *n == name || normalize(n) == normalize(&name))
-        {
+        let key = normalize(&name);
+        if let Some((r, _)) = out.iter().find(|(_, n)| normalize(n) == key) {
             return Err(err(format!(
                 "column '{name}' is given two roles ({} and {}); expected one role a column",
                 r.name(),
