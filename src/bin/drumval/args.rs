@@ -91,8 +91,10 @@ pub struct Cli {
     pub command: Command,
 }
 
-/// The subcommands.
+/// The subcommands. Each one's arguments are built only when it is the
+/// one run (`defer`): building all eleven took about 0.4 ms of every start.
 #[derive(Subcommand)]
+#[command(defer = true)]
 pub enum Command {
     /// The main job: reconstruct y, z, alpha from a log, simulate the matching run, compare, report.
     Analyze(AnalyzeArgs),
@@ -118,7 +120,8 @@ pub enum Command {
     Modes(ModesArgs),
 }
 
-/// Model parameters: a preset, a config's `[model]` table, then overrides.
+// Model parameters: a preset, a config's `[model]` table, then overrides. (Not a doc comment: flattened into a
+// subcommand, it would replace that subcommand's description.)
 #[derive(Args, Clone)]
 pub struct ModelArgs {
     /// TOML config (default: ./drumval.toml if present).
@@ -132,7 +135,8 @@ pub struct ModelArgs {
     pub sets: Vec<String>,
 }
 
-/// How to read a log; every option overrides detection.
+// How to read a log; every option overrides detection. (Not a doc comment: flattened into a
+// subcommand, it would replace that subcommand's description.)
 #[derive(Args, Clone, Default)]
 pub struct IngestArgs {
     /// Workbook sheet to read (default: the one that holds the data).
@@ -161,7 +165,8 @@ pub struct IngestArgs {
     pub gyro_unit: Option<GyroUnit>,
 }
 
-/// `drumval analyze`.
+// `drumval analyze`: its description is on its `Command` variant, as a
+// doc comment here would replace it once the deferred arguments are built.
 #[derive(Args)]
 pub struct AnalyzeArgs {
     /// The log.
@@ -177,7 +182,8 @@ pub struct AnalyzeArgs {
     pub out: Option<PathBuf>,
 }
 
-/// The analysis flags that override the config and the sidecar.
+// The analysis flags that override the config and the sidecar. (Not a doc comment: flattened into a
+// subcommand, it would replace that subcommand's description.)
 #[derive(Args)]
 pub struct AnalyzeFlags {
     /// Tub direction (default: the sidecar's, else the orbit's sense).
@@ -248,7 +254,8 @@ fn bound(s: &str) -> Result<(String, f64, f64), String> {
     Ok((k.trim().to_string(), num(lo)?, num(hi)?))
 }
 
-/// `drumval calibrate`.
+// `drumval calibrate`: its description is on its `Command` variant, as a
+// doc comment here would replace it once the deferred arguments are built.
 #[derive(Args)]
 pub struct CalibrateArgs {
     /// The logs of one machine, fitted jointly.
@@ -280,7 +287,8 @@ fn shard(s: &str) -> Result<Shard, String> {
     s.parse::<Shard>().map_err(|e| e.to_string())
 }
 
-/// `drumval batch`.
+// `drumval batch`: its description is on its `Command` variant, as a
+// doc comment here would replace it once the deferred arguments are built.
 #[derive(Args)]
 pub struct BatchArgs {
     /// Log files, directories (every log inside) or globs.
@@ -308,7 +316,8 @@ pub struct BatchArgs {
     pub quiet: bool,
 }
 
-/// `drumval merge`.
+// `drumval merge`: its description is on its `Command` variant, as a
+// doc comment here would replace it once the deferred arguments are built.
 #[derive(Args)]
 pub struct MergeArgs {
     /// The parts' directories (each a `drumval batch --shard K/N --out DIR`).
@@ -319,7 +328,8 @@ pub struct MergeArgs {
     pub out: PathBuf,
 }
 
-/// `drumval config`.
+// `drumval config`: its description is on its `Command` variant, as a
+// doc comment here would replace it once the deferred arguments are built.
 #[derive(Args)]
 pub struct ConfigArgs {
     /// Print the commented default drumval.toml.
@@ -327,7 +337,8 @@ pub struct ConfigArgs {
     pub print_default: bool,
 }
 
-/// `drumval inspect`.
+// `drumval inspect`: its description is on its `Command` variant, as a
+// doc comment here would replace it once the deferred arguments are built.
 #[derive(Args)]
 pub struct InspectArgs {
     /// The log.
@@ -339,7 +350,8 @@ pub struct InspectArgs {
     pub json: bool,
 }
 
-/// `drumval filter`.
+// `drumval filter`: its description is on its `Command` variant, as a
+// doc comment here would replace it once the deferred arguments are built.
 #[derive(Args)]
 pub struct FilterArgs {
     /// The log, or any CSV with `#` comments and a header.
@@ -372,7 +384,8 @@ pub struct FilterArgs {
     pub ingest: IngestArgs,
 }
 
-/// `drumval integrate`.
+// `drumval integrate`: its description is on its `Command` variant, as a
+// doc comment here would replace it once the deferred arguments are built.
 #[derive(Args)]
 pub struct IntegrateArgs {
     /// The log, or any CSV with `#` comments and a header.
@@ -408,7 +421,8 @@ pub struct IntegrateArgs {
     pub ingest: IngestArgs,
 }
 
-/// `drumval simulate`.
+// `drumval simulate`: its description is on its `Command` variant, as a
+// doc comment here would replace it once the deferred arguments are built.
 #[derive(Args)]
 pub struct SimulateArgs {
     #[command(flatten)]
@@ -439,7 +453,8 @@ pub struct SimulateArgs {
     pub plots: Option<PathBuf>,
 }
 
-/// `drumval synth`.
+// `drumval synth`: its description is on its `Command` variant, as a
+// doc comment here would replace it once the deferred arguments are built.
 #[derive(Args)]
 pub struct SynthArgs {
     /// The log to write (`.csv` or `.xlsx`); the sidecar `<stem>.toml` and
@@ -502,7 +517,8 @@ pub struct SynthArgs {
     pub run_down: Option<f64>,
 }
 
-/// `drumval modes`.
+// `drumval modes`: its description is on its `Command` variant, as a
+// doc comment here would replace it once the deferred arguments are built.
 #[derive(Args)]
 pub struct ModesArgs {
     #[command(flatten)]
