@@ -4,6 +4,7 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+mod help;
 mod model_cli;
 mod no_partial_outputs;
 mod report_html;
