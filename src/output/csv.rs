@@ -159,46 +159,90 @@ fn block(out: &mut Vec<u8>, columns: &[&[f64]], rows: std::ops::Range<usize>) {
 }
 
 /// Append `v` as `Display for f64` writes it, from zmij's shortest digits
-/// (`digits` is zmij's scratch buffer).
+/// (`digits` is zmij's scratch buffer for the exponent and non-finite
+/// forms).
 pub(crate) fn push_f64(out: &mut Vec<u8>, v: f64, digits: &mut zmij::Buffer) {
-    let s = digits.format(v).as_bytes();
-    if !v.is_finite() {
-        // NaN, inf, -inf: zmij writes them as std does.
-        out.extend_from_slice(s);
-        return;
-    }
     // zmij writes an exponent (`e-7`, `e+16`) outside 1e-5 <= |v| < 1e16,
     // where the shortest digits' decimal exponent leaves -5..=15 (zmij's
     // own choice, not Schubfach's: the Display test, with the values
     // either side of both bounds, fails if a release moves it).
     let a = v.abs();
-    if a != 0.0 && !(1e-5..1e16).contains(&a) {
-        return push_scientific(out, v, s);
+    if a == 0.0 || (1e-5..1e16).contains(&a) {
+        return push_plain(out, v);
     }
-    // Plain already; `Display` drops a `.0`.
-    let s = s.strip_suffix(b".0").unwrap_or(s);
-    out.extend_from_slice(s);
+    let s = digits.format(v).as_bytes();
+    if v.is_finite() {
+        push_scientific(out, v, s);
+    } else {
+        // NaN, inf, -inf: zmij writes them as std does.
+        out.extend_from_slice(s);
+    }
+}
+
+/// Append `v` (zero, or 1e-5 <= |v| < 1e16, which zmij writes plain) as
+/// `Display` writes it. zmij formats it straight into `out`'s spare
+/// capacity, so the text is not read back from a scratch buffer (a load
+/// of bytes just stored, which waits on the stores).
+fn push_plain(out: &mut Vec<u8>, v: f64) {
+    const SIZE: usize = std::mem::size_of::<zmij::Buffer>();
+    const _: () = assert!(std::mem::align_of::<zmij::Buffer>() == 1);
+    out.reserve(SIZE);
+    let len = out.len();
+    // SAFETY: `reserve` left `SIZE` bytes of capacity past `len`. A
+    // `zmij::Buffer` is `SIZE` bytes of `MaybeUninit<u8>` at alignment 1
+    // (asserted above), valid whatever they hold, so those bytes are one;
+    // the reference ends with `text`, before `out` is touched again.
+    let (start, mut n) = unsafe {
+        let buf = &mut *out.as_mut_ptr().add(len).cast::<zmij::Buffer>();
+        let text = buf.format_finite(v).as_bytes();
+        (text.as_ptr(), text.len())
+    };
+    // SAFETY: the text lies inside those `SIZE` bytes; it is moved to
+    // their start if zmij wrote it elsewhere, and only its `n` bytes past
+    // `len` become part of `out`.
+    unsafe {
+        let dst = out.as_mut_ptr().add(len);
+        if start != dst.cast_const() {
+            std::ptr::copy(start, dst, n);
+        }
+        // `Display` drops a `.0`, which only an integer's text can end in.
+        if v.trunc() == v && n >= 2 && *dst.add(n - 2) == b'.' && *dst.add(n - 1) == b'0' {
+            n -= 2;
+        }
+        out.set_len(len + n);
+    }
+    round_tie_up(out, len, v);
+}
+
+/// Where the text of `v` at `out[at..]` is zmij's even choice of two
+/// shortest candidates that tie exactly, the one `Display` picks: up.
+#[inline]
+fn round_tie_up(out: &mut [u8], at: usize, v: f64) {
+    let s = &out[at..];
     // Only 16 or 17 digits can be a tie of two shortest candidates, and
     // only where `v` has no more fractional bits than `s` has digits.
-    if s.len() >= 16 && s[s.len() - 1] % 2 == 0 && odd_and_exponent(v).1 >= -(s.len() as i32) - 1 {
-        let q = s
-            .iter()
-            .position(|&b| b == b'.')
-            .map_or(0, |p| p as i32 + 1 - s.len() as i32);
-        if odd_and_exponent(v).1 == q - 1 {
-            let mut d = [0u8; 24];
-            let mut n = 0;
-            for &c in s.iter().filter(|c| c.is_ascii_digit()) {
-                if n > 0 || c != b'0' {
-                    d[n] = c;
-                    n += 1;
-                }
-            }
-            if is_tie(v, &d[..n], q) {
-                if let Some(last) = out.last_mut() {
-                    *last += 1;
-                }
-            }
+    let exponent = odd_and_exponent(v).1;
+    if s.len() < 16 || exponent < -(s.len() as i32) - 1 || s[s.len() - 1] % 2 != 0 {
+        return;
+    }
+    let q = s
+        .iter()
+        .position(|&b| b == b'.')
+        .map_or(0, |p| p as i32 + 1 - s.len() as i32);
+    if exponent != q - 1 {
+        return;
+    }
+    let mut d = [0u8; 24];
+    let mut n = 0;
+    for &c in s.iter().filter(|c| c.is_ascii_digit()) {
+        if n > 0 || c != b'0' {
+            d[n] = c;
+            n += 1;
+        }
+    }
+    if is_tie(v, &d[..n], q) {
+        if let Some(last) = out.last_mut() {
+            *last += 1;
         }
     }
 }
