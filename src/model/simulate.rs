@@ -5,6 +5,8 @@
 //! ([`simulate_drum`]), or streamed to a consumer while the solve runs
 //! ([`simulate_drum_streamed`]).
 
+use std::sync::atomic::{AtomicUsize, Ordering};
+
 use serde::Serialize;
 
 use super::dynamics::{Drum, Elements, State};
@@ -133,9 +135,9 @@ fn accel_and_elements(drum: &Drum, t: f64, x: &State) -> ([f64; 3], Elements) {
     ([dx[3], dx[4], dx[5]], drum.suspension(x).1)
 }
 
-/// A sample as the solve hands it over: the state, its accelerations and
-/// its element record.
-type Row = (State, [f64; 3], Elements);
+/// A sample as the solve hands it over: the state, with its accelerations
+/// and element record where the solve's thread worked them out.
+type Row = (State, Option<([f64; 3], Elements)>);
 
 /// One sample of a streamed simulation ([`simulate_drum_streamed`]).
 #[derive(Debug, Clone, Copy)]
@@ -160,15 +162,22 @@ pub enum Streamed<E> {
 }
 
 /// Samples handed from the solve to the consumer at a time.
-const STREAM_CHUNK: usize = 256;
+const STREAM_CHUNK: usize = 64;
+/// How many samples the consumer may lag behind the solve before the
+/// solve's thread works out the samples' accelerations and element records
+/// itself (else the consumer does).
+const LAG: usize = 2 * STREAM_CHUNK;
 
 /// [`simulate_drum`], with each sample handed to `sample`, in order, as
-/// soon as the solve has passed it: the solve (and each sample's
-/// accelerations and element record) runs on a second thread and `sample`
-/// on this one, so that what consumes the trajectory (formatting and
-/// writing it) overlaps the solve instead of following it. The same
-/// trajectory as [`simulate_drum`], bit for bit. A failure of `sample`
-/// stops the consumption; the solve's own error comes first.
+/// soon as the solve has passed it: the solve runs on a second thread and
+/// `sample` on this one, so that what consumes the trajectory (formatting
+/// and writing it) overlaps the solve instead of following it. Each
+/// sample's accelerations and element record are worked out on this
+/// thread, unless it lags more than [`LAG`] samples behind the solve: then
+/// on the solve's, so that the work is shared between the two whichever
+/// is the slower. The same trajectory as [`simulate_drum`], bit for bit,
+/// whichever thread did which. A failure of `sample` stops the
+/// consumption; the solve's own error comes first.
 pub fn simulate_drum_streamed<E>(
     drum: &Drum,
     x0: State,
@@ -184,8 +193,11 @@ pub fn simulate_drum_streamed<E>(
         elements: Vec::with_capacity(n),
         stats: SolverStatsOut::default(),
     };
+    // The samples the consumer has finished.
+    let done = AtomicUsize::new(0);
     let (solved, consumed) = std::thread::scope(|s| {
         let (tx, rx) = std::sync::mpsc::channel::<Vec<Row>>();
+        let done = &done;
         let solver = s.spawn(move || {
             let mut chunk = Vec::with_capacity(STREAM_CHUNK);
             // Whether the consumer still takes samples: once it has
@@ -195,8 +207,8 @@ pub fn simulate_drum_streamed<E>(
                 if !taken {
                     return;
                 }
-                let (accel, elements) = accel_and_elements(drum, times[i], x);
-                chunk.push((*x, accel, elements));
+                let lags = i.saturating_sub(done.load(Ordering::Relaxed)) > LAG;
+                chunk.push((*x, lags.then(|| accel_and_elements(drum, times[i], x))));
                 if chunk.len() == STREAM_CHUNK {
                     let full = std::mem::replace(&mut chunk, Vec::with_capacity(STREAM_CHUNK));
                     taken = tx.send(full).is_ok();
@@ -205,7 +217,7 @@ pub fn simulate_drum_streamed<E>(
             let _ = tx.send(chunk);
             stats
         });
-        let consumed = consume(times, rx, &mut tr, &mut sample);
+        let consumed = consume(drum, times, rx, done, &mut tr, &mut sample);
         (solver.join(), consumed)
     });
     let stats = match solved {
@@ -217,18 +229,23 @@ pub fn simulate_drum_streamed<E>(
     Ok(tr)
 }
 
-/// The streamed samples in `rx`, checked, recorded into `tr` and handed to
-/// `sample`, until the solve ends or something fails.
+/// The streamed samples in `rx`, checked, completed with their
+/// accelerations and element records where the solve left them out,
+/// recorded into `tr` and handed to `sample`, until the solve ends or
+/// something fails; `done` counts the samples finished.
 fn consume<E>(
+    drum: &Drum,
     times: &[f64],
     rx: std::sync::mpsc::Receiver<Vec<Row>>,
+    done: &AtomicUsize,
     tr: &mut Trajectory,
     sample: &mut impl FnMut(&Sample<'_>) -> Result<(), E>,
 ) -> Result<(), Streamed<E>> {
     for chunk in rx {
-        for (x, accel, elements) in chunk {
+        for (x, worked_out) in chunk {
             let t = times[tr.states.len()];
             finite(t, &x).map_err(Streamed::Model)?;
+            let (accel, elements) = worked_out.unwrap_or_else(|| accel_and_elements(drum, t, &x));
             sample(&Sample {
                 t,
                 state: &x,
@@ -240,6 +257,7 @@ fn consume<E>(
             tr.accel.push(accel);
             tr.elements.push(elements);
         }
+        done.store(tr.states.len(), Ordering::Relaxed);
     }
     Ok(())
 }

@@ -405,9 +405,31 @@ fn a_streamed_simulation_is_the_simulation_bit_for_bit() {
         ..Default::default()
     };
     let whole = simulate_drum(&drum, [0.0; 6], &times, &opts).unwrap();
+    // A consumer as fast as it gets, which works out every sample's
+    // accelerations and element records itself, and one that takes 50 µs a
+    // sample, 20 times the solve's pace, so that it soon lags the solve by
+    // more than the streaming's allowance and the solve's thread works
+    // them out from then on.
+    for pause in [None, Some(std::time::Duration::from_micros(50))] {
+        check_streamed(&drum, &times, &opts, &whole, pause);
+    }
+}
+
+/// A streamed run of `drum` at `times` whose consumer waits `pause` a
+/// sample, against `whole`, bit for bit.
+fn check_streamed(
+    drum: &Drum,
+    times: &[f64],
+    opts: &SolverOptions,
+    whole: &drumval::model::Trajectory,
+    pause: Option<std::time::Duration>,
+) {
     let mut seen = Vec::new();
-    let streamed = simulate_drum_streamed(&drum, [0.0; 6], &times, &opts, |s| {
+    let streamed = simulate_drum_streamed(drum, [0.0; 6], times, opts, |s| {
         seen.push((s.t, *s.state, s.elements.tension));
+        if let Some(p) = pause {
+            std::thread::sleep(p);
+        }
         Ok::<(), ()>(())
     })
     .unwrap();
