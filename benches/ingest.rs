@@ -57,6 +57,13 @@ fn write_log(path: &Path) {
     for (t, x, _) in run_rows() {
         writeln!(w, "{t:.3},{x:.9}").unwrap();
     }
+    settle(w);
+}
+
+/// Write out and sync the log, so that its write-back to disk is done
+/// before any reader is timed, not racing the first rounds.
+fn settle(w: std::io::BufWriter<std::fs::File>) {
+    w.into_inner().unwrap().sync_all().unwrap();
 }
 
 /// The same run as [`write_log`] as many loggers print it, the numbers
@@ -70,6 +77,7 @@ fn write_varying_log(path: &Path) {
         let x = x.trim_end_matches('0').trim_end_matches('.');
         writeln!(w, "{t},{x}").unwrap();
     }
+    settle(w);
 }
 
 fn log_path() -> PathBuf {
