@@ -9,6 +9,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::error::ConfigError;
+use crate::ingest::units::{accel_range, gyro_range};
 use crate::model::Direction;
 
 /// What a lab notebook gives for its run, each value optional: the keys a
@@ -96,8 +97,12 @@ pub fn parse(text: &str) -> Result<Sidecar, String> {
         rpm: num("rpm")?,
         unbalance_mass_kg: num("unbalance_mass_kg")?,
         spin_start_s: num("spin_start_s")?,
-        accel_range_g: num("accel_range_g")?,
-        gyro_range_dps: num("gyro_range_dps")?,
+        accel_range_g: num("accel_range_g")?
+            .map(|r| accel_range(r).map_err(|e| format!("accel_range_g: {e}")))
+            .transpose()?,
+        gyro_range_dps: num("gyro_range_dps")?
+            .map(|r| gyro_range(r).map_err(|e| format!("gyro_range_dps: {e}")))
+            .transpose()?,
         torque_amp_nm: num("torque_amp_nm")?,
         torque_omega_rad_s: num("torque_omega_rad_s")?,
         torque_bias_nm: num("torque_bias_nm")?,
@@ -115,7 +120,11 @@ pub fn parse(text: &str) -> Result<Sidecar, String> {
             .as_array()
             .filter(|a| a.len() == 2)
             .ok_or_else(|| format!("sensor_position_m = {v}: expected [y, z] in m"))?;
-        let f = |x: &toml::Value| x.as_float().or_else(|| x.as_integer().map(|i| i as f64));
+        let f = |x: &toml::Value| {
+            x.as_float()
+                .or_else(|| x.as_integer().map(|i| i as f64))
+                .filter(|v| v.is_finite())
+        };
         match (f(&arr[0]), f(&arr[1])) {
             (Some(a), Some(b)) => run.sensor_position_m = Some([a, b]),
             _ => return Err(format!("sensor_position_m = {v}: expected [y, z] in m")),

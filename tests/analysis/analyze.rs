@@ -395,3 +395,66 @@ fn real_logs_that_cannot_be_analyzed_fail_with_exit_2_and_a_reason() {
         assert!(!out.exists(), "{file}: nothing written on failure");
     }
 }
+
+/// A sidecar whose sensor values no MPU6050 has (a full scale of -8 g or
+/// 3 g, a gyro of 1 °/s, a NaN in the mount position) is refused with the
+/// file and the key named, exit 2, nothing written: the full scales were
+/// read unchecked, and a negative one panicked in the sensor model.
+#[test]
+fn a_sidecar_with_impossible_sensor_values_is_refused() {
+    let dir = std::env::temp_dir().join(format!("drumval-badside-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let log = dir.join("run1.csv");
+    let shipped = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data");
+    std::fs::copy(shipped.join("run1.csv"), &log).unwrap();
+    let side = std::fs::read_to_string(shipped.join("run1.toml")).unwrap();
+    let out = dir.join("out");
+    for (key, value, part) in [
+        (
+            "accel_range_g",
+            "-8",
+            "accel_range_g: accelerometer range (g) '-8': expected 2, 4, 8 or 16",
+        ),
+        (
+            "accel_range_g",
+            "3",
+            "accel_range_g: accelerometer range (g) '3'",
+        ),
+        (
+            "gyro_range_dps",
+            "1",
+            "gyro_range_dps: gyro range (°/s) '1': expected 250, 500, 1000 or 2000",
+        ),
+        (
+            "sensor_position_m",
+            "[nan, 0]",
+            "sensor_position_m = [nan, 0]: expected [y, z] in m",
+        ),
+    ] {
+        let text: String = side
+            .lines()
+            .map(|l| match l.starts_with(&format!("{key} =")) {
+                true => format!("{key} = {value}\n"),
+                false => format!("{l}\n"),
+            })
+            .collect();
+        assert!(
+            text.contains(&format!("{key} = {value}")),
+            "{key} is in the sidecar"
+        );
+        std::fs::write(dir.join("run1.toml"), text).unwrap();
+        let (code, _, err) = common::drumval(&[
+            "analyze",
+            log.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 2, "{key} = {value}: {err}");
+        assert!(
+            err.contains(part) && err.contains("run1.toml"),
+            "{key} = {value}: {err}"
+        );
+        assert!(!out.exists(), "{key} = {value}: nothing written");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
