@@ -10,7 +10,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::analysis::reconstruct::{AlphaMethod, AxisMap};
-use crate::error::{ChoiceError, ConfigError, Result};
+use crate::error::{ChoiceError, ConfigError, Result, Shown};
 use crate::ingest::units::{accel_range, gyro_range};
 use crate::model::params::{Params, KEYS};
 use crate::signal::Method;
@@ -99,6 +99,13 @@ impl Config {
             }
             base.set(k, &text)
                 .map_err(|e| err(format!("[model] {e}")))?;
+        }
+        // Checked here, where the file can be named, when it set anything.
+        if !self.model.is_empty() {
+            base.validate().map_err(|e| match e {
+                crate::error::ModelError::Param(what) => err(format!("[model] {what}")),
+                other => err(format!("[model] {other}")),
+            })?;
         }
         Ok(base)
     }
@@ -294,7 +301,7 @@ fn sensor_table(t: &toml::Table, s: &mut AnalysisSettings) -> Result<(), String>
         }
     }
     if let Some(m) = string(t, "sensor", "axis_map")? {
-        s.axis_map = Some(AxisMap::parse(m).ok_or_else(|| format!("[sensor] axis_map = \"{m}\": expected three signed axes like \"+x,+y,+z\" (drum y, drum z from accelerometer axes; alpha rate from a gyro axis)"))?);
+        s.axis_map = Some(AxisMap::parse(m).ok_or_else(|| format!("[sensor] axis_map = \"{m}\": expected three signed axes like \"+x,+y,+z\" (drum y, drum z from two different accelerometer axes; alpha rate from a gyro axis)"))?);
     }
     if let Some(r) = num(t, "sensor", "accel_range_g")? {
         s.accel_range_g = Some(accel_range(r).map_err(|e| format!("[sensor] accel_range_g: {e}"))?);
@@ -330,8 +337,11 @@ fn analysis_table(t: &toml::Table, s: &mut AnalysisSettings) -> Result<(), Strin
     s.alpha_method = choice(t, "analysis", "alpha_method")?.unwrap_or(s.alpha_method);
     s.fit_torque = boolean(t, "analysis", "fit_torque")?.unwrap_or(s.fit_torque);
     if let Some(r) = num(t, "analysis", "rtol")? {
-        if !(r > 0.0 && r < 1.0) {
-            return Err(format!("[analysis] rtol = {r}: expected 0 < rtol < 1"));
+        if !(r >= crate::ode::MIN_RTOL && r < 1.0) {
+            return Err(format!(
+                "[analysis] rtol = {}: expected 2.2e-14 ≤ rtol < 1 (below 100 ε no step's error can be told from rounding)",
+                Shown(r)
+            ));
         }
         s.rtol = r;
     }

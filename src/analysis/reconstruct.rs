@@ -65,9 +65,9 @@ impl Default for AxisMap {
 }
 
 impl AxisMap {
-    /// Parse `"+x,+y,+z"`: drum y, drum z from accelerometer axes, α' from a
-    /// gyro axis, each with a sign (`+` where none is given); `None` for
-    /// anything else.
+    /// Parse `"+x,+y,+z"`: drum y, drum z from two different accelerometer
+    /// axes, α' from a gyro axis, each with a sign (`+` where none is
+    /// given); `None` for anything else.
     pub fn parse(s: &str) -> Option<Self> {
         let parts: Vec<&str> = s.split(',').map(str::trim).collect();
         if parts.len() != 3 {
@@ -90,11 +90,12 @@ impl AxisMap {
             };
             Some((role, sign))
         };
-        Some(Self {
+        let map = Self {
             y: one(parts[0], true)?,
             z: one(parts[1], true)?,
             alpha_rate: one(parts[2], false)?,
-        })
+        };
+        (map.y.0 != map.z.0).then_some(map)
     }
 }
 

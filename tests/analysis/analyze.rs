@@ -458,3 +458,43 @@ fn a_sidecar_with_impossible_sensor_values_is_refused() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Config values that cannot be right are refused before any work, with
+/// the config file and the key named, exit 2: a model that fails its own
+/// checks (named with the file that set it, not as a bare "model
+/// parameter"), a tolerance below rounding, and drum y and z read from one
+/// accelerometer axis (which ran on, reading z as y).
+#[test]
+fn config_values_that_cannot_be_right_are_refused_naming_the_file() {
+    let dir = std::env::temp_dir().join(format!("drumval-badcfg-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = dir.join("lab.toml");
+    let out = dir.join("out");
+    let log = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/run1.csv");
+    for (text, part) in [
+        ("[model]\nM = 0\n", "lab.toml: [model] M = 0: expected a positive finite value"),
+        ("[model]\nd1 = 0.01\n", "lab.toml: [model] the elements cannot reach: expected d1 > H1"),
+        (
+            "[analysis]\nrtol = 1e-20\n",
+            "lab.toml: [analysis] rtol = 1e-20: expected 2.2e-14 ≤ rtol < 1",
+        ),
+        (
+            "[sensor]\naxis_map = \"+x,-x,+z\"\n",
+            "lab.toml: [sensor] axis_map = \"+x,-x,+z\": expected three signed axes like \"+x,+y,+z\" (drum y, drum z from two different accelerometer axes",
+        ),
+    ] {
+        std::fs::write(&cfg, text).unwrap();
+        let (code, _, err) = common::drumval(&[
+            "analyze",
+            log.to_str().unwrap(),
+            "--config",
+            cfg.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 2, "{text}: {err}");
+        assert!(err.contains(part), "{text}: {err}");
+        assert!(!out.exists(), "{text}: nothing written");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
