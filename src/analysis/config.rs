@@ -337,7 +337,7 @@ fn analysis_table(t: &toml::Table, s: &mut AnalysisSettings) -> Result<(), Strin
     s.alpha_method = choice(t, "analysis", "alpha_method")?.unwrap_or(s.alpha_method);
     s.fit_torque = boolean(t, "analysis", "fit_torque")?.unwrap_or(s.fit_torque);
     if let Some(r) = num(t, "analysis", "rtol")? {
-        if !(r >= crate::ode::MIN_RTOL && r < 1.0) {
+        if !(crate::ode::MIN_RTOL..1.0).contains(&r) {
             return Err(format!(
                 "[analysis] rtol = {}: expected 2.2e-14 ≤ rtol < 1 (below 100 ε no step's error can be told from rounding)",
                 Shown(r)

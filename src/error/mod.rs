@@ -172,6 +172,15 @@ pub enum SignalError {
         /// The edge padding.
         padlen: usize,
     },
+    /// A design whose sections round to an unstable or empty filter: an
+    /// edge too small a fraction of the sample rate for double precision.
+    #[error("edge {} Hz at fs {} Hz: too small a fraction of the sample rate for the filter's poles to be held inside the unit circle in double precision (the design is unstable); expected an edge of a larger fraction of fs", Shown(*.edge), Shown(*.fs))]
+    Unresolved {
+        /// The band's lowest edge, Hz.
+        edge: f64,
+        /// The sample rate, Hz.
+        fs: f64,
+    },
     /// Any other impossible setting, described.
     #[error("{0}")]
     Invalid(String),

@@ -140,7 +140,27 @@ pub fn butter(order: usize, band: Band, fs: f64) -> Result<Sos, SignalError> {
     let mut zz: Vec<C64> = z.iter().map(|zi| (fs2 + zi) / (fs2 - zi)).collect();
     let pz: Vec<C64> = p.iter().map(|pi| (fs2 + pi) / (fs2 - pi)).collect();
     zz.extend(std::iter::repeat_n(C64::new(-1.0, 0.0), degree));
-    Ok(zpk2sos_nearest(zz, pz, k))
+    stable(zpk2sos_nearest(zz, pz, k), band, fs)
+}
+
+/// `sos` where every section is finite, has a numerator and is stable
+/// (`|a2| < 1` and `|a1| < 1 + a2`, the triangle of a second-order
+/// section's stability); else the error of an edge too small a fraction of
+/// `fs` for double precision, where the poles round onto the unit circle.
+fn stable(sos: Sos, band: Band, fs: f64) -> Result<Sos, SignalError> {
+    let ok = |s: &[f64; 6]| {
+        s.iter().all(|v| v.is_finite())
+            && s[..3].iter().any(|&b| b != 0.0)
+            && s[5].abs() < 1.0
+            && s[4].abs() < 1.0 + s[5]
+    };
+    if sos.sections.iter().all(ok) {
+        return Ok(sos);
+    }
+    let edge = match band {
+        Band::Lowpass(f) | Band::Highpass(f) | Band::Bandpass(f, _) => f,
+    };
+    Err(SignalError::Unresolved { edge, fs })
 }
 
 /// SciPy's `_cplxreal`: complex values with positive imaginary part (one of
@@ -321,7 +341,7 @@ pub fn biquad_cascade(order: usize, band: Band, fs: f64) -> Result<Sos, SignalEr
     s0[0] *= gain;
     s0[1] *= gain;
     s0[2] *= gain;
-    Ok(Sos { sections })
+    stable(Sos { sections }, band, fs)
 }
 
 #[cfg(test)]
@@ -354,5 +374,50 @@ mod tests {
             butter(2, Band::Bandpass(5.0, 2.0), 100.0),
             Err(SignalError::Band { .. })
         ));
+    }
+
+    #[test]
+    fn refuses_designs_that_round_to_an_unstable_filter() {
+        // At 1e-300 of fs every pole rounds onto z = 1 (the chain wrote NaN
+        // with exit 0); at 1e-6 of fs the design still holds. Both ways of
+        // designing, every band, low and high orders.
+        for order in [1, 2, 4, 10] {
+            for band in [
+                Band::Highpass(1e-300),
+                Band::Lowpass(1e-300),
+                Band::Bandpass(1e-300, 1.0),
+            ] {
+                let e = butter(order, band, 200.0).unwrap_err();
+                assert_eq!(
+                    e,
+                    SignalError::Unresolved {
+                        edge: 1e-300,
+                        fs: 200.0
+                    }
+                );
+                assert!(
+                    e.to_string()
+                        .starts_with("edge 1e-300 Hz at fs 200 Hz: too small a fraction"),
+                    "{e}"
+                );
+                if !matches!(band, Band::Bandpass(..)) {
+                    assert!(matches!(
+                        biquad_cascade(order, band, 200.0),
+                        Err(SignalError::Unresolved { .. })
+                    ));
+                }
+            }
+            for band in [
+                Band::Highpass(2e-4),
+                Band::Lowpass(2e-4),
+                Band::Bandpass(2e-4, 1.0),
+            ] {
+                let sos = butter(order, band, 200.0).unwrap();
+                assert!(
+                    sos.sections.iter().all(|s| s[5].abs() < 1.0),
+                    "{order} {band:?}"
+                );
+            }
+        }
     }
 }
