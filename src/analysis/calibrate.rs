@@ -26,7 +26,7 @@ use super::analyze::{analyze, Analysis, AnalyzeOptions};
 use super::fit::{least_squares, Bounds, Fit, FitOptions};
 use super::statistics::index_range;
 use super::validate::scores;
-use crate::error::{AnalysisError, Result};
+use crate::error::{AnalysisError, Result, Shown};
 use crate::model::params::KEYS;
 
 /// What to fit, within which bounds, and on which runs to check it.
@@ -236,13 +236,22 @@ fn limits(name: &str, key: &str, x0: f64, given: &[(String, f64, f64)]) -> Resul
         }));
     };
     if lo.partial_cmp(&hi) != Some(std::cmp::Ordering::Less) {
-        return Err(bad(format!("bounds {key}={lo}:{hi}: expected LO < HI")));
+        return Err(bad(format!(
+            "bounds {key}={}:{}: expected LO < HI",
+            Shown(lo),
+            Shown(hi)
+        )));
     }
     if let Some(f) = floor.filter(|f| lo < *f) {
-        return Err(bad(format!("bounds {key}={lo}:{hi}: {key} cannot be below {f} (it is a mass, a stiffness, a damping, a length or a time constant)")));
+        return Err(bad(format!("bounds {key}={}:{}: {key} cannot be below {} (it is a mass, a stiffness, a damping, a length or a time constant)", Shown(lo), Shown(hi), Shown(f))));
     }
     if !(lo..=hi).contains(&x0) {
-        return Err(bad(format!("bounds {key}={lo}:{hi} exclude the initial value {x0}; widen them or set {key} inside them")));
+        return Err(bad(format!(
+            "bounds {key}={}:{} exclude the initial value {}; widen them or set {key} inside them",
+            Shown(lo),
+            Shown(hi),
+            Shown(x0)
+        )));
     }
     Ok(Bounds { lo, hi })
 }
@@ -250,6 +259,19 @@ fn limits(name: &str, key: &str, x0: f64, given: &[(String, f64, f64)]) -> Resul
 /// The fitted parameters from their names; an unknown name, or a bound
 /// that is unphysical or excludes the initial value, is an error.
 fn parameters(opts: &CalibrateOptions, runs: &[Analysis]) -> Result<Vec<Parameter>> {
+    // `phase` is another name of `p0`.
+    let fitted = opts
+        .fit
+        .iter()
+        .map(|k| if k == "phase" { "p0" } else { k.as_str() });
+    if let Some(k) = twice(fitted) {
+        return Err(bad(format!(
+            "'{k}' is named twice in the parameters to fit"
+        )));
+    }
+    if let Some(k) = twice(opts.bounds.iter().map(|(n, _, _)| n.as_str())) {
+        return Err(bad(format!("bounds for '{k}' are given twice")));
+    }
     let mut out = Vec::new();
     let mut keys = opts.fit.clone();
     for n in NUISANCES {
@@ -303,6 +325,12 @@ fn parameters(opts: &CalibrateOptions, runs: &[Analysis]) -> Result<Vec<Paramete
         return Err(bad(format!("bounds for '{n}', which is not fitted")));
     }
     Ok(out)
+}
+
+/// The first name that `names` holds twice.
+fn twice<'a>(names: impl Iterator<Item = &'a str>) -> Option<&'a str> {
+    let mut seen = std::collections::HashSet::new();
+    names.into_iter().find(|n| !seen.insert(*n))
 }
 
 /// A run's name: its log's file stem.

@@ -252,6 +252,40 @@ fn bad_input_exits_2_with_what_was_wrong() {
     ]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("c cannot be below 0"), "{err}");
+    // A parameter or a bound given twice: the fit ran with a singular
+    // Jacobian (NaN intervals), and the first bound given won silently.
+    for (args, part) in [
+        (
+            &["--fit", "k,c,k"][..],
+            "'k' is named twice in the parameters to fit",
+        ),
+        (
+            &["--fit", "p0,phase"][..],
+            "'p0' is named twice in the parameters to fit",
+        ),
+        (
+            &[
+                "--fit",
+                "k",
+                "--bounds",
+                "k=2000:5000",
+                "--bounds",
+                "k=1000:6000",
+            ][..],
+            "bounds for 'k' are given twice",
+        ),
+        (
+            &["--bounds", "k=1e300:1e301"][..],
+            "bounds k=1e300:1e301 exclude",
+        ),
+    ] {
+        let mut all = vec!["calibrate", "data/machine-b/b1.csv"];
+        all.extend_from_slice(args);
+        all.extend_from_slice(&["--out", o.to_str().unwrap()]);
+        let (code, _, err) = common::drumval(&all);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(part), "{args:?}: {err}");
+    }
     // Seven seconds of rest: no spin.
     let text = std::fs::read_to_string("data/run1.csv").unwrap();
     let rest: String = text.lines().take(1400).map(|l| format!("{l}\n")).collect();
