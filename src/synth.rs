@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Shown};
 use crate::model::sensor::{read, Biases, Rng, SensorModel};
 use crate::model::simulate::{sample_periods, simulate};
 use crate::model::{Direction, Params, SolverOptions};
@@ -200,35 +200,48 @@ const BOOT_MS: f64 = 1234.0;
 
 /// Check a configuration's numbers.
 fn check(cfg: &SynthConfig) -> Result<()> {
-    let bad = |m: String| Err(Error::Model(crate::model::ModelError::Param(m)));
+    let bad = |m: String| Err(Error::Synth(m));
     if !(cfg.fs.is_finite() && cfg.fs > 0.0 && cfg.duration_s > cfg.rest_s && cfg.rest_s >= 0.0) {
         return bad(format!(
-            "synth: fs {} Hz, duration {} s, rest {} s: expected fs > 0 and duration > rest ≥ 0",
-            cfg.fs, cfg.duration_s, cfg.rest_s
+            "fs {} Hz, duration {} s, rest {} s: expected fs > 0 and duration > rest ≥ 0",
+            Shown(cfg.fs),
+            Shown(cfg.duration_s),
+            Shown(cfg.rest_s)
         ));
     }
-    if let Err(m) = sample_periods(cfg.duration_s, cfg.fs) {
-        return bad(format!("synth: {m}"));
+    match sample_periods(cfg.duration_s, cfg.fs) {
+        Err(m) => return bad(m),
+        // A log needs two rows to be read at all.
+        Ok(0) => {
+            return bad(format!(
+                "duration {} s at {} Hz is 1 sample: expected at least 2 (a longer duration or a higher rate)",
+                Shown(cfg.duration_s),
+                Shown(cfg.fs)
+            ))
+        }
+        Ok(_) => {}
     }
     if !(0.0..0.5).contains(&cfg.drop_rate) {
         return bad(format!(
-            "synth: drop rate {}: expected 0 ≤ rate < 0.5",
-            cfg.drop_rate
+            "drop rate {}: expected 0 ≤ rate < 0.5",
+            Shown(cfg.drop_rate)
         ));
     }
     if let Some(j) = cfg.loop_jitter_ms {
         if !(j >= 0.0 && j < 1000.0 / cfg.fs) {
             return bad(format!(
-                "synth: loop jitter {j} ms: expected 0 ≤ jitter < the period {} ms",
-                1000.0 / cfg.fs
+                "loop jitter {} ms: expected 0 ≤ jitter < the period {} ms",
+                Shown(j),
+                Shown(1000.0 / cfg.fs)
             ));
         }
     }
     if let Some(r) = cfg.run_down_s {
         if !(r > 0.0 && r < cfg.duration_s - cfg.rest_s) {
             return bad(format!(
-                "synth: run-down {r} s: expected 0 < run-down < the spin ({} s)",
-                cfg.duration_s - cfg.rest_s
+                "run-down {} s: expected 0 < run-down < the spin ({} s)",
+                Shown(r),
+                Shown(cfg.duration_s - cfg.rest_s)
             ));
         }
     }

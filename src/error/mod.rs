@@ -63,6 +63,9 @@ pub enum Error {
     /// A value that is not one of a choice's names.
     #[error(transparent)]
     Choice(#[from] ChoiceError),
+    /// Settings of a synthetic run that cannot be made.
+    #[error("synth: {0}")]
+    Synth(String),
     /// An output file or directory that could not be written.
     #[error("cannot write {path}: {source}")]
     Output {
@@ -86,7 +89,8 @@ impl Error {
             | Error::Signal(_)
             | Error::Model(_)
             | Error::Analysis(_)
-            | Error::Choice(_) => EXIT_BAD_INPUT,
+            | Error::Choice(_)
+            | Error::Synth(_) => EXIT_BAD_INPUT,
             Error::Output { .. } | Error::Internal(_) => EXIT_INTERNAL,
         }
     }

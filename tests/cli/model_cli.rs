@@ -337,3 +337,33 @@ fn synth_refuses_runs_past_the_sample_limit() {
         assert!(!out.exists(), "{duration}: a log was written");
     }
 }
+
+#[test]
+fn synth_refuses_settings_it_cannot_make_as_its_own() {
+    // A run of one sample (a log no reader takes) was written with exit 0,
+    // and the settings' messages read as a model parameter's.
+    let dir = std::env::temp_dir().join(format!("drumval-synth-bad-{}", std::process::id()));
+    let out = dir.join("run.csv");
+    for (args, part) in [
+        (
+            &["--fs", "1e-3"][..],
+            "synth: duration 60 s at 0.001 Hz is 1 sample: expected at least 2",
+        ),
+        (
+            &["--drop-rate", "0.7"][..],
+            "synth: drop rate 0.7: expected 0 ≤ rate < 0.5",
+        ),
+        (
+            &["--rest", "1e9"][..],
+            "synth: fs 200 Hz, duration 60 s, rest 1e9 s: expected fs > 0 and duration > rest ≥ 0",
+        ),
+    ] {
+        let mut all = vec!["synth", "--out", out.to_str().unwrap()];
+        all.extend_from_slice(args);
+        let (code, _, err) = common::drumval(&all);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(part), "{args:?}: {err}");
+        assert!(!err.contains("model parameter"), "{args:?}: {err}");
+        assert!(!out.exists(), "{args:?}: a log was written");
+    }
+}
