@@ -281,7 +281,15 @@ fn read_table(
 ) -> Result<table::RawTable, IngestError> {
     let table = match excel::workbook_format(path, bytes) {
         Some(fmt) => excel::read_workbook(path, bytes, fmt, opts.sheet.as_deref(), log)?,
-        None => text::read_text(path, bytes, log)?,
+        None => {
+            if let Some(sheet) = &opts.sheet {
+                log.warn(
+                    "ingest",
+                    format!("a sheet ('{sheet}') was given, but the log is text, not a workbook: it is not used"),
+                );
+            }
+            text::read_text(path, bytes, log)?
+        }
     };
     if table.rows.len() > MAX_ROWS {
         return Err(IngestError::TooLarge {

@@ -776,6 +776,31 @@ fn find_clocks(cols: &[ColumnSpec]) -> Clocks {
     }
 }
 
+/// A warning for each column given a clock's role (by the column roles,
+/// not by detection) that the time base does not read: neither the sample
+/// clock `clock` nor the TIMER scale `timer`.
+fn unused_given_clocks(
+    cols: &[ColumnSpec],
+    clock: usize,
+    timer: Option<usize>,
+    log: &mut ProcessingLog,
+) {
+    for (i, c) in cols.iter().enumerate() {
+        if matches!(c.role, Role::Time(_)) && c.source == "given" && i != clock && Some(i) != timer
+        {
+            log.warn(
+                "ingest",
+                format!(
+                    "column '{}' was given the role {}, but the times come from '{}': it is not used",
+                    c.name,
+                    c.role.name(),
+                    cols[clock].name
+                ),
+            );
+        }
+    }
+}
+
 /// Time-base statistics before anything is known: no source, no repairs.
 fn empty_info() -> TimeBaseInfo {
     TimeBaseInfo {
@@ -817,6 +842,7 @@ pub fn build(
             ),
         );
     }
+    unused_given_clocks(cols, ci, clocks.timer, log);
     let mut info = empty_info();
     let unstamped = drop_unstamped(cols, &mut data, ci, n, log);
     let n = n - unstamped;

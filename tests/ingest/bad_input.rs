@@ -138,6 +138,58 @@ fn a_rate_given_for_a_log_with_a_clock_is_named_unused() {
     );
 }
 
+/// A column given a clock's role by the column roles that the time base
+/// does not read (a second clock beside the one it takes) is named unused:
+/// the column leaves its own role (here the gyro's) for nothing. So is a
+/// sheet named for a text log.
+#[test]
+fn a_clock_or_a_sheet_the_log_does_not_use_is_named_unused() {
+    let text: String = std::iter::once("millis,AcX,GyZ\n".to_string())
+        .chain((0..50).map(|i| format!("{},{},{}\n", 10 * i, i % 7, 0.5 * i as f64)))
+        .collect();
+    let opts = IngestOptions {
+        columns: drumval::ingest::parse_column_roles("time=GyZ").unwrap(),
+        ..Default::default()
+    };
+    let rec = drumval::ingest::load_bytes(
+        std::path::Path::new("two_clocks.csv"),
+        text.as_bytes(),
+        &opts,
+    )
+    .unwrap();
+    assert!((rec.timebase.sample_rate_hz.unwrap() - 100.0).abs() < 1e-9);
+    let said: Vec<&str> = rec.log.steps().iter().map(|s| s.message.as_str()).collect();
+    assert!(
+        said.contains(&"column 'GyZ' was given the role time_seconds, but the times come from 'millis': it is not used"),
+        "{said:?}"
+    );
+    // A sheet named for a text log is not used either.
+    let opts = IngestOptions {
+        sheet: Some("Data".into()),
+        ..Default::default()
+    };
+    let rec = drumval::ingest::load_bytes(
+        std::path::Path::new("two_clocks.csv"),
+        text.as_bytes(),
+        &opts,
+    )
+    .unwrap();
+    assert!(rec.log.steps().iter().any(|s| s.message
+        == "a sheet ('Data') was given, but the log is text, not a workbook: it is not used"));
+    // Detected clocks the time base passes over are not remarked on.
+    let rec = drumval::ingest::load_bytes(
+        std::path::Path::new("two_clocks.csv"),
+        text.as_bytes(),
+        &IngestOptions::default(),
+    )
+    .unwrap();
+    assert!(!rec
+        .log
+        .steps()
+        .iter()
+        .any(|s| s.message.contains("is not used")));
+}
+
 #[test]
 fn single_row() {
     assert_contains(
