@@ -120,8 +120,9 @@ pub enum Command {
     Modes(ModesArgs),
 }
 
-// Model parameters: a preset, a config's `[model]` table, then overrides. (Not a doc comment: flattened into a
-// subcommand, it would replace that subcommand's description.)
+// Model parameters: a preset, a config's `[model]` table, then overrides.
+// Not a doc comment: flattened into a subcommand, it would replace the
+// subcommand's description once the deferred arguments are built.
 #[derive(Args, Clone)]
 pub struct ModelArgs {
     /// TOML config (default: ./drumval.toml if present).
@@ -135,8 +136,9 @@ pub struct ModelArgs {
     pub sets: Vec<String>,
 }
 
-// How to read a log; every option overrides detection. (Not a doc comment: flattened into a
-// subcommand, it would replace that subcommand's description.)
+// How to read a log; every option overrides detection.
+// Not a doc comment: flattened into a subcommand, it would replace the
+// subcommand's description once the deferred arguments are built.
 #[derive(Args, Clone, Default)]
 pub struct IngestArgs {
     /// Workbook sheet to read (default: the one that holds the data).
@@ -182,8 +184,9 @@ pub struct AnalyzeArgs {
     pub out: Option<PathBuf>,
 }
 
-// The analysis flags that override the config and the sidecar. (Not a doc comment: flattened into a
-// subcommand, it would replace that subcommand's description.)
+// The analysis flags that override the config and the sidecar.
+// Not a doc comment: flattened into a subcommand, it would replace the
+// subcommand's description once the deferred arguments are built.
 #[derive(Args)]
 pub struct AnalyzeFlags {
     /// Tub direction (default: the sidecar's, else the orbit's sense).
