@@ -173,7 +173,7 @@ const LAG: usize = 2 * STREAM_CHUNK;
 /// `sample` on this one, so that what consumes the trajectory (formatting
 /// and writing it) overlaps the solve instead of following it. Each
 /// sample's accelerations and element record are worked out on this
-/// thread, unless it lags more than [`LAG`] samples behind the solve: then
+/// thread, unless it lags more than 128 samples behind the solve: then
 /// on the solve's, so that the work is shared between the two whichever
 /// is the slower. The same trajectory as [`simulate_drum`], bit for bit,
 /// whichever thread did which. A failure of `sample` stops the

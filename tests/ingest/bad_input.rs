@@ -147,47 +147,36 @@ fn a_clock_or_a_sheet_the_log_does_not_use_is_named_unused() {
     let text: String = std::iter::once("millis,AcX,GyZ\n".to_string())
         .chain((0..50).map(|i| format!("{},{},{}\n", 10 * i, i % 7, 0.5 * i as f64)))
         .collect();
-    let opts = IngestOptions {
+    let said = |opts: IngestOptions| -> Vec<String> {
+        let path = std::path::Path::new("two_clocks.csv");
+        let rec = drumval::ingest::load_bytes(path, text.as_bytes(), &opts).unwrap();
+        assert!((rec.timebase.sample_rate_hz.unwrap() - 100.0).abs() < 1e-9);
+        rec.log.steps().iter().map(|s| s.message.clone()).collect()
+    };
+    let given = said(IngestOptions {
         columns: drumval::ingest::parse_column_roles("time=GyZ").unwrap(),
         ..Default::default()
-    };
-    let rec = drumval::ingest::load_bytes(
-        std::path::Path::new("two_clocks.csv"),
-        text.as_bytes(),
-        &opts,
-    )
-    .unwrap();
-    assert!((rec.timebase.sample_rate_hz.unwrap() - 100.0).abs() < 1e-9);
-    let said: Vec<&str> = rec.log.steps().iter().map(|s| s.message.as_str()).collect();
+    });
     assert!(
-        said.contains(&"column 'GyZ' was given the role time_seconds, but the times come from 'millis': it is not used"),
-        "{said:?}"
+        given.iter().any(|m| m == "column 'GyZ' was given the role time_seconds, but the times come from 'millis': it is not used"),
+        "{given:?}"
     );
     // A sheet named for a text log is not used either.
-    let opts = IngestOptions {
+    let sheet = said(IngestOptions {
         sheet: Some("Data".into()),
         ..Default::default()
-    };
-    let rec = drumval::ingest::load_bytes(
-        std::path::Path::new("two_clocks.csv"),
-        text.as_bytes(),
-        &opts,
-    )
-    .unwrap();
-    assert!(rec.log.steps().iter().any(|s| s.message
-        == "a sheet ('Data') was given, but the log is text, not a workbook: it is not used"));
+    });
+    assert!(
+        sheet.iter().any(|m| m
+            == "a sheet ('Data') was given, but the log is text, not a workbook: it is not used"),
+        "{sheet:?}"
+    );
     // Detected clocks the time base passes over are not remarked on.
-    let rec = drumval::ingest::load_bytes(
-        std::path::Path::new("two_clocks.csv"),
-        text.as_bytes(),
-        &IngestOptions::default(),
-    )
-    .unwrap();
-    assert!(!rec
-        .log
-        .steps()
-        .iter()
-        .any(|s| s.message.contains("is not used")));
+    let detected = said(IngestOptions::default());
+    assert!(
+        !detected.iter().any(|m| m.contains("is not used")),
+        "{detected:?}"
+    );
 }
 
 #[test]
