@@ -111,6 +111,26 @@ pub fn expand_inputs(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
     Ok(out)
 }
 
+/// `files` with each file kept once, at its first place, the same file
+/// being the same canonical path (`run1.csv`, `./run1.csv`, a folder and a
+/// file in it); and each one left out, with the one it repeats. A path that
+/// cannot be resolved is kept as given (its run then fails on its own).
+pub fn distinct_files(files: Vec<PathBuf>) -> (Vec<PathBuf>, Vec<(PathBuf, PathBuf)>) {
+    let mut first: std::collections::HashMap<PathBuf, usize> = std::collections::HashMap::new();
+    let (mut kept, mut repeats): (Vec<PathBuf>, _) = (Vec::new(), Vec::new());
+    for f in files {
+        let key = std::fs::canonicalize(&f).unwrap_or_else(|_| f.clone());
+        match first.get(&key) {
+            Some(&i) => repeats.push((f, kept[i].clone())),
+            None => {
+                first.insert(key, kept.len());
+                kept.push(f);
+            }
+        }
+    }
+    (kept, repeats)
+}
+
 crate::error::choice! {
     /// Whether a run of a batch was analysed.
     pub enum RunStatus("run status") {

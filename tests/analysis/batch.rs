@@ -183,3 +183,40 @@ fn fisher_exact_matches_known_values() {
     assert!((fisher_exact(0, 5, 4, 0) - 1.0 / 126.0).abs() < 1e-15);
     assert!((fisher_exact(2, 2, 2, 2) - 1.0).abs() < 1e-12);
 }
+
+/// The same log named twice (a folder and a file in it, `./` and without)
+/// is analysed once, with a warning: it was two runs, counted twice in the
+/// claim.
+#[test]
+fn a_log_named_twice_is_one_run() {
+    let dir = tmp("twice");
+    std::fs::create_dir_all(&dir).unwrap();
+    for f in ["run1.csv", "run1.toml"] {
+        std::fs::copy(data(f), dir.join(f)).unwrap();
+    }
+    let out = dir.join("out");
+    let (file, again) = (dir.join("run1.csv"), dir.join(".").join("run1.csv"));
+    let (code, stdout, err) = common::drumval(&[
+        "batch",
+        dir.to_str().unwrap(),
+        file.to_str().unwrap(),
+        again.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("1 runs, 1 ok, 0 failed"), "{stdout}");
+    assert_eq!(
+        err.matches("again; it is analysed once").count(),
+        2,
+        "{err}"
+    );
+    assert!(
+        err.contains(&format!("{} is {} again", again.display(), file.display())),
+        "{err}"
+    );
+    let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    assert_eq!(summary.lines().count(), 2, "{summary}");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -26,7 +26,14 @@ fn plan(args: &BatchArgs) -> anyhow::Result<Plan> {
             Ok(Plan::of_manifest(&m, &opts, &per_run))
         }
         None => {
-            let files = batch::expand_inputs(&args.inputs)?;
+            let (files, repeats) = batch::distinct_files(batch::expand_inputs(&args.inputs)?);
+            for (again, first) in repeats {
+                eprintln!(
+                    "drumval: warning: {} is {} again; it is analysed once",
+                    again.display(),
+                    first.display()
+                );
+            }
             if files.is_empty() {
                 return Err(Usage("batch: no log files in the inputs".into()).into());
             }
