@@ -426,7 +426,23 @@ fn read_csv(path: &Path) -> Result<Table, String> {
         .get_columns()
         .iter()
         .all(|c| c.dtype() == &DataType::String));
-    frame_table(&df)
+    let mut table = frame_table(&df)?;
+    undo_duplicate_renames(&mut table.columns);
+    Ok(table)
+}
+
+/// polars' CSV reader renames a repeated header name `x` to
+/// `x_duplicated_0`, `x_duplicated_1`, …; the names as the file has them,
+/// so that the header check reports the repeat.
+fn undo_duplicate_renames(columns: &mut [String]) {
+    for i in 0..columns.len() {
+        let Some((base, k)) = columns[i].rsplit_once("_duplicated_") else {
+            continue;
+        };
+        if k.parse::<usize>().is_ok() && columns[..i].iter().any(|c| c == base) {
+            columns[i] = base.to_string();
+        }
+    }
 }
 
 /// A Parquet manifest.

@@ -459,6 +459,21 @@ fn a_manifest_that_cannot_be_read_exits_2() {
     ]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("none.parquet: cannot read"), "{err}");
+    // A column named twice: polars renames the second `rpm_duplicated_0`,
+    // which read as an unknown column of every row.
+    std::fs::write(&m, "file,rpm,rpm\nrun1.csv,900,1053\n").unwrap();
+    let (code, _, err) = common::drumval(&[
+        "batch",
+        "--manifest",
+        m.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("runs.csv: column rpm appears twice in the header"),
+        "{err}"
+    );
     assert!(!out.exists());
 }
 
