@@ -284,6 +284,12 @@ fn states_each(
     opts: &SolverOptions,
     each: impl FnMut(usize, &State),
 ) -> Result<SolverStats, ModelError> {
+    if opts.rtol > MAX_RTOL {
+        return Err(ModelError::Param(format!(
+            "solver rtol {}: expected at most {MAX_RTOL} (looser, the solver's steps pass the drum's stability and the run strays with no error: at 0.1 by about 60 % of the peak)",
+            Shown(opts.rtol)
+        )));
+    }
     let Some(&first) = times.first() else {
         return Ok(SolverStats::default());
     };
@@ -298,6 +304,13 @@ fn states_each(
         each,
     )?)
 }
+
+/// The loosest relative tolerance a run of the drum is solved at. Looser,
+/// the error estimate, relative to states that grow, lets the explicit
+/// solvers step past their regions of stability: at 0.1 the Adams run of
+/// 30 s strays by about 60 % of the peak from the converged one, at 0.5
+/// it blows up (by 5 % at 0.01, from the phase lost over the run).
+pub const MAX_RTOL: f64 = 1e-2;
 
 /// The most sample periods one run is simulated over: its trajectory (the
 /// states, accelerations and element records, about 200 bytes a sample) is

@@ -476,7 +476,11 @@ fn config_values_that_cannot_be_right_are_refused_naming_the_file() {
         ("[model]\nd1 = 0.01\n", "lab.toml: [model] the elements cannot reach: expected d1 > H1"),
         (
             "[analysis]\nrtol = 1e-20\n",
-            "lab.toml: [analysis] rtol = 1e-20: expected 2.2e-14 ≤ rtol < 1",
+            "lab.toml: [analysis] rtol = 1e-20: expected 2.2e-14 ≤ rtol ≤ 0.01",
+        ),
+        (
+            "[analysis]\nrtol = 0.5\n",
+            "lab.toml: [analysis] rtol = 0.5: expected 2.2e-14 ≤ rtol ≤ 0.01",
         ),
         (
             "[sensor]\naxis_map = \"+x,-x,+z\"\n",

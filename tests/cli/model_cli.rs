@@ -314,6 +314,26 @@ fn simulate_refuses_runs_past_its_sample_limit_and_tolerances_below_rounding() {
         "{err}"
     );
     assert!(!out.exists(), "a file was written");
+    // Too loose: at 0.5 the Adams run blew up (a rest before the spin
+    // failed as a step underflow, a run from the start wrote alpha 66
+    // times too large with exit 0).
+    let (code, _, err) = common::drumval(&[
+        "simulate",
+        "--duration",
+        "1",
+        "--fs",
+        "100",
+        "--rtol",
+        "0.5",
+        "--out",
+        o,
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("solver rtol 0.5: expected at most 0.01"),
+        "{err}"
+    );
+    assert!(!out.exists(), "a file was written");
 }
 
 #[test]
