@@ -338,8 +338,9 @@ fn analysis_table(t: &toml::Table, s: &mut AnalysisSettings) -> Result<(), Strin
     s.fit_torque = boolean(t, "analysis", "fit_torque")?.unwrap_or(s.fit_torque);
     if let Some(r) = num(t, "analysis", "rtol")? {
         if !(crate::ode::MIN_RTOL..=crate::model::simulate::MAX_RTOL).contains(&r) {
+            let max = Shown(crate::model::simulate::MAX_RTOL);
             return Err(format!(
-                "[analysis] rtol = {}: expected 2.2e-14 ≤ rtol ≤ 0.01 (below 100 ε no step's error can be told from rounding; above 0.01 the run strays from the model's solution with no error)",
+                "[analysis] rtol = {}: expected 2.2e-14 ≤ rtol ≤ {max} (below 100 ε no step's error can be told from rounding; above {max} the run strays from the model's solution with no error)",
                 Shown(r)
             ));
         }

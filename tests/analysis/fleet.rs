@@ -436,40 +436,30 @@ fn bad_rows_fail_alone_naming_the_row_and_column() {
 fn a_manifest_that_cannot_be_read_exits_2() {
     let dir = tmp("unreadable");
     let m = dir.join("runs.csv");
-    std::fs::write(&m, "log,rpm\nrun1.csv,900\n").unwrap();
     let out = dir.join("out");
-    let (code, _, err) = common::drumval(&[
-        "batch",
-        "--manifest",
-        m.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_eq!(code, 2, "{err}");
+    let batch = |manifest: &Path| {
+        let (code, _, err) = common::drumval(&[
+            "batch",
+            "--manifest",
+            manifest.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 2, "{err}");
+        err
+    };
+    std::fs::write(&m, "log,rpm\nrun1.csv,900\n").unwrap();
+    let err = batch(&m);
     assert!(
         err.contains("no file column; the header (row 1) has log, rpm"),
         "{err}"
     );
-    let (code, _, err) = common::drumval(&[
-        "batch",
-        "--manifest",
-        dir.join("none.parquet").to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_eq!(code, 2, "{err}");
+    let err = batch(&dir.join("none.parquet"));
     assert!(err.contains("none.parquet: cannot read"), "{err}");
     // A column named twice: polars renames the second `rpm_duplicated_0`,
     // which read as an unknown column of every row.
     std::fs::write(&m, "file,rpm,rpm\nrun1.csv,900,1053\n").unwrap();
-    let (code, _, err) = common::drumval(&[
-        "batch",
-        "--manifest",
-        m.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_eq!(code, 2, "{err}");
+    let err = batch(&m);
     assert!(
         err.contains("runs.csv: column rpm appears twice in the header"),
         "{err}"

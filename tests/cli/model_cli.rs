@@ -297,43 +297,29 @@ fn simulate_refuses_runs_past_its_sample_limit_and_tolerances_below_rounding() {
         );
         assert!(!out.exists(), "{duration}: a file was written");
     }
-    let (code, _, err) = common::drumval(&[
-        "simulate",
-        "--duration",
-        "1",
-        "--fs",
-        "100",
-        "--rtol",
-        "1e-20",
-        "--out",
-        o,
-    ]);
-    assert_eq!(code, 2, "{err}");
-    assert!(
-        err.contains("rtol 1e-20") && err.contains("expected rtol ≥ 2.2e-14"),
-        "{err}"
-    );
-    assert!(!out.exists(), "a file was written");
-    // Too loose: at 0.5 the Adams run blew up (a rest before the spin
-    // failed as a step underflow, a run from the start wrote alpha 66
-    // times too large with exit 0).
-    let (code, _, err) = common::drumval(&[
-        "simulate",
-        "--duration",
-        "1",
-        "--fs",
-        "100",
-        "--rtol",
-        "0.5",
-        "--out",
-        o,
-    ]);
-    assert_eq!(code, 2, "{err}");
-    assert!(
-        err.contains("solver rtol 0.5: expected at most 0.01"),
-        "{err}"
-    );
-    assert!(!out.exists(), "a file was written");
+    // Below rounding; and too loose: at 0.5 the Adams run blew up (a rest
+    // before the spin failed as a step underflow, a run from the start
+    // wrote alpha 66 times too large with exit 0).
+    for (rtol, parts) in [
+        ("1e-20", ["rtol 1e-20", "expected rtol ≥ 2.2e-14"]),
+        ("0.5", ["solver rtol 0.5", "expected at most 0.01"]),
+    ] {
+        let args = [
+            "simulate",
+            "--duration",
+            "1",
+            "--fs",
+            "100",
+            "--rtol",
+            rtol,
+            "--out",
+            o,
+        ];
+        let (code, _, err) = common::drumval(&args);
+        assert_eq!(code, 2, "{rtol}: {err}");
+        assert!(parts.iter().all(|p| err.contains(p)), "{rtol}: {err}");
+        assert!(!out.exists(), "{rtol}: a file was written");
+    }
 }
 
 #[test]
