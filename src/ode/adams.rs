@@ -206,23 +206,58 @@ pub(super) fn segment<const N: usize, S: OdeSystem<N>>(
 #[inline(always)]
 fn segment_to_order<const N: usize, S: OdeSystem<N>>(
     sys: &S,
-    mut t: f64,
-    mut y: [f64; N],
+    t: f64,
+    y: [f64; N],
     t_end: f64,
     max_order: usize,
     run: &mut Run,
     out: &mut impl FnMut(usize, &[f64; N]),
 ) -> Result<([f64; N], f64), OdeError> {
+    if N <= 4 {
+        segment_rows::<N, 4, S>(sys, t, y, t_end, max_order, run, out)
+    } else if N <= 8 {
+        segment_rows::<N, 8, S>(sys, t, y, t_end, max_order, run, out)
+    } else {
+        segment_rows::<N, N, S>(sys, t, y, t_end, max_order, run, out)
+    }
+}
+
+/// `x` in a row of `W ≥ N` lanes, zero past `N`.
+#[inline(always)]
+fn pad<const N: usize, const W: usize>(x: &[f64; N]) -> [f64; W] {
+    std::array::from_fn(|i| if i < N { x[i] } else { 0.0 })
+}
+
+/// The state in the first `N` lanes of a row.
+#[inline(always)]
+fn unpad<const N: usize, const W: usize>(r: &[f64; W]) -> [f64; N] {
+    std::array::from_fn(|i| if i < W { r[i] } else { 0.0 })
+}
+
+/// [`segment_to_order`] with the state in rows of `W ≥ N` lanes (two
+/// whole AVX registers for the drum's six, so no row is split in three).
+#[inline(always)]
+fn segment_rows<const N: usize, const W: usize, S: OdeSystem<N>>(
+    sys: &S,
+    mut t: f64,
+    y0: [f64; N],
+    t_end: f64,
+    max_order: usize,
+    run: &mut Run,
+    out: &mut impl FnMut(usize, &[f64; N]),
+) -> Result<([f64; N], f64), OdeError> {
+    let (pad, unpad) = (pad::<N, W>, unpad::<N, W>);
+    let mut y: [f64; W] = pad(&y0);
     let max_order = max_order.clamp(1, MAX_ORDER);
     // Φ_j(n) (valid for j ≤ k), Φ*_j(n) (zero for j ≥ k), and the steps
     // before this one, the newest first.
-    let mut phi = [[0.0; N]; KS];
-    let mut star = [[0.0; N]; KS];
+    let mut phi = [[0.0; W]; KS];
+    let mut star = [[0.0; W]; KS];
     let mut past = [0.0; KS];
     // f(t, y) via a local: into Φ_0 directly, a step compiles ~28 instructions longer.
     let mut f0 = [0.0; N];
-    let (mut h, h_max) = first_step(sys, t, &y, t_end, 0.0, 1, run, &mut f0);
-    phi[0] = f0;
+    let (mut h, h_max) = first_step(sys, t, &y0, t_end, 0.0, 1, run, &mut f0);
+    phi[0] = pad(&f0);
     let (times, opts) = (run.times, run.opts);
     let (next, stats) = (&mut run.next, &mut run.stats);
     // The order, and the rejections in a row.
@@ -235,8 +270,8 @@ fn segment_to_order<const N: usize, S: OdeSystem<N>>(
         co.update(k, h, &past);
         let (p, sum) = predict(&co, &phi, &mut star, &y, h);
         let (drive, carry_next) = sys.drive_after(&carry, t, tn - t);
-        let fp = evaluate(sys, tn, &p, &drive, stats);
-        let (top, yn, err) = correct(&co, k, h, &y, &p, &fp, &sum, opts.atol, opts.rtol);
+        let fp = pad(&evaluate(sys, tn, &unpad(&p), &drive, stats));
+        let (top, yn, err) = correct::<N, W>(&co, k, h, &y, &p, &fp, &sum, opts.atol, opts.rtol);
         let power = 1.0 / (k as f64 + 1.0);
         if err.is_nan() || err > 1.0 {
             stats.rejected += 1;
@@ -246,17 +281,17 @@ fn segment_to_order<const N: usize, S: OdeSystem<N>>(
         }
         fails = 0;
         stats.steps += 1;
-        let fnew = evaluate(sys, tn, &yn, &drive, stats);
+        let fnew = evaluate(sys, tn, &unpad(&yn), &drive, stats);
         carry = carry_next;
         if *next < times.len() && times[*next] <= tn {
-            let at = |theta: f64| dense_at(&co, k, &top, &star, &y, h, theta);
-            serve_outputs(times, next, t, h, tn, &yn, at, out);
+            let at = |theta: f64| unpad(&dense_at(&co, k, &top, &star, &y, h, theta));
+            serve_outputs(times, next, t, h, tn, &unpad(&yn), at, out);
         }
-        update_differences(&mut phi, &star, fnew, &mut past, h);
+        update_differences(&mut phi, &star, pad(&fnew), &mut past, h);
         t = tn;
         y = yn;
         if last {
-            return Ok((y, h));
+            return Ok((unpad(&y), h));
         }
         h = accepted_step(h, err, k, power).min(h_max);
         if k < max_order {
@@ -296,24 +331,27 @@ fn predict<const N: usize>(
 /// returns `Φ^p_k`, `y_{n+1}` and the error estimate in SciPy's norm.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn correct<const N: usize>(
+fn correct<const N: usize, const W: usize>(
     co: &Coefficients,
     k: usize,
     h: f64,
-    y: &[f64; N],
-    p: &[f64; N],
-    fp: &[f64; N],
-    sum: &[f64; N],
+    y: &[f64; W],
+    p: &[f64; W],
+    fp: &[f64; W],
+    sum: &[f64; W],
     atol: f64,
     rtol: f64,
-) -> ([f64; N], [f64; N], f64) {
-    // Correct: Φ^p_k = f(p) − Σ_{j<k} Φ*_j, y_{n+1} = p + h g_k Φ^p_k.
-    let (mut top, mut yn) = ([0.0; N], [0.0; N]);
+) -> ([f64; W], [f64; W], f64) {
+    // Correct: Φ^p_k = f(p) − Σ_{j<k} Φ*_j, y_{n+1} = p + h g_k Φ^p_k, in
+    // every lane (zero past N); the error over the N states.
+    let (mut top, mut yn) = ([0.0; W], [0.0; W]);
     let (hg, he) = (h * co.g[k], h * (co.g[k] - co.g[k - 1]));
-    let mut err = 0.0;
-    for i in 0..N {
+    for i in 0..W {
         top[i] = fp[i] - sum[i];
         yn[i] = p[i] + hg * top[i];
+    }
+    let mut err = 0.0;
+    for i in 0..N.min(W) {
         let (a, b) = (y[i].abs(), yn[i].abs());
         let sc = atol + rtol * if a > b { a } else { b };
         let e = he * top[i] / sc;
