@@ -25,10 +25,11 @@
 //! Two evaluations a step whatever the order, against twelve of DOP853: at
 //! tight tolerances on a smooth, non-stiff forcing such as the drum's
 //! run-up and spin this is the cheapest of the three methods. Its region
-//! of stability is small (|hλ| ≲ 0.08 at order 11), so on the drum the step
-//! is held by the 7.8 Hz mode, not by the tolerance, and hardly grows as
-//! the tolerance loosens (the benchmark run: 44,940 steps at rtol 1e-9,
-//! 37,909 at 1e-6, still fewer evaluations than DOP853's there). The run
+//! of stability is small (|hλ| ≲ 0.08 at order 11), so at loose tolerances
+//! the drum's step is held by the 7.8 Hz mode and hardly grows as the
+//! tolerance loosens (the 60 s benchmark run: 44,940 steps at rtol 1e-9,
+//! 37,909 at 1e-6, still fewer evaluations than DOP853's there); at 1e-9
+//! the tolerance holds it about as much (docs/design.md, "The solvers"). The run
 //! starts at order 1 and rises by one a step to [`MAX_ORDER`], doubling
 //! the step while the error allows (Shampine & Gordon's start). The dense
 //! output is the corrector's own polynomial, integrated to `θh`:
