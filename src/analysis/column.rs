@@ -81,6 +81,7 @@ pub struct FilterJob {
 
 /// Filter one column and write `t,filtered`; returns the column as read.
 pub fn filter(job: &FilterJob, opts: &IngestOptions) -> Result<Column> {
+    crate::output::check_not_input(&job.out, &[&job.input])?;
     let col = read_column(&job.input, &job.column, job.fs, opts)?;
     let sos = butter(job.order, job.band, col.fs)?;
     let y = if job.causal {
@@ -119,6 +120,7 @@ pub fn integrate(job: &IntegrateJob, opts: &IngestOptions) -> Result<Column> {
             job.times
         ))));
     }
+    crate::output::check_not_input(&job.out, &[&job.input])?;
     let col = read_column(&job.input, &job.column, job.fs, opts)?;
     let mut chain = Chain::new(job.chain.clone(), col.fs)?;
     let out = chain.run(&col.data, job.times)?;

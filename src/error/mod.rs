@@ -75,6 +75,16 @@ pub enum Error {
         #[source]
         source: std::io::Error,
     },
+    /// An output that would overwrite an input, or replace a file or a
+    /// directory that drumval did not write: refused before anything is
+    /// written.
+    #[error("will not write {path}: {reason}")]
+    Refused {
+        /// The output asked for.
+        path: PathBuf,
+        /// What is there, and what is needed instead.
+        reason: String,
+    },
     /// A broken invariant: a bug.
     #[error("internal error: {0}")]
     Internal(String),
@@ -90,7 +100,8 @@ impl Error {
             | Error::Model(_)
             | Error::Analysis(_)
             | Error::Choice(_)
-            | Error::Synth(_) => EXIT_BAD_INPUT,
+            | Error::Synth(_)
+            | Error::Refused { .. } => EXIT_BAD_INPUT,
             Error::Output { .. } | Error::Internal(_) => EXIT_INTERNAL,
         }
     }

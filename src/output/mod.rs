@@ -15,6 +15,82 @@ use crate::error::Error;
 
 static COUNTER: AtomicUsize = AtomicUsize::new(0);
 
+/// The empty file in every directory drumval writes whole (a report), by
+/// which a later run knows it may replace that directory whole.
+pub const DIR_MARKER: &str = ".drumval";
+
+/// Check that a directory may be written whole at `out`, replacing what is
+/// there: nothing, an empty directory, or a directory drumval wrote (it
+/// holds [`DIR_MARKER`], or, from before the marker, `report.html` beside
+/// `metrics.json` or `calibration.json`). A file, or a directory of other
+/// files, is refused, so that no user file is ever removed.
+pub fn check_replaceable(out: &Path) -> Result<(), Error> {
+    let refuse = |reason: String| Error::Refused {
+        path: out.to_path_buf(),
+        reason,
+    };
+    let Ok(meta) = std::fs::metadata(out) else {
+        return Ok(());
+    };
+    if !meta.is_dir() {
+        return Err(refuse(
+            "it is a file; a report is a directory: name a new or an empty directory".into(),
+        ));
+    }
+    let names: Vec<String> = std::fs::read_dir(out)
+        .map_err(|e| Error::output(out, e))?
+        .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().into_owned()))
+        .collect();
+    let has = |n: &str| names.iter().any(|m| m == n);
+    let legacy = has("report.html") && (has("metrics.json") || has("calibration.json"));
+    if names.is_empty() || has(DIR_MARKER) || legacy {
+        return Ok(());
+    }
+    let mut shown: Vec<&str> = names.iter().map(String::as_str).collect();
+    shown.sort_unstable();
+    let more = if shown.len() > 3 { ", …" } else { "" };
+    shown.truncate(3);
+    Err(refuse(format!(
+        "it is a directory of other files ({}{more}), not one drumval wrote, and writing the \
+         report would replace it whole: name a new or an empty directory",
+        shown.join(", ")
+    )))
+}
+
+/// Refuse an output `out` that is one of `inputs`, or a directory that
+/// holds one, so that writing it cannot destroy what it was made from.
+pub fn check_not_input(out: &Path, inputs: &[&Path]) -> Result<(), Error> {
+    check_apart(out, inputs, true)
+}
+
+/// Refuse an output directory `out` that is one of the input directories
+/// `inputs` (it may hold them: its files are written beside theirs).
+pub fn check_not_same(out: &Path, inputs: &[&Path]) -> Result<(), Error> {
+    check_apart(out, inputs, false)
+}
+
+fn check_apart(out: &Path, inputs: &[&Path], within: bool) -> Result<(), Error> {
+    let Ok(out_real) = out.canonicalize() else {
+        return Ok(());
+    };
+    for input in inputs {
+        let Ok(real) = input.canonicalize() else {
+            continue;
+        };
+        if real == out_real || (within && real.starts_with(&out_real)) {
+            let what = if real == out_real { "is" } else { "holds" };
+            return Err(Error::Refused {
+                path: out.to_path_buf(),
+                reason: format!(
+                    "it {what} the input {}: name an output apart from the input",
+                    input.display()
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
 /// A temporary path beside `target`, unique within this process.
 pub fn temp_path(target: &Path) -> PathBuf {
     let n = COUNTER.fetch_add(1, Ordering::Relaxed);
@@ -135,4 +211,39 @@ pub fn write_csv(target: &Path, header: &[&str], columns: &[&[f64]]) -> Result<(
         w.end()?;
         w.columns(columns)
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_output_apart_from_its_inputs() {
+        let root = std::env::temp_dir().join(format!("drumval-apart-{}", std::process::id()));
+        let part = root.join("part1");
+        std::fs::create_dir_all(&part).unwrap();
+        let msg = |r: Result<(), Error>| r.unwrap_err().to_string();
+        // A merge may write beside its parts, not into one of them.
+        assert!(check_not_same(&root, &[&part]).is_ok());
+        assert_eq!(
+            msg(check_not_same(&part, &[&part])),
+            format!(
+                "will not write {}: it is the input {}: name an output apart from the input",
+                part.display(),
+                part.display()
+            )
+        );
+        // A report may not be written over the folder that holds its log.
+        let log = part.join("run.csv");
+        std::fs::write(&log, "t,x\n").unwrap();
+        assert!(msg(check_not_input(&part, &[&log])).contains("it holds the input"));
+        assert!(check_not_input(&root.join("new"), &[&log]).is_ok());
+        // Only absent, empty or drumval-written directories are replaced.
+        assert!(check_replaceable(&root.join("new")).is_ok());
+        assert!(msg(check_replaceable(&part)).contains("a directory of other files (run.csv)"));
+        assert!(msg(check_replaceable(&log)).contains("it is a file"));
+        std::fs::write(part.join(DIR_MARKER), "").unwrap();
+        assert!(check_replaceable(&part).is_ok());
+        std::fs::remove_dir_all(&root).unwrap();
+    }
 }

@@ -16,15 +16,21 @@ fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
     }
 }
 
-/// Write the report of `a` into `out` (replacing it whole).
+/// Write the report of `a` into `out` (replacing it whole), never over
+/// its log.
 pub fn write_report(a: &Analysis, out: &Path) -> Result<Vec<PathBuf>> {
+    crate::output::check_not_input(out, &[&a.input])?;
     replace_dir(out, |tmp| write_into(a, tmp))
 }
 
-/// Fill a fresh temporary directory beside `out` with `fill`, then swap it
-/// in for `out` whole (the old one, if any, moved aside and removed); on
-/// failure nothing of it is left. Returns the files written, sorted.
+/// Fill a fresh temporary directory beside `out` with `fill`, mark it as
+/// drumval's ([`crate::output::DIR_MARKER`]), then swap it in for `out`
+/// whole (the old one, if any, moved aside and removed); on failure nothing
+/// of it is left. Only an absent, empty or drumval-written `out` is
+/// replaced ([`crate::output::check_replaceable`]). Returns the files
+/// written, sorted, without the marker.
 pub fn replace_dir(out: &Path, fill: impl FnOnce(&Path) -> Result<()>) -> Result<Vec<PathBuf>> {
+    crate::output::check_replaceable(out)?;
     let parent = out
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
@@ -39,21 +45,29 @@ pub fn replace_dir(out: &Path, fill: impl FnOnce(&Path) -> Result<()>) -> Result
         std::fs::remove_dir_all(&tmp).map_err(io(&tmp))?;
     }
     std::fs::create_dir_all(&tmp).map_err(io(&tmp))?;
-    if let Err(e) = fill(&tmp) {
+    let marker = tmp.join(crate::output::DIR_MARKER);
+    let filled = fill(&tmp).and_then(|_| std::fs::write(&marker, b"").map_err(io(&marker)));
+    let old = parent.join(format!(".{name}.old-{}", std::process::id()));
+    let swapped = filled.and_then(|_| {
+        if out.exists() {
+            std::fs::rename(out, &old).map_err(io(out))?;
+        }
+        std::fs::rename(&tmp, out).map_err(io(out))
+    });
+    if let Err(e) = swapped {
         let _ = std::fs::remove_dir_all(&tmp);
+        if old.exists() && !out.exists() {
+            let _ = std::fs::rename(&old, out);
+        }
         return Err(e);
     }
-    let old = parent.join(format!(".{name}.old-{}", std::process::id()));
-    if out.exists() {
-        std::fs::rename(out, &old).map_err(io(out))?;
-    }
-    std::fs::rename(&tmp, out).map_err(io(out))?;
     if old.exists() {
         let _ = std::fs::remove_dir_all(&old);
     }
     let mut files: Vec<PathBuf> = std::fs::read_dir(out)
         .map_err(io(out))?
         .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.file_name() != Some(std::ffi::OsStr::new(crate::output::DIR_MARKER)))
         .collect();
     files.sort();
     Ok(files)

@@ -295,6 +295,8 @@ pub fn write_run(a: &Analysis, out: &Path, format: SeriesFormat) -> Result<()> {
     if format == SeriesFormat::Csv {
         return super::write_report(a, out).map(|_| ());
     }
+    crate::output::check_replaceable(out)?;
+    crate::output::check_not_input(out, &[&a.input])?;
     let name = out
         .file_name()
         .map(|s| s.to_string_lossy().into_owned())

@@ -30,6 +30,8 @@ pub fn write_calibration(
     after: &[Analysis],
     out: &Path,
 ) -> Result<Vec<PathBuf>> {
+    let logs: Vec<&Path> = before.iter().map(|a| a.input.as_path()).collect();
+    crate::output::check_not_input(out, &logs)?;
     super::analysis::replace_dir(out, |dir| {
         let json = serde_json::to_string_pretty(cal).map_err(|e| Error::Internal(e.to_string()))?;
         crate::output::write_atomic(&dir.join("calibration.json"), |w| writeln!(w, "{json}"))?;

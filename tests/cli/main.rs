@@ -9,3 +9,4 @@ mod model_cli;
 mod no_partial_outputs;
 mod report_html;
 mod signal_cli;
+mod user_files;

@@ -33,11 +33,13 @@ fn check_complete(out: &Path) {
                 );
             }
             for f in std::fs::read_dir(&p).unwrap() {
+                let f = f.unwrap().file_name().to_string_lossy().into_owned();
                 assert!(
-                    !f.unwrap().file_name().to_string_lossy().starts_with('.'),
-                    "{name}: a temporary inside a finished report"
+                    f == ".drumval" || !f.starts_with('.'),
+                    "{name}: a temporary inside a finished report: {f}"
                 );
             }
+            assert!(p.join(".drumval").is_file(), "{name}: the report's marker");
         } else if name == "summary.csv" {
             let text = std::fs::read_to_string(&p).unwrap();
             assert!(text.ends_with('\n') && text.lines().count() >= 2);

@@ -38,6 +38,8 @@ pub fn run(args: MergeArgs) -> anyhow::Result<ExitCode> {
         .iter()
         .map(|d| merge::read_part(d))
         .collect::<Result<Vec<_>, _>>()?;
+    let dirs: Vec<&std::path::Path> = parts.iter().map(|p| p.dir.as_path()).collect();
+    drumval::output::check_not_same(&args.out, &dirs)?;
     let (whole, summary) = merge::merge(&parts)?;
     let claim = claim::claim(&summary)?;
     std::fs::create_dir_all(&args.out).map_err(|e| drumval::error::Error::output(&args.out, e))?;

@@ -1,0 +1,136 @@
+//! Outputs never destroy user files: a report is not written over its own
+//! log, into a directory that holds the log, over a file, or over a
+//! directory of other files; `filter` does not overwrite its input. Each
+//! refusal exits 2 before anything is written and leaves every file as it
+//! was. A report directory drumval wrote is replaced on the next run.
+
+use std::path::{Path, PathBuf};
+
+use super::common::drumval;
+
+/// A fresh directory holding a copy of run1's log and sidecar and a note.
+fn lab(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("drumval-userfiles-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("data");
+    for f in ["run1.csv", "run1.toml"] {
+        std::fs::copy(data.join(f), dir.join(f)).unwrap();
+    }
+    std::fs::write(dir.join("notes.txt"), "lab notes\n").unwrap();
+    dir
+}
+
+/// Every file under `dir` (names and bytes), sorted.
+fn snapshot(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let e = e.unwrap();
+            let name = e.file_name().to_string_lossy().into_owned();
+            let bytes = if e.path().is_file() {
+                std::fs::read(e.path()).unwrap()
+            } else {
+                Vec::new()
+            };
+            (name, bytes)
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+#[test]
+fn a_report_is_not_written_over_the_folder_that_holds_its_log() {
+    let dir = lab("holds");
+    let before = snapshot(&dir);
+    let log = dir.join("run1.csv");
+    let (code, _, err) = drumval(&["analyze", s(&log), "--out", s(&dir)]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains(&format!(
+            "will not write {}: it holds the input {}",
+            dir.display(),
+            log.display()
+        )),
+        "{err}"
+    );
+    let (code, _, err) = drumval(&["analyze", s(&log), "--out", s(&log)]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("it is the input"), "{err}");
+    assert_eq!(snapshot(&dir), before, "the lab folder is untouched");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_report_does_not_replace_a_folder_of_other_files_or_a_file() {
+    let dir = lab("other");
+    let log = dir.join("run1.csv");
+    let other = dir.join("results");
+    std::fs::create_dir_all(&other).unwrap();
+    std::fs::write(other.join("keep.txt"), "mine\n").unwrap();
+    let (code, _, err) = drumval(&["analyze", s(&log), "--out", s(&other)]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("it is a directory of other files (keep.txt), not one drumval wrote"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(other.join("keep.txt")).unwrap(),
+        "mine\n"
+    );
+    let note = dir.join("notes.txt");
+    let (code, _, err) = drumval(&["analyze", s(&log), "--out", s(&note)]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("it is a file; a report is a directory"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read_to_string(&note).unwrap(), "lab notes\n");
+    let before = snapshot(&dir);
+    assert!(
+        before.iter().all(|(n, _)| !n.starts_with('.')),
+        "no temporary left: {before:?}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_report_drumval_wrote_is_replaced_on_the_next_run() {
+    let dir = lab("again");
+    let log = dir.join("run1.csv");
+    let out = dir.join("report");
+    for _ in 0..2 {
+        let (code, _, err) = drumval(&["analyze", s(&log), "--out", s(&out)]);
+        assert_eq!(code, 0, "{err}");
+    }
+    assert!(out.join("metrics.json").is_file() && out.join(".drumval").is_file());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn filter_does_not_overwrite_its_input() {
+    let dir = lab("filter");
+    let log = dir.join("run1.csv");
+    let before = std::fs::read(&log).unwrap();
+    let (code, _, err) = drumval(&[
+        "filter",
+        s(&log),
+        "--column",
+        "AcX",
+        "--lowpass",
+        "5",
+        "--order",
+        "4",
+        "--out",
+        s(&log),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("it is the input"), "{err}");
+    assert_eq!(std::fs::read(&log).unwrap(), before);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
