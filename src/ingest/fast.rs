@@ -561,8 +561,12 @@ pub(super) fn read_file(path: &Path) -> std::io::Result<FileBytes> {
             return Ok(FileBytes::Mapped(m));
         }
     }
+    // At most one byte past the limit, so that a pipe cannot fill memory.
     let mut v = Vec::new();
-    std::io::Read::read_to_end(&mut &f, &mut v)?;
+    std::io::Read::read_to_end(
+        &mut std::io::Read::take(&f, super::MAX_FILE_BYTES + 1),
+        &mut v,
+    )?;
     Ok(FileBytes::Read(v))
 }
 

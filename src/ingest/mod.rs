@@ -246,6 +246,15 @@ pub fn load(path: &Path, opts: &IngestOptions) -> Result<Recording, IngestError>
         path: path.to_path_buf(),
         source,
     })?;
+    if is_device(&meta) {
+        return Err(IngestError::Io {
+            path: path.to_path_buf(),
+            source: std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                "it is a device (a serial port, say), not a log file: save the log to a file first",
+            ),
+        });
+    }
     if meta.len() > MAX_FILE_BYTES {
         return Err(IngestError::TooLarge {
             path: path.to_path_buf(),
@@ -261,10 +270,38 @@ pub fn load(path: &Path, opts: &IngestOptions) -> Result<Recording, IngestError>
         path: path.to_path_buf(),
         source,
     })?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        // A pipe has no length beforehand: its read stops one byte past
+        // the limit.
+        return Err(IngestError::TooLarge {
+            path: path.to_path_buf(),
+            detail: format!(
+                "more than {} MB; drumval reads logs of up to {} MB in memory: split the log",
+                MAX_FILE_BYTES / 1_000_000,
+                MAX_FILE_BYTES / 1_000_000
+            ),
+        });
+    }
     let mut log = ProcessingLog::new();
     let table = read_table(path, &bytes, opts, &mut log)?;
     drop(bytes);
     build_recording(path, table, opts, log)
+}
+
+/// Whether `meta` is a character or block device, whose reading may never
+/// end.
+fn is_device(meta: &std::fs::Metadata) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        let t = meta.file_type();
+        t.is_char_device() || t.is_block_device()
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = meta;
+        false
+    }
 }
 
 /// The largest log file read (bytes): above it, ingest refuses with a

@@ -60,6 +60,26 @@ fn decode<'a>(
     }
 }
 
+/// A text whose lines end in a carriage return alone (Excel for Mac's
+/// "CSV (Macintosh)", classic Mac OS) with its line ends as `\n`: the same
+/// length, so every line keeps its number.
+fn carriage_returns_as_line_ends<'a>(
+    text: std::borrow::Cow<'a, str>,
+    notes: &mut Vec<String>,
+    log: &mut ProcessingLog,
+) -> std::borrow::Cow<'a, str> {
+    let b = text.as_bytes();
+    if memchr::memchr(b'\n', b).is_some() || memchr::memchr(b'\r', b).is_none() {
+        return text;
+    }
+    notes.push("CR line ends".into());
+    log.repair(
+        "ingest",
+        "the lines end in a carriage return alone (a classic Mac text export): read as line ends",
+    );
+    std::borrow::Cow::Owned(text.replace('\r', "\n"))
+}
+
 /// The smallest text whose UTF-8 check is split across the pool.
 const PAR_UTF8_BYTES: usize = 4 << 20;
 
@@ -599,7 +619,7 @@ pub fn read_text(
     log: &mut ProcessingLog,
 ) -> Result<RawTable, IngestError> {
     let mut notes = Vec::new();
-    let text = decode(bytes, &mut notes, log);
+    let text = carriage_returns_as_line_ends(decode(bytes, &mut notes, log), &mut notes, log);
     if text.trim().is_empty() {
         return Err(IngestError::Empty {
             path: path.to_path_buf(),

@@ -353,3 +353,17 @@ fn an_overlong_row_is_skipped_not_widened_into_columns() {
         Some(&1)
     );
 }
+
+/// A device (a serial port, `/dev/zero`) is refused at once: its reading
+/// may never end.
+#[cfg(unix)]
+#[test]
+fn a_device_is_refused_not_read_forever() {
+    let e = load(std::path::Path::new("/dev/zero"), &IngestOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert_eq!(
+        e,
+        "cannot read /dev/zero: it is a device (a serial port, say), not a log file: save the log to a file first"
+    );
+}

@@ -186,3 +186,34 @@ fn millis_rollover_is_unwrapped() {
     );
     assert!((rec.timebase.sample_rate_hz.unwrap() - 200.0).abs() < 1e-6);
 }
+
+/// A log whose lines end in a carriage return alone (Excel for Mac's "CSV
+/// (Macintosh)") reads as the same log with line feeds: the same rows,
+/// channels and time base, and the repair recorded.
+#[test]
+fn carriage_return_line_ends_read_as_the_same_log() {
+    let src = common::fixture("good/plxdaq_semicolon_decimal_comma.csv");
+    let text = std::fs::read_to_string(&src).unwrap().replace("\r\n", "\r");
+    assert!(!text.contains('\n'));
+    let cr = std::env::temp_dir().join(format!("drumval-cr-{}.csv", std::process::id()));
+    std::fs::write(&cr, text).unwrap();
+    let (a, b) = (
+        load_good("plxdaq_semicolon_decimal_comma.csv"),
+        load(&cr, &IngestOptions::default()).unwrap(),
+    );
+    std::fs::remove_file(&cr).unwrap();
+    assert_eq!(
+        b.provenance.dialect,
+        "delimiter ';', decimal comma, UTF-8 with BOM, CR line ends"
+    );
+    assert_eq!(b.provenance.rows_read, a.provenance.rows_read);
+    assert_eq!(b.timebase.sample_rate_hz, a.timebase.sample_rate_hz);
+    assert_eq!(b.channels.len(), a.channels.len());
+    for (x, y) in a.channels.iter().zip(&b.channels) {
+        assert_eq!((&x.name, &x.unit, &x.data), (&y.name, &y.unit, &y.data));
+    }
+    assert!(b.log.steps().iter().any(|s| {
+        s.message
+        == "the lines end in a carriage return alone (a classic Mac text export): read as line ends"
+    }));
+}
