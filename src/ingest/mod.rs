@@ -177,6 +177,8 @@ pub struct TimeBaseInfo {
     /// Dropped rows filled from the local harmonic model (docs/model.md
     /// §7.2).
     pub filled_rows: usize,
+    /// Empty cells filled from the same model, over every channel.
+    pub filled_cells: usize,
     /// Rows put back in time order (a PLX-DAQ `ROW,SET` ring buffer).
     pub reordered_rows: usize,
     /// Duplicated rows dropped (same stamp, same values).
@@ -470,6 +472,7 @@ impl Recording {
             "resampled": tb.resampled,
             "gaps": tb.gaps.iter().map(|(t, n)| json!({"t_s": t, "missing_rows": n})).collect::<Vec<_>>(),
             "filled_rows": tb.filled_rows,
+            "filled_cells": tb.filled_cells,
             "reordered_rows": tb.reordered_rows,
             "duplicate_rows": tb.duplicate_rows,
             "clock_resets": tb.resets,
@@ -542,9 +545,10 @@ impl Recording {
         }
         let _ = writeln!(
             s,
-            "repairs     {} gap(s), {} row(s) filled, {} reordered, {} duplicate(s), {} reset(s)",
+            "repairs     {} gap(s), {} row(s) filled, {} empty cell(s) filled, {} reordered, {} duplicate(s), {} reset(s)",
             tb.gaps.len(),
             tb.filled_rows,
+            tb.filled_cells,
             tb.reordered_rows,
             tb.duplicate_rows,
             tb.resets

@@ -902,6 +902,7 @@ fn empty_info() -> TimeBaseInfo {
         jitter_ms: None,
         gaps: Vec::new(),
         filled_rows: 0,
+        filled_cells: 0,
         reordered_rows: 0,
         duplicate_rows: 0,
         resampled: false,
@@ -1449,6 +1450,8 @@ fn fill_columns(
         }
         if empties > 0 {
             empty_cells.push(format!("{} in '{}'", empties, spec.name));
+            info.filled_cells += empties;
+            warn_empty_cells(&spec.name, col, empties, fs, log);
         }
         *col = fill_gaps(&kk, &vv, len, f1.map(|f| f / fs));
     }
@@ -1475,6 +1478,32 @@ fn fill_columns(
             format!("filled empty cells ({}) {how}", empty_cells.join(", ")),
         );
     }
+}
+
+/// A warning for the empty cells of the column `name` (`col`, NaN where
+/// empty, `empties` of them) about to be filled: how many, what share, and
+/// the longest stretch in seconds at `fs`. Filling makes up data, so it is
+/// never only a repair in the processing log.
+fn warn_empty_cells(name: &str, col: &[f64], empties: usize, fs: f64, log: &mut ProcessingLog) {
+    let (mut run, mut longest) = (0usize, 0usize);
+    for v in col {
+        run = if v.is_nan() { run + 1 } else { 0 };
+        longest = longest.max(run);
+    }
+    let share = 100.0 * empties as f64 / col.len().max(1) as f64;
+    let span = longest as f64 / fs;
+    let judged = if span > MAX_FILL_S || share > 5.0 {
+        "far more than a repair can make up: the values there are made up, not measured; trim the log to where the column was recorded"
+    } else {
+        "made up from the neighbouring samples"
+    };
+    log.warn(
+        "ingest",
+        format!(
+            "'{name}': {empties} of {} cells ({share:.1} %) were empty and are filled, the longest stretch {longest} sample(s) ({span:.3} s): {judged}",
+            col.len()
+        ),
+    );
 }
 
 fn kind_name(k: TimeKind) -> &'static str {

@@ -217,3 +217,54 @@ fn carriage_return_line_ends_read_as_the_same_log() {
         == "the lines end in a carriage return alone (a classic Mac text export): read as line ends"
     }));
 }
+
+/// Empty cells are filled, and never silently: a few make a warning that
+/// says so, a stretch longer than a second (or over 5 % of the column) one
+/// that says the values are made up, with the count, share and span.
+#[test]
+fn empty_cells_are_filled_with_a_warning_that_counts_them() {
+    let src = common::fixture("good/plxdaq_semicolon_decimal_comma.csv");
+    let text = std::fs::read_to_string(&src).unwrap();
+    let blank = |from: usize, to: usize| -> String {
+        // Data lines follow the two preamble lines and the header.
+        let lines: Vec<String> = text
+            .split("\r\n")
+            .enumerate()
+            .map(|(i, l)| {
+                if (from + 3..to + 3).contains(&i) {
+                    let mut f: Vec<&str> = l.split(';').collect();
+                    f[3] = "";
+                    f.join(";")
+                } else {
+                    l.to_string()
+                }
+            })
+            .collect();
+        lines.join("\r\n")
+    };
+    let path = std::env::temp_dir().join(format!("drumval-empty-{}.csv", std::process::id()));
+    let warnings = |from: usize, to: usize| {
+        std::fs::write(&path, blank(from, to)).unwrap();
+        let rec = load(&path, &IngestOptions::default()).unwrap();
+        assert_eq!(rec.timebase.filled_cells, to - from);
+        let w: Vec<String> = rec
+            .log
+            .warnings()
+            .into_iter()
+            .map(|w| w.to_string())
+            .filter(|w| w.starts_with("'AcX'"))
+            .collect();
+        w
+    };
+    let few = warnings(100, 103);
+    assert_eq!(
+        few,
+        ["'AcX': 3 of 300 cells (1.0 %) were empty and are filled, the longest stretch 3 sample(s) (0.015 s): made up from the neighbouring samples"]
+    );
+    let most = warnings(60, 300);
+    assert_eq!(
+        most,
+        ["'AcX': 240 of 300 cells (80.0 %) were empty and are filled, the longest stretch 240 sample(s) (1.200 s): far more than a repair can make up: the values there are made up, not measured; trim the log to where the column was recorded"]
+    );
+    std::fs::remove_file(&path).unwrap();
+}
