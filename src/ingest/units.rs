@@ -440,6 +440,9 @@ pub fn assign_units(
             format!("accelerometer unit {} ({src})", u.label()),
         );
     }
+    if let Some(choice) = &accel_unit {
+        check_gravity(&data, &accel_idx, choice, log);
+    }
     if let Some(UnitChoice {
         unit: u,
         source: src,
@@ -480,6 +483,35 @@ pub fn assign_units(
         });
     }
     out
+}
+
+/// Warn where gravity at rest, read in the accelerometer unit `choice`
+/// (configured, from the header, or assumed), is not 1 g within 30 %: mg
+/// read as counts, m/s² labelled g, counts at another range. A unit
+/// detected from gravity agrees by construction; a log with gravity taken
+/// out (below 0.03 g at rest) has nothing to check against.
+fn check_gravity(
+    data: &[Vec<f64>],
+    accel_idx: &[usize],
+    choice: &UnitChoice,
+    log: &mut ProcessingLog,
+) {
+    if accel_idx.len() < 2 || choice.source.starts_with("detected") {
+        return;
+    }
+    let axes: Vec<&[f64]> = accel_idx.iter().map(|&i| data[i].as_slice()).collect();
+    let g = rest_magnitude(&magnitudes(&axes)) * choice.unit.to_si_factor() / G;
+    if !g.is_finite() || g < 0.03 || g.ln().abs() < 1.3f64.ln() {
+        return;
+    }
+    log.warn(
+        "ingest",
+        format!(
+            "the accelerometer reads {g:.3} g at rest in {} ({}), not 1 g: the unit or the range is likely wrong (mg, m/s^2 taken for g, or counts at another range); set them in the config if so",
+            choice.unit.label(),
+            choice.source
+        ),
+    );
 }
 
 /// The first unit written in the header of the columns `idx`.

@@ -367,3 +367,30 @@ fn a_device_is_refused_not_read_forever() {
         "cannot read /dev/zero: it is a device (a serial port, say), not a log file: save the log to a file first"
     );
 }
+
+/// A unit that gravity at rest contradicts is warned about, not taken on
+/// trust: a header saying g over values in m/s² reads 9.81 g at rest.
+#[test]
+fn a_header_unit_that_gravity_contradicts_is_warned_about() {
+    let mut text = String::from("time (s),ax (g),ay (g),az (g)\n");
+    for i in 0..400 {
+        let t = i as f64 * 0.01;
+        let w = 0.01 * (7.0 * t).sin();
+        text.push_str(&format!("{t:.2},{w:.4},{:.4},{:.4}\n", -w, 9.81 + w));
+    }
+    let path = std::env::temp_dir().join(format!("drumval-gravity-{}.csv", std::process::id()));
+    std::fs::write(&path, text).unwrap();
+    let rec = load(&path, &IngestOptions::default()).unwrap();
+    std::fs::remove_file(&path).unwrap();
+    let w: Vec<String> = rec
+        .log
+        .warnings()
+        .into_iter()
+        .map(|w| w.to_string())
+        .collect();
+    assert!(
+        w.iter().any(|w| w.starts_with("the accelerometer reads 9.8")
+            && w.contains("g at rest in g (from the header), not 1 g: the unit or the range is likely wrong")),
+        "{w:?}"
+    );
+}
