@@ -176,6 +176,19 @@ pub fn unit_hint(name: &str) -> Option<String> {
     Some(name[open + 1..close].trim().to_ascii_lowercase())
 }
 
+/// The clock kind a header's time unit names: `ms`, `µs`, `s` and their
+/// spellings.
+fn time_unit(unit: &str) -> Option<TimeKind> {
+    match unit {
+        "ms" | "msec" | "millis" | "millisecond" | "milliseconds" => Some(TimeKind::Millis),
+        "us" | "µs" | "μs" | "usec" | "micros" | "microsecond" | "microseconds" => {
+            Some(TimeKind::Micros)
+        }
+        "s" | "sec" | "secs" | "second" | "seconds" => Some(TimeKind::Seconds),
+        _ => None,
+    }
+}
+
 fn role_from_name(name: &str) -> Option<Role> {
     let n = normalize(name);
     let axis = |s: &str| -> Option<char> {
@@ -374,12 +387,14 @@ fn roles_from_cells_and_names(table: &RawTable, names: &[String]) -> Vec<ColumnS
             Kind::DateTime => (Role::Time(TimeKind::Iso), "cell type"),
             Kind::Text => (Role::Text, "cell type"),
             _ => match table.header.as_ref().and(role_from_name(name)) {
-                Some(Role::Time(TimeKind::TimeOfDay)) => {
-                    // A numeric column named "time": seconds, unless the
-                    // values are fractions of a day.
-                    (Role::Time(TimeKind::Seconds), "name")
+                // A numeric column named "time", "t" or "timestamp": in the
+                // unit its header gives (`Time (ms)`), else seconds.
+                Some(Role::Time(TimeKind::TimeOfDay | TimeKind::Iso | TimeKind::Seconds)) => {
+                    match unit_hint(name).as_deref().and_then(time_unit) {
+                        Some(kind) => (Role::Time(kind), "name and unit"),
+                        None => (Role::Time(TimeKind::Seconds), "name"),
+                    }
                 }
-                Some(Role::Time(TimeKind::Iso)) => (Role::Time(TimeKind::Seconds), "name"),
                 Some(r) => (r, "name"),
                 None => (Role::Other, "name"),
             },

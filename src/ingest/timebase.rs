@@ -1276,6 +1276,9 @@ fn fit_time_line(
         }
     };
     let source = format!("{} ('{}')", kind_name(kind), cols[ci].name);
+    if kind == TimeKind::Seconds {
+        warn_seconds_like_a_counter(&cols[ci].name, stamps, b, log);
+    }
     let mut line = TimeLine {
         k,
         a,
@@ -1291,6 +1294,24 @@ fn fit_time_line(
         scale_from_timer(&mut line, &data[ti], stamps.len(), kind, names, log);
     }
     line
+}
+
+/// Warn where a column taken for seconds (by its name, without a unit)
+/// gives a rate below 5 Hz in whole-number steps: the stamps of a device's
+/// `millis()` or `micros()` read as seconds, which an accelerometer log at
+/// that rate hardly is.
+fn warn_seconds_like_a_counter(name: &str, stamps: &[f64], period: f64, log: &mut ProcessingLog) {
+    let whole = stamps.iter().take(1000).all(|v| v.fract() == 0.0);
+    if !(period >= 0.2 && whole) {
+        return;
+    }
+    log.warn(
+        "ingest",
+        format!(
+            "the time column '{name}' read as seconds gives {:.4} Hz, in whole-number steps of {period:.3} as device milliseconds or microseconds would be: if they are, give the unit in its header, e.g. '{name} (ms)'",
+            1.0 / period
+        ),
+    );
 }
 
 /// Take `line`'s scale from the TIMER stamps `tstamps` where TIMER follows

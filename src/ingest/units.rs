@@ -504,10 +504,15 @@ fn check_gravity(
     if !g.is_finite() || g < 0.03 || g.ln().abs() < 1.3f64.ln() {
         return;
     }
+    let cause = if g < 0.3 {
+        "either gravity was taken out of the log or the unit or the range is wrong"
+    } else {
+        "the unit or the range is likely wrong"
+    };
     log.warn(
         "ingest",
         format!(
-            "the accelerometer reads {g:.3} g at rest in {} ({}), not 1 g: the unit or the range is likely wrong (mg, m/s^2 taken for g, or counts at another range); set them in the config if so",
+            "the accelerometer reads {g:.3} g at rest in {} ({}), not 1 g: {cause} (mg, m/s^2 taken for g, or counts at another range); set them in the config if so",
             choice.unit.label(),
             choice.source
         ),

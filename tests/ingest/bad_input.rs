@@ -394,3 +394,41 @@ fn a_header_unit_that_gravity_contradicts_is_warned_about() {
         "{w:?}"
     );
 }
+
+/// A time column's unit in its header is used (`Time (ms)`); one read as
+/// seconds by its name alone that steps in whole numbers at under 5 Hz is
+/// warned about, as device milliseconds taken for seconds.
+#[test]
+fn a_time_column_in_ms_is_read_from_its_header_or_warned_about() {
+    let rows = |head: &str| {
+        let mut text = format!("{head},ax,ay,az\n");
+        for i in 0..400 {
+            let w = 0.01 * (0.7 * i as f64).sin();
+            text.push_str(&format!("{},{w:.4},{:.4},{:.4}\n", 5 * i, -w, 1.0 + w));
+        }
+        let path = std::env::temp_dir().join(format!(
+            "drumval-tms-{}-{}.csv",
+            head.len(),
+            std::process::id()
+        ));
+        std::fs::write(&path, text).unwrap();
+        let rec = load(&path, &IngestOptions::default()).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        rec
+    };
+    let labelled = rows("Time (ms)");
+    assert!((labelled.timebase.sample_rate_hz.unwrap() - 200.0).abs() < 1e-9);
+    assert_eq!(labelled.timebase.source, "device millis ('Time (ms)')");
+    let bare = rows("time");
+    assert!((bare.timebase.sample_rate_hz.unwrap() - 0.2).abs() < 1e-12);
+    let w: Vec<String> = bare
+        .log
+        .warnings()
+        .into_iter()
+        .map(|w| w.to_string())
+        .collect();
+    assert!(
+        w.contains(&"the time column 'time' read as seconds gives 0.2000 Hz, in whole-number steps of 5.000 as device milliseconds or microseconds would be: if they are, give the unit in its header, e.g. 'time (ms)'".to_string()),
+        "{w:?}"
+    );
+}
