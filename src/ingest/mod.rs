@@ -275,12 +275,11 @@ pub fn load(path: &Path, opts: &IngestOptions) -> Result<Recording, IngestError>
     if bytes.len() as u64 > MAX_FILE_BYTES {
         // A pipe has no length beforehand: its read stops one byte past
         // the limit.
+        let mb = MAX_FILE_BYTES / 1_000_000;
         return Err(IngestError::TooLarge {
             path: path.to_path_buf(),
             detail: format!(
-                "more than {} MB; drumval reads logs of up to {} MB in memory: split the log",
-                MAX_FILE_BYTES / 1_000_000,
-                MAX_FILE_BYTES / 1_000_000
+                "more than {mb} MB; drumval reads logs of up to {mb} MB in memory: split the log"
             ),
         });
     }
