@@ -216,12 +216,14 @@ pub enum OdeError {
     #[error("output times must ascend from the start time")]
     OutputTimes,
     /// The step budget ran out.
-    #[error("gave up after {max_steps} steps at t = {t} s (step {h:e} s); the run may be unstable for these parameters")]
+    #[error("gave up after {max_steps} steps at t = {t} s of a stretch to {t_end} s (step {h:e} s; the rest would take about {} more at that step): split the run into shorter parts, or, if that step is far too small for the model, these parameters may make the run unstable", Shown(((*.t_end - *.t) / *.h).ceil()))]
     TooManySteps {
         /// The budget.
         max_steps: usize,
         /// Where the solve stood, s.
         t: f64,
+        /// The end of the stretch being solved, s.
+        t_end: f64,
         /// The step it was trying, s.
         h: f64,
     },

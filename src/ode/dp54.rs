@@ -74,7 +74,7 @@ pub(super) fn segment<const N: usize, S: OdeSystem<N>>(
             h = t_end - t;
             last = true;
         }
-        check_step(stats, opts, t, h)?;
+        check_step(stats, opts, t, h, t_end)?;
         let tn = if last { t_end } else { t + h };
         let yn = stages(sys, t, h, tn, &y, &mut k);
         stats.evaluations += 6;

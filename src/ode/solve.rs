@@ -151,18 +151,20 @@ pub(super) fn combo<const N: usize>(y: &[f64; N], h: f64, terms: &[(f64, &[f64; 
     out
 }
 
-/// The checks before every attempted step, shared by both methods: the
-/// step budget, and a step that has shrunk to nothing.
+/// The checks before every attempted step of a stretch to `t_end`, shared
+/// by every method: the step budget, and a step that has shrunk to nothing.
 pub(super) fn check_step(
     stats: &SolverStats,
     opts: &SolverOptions,
     t: f64,
     h: f64,
+    t_end: f64,
 ) -> Result<(), OdeError> {
     if stats.steps + stats.rejected >= opts.max_steps {
         return Err(OdeError::TooManySteps {
             max_steps: opts.max_steps,
             t,
+            t_end,
             h,
         });
     }
@@ -215,7 +217,7 @@ pub(super) fn clip_step(
     if last {
         *h = t_end - t;
     }
-    check_step(stats, opts, t, *h)?;
+    check_step(stats, opts, t, *h, t_end)?;
     Ok((if last { t_end } else { t + *h }, last))
 }
 
@@ -428,6 +430,40 @@ mod tests {
             dx[0] = x[1];
             dx[1] = -self.w * self.w * x[0] - 2.0 * self.zeta * self.w * x[1]
                 + self.f * (self.wf * t).sin();
+        }
+    }
+
+    /// A run longer than the step budget says where it stood, how much was
+    /// left, and what to do, not only that the model may be unstable.
+    #[test]
+    fn a_spent_step_budget_says_how_much_of_the_run_was_left() {
+        let s = Osc {
+            w: 2.0,
+            zeta: 0.0,
+            f: 0.0,
+            wf: 0.0,
+        };
+        for method in [Method::Dp54, Method::Dop853, Method::Adams] {
+            let opts = SolverOptions {
+                method,
+                max_steps: 50,
+                ..Default::default()
+            };
+            let e =
+                solve_at(&s, 0.0, [1.0, 0.0], &[0.0, 100.0], &[], &opts, |_, _| {}).unwrap_err();
+            let OdeError::TooManySteps { t, t_end, h, .. } = e else {
+                panic!("{e}");
+            };
+            assert_eq!(t_end, 100.0);
+            let more = ((t_end - t) / h).ceil();
+            assert!(more > 100.0, "{method:?}: {more}");
+            assert_eq!(
+                e.to_string(),
+                format!(
+                    "gave up after 50 steps at t = {t} s of a stretch to 100 s (step {h:e} s; the rest would take about {} more at that step): split the run into shorter parts, or, if that step is far too small for the model, these parameters may make the run unstable",
+                    crate::error::Shown(more)
+                )
+            );
         }
     }
 
