@@ -368,6 +368,22 @@ fn a_device_is_refused_not_read_forever() {
     );
 }
 
+/// The log of `text`, loaded from a temporary file named after `name`,
+/// and its warnings.
+fn load_text(name: &str, text: &str) -> (drumval::Recording, Vec<String>) {
+    let path = std::env::temp_dir().join(format!("drumval-{name}-{}.csv", std::process::id()));
+    std::fs::write(&path, text).unwrap();
+    let rec = load(&path, &IngestOptions::default()).unwrap();
+    std::fs::remove_file(&path).unwrap();
+    let w = rec
+        .log
+        .warnings()
+        .into_iter()
+        .map(|w| w.to_string())
+        .collect();
+    (rec, w)
+}
+
 /// A unit that gravity at rest contradicts is warned about, not taken on
 /// trust: a header saying g over values in m/s² reads 9.81 g at rest.
 #[test]
@@ -378,16 +394,7 @@ fn a_header_unit_that_gravity_contradicts_is_warned_about() {
         let w = 0.01 * (7.0 * t).sin();
         text.push_str(&format!("{t:.2},{w:.4},{:.4},{:.4}\n", -w, 9.81 + w));
     }
-    let path = std::env::temp_dir().join(format!("drumval-gravity-{}.csv", std::process::id()));
-    std::fs::write(&path, text).unwrap();
-    let rec = load(&path, &IngestOptions::default()).unwrap();
-    std::fs::remove_file(&path).unwrap();
-    let w: Vec<String> = rec
-        .log
-        .warnings()
-        .into_iter()
-        .map(|w| w.to_string())
-        .collect();
+    let (_, w) = load_text("gravity", &text);
     assert!(
         w.iter().any(|w| w.starts_with("the accelerometer reads 9.8")
             && w.contains("g at rest in g (from the header), not 1 g: the unit or the range is likely wrong")),
@@ -406,27 +413,13 @@ fn a_time_column_in_ms_is_read_from_its_header_or_warned_about() {
             let w = 0.01 * (0.7 * i as f64).sin();
             text.push_str(&format!("{},{w:.4},{:.4},{:.4}\n", 5 * i, -w, 1.0 + w));
         }
-        let path = std::env::temp_dir().join(format!(
-            "drumval-tms-{}-{}.csv",
-            head.len(),
-            std::process::id()
-        ));
-        std::fs::write(&path, text).unwrap();
-        let rec = load(&path, &IngestOptions::default()).unwrap();
-        std::fs::remove_file(&path).unwrap();
-        rec
+        load_text(&format!("tms-{}", head.len()), &text)
     };
-    let labelled = rows("Time (ms)");
+    let (labelled, _) = rows("Time (ms)");
     assert!((labelled.timebase.sample_rate_hz.unwrap() - 200.0).abs() < 1e-9);
     assert_eq!(labelled.timebase.source, "device millis ('Time (ms)')");
-    let bare = rows("time");
+    let (bare, w) = rows("time");
     assert!((bare.timebase.sample_rate_hz.unwrap() - 0.2).abs() < 1e-12);
-    let w: Vec<String> = bare
-        .log
-        .warnings()
-        .into_iter()
-        .map(|w| w.to_string())
-        .collect();
     assert!(
         w.contains(&"the time column 'time' read as seconds gives 0.2000 Hz, in whole-number steps of 5.000 as device milliseconds or microseconds would be: if they are, give the unit in its header, e.g. 'time (ms)'".to_string()),
         "{w:?}"
