@@ -71,8 +71,12 @@ impl Plan {
             .collect();
         let info: RowInfos = rows.iter().map(|r| r.0).collect();
         let mut width = common_width(&info);
-        // Slots are found again from 32-bit line numbers.
-        if width.saturating_mul(slots) > bytes.max(1 << 16) || slots >= u32::MAX as usize {
+        // Slots are found again from 32-bit line numbers. Digit groups
+        // are read by the careful path alone.
+        if width.saturating_mul(slots) > bytes.max(1 << 16)
+            || slots >= u32::MAX as usize
+            || dialect.marks.any_grouped()
+        {
             width = 0;
         }
         let mut time = vec![false; width];
@@ -1257,6 +1261,7 @@ mod tests {
             let dialect = Dialect {
                 delim: Delim::Char(d),
                 decimal_comma: false,
+                marks: Default::default(),
             };
             fused += usize::from(scans_alike(&text, dialect, &format!("case {case}")));
         }
@@ -1266,11 +1271,13 @@ mod tests {
         let comma = Dialect {
             delim: Delim::Char(','),
             decimal_comma: false,
+            marks: Default::default(),
         };
         assert!(scans_alike(&big, comma, "several chunks"));
         let decimal_comma = Dialect {
             delim: Delim::Char(';'),
             decimal_comma: true,
+            marks: Default::default(),
         };
         assert!(!scans_alike(
             &big.replace(',', ";"),
@@ -1327,6 +1334,7 @@ mod tests {
         let dialect = Dialect {
             delim: Delim::Char(','),
             decimal_comma: false,
+            marks: Default::default(),
         };
         let scan = scan(&text, dialect, &sample);
         assert_eq!(scan.info.len(), 5001);

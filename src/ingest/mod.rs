@@ -31,6 +31,7 @@ pub mod columns;
 mod evidence;
 pub mod excel;
 mod harmonic;
+mod marks;
 // The cell table every reader fills, and the text reader: no API (the
 // cell type is re-exported as [`Cell`]).
 mod fast;

@@ -7,6 +7,7 @@
 use std::path::Path;
 
 use super::fast;
+use super::marks::{Marks, Unsure};
 use super::table::{shape, Cell, Location, RawTable, Shaped};
 use super::{Format, IngestError};
 use crate::processing::ProcessingLog;
@@ -149,8 +150,13 @@ pub(super) enum Delim {
 }
 
 impl Delim {
+    /// The fields of `line`. A field that opens with a double quote (after
+    /// any spaces) runs to its closing quote, the delimiter inside it
+    /// included, with `""` inside it standing for a quote (RFC 4180); the
+    /// fields keep their quotes, which [`strip_quotes`] takes off.
     pub(super) fn split<'a>(&self, line: &'a str) -> Vec<&'a str> {
         match self {
+            Delim::Char(c) if line.contains('"') => split_quoted(line, *c),
             Delim::Char(c) => line.split(*c).collect(),
             Delim::Whitespace => line.split_whitespace().collect(),
         }
@@ -162,6 +168,28 @@ impl Delim {
             Delim::Whitespace => "spaces".into(),
         }
     }
+}
+
+/// `line` split at `delim` outside quoted fields (see [`Delim::split`]).
+fn split_quoted(line: &str, delim: char) -> Vec<&str> {
+    let mut fields = Vec::new();
+    let (mut start, mut quoted, mut closed_at) = (0, false, None);
+    for (i, ch) in line.char_indices() {
+        if quoted {
+            if ch == '"' {
+                quoted = false;
+                closed_at = Some(i + 1);
+            }
+        } else if ch == delim {
+            fields.push(&line[start..i]);
+            start = i + ch.len_utf8();
+        } else if ch == '"' && (closed_at == Some(i) || line[start..i].trim().is_empty()) {
+            // An opening quote, or the second of a `""` inside quotes.
+            quoted = true;
+        }
+    }
+    fields.push(&line[start..]);
+    fields
 }
 
 fn strip_quotes(s: &str) -> &str {
@@ -277,13 +305,13 @@ pub fn parse_iso(s: &str) -> Option<f64> {
     Some(days_from_civil(y, mo, d) as f64 * 86400.0 + tod - offset)
 }
 
-/// Type one text field.
-fn to_cell(field: &str, decimal_comma: bool) -> Cell {
+/// Type field `j` of a line of `dialect`.
+fn to_cell(field: &str, j: usize, dialect: Dialect) -> Cell {
     let f = strip_quotes(field);
     if f.is_empty() {
         return Cell::Empty;
     }
-    if let Some(v) = parse_number(f, decimal_comma) {
+    if let Some(v) = dialect.marks.parse(j, f, dialect.decimal_comma) {
         return Cell::Num(v);
     }
     if f.contains(':') {
@@ -468,6 +496,9 @@ pub(super) struct Dialect {
     pub(super) delim: Delim,
     /// Whether `1,5` is 1.5.
     pub(super) decimal_comma: bool,
+    /// The columns whose numbers group thousands, or show decimal commas
+    /// in quotes.
+    pub(super) marks: Marks,
 }
 
 impl Dialect {
@@ -478,7 +509,8 @@ impl Dialect {
             self.delim
                 .split(l)
                 .into_iter()
-                .map(|f| to_cell(f, self.decimal_comma)),
+                .enumerate()
+                .map(|(j, f)| to_cell(f, j, self)),
         );
         while matches!(cells.last(), Some(Cell::Empty)) {
             cells.pop();
@@ -587,6 +619,61 @@ fn no_data_error(
     }
 }
 
+/// The marks of each column, from the sniffer's `sample` split at `delim`.
+fn sample_marks(
+    sample: &[(usize, &str)],
+    delim: Delim,
+    decimal_comma: bool,
+) -> (Marks, Vec<Unsure>) {
+    let lines: Vec<(usize, Vec<&str>)> = sample
+        .iter()
+        .map(|&(n, l)| (n, delim.split(l).into_iter().map(strip_quotes).collect()))
+        .collect();
+    super::marks::of_sample(&lines, decimal_comma)
+}
+
+/// Record the columns read with digit groups, and warn of those whose
+/// marks their cells left unsure.
+fn log_marks(
+    path: &Path,
+    marks: Marks,
+    unsure: &[Unsure],
+    header: Option<&[String]>,
+    log: &mut ProcessingLog,
+) {
+    let name = |j: usize| match header.and_then(|h| h.get(j)) {
+        Some(h) if !h.is_empty() => format!("column {} ('{h}')", j + 1),
+        _ => format!("column {}", j + 1),
+    };
+    let grouped: Vec<String> = marks.grouped_columns().map(name).collect();
+    if !grouped.is_empty() {
+        log.detect(
+            "ingest",
+            format!(
+                "thousands grouped in {}: read without their group marks",
+                grouped.join(", ")
+            ),
+        );
+    }
+    for u in unsure {
+        let reading = if u.as_groups {
+            "as a whole number with its thousands grouped, as the file's other decimals suggest"
+        } else {
+            "as a decimal"
+        };
+        log.warn(
+            "ingest",
+            format!(
+                "{} of {}: '{}' (line {}) and its like have three digits after one mark, and no other cell of the column shows its decimal mark: read {reading}; check the column's values",
+                name(u.column),
+                path.display(),
+                u.cell,
+                u.line
+            ),
+        );
+    }
+}
+
 /// The dialect for the provenance: delimiter, decimal mark, the decoding
 /// `notes`, and whether PLX-DAQ words were met.
 fn dialect_name(dialect: Dialect, notes: &[String], stats: &LineStats<'_>) -> String {
@@ -629,9 +716,11 @@ pub fn read_text(
     let sample = sample_lines(text);
     let only: Vec<&str> = sample.iter().map(|(_, l)| *l).collect();
     let (delim, decimal_comma) = sniff(&only);
+    let (marks, unsure) = sample_marks(&sample, delim, decimal_comma);
     let dialect = Dialect {
         delim,
         decimal_comma,
+        marks,
     };
     let mut scan = fast::scan(text, dialect, &only);
     if scan.crlf {
@@ -649,10 +738,11 @@ pub fn read_text(
             &only,
         ));
     }
+    let header = shaped.header.as_ref().map(|(_, h)| h.clone());
+    log_marks(path, dialect.marks, &unsure, header.as_deref(), log);
     let dialect = dialect_name(dialect, &notes, &scan.stats);
     let rows = scan.into_block(std::mem::take(&mut shaped.keep), shaped.width);
     log.detect("ingest", format!("text log: {dialect}"));
-    let header = shaped.header.as_ref().map(|(_, h)| h.clone());
     Ok(RawTable {
         format: Format::Csv,
         sheet: None,

@@ -3,6 +3,7 @@
 //! is loadable, the repair or warning that says what was done.
 
 use crate::common;
+use crate::load_text;
 
 use drumval::ingest::{load, IngestOptions};
 
@@ -366,22 +367,6 @@ fn a_device_is_refused_not_read_forever() {
         e,
         "cannot read /dev/zero: it is a device (a serial port, say), not a log file: save the log to a file first"
     );
-}
-
-/// The log of `text`, loaded from a temporary file named after `name`,
-/// and its warnings.
-fn load_text(name: &str, text: &str) -> (drumval::Recording, Vec<String>) {
-    let path = std::env::temp_dir().join(format!("drumval-{name}-{}.csv", std::process::id()));
-    std::fs::write(&path, text).unwrap();
-    let rec = load(&path, &IngestOptions::default()).unwrap();
-    std::fs::remove_file(&path).unwrap();
-    let w = rec
-        .log
-        .warnings()
-        .into_iter()
-        .map(|w| w.to_string())
-        .collect();
-    (rec, w)
 }
 
 /// A unit that gravity at rest contradicts is warned about, not taken on

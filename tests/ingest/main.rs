@@ -8,5 +8,22 @@ mod common;
 mod bad_input;
 mod fast_path;
 mod limits;
+mod marks;
 mod plxdaq;
 mod realdata;
+
+/// The log of `text`, loaded from a temporary file named after `name`,
+/// and its warnings.
+pub(crate) fn load_text(name: &str, text: &str) -> (drumval::Recording, Vec<String>) {
+    let path = std::env::temp_dir().join(format!("drumval-{name}-{}.csv", std::process::id()));
+    std::fs::write(&path, text).unwrap();
+    let rec = drumval::ingest::load(&path, &drumval::ingest::IngestOptions::default()).unwrap();
+    std::fs::remove_file(&path).unwrap();
+    let w = rec
+        .log
+        .warnings()
+        .into_iter()
+        .map(|w| w.to_string())
+        .collect();
+    (rec, w)
+}
