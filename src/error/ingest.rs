@@ -94,6 +94,23 @@ pub enum IngestError {
         /// The header's fields, joined by commas.
         header: String,
     },
+    /// A header in the middle of the data that differs from the first: the
+    /// rows below it hold other columns, or the same in another order.
+    #[error("{path}: {loc}: a header in the middle of the data ('{found}') that {how} than the header at {header_loc} ('{header}'): the rows below it would be read into the wrong columns; expected one header a file: split the file at {loc}")]
+    HeaderChanged {
+        /// The log.
+        path: PathBuf,
+        /// Where the second header is.
+        loc: Location,
+        /// Its fields, joined by commas.
+        found: String,
+        /// `orders its columns otherwise` or `names other columns`.
+        how: &'static str,
+        /// Where the first header is.
+        header_loc: Location,
+        /// Its fields, joined by commas.
+        header: String,
+    },
     /// Nothing in the file parses as a numeric data row.
     #[error("{path}: no numeric data found: {detail}")]
     NoNumericData {

@@ -251,6 +251,9 @@ fn read_workbook_inner(
     };
     let shaped = shape(&info, |i| (data.loc(i), data.row_cells(i)), None);
     drop(info);
+    if let Some(e) = shaped.header_change(path) {
+        return Err(e);
+    }
     data.keep_rows(&shaped.keep, shaped.width);
     if data.is_empty() {
         if let Some((loc, h)) = shaped.header {

@@ -645,6 +645,30 @@ pub struct Shaped {
     pub width: usize,
     /// Skipped rows, counted by reason.
     pub skipped: BTreeMap<String, usize>,
+    /// The first header met among the data rows that differs from
+    /// `header` (its location and cell texts), with whether it only
+    /// orders the same columns otherwise.
+    pub changed_header: Option<(Location, Vec<String>, bool)>,
+}
+
+impl Shaped {
+    /// The error for a header that changes in the middle of the data.
+    pub fn header_change(&self, path: &std::path::Path) -> Option<super::IngestError> {
+        let ((loc, found, reordered), (header_loc, header)) =
+            (self.changed_header.as_ref()?, self.header.as_ref()?);
+        Some(super::IngestError::HeaderChanged {
+            path: path.to_path_buf(),
+            loc: loc.clone(),
+            found: found.join(","),
+            how: if *reordered {
+                "orders its columns otherwise"
+            } else {
+                "names other columns"
+            },
+            header_loc: header_loc.clone(),
+            header: header.join(","),
+        })
+    }
 }
 
 /// Find the header and the data block among rows described by `info`;
@@ -678,6 +702,7 @@ pub fn shape(
             keep: RowSet::default(),
             width: 0,
             skipped,
+            changed_header: None,
         };
     };
     let header = find_header(info, &row, label, first_data, data_width, &mut skipped);
@@ -698,6 +723,7 @@ pub fn shape(
         keep: kept.keep,
         width: kept.widest,
         skipped,
+        changed_header: kept.changed_header,
     }
 }
 
@@ -787,6 +813,8 @@ struct Kept {
     keep: RowSet,
     /// The widest data row.
     widest: usize,
+    /// The first other header among the data (see [`Shaped`]).
+    changed_header: Option<(Location, Vec<String>, bool)>,
 }
 
 /// The widest of the rows `info` from `from` on where every one's
@@ -822,7 +850,11 @@ fn keep_data_rows(
     if let Some(widest) = widest_if_all_in(info, first_data, &data_rows) {
         // A clean log: every row from the first data row on is kept.
         let keep = RowSet::Span(first_data as u32..n as u32);
-        return Kept { keep, widest };
+        return Kept {
+            keep,
+            widest,
+            changed_header: None,
+        };
     }
     let last_data = info
         .runs()
@@ -831,6 +863,7 @@ fn keep_data_rows(
         .map_or(first_data, |r| r.0.end - 1);
     let mut keep = Vec::with_capacity(n - first_data);
     let mut widest = 0;
+    let mut changed_header = None;
     for (rows, r) in info.runs_from(first_data) {
         if data_rows.contains(&r.0) {
             keep.extend(rows.start as u32..rows.end as u32);
@@ -842,17 +875,21 @@ fn keep_data_rows(
             continue;
         }
         for i in rows {
-            skip_row(i, r, (n, last_data, data_width), row, header_norm, skipped);
+            let other = skip_row(i, r, (n, last_data, data_width), row, header_norm, skipped);
+            changed_header = changed_header.or(other);
         }
     }
     Kept {
         keep: RowSet::List(keep),
         widest,
+        changed_header,
     }
 }
 
 /// Count row `i`, described by `r` and not kept, in `skipped` by its
-/// reason; `n` rows in all, the last data row `last_data`.
+/// reason; `n` rows in all, the last data row `last_data`. A row among the
+/// data that names every data column, but not as the header `header_norm`
+/// does, is returned as a changed header (see [`Shaped`]).
 fn skip_row(
     i: usize,
     r: RowInfo,
@@ -860,7 +897,7 @@ fn skip_row(
     row: &impl Fn(usize) -> (Location, Vec<Cell>),
     header_norm: Option<&[String]>,
     skipped: &mut BTreeMap<String, usize>,
-) {
+) -> Option<(Location, Vec<String>, bool)> {
     let w = r.width();
     if is_data(&r, data_width) && w > 2 * data_width + 8 {
         // Far wider than the data (run-together lines, a dump): kept, it
@@ -871,19 +908,36 @@ fn skip_row(
                 2 * data_width + 8
             ))
             .or_default() += 1;
-        return;
+        return None;
     }
     let last_row = i == n - 1;
+    let mut changed = None;
     let reason = skip_reason(&r, i > last_data, last_row, data_width, || {
-        header_norm.is_some_and(|h| {
-            cell_texts(&row(i).1)
-                .iter()
-                .map(|s| s.trim().to_ascii_lowercase())
-                .collect::<Vec<_>>()
-                == *h
-        })
+        let Some(h) = header_norm else {
+            return false;
+        };
+        let (loc, cells) = row(i);
+        let texts = cell_texts(&cells);
+        let norm: Vec<String> = texts
+            .iter()
+            .map(|s| s.trim().to_ascii_lowercase())
+            .collect();
+        if norm == *h {
+            return true;
+        }
+        let named = norm.iter().filter(|s| !s.is_empty()).count();
+        if named >= data_width {
+            let sorted = |v: &[String]| {
+                let mut v = v.to_vec();
+                v.sort();
+                v
+            };
+            changed = Some((loc, texts, sorted(&norm) == sorted(h)));
+        }
+        false
     });
     *skipped.entry(reason).or_default() += 1;
+    changed
 }
 
 /// Why a non-data row `r` is skipped: below the data (`below`; a data-like

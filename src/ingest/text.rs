@@ -729,6 +729,9 @@ pub fn read_text(
     log_filtered_lines(&scan.stats, log);
     let label = scan.stats.label.take();
     let mut shaped = shape_lines(&scan, dialect, label);
+    if let Some(e) = shaped.header_change(path) {
+        return Err(e);
+    }
     if shaped.keep.is_empty() {
         return Err(no_data_error(
             path,

@@ -410,3 +410,44 @@ fn a_time_column_in_ms_is_read_from_its_header_or_warned_about() {
         "{w:?}"
     );
 }
+
+/// A header repeated in the middle of the data with its columns in
+/// another order (two logs joined) is refused where it stands, not
+/// skipped as noise with the rows below it read into the first header's
+/// columns; a header repeated as it was is skipped.
+#[test]
+fn a_header_that_changes_in_the_middle_is_refused() {
+    let rows = |second: &str| {
+        let mut text = String::from("t,ax,ay,az\n");
+        for i in 0..400 {
+            if i == 200 {
+                text.push_str(second);
+                text.push('\n');
+            }
+            let w = 0.01 * (0.7 * i as f64).sin();
+            text.push_str(&format!(
+                "{:.3},{w:.4},{:.4},{:.4}\n",
+                i as f64 * 0.005,
+                -w,
+                1.0 + w
+            ));
+        }
+        let path = std::env::temp_dir().join(format!(
+            "drumval-header-{}-{}.csv",
+            second.len(),
+            std::process::id()
+        ));
+        std::fs::write(&path, text).unwrap();
+        let r = load(&path, &IngestOptions::default()).map(|rec| rec.len());
+        std::fs::remove_file(&path).unwrap();
+        r.map_err(|e| e.to_string().replace(&path.display().to_string(), "LOG"))
+    };
+    assert_eq!(
+        rows("t,ay,ax,az").unwrap_err(),
+        "LOG: line 202: a header in the middle of the data ('t,ay,ax,az') that orders its columns otherwise than the header at line 1 ('t,ax,ay,az'): the rows below it would be read into the wrong columns; expected one header a file: split the file at line 202"
+    );
+    assert!(rows("time,gx,gy,gz")
+        .unwrap_err()
+        .contains("('time,gx,gy,gz') that names other columns than the header at line 1"));
+    assert_eq!(rows("t,ax,ay,az").unwrap(), 400);
+}
