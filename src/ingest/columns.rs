@@ -189,6 +189,12 @@ fn time_unit(unit: &str) -> Option<TimeKind> {
     }
 }
 
+/// Whether `name` is one drumval knows as a column's (a clock, a sensor
+/// axis, a temperature, ...).
+pub(super) fn names_a_column(name: &str) -> bool {
+    role_from_name(name).is_some()
+}
+
 fn role_from_name(name: &str) -> Option<Role> {
     let n = normalize(name);
     let axis = |s: &str| -> Option<char> {

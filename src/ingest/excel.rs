@@ -249,7 +249,12 @@ fn read_workbook_inner(
     let Some((info, mut data)) = rows else {
         return Err(too_large(path, &name, size));
     };
-    let shaped = shape(&info, |i| (data.loc(i), data.row_cells(i)), None);
+    let shaped = shape(
+        &info,
+        |i| (data.loc(i), data.row_cells(i)),
+        None,
+        &super::columns::names_a_column,
+    );
     drop(info);
     if let Some(e) = shaped.header_change(path) {
         return Err(e);

@@ -680,11 +680,14 @@ impl Shaped {
 /// PLX-DAQ `LABEL` row given as `label`). Rows before the header are a
 /// preamble; rows after it that do not have the data's shape are skipped
 /// with a reason (banner or boot noise, a repeated header, a truncated last
-/// line, notes below the data).
+/// line, notes below the data). A text row among the data that orders
+/// the header's names otherwise, or names every data column otherwise with
+/// names most of which `names_a_column` knows, is a changed header.
 pub fn shape(
     info: &RowInfos,
     row: impl Fn(usize) -> (Location, Vec<Cell>),
     label: Option<(Location, Vec<String>)>,
+    names_a_column: &dyn Fn(&str) -> bool,
 ) -> Shaped {
     let mut skipped: BTreeMap<String, usize> = BTreeMap::new();
     let data_width = common_width(info);
@@ -709,12 +712,16 @@ pub fn shape(
     let header_norm: Option<Vec<String>> = header
         .as_ref()
         .map(|(_, h)| h.iter().map(|s| s.trim().to_ascii_lowercase()).collect());
+    let first_header = header_norm.as_deref().map(|norm| FirstHeader {
+        norm,
+        names_a_column,
+    });
     let kept = keep_data_rows(
         info,
         &row,
         first_data,
         data_width,
-        header_norm.as_deref(),
+        first_header.as_ref(),
         &mut skipped,
     );
     skipped.retain(|_, n| *n > 0);
@@ -807,6 +814,13 @@ fn find_header(
     header
 }
 
+/// The header's names, trimmed and in lower case, and what tells a
+/// column's name, for the rows below it that may repeat it.
+struct FirstHeader<'h> {
+    norm: &'h [String],
+    names_a_column: &'h dyn Fn(&str) -> bool,
+}
+
 /// The data rows found by [`keep_data_rows`].
 struct Kept {
     /// Indices of the data rows.
@@ -836,7 +850,7 @@ fn keep_data_rows(
     row: &impl Fn(usize) -> (Location, Vec<Cell>),
     first_data: usize,
     data_width: usize,
-    header_norm: Option<&[String]>,
+    header: Option<&FirstHeader<'_>>,
     skipped: &mut BTreeMap<String, usize>,
 ) -> Kept {
     let n = info.len();
@@ -875,7 +889,7 @@ fn keep_data_rows(
             continue;
         }
         for i in rows {
-            let other = skip_row(i, r, (n, last_data, data_width), row, header_norm, skipped);
+            let other = skip_row(i, r, (n, last_data, data_width), row, header, skipped);
             changed_header = changed_header.or(other);
         }
     }
@@ -887,15 +901,14 @@ fn keep_data_rows(
 }
 
 /// Count row `i`, described by `r` and not kept, in `skipped` by its
-/// reason; `n` rows in all, the last data row `last_data`. A row among the
-/// data that names every data column, but not as the header `header_norm`
-/// does, is returned as a changed header (see [`Shaped`]).
+/// reason; `n` rows in all, the last data row `last_data`. A changed
+/// header among the data (see [`shape`]) is returned as well.
 fn skip_row(
     i: usize,
     r: RowInfo,
     (n, last_data, data_width): (usize, usize, usize),
     row: &impl Fn(usize) -> (Location, Vec<Cell>),
-    header_norm: Option<&[String]>,
+    header: Option<&FirstHeader<'_>>,
     skipped: &mut BTreeMap<String, usize>,
 ) -> Option<(Location, Vec<String>, bool)> {
     let w = r.width();
@@ -913,7 +926,7 @@ fn skip_row(
     let last_row = i == n - 1;
     let mut changed = None;
     let reason = skip_reason(&r, i > last_data, last_row, data_width, || {
-        let Some(h) = header_norm else {
+        let Some(h) = header else {
             return false;
         };
         let (loc, cells) = row(i);
@@ -922,22 +935,32 @@ fn skip_row(
             .iter()
             .map(|s| s.trim().to_ascii_lowercase())
             .collect();
-        if norm == *h {
+        if norm == h.norm {
             return true;
         }
-        let named = norm.iter().filter(|s| !s.is_empty()).count();
-        if named >= data_width {
-            let sorted = |v: &[String]| {
-                let mut v = v.to_vec();
-                v.sort();
-                v
-            };
-            changed = Some((loc, texts, sorted(&norm) == sorted(h)));
-        }
+        changed = changed_header(&norm, h, data_width).map(|reordered| (loc, texts, reordered));
         false
     });
     *skipped.entry(reason).or_default() += 1;
     changed
+}
+
+/// Whether the text row `norm` (trimmed, in lower case; not the header)
+/// changes the header `h` of data `data_width` wide: `Some(true)` where it
+/// orders the header's names otherwise, `Some(false)` where it names every
+/// data column with names most of which are known column names.
+fn changed_header(norm: &[String], h: &FirstHeader<'_>, data_width: usize) -> Option<bool> {
+    let sorted = |v: &[String]| {
+        let mut v = v.to_vec();
+        v.sort();
+        v
+    };
+    if sorted(norm) == sorted(h.norm) {
+        return Some(true);
+    }
+    let named: Vec<&String> = norm.iter().filter(|s| !s.is_empty()).collect();
+    let known = named.iter().filter(|s| (h.names_a_column)(s)).count();
+    (named.len() >= data_width && 2 * known > named.len()).then_some(false)
 }
 
 /// Why a non-data row `r` is skipped: below the data (`below`; a data-like

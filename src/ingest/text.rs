@@ -578,7 +578,12 @@ fn shape_lines(scan: &fast::Scan<'_>, dialect: Dialect, label: Option<(Location,
             .collect();
         (loc, cells)
     });
-    shape(&scan.info, |i| scan.careful_row(i), label_cells)
+    shape(
+        &scan.info,
+        |i| scan.careful_row(i),
+        label_cells,
+        &super::columns::names_a_column,
+    )
 }
 
 /// The error for a text with no data rows: header only, fields split by a
