@@ -184,6 +184,11 @@ pub struct TimeBaseInfo {
     pub reordered_rows: usize,
     /// Duplicated rows dropped (same stamp, same values).
     pub duplicate_rows: usize,
+    /// Stray stamps set midway between their neighbours: a stamp back or
+    /// equal to the one before, or past the one after, where those two
+    /// are two sample periods apart (a clock glitch, not a reset or a
+    /// dropped row).
+    pub stray_stamps: usize,
     /// Device clock resets and interrupted logs, each closed up to one
     /// sample period.
     pub resets: usize,
@@ -475,6 +480,7 @@ impl Recording {
             "filled_cells": tb.filled_cells,
             "reordered_rows": tb.reordered_rows,
             "duplicate_rows": tb.duplicate_rows,
+            "stray_stamps": tb.stray_stamps,
             "clock_resets": tb.resets,
             "clipped": clipped,
             "processing": self.log.steps(),
@@ -545,13 +551,14 @@ impl Recording {
         }
         let _ = writeln!(
             s,
-            "repairs     {} gap(s), {} row(s) filled, {} empty cell(s) filled, {} reordered, {} duplicate(s), {} reset(s)",
+            "repairs     {} gap(s), {} row(s) filled, {} empty cell(s) filled, {} reordered, {} duplicate(s), {} reset(s), {} stray stamp(s)",
             tb.gaps.len(),
             tb.filled_rows,
             tb.filled_cells,
             tb.reordered_rows,
             tb.duplicate_rows,
-            tb.resets
+            tb.resets,
+            tb.stray_stamps
         );
         let w = self.log.warnings();
         if !w.is_empty() {

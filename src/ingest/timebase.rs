@@ -905,6 +905,7 @@ fn empty_info() -> TimeBaseInfo {
         filled_cells: 0,
         reordered_rows: 0,
         duplicate_rows: 0,
+        stray_stamps: 0,
         resampled: false,
         resets: 0,
     }
@@ -1138,6 +1139,7 @@ fn order_in_time(
     if scale != 1.0 || origin != 0.0 {
         raw.iter_mut().for_each(|v| *v = (*v - origin) * scale);
     }
+    info.stray_stamps = mend_stray_stamps(&mut raw, log);
     let (order, mut stamps, reordered, resets) = order_rows(raw, kind == TimeKind::Millis, log);
     let (interruptions, steps) = close_long_gaps(&mut stamps, log);
     info.reordered_rows = reordered;
@@ -1150,6 +1152,47 @@ fn order_in_time(
         }
     }
     (stamps, steps)
+}
+
+/// Set each stray stamp of `s` (in seconds, in row order) midway between
+/// its neighbours, and record them; how many there were. A stamp is stray
+/// where it is back or equal to the one before it, or past the one after
+/// it, while those two lie two sample periods apart (within half a
+/// period, the period being the median positive step): one glitch of the
+/// clock, which taken as it stands would be a device reset or a repeated
+/// stamp and a gap, and rows made up to fill it. A reset, a ring buffer's
+/// wrap, a dropped row and a duplicated row leave their neighbours
+/// otherwise apart, and are left to the repairs after this one.
+fn mend_stray_stamps(s: &mut [f64], log: &mut ProcessingLog) -> usize {
+    let n = s.len();
+    if n < 3 || !s.windows(2).any(|w| w[1] <= w[0]) {
+        return 0;
+    }
+    let period = median_positive_step(s);
+    let stray = |s: &[f64], i: usize| {
+        let (before, at, after) = (s[i - 1], s[i], s[i + 1]);
+        ((after - before) - 2.0 * period).abs() <= 0.5 * period && (at <= before || at >= after)
+    };
+    let strays: Vec<usize> = (1..n - 1).filter(|&i| stray(s, i)).collect();
+    let Some(&first) = strays.first() else {
+        return 0;
+    };
+    let was = s[first];
+    for &i in &strays {
+        s[i] = 0.5 * (s[i - 1] + s[i + 1]);
+    }
+    log.repair(
+        "ingest",
+        format!(
+            "{} stray stamp(s) set midway between their neighbours, which lie two sample periods apart (a clock glitch, not a reset or a gap); the first at data row {}: {} s between {} s and {} s",
+            strays.len(),
+            first + 1,
+            Shown(was),
+            Shown(s[first - 1]),
+            Shown(s[first + 1])
+        ),
+    );
+    strays.len()
 }
 
 /// The stamps left by [`drop_duplicates`], and what it counted.

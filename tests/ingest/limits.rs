@@ -274,3 +274,65 @@ fn a_steady_clock_is_not_resampled() {
     assert!(rec.summary_text().contains("jitter      p50 "));
     assert_eq!(rec.summary_json()["resampled"], false);
 }
+
+/// A millis log of 4000 rows at 200 Hz with its `stamp` made by
+/// `glitch(row, true stamp)`.
+fn glitched(name: &str, glitch: impl Fn(usize, i64) -> i64) -> (drumval::Recording, Vec<String>) {
+    let mut text = String::from("millis,AcX,AcY,AcZ\n");
+    for i in 0..4000 {
+        let w = (0.7 * i as f64).sin();
+        let stamp = glitch(i, 1234 + 5 * i as i64);
+        text.push_str(&format!(
+            "{stamp},{},{},{}\n",
+            (300.0 * w).round(),
+            (-1200.0 * w).round(),
+            (4096.0 + 40.0 * w).round()
+        ));
+    }
+    crate::load_text(name, &text)
+}
+
+/// One glitch of the clock is one stray stamp, not a device reset or a
+/// gap with rows made up to fill it: a stamp 400 ms early or late, or one
+/// repeated stamp in every 100 rows, gives the clean log's 4000 samples at
+/// 200 Hz, the same channels and a repair that says so.
+#[test]
+fn a_stray_stamp_is_mended_not_taken_for_a_reset_or_a_gap() {
+    let (clean, _) = glitched("stray-clean", |_, s| s);
+    type Glitch = dyn Fn(usize, i64) -> i64;
+    let cases: [(&str, &Glitch, usize); 3] = [
+        (
+            "stray-early",
+            &|i, s| if i == 1000 { s - 400 } else { s },
+            1,
+        ),
+        ("stray-late", &|i, s| if i == 1000 { s + 400 } else { s }, 1),
+        (
+            "stray-repeat",
+            &|i, s| if i % 100 == 50 { s - 5 } else { s },
+            40,
+        ),
+    ];
+    for (name, glitch, strays) in cases {
+        let (rec, w) = glitched(name, glitch);
+        let tb = &rec.timebase;
+        let fs = tb.sample_rate_hz.unwrap();
+        assert!((fs - 200.0).abs() < 1e-9, "{name}: {fs}");
+        assert_eq!(rec.len(), 4000, "{name}");
+        assert_eq!(
+            (tb.stray_stamps, tb.resets, tb.filled_rows),
+            (strays, 0, 0),
+            "{name}"
+        );
+        assert!(w.is_empty(), "{name}: {w:?}");
+        for (a, b) in rec.channels.iter().zip(&clean.channels) {
+            assert_eq!(a.data, b.data, "{name}: {}", a.name);
+        }
+        let first = if strays == 1 { 1001 } else { 51 };
+        assert!(
+            log_text(&rec).contains(&format!("{strays} stray stamp(s) set midway between their neighbours, which lie two sample periods apart (a clock glitch, not a reset or a gap); the first at data row {first}: ")),
+            "{name}: {}",
+            log_text(&rec)
+        );
+    }
+}

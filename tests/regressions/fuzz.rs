@@ -22,8 +22,9 @@ fn xls_rk_record_with_col_last_before_col_first() {
 
 #[test]
 fn a_clock_jump_of_a_day_is_closed_not_filled() {
-    // 166 rows whose millis jumps 83,600 s ahead: filling it took 17 million
-    // samples and 20+ s under the fuzzer. Long gaps are an interrupted log.
+    // 166 rows, one of whose millis stamps jumps 83,600 s ahead: filling it
+    // took 17 million samples and 20+ s under the fuzzer. The stamps either
+    // side of it are two periods apart: it is one stray stamp.
     let p = common::fixture("fuzz/millis_jump_17m_samples.csv");
     let t0 = std::time::Instant::now();
     let rec = load(&p, &IngestOptions::default()).unwrap();
@@ -34,9 +35,31 @@ fn a_clock_jump_of_a_day_is_closed_not_filled() {
         rec.len(),
         rec.provenance.rows_read
     );
+    let log = serde_json::to_string(&rec.log).unwrap();
+    assert!(
+        log.contains("the first at data row 60: 83605.445 s between 5.44 s and 5.45 s"),
+        "{log}"
+    );
+    // Where the clock stays a day ahead, the log was interrupted: the jump
+    // is closed up to one period, not filled.
+    let mut text = String::from("millis,AcX,AcY,AcZ\n");
+    for k in 0..400u64 {
+        let stamp = 5 * k + if k >= 60 { 83_600_000 } else { 0 };
+        let w = (k as f64 * 0.55).sin();
+        text.push_str(&format!("{stamp},{},16384,0\n", (4000.0 * w).round()));
+    }
+    let t0 = std::time::Instant::now();
+    let rec = drumval::ingest::load_bytes(
+        std::path::Path::new("jump.csv"),
+        text.as_bytes(),
+        &IngestOptions::default(),
+    )
+    .unwrap();
+    assert!(t0.elapsed().as_secs_f64() < 2.0);
+    assert_eq!(rec.len(), 400);
     assert!(
         rec.log.warnings().iter().any(|w| w.starts_with(
-            "the log was interrupted at data row 60: the clock jumps 83600.005 s ahead"
+            "the log was interrupted at data row 61: the clock jumps 83600.005 s ahead"
         )),
         "{:?}",
         rec.log.warnings()
