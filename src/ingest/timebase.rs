@@ -1165,7 +1165,7 @@ fn order_in_time(
 /// otherwise apart, and are left to the repairs after this one.
 fn mend_stray_stamps(s: &mut [f64], log: &mut ProcessingLog) -> usize {
     let n = s.len();
-    if n < 3 || !s.windows(2).any(|w| w[1] <= w[0]) {
+    if n < 3 || count_steps(s, |before, after| after <= before) == 0 {
         return 0;
     }
     let period = median_positive_step(s);
