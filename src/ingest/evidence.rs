@@ -112,16 +112,113 @@ fn temperature(s: &Stats) -> bool {
     (5.0..85.0).contains(&s.rest) && !near_zero(s) && s.range < (0.25 * s.rest).min(10.0)
 }
 
-/// Whether column `d` is the magnitude of the columns `t`: within 1 % at the
-/// median row.
-fn derived(d: &[f64], t: [&[f64]; 3]) -> bool {
+/// How far column `d` is from the magnitude of the columns `t`: the
+/// median relative difference over the first 4000 rows, where it is under
+/// 1 % (and there are eight rows or more); else `None`.
+fn derived(d: &[f64], t: [&[f64]; 3]) -> Option<f64> {
     let mut rel: Vec<f64> = (0..d.len().min(4000))
         .filter_map(|i| {
             let m = (t[0][i].powi(2) + t[1][i].powi(2) + t[2][i].powi(2)).sqrt();
             (d[i].is_finite() && m.is_finite() && m > 0.0).then(|| (d[i] - m).abs() / m)
         })
         .collect();
-    rel.len() >= 8 && median(&mut rel) < 0.01
+    let e = median(&mut rel);
+    (rel.len() >= 8 && e < 0.01).then_some(e)
+}
+
+/// Rows of a log at which every candidate magnitude column is first
+/// sought.
+const PROBES: usize = 5;
+
+/// The column `d` of `free` that is the magnitude of three others `[a, b,
+/// c]` ([`derived`]) most closely (the first by `d`, then by the three,
+/// of equals). Each three's
+/// magnitude at up to [`PROBES`] rows spread over the log (where every
+/// column is finite) is looked up among the columns' values there, sorted
+/// once; only a column within 1 % of it at three or more of those rows is
+/// checked in full, and kept where no axis of the three [`exceeds`] it.
+/// So the search costs the triples, not the triples times
+/// the columns times the rows: a column that is a magnitude matches at
+/// nearly every row, and one that is not at few.
+fn magnitude_column(free: &[FreeColumn]) -> Option<(usize, [usize; 3])> {
+    let n = free.first()?.values.len();
+    let whole: Vec<usize> = (0..n)
+        .filter(|&i| free.iter().all(|f| f.values[i].is_finite()))
+        .collect();
+    let mut probes: Vec<usize> = (0..PROBES)
+        .filter_map(|p| whole.get(p * whole.len() / PROBES).copied())
+        .collect();
+    probes.dedup();
+    let need = probes.len().min(3);
+    if free.len() < 4 || need == 0 {
+        return None;
+    }
+    let sorted: Vec<Vec<(f64, usize)>> = probes
+        .iter()
+        .map(|&r| {
+            let mut v: Vec<(f64, usize)> = free.iter().map(|f| f.values[r]).zip(0..).collect();
+            v.sort_by(|x, y| x.0.total_cmp(&y.0));
+            v
+        })
+        .collect();
+    let mut found: Vec<(usize, [usize; 3])> = Vec::new();
+    let mut hits = Vec::new();
+    let w = free.len();
+    for a in 0..w {
+        for b in a + 1..w {
+            for c in b + 1..w {
+                hits.clear();
+                for (&r, by_value) in probes.iter().zip(&sorted) {
+                    let m = [a, b, c]
+                        .iter()
+                        .map(|&j| free[j].values[r].powi(2))
+                        .sum::<f64>()
+                        .sqrt();
+                    if m <= 0.0 || !m.is_finite() {
+                        continue;
+                    }
+                    let lo = by_value.partition_point(|x| x.0 <= 0.99 * m);
+                    let hi = by_value.partition_point(|x| x.0 < 1.01 * m);
+                    hits.extend(by_value[lo..hi].iter().map(|x| x.1));
+                }
+                hits.sort_unstable();
+                for run in hits.chunk_by(|x, y| x == y) {
+                    let d = run[0];
+                    if run.len() >= need && ![a, b, c].contains(&d) {
+                        found.push((d, [a, b, c]));
+                    }
+                }
+            }
+        }
+    }
+    found.sort_unstable();
+    let error = |&(d, t): &(usize, [usize; 3])| {
+        let axes = t.map(|j| free[j].values.as_slice());
+        let e = derived(&free[d].values, axes)?;
+        axes.iter()
+            .all(|x| !exceeds(x, &free[d].values))
+            .then_some(e)
+    };
+    // The closest match, the first of equals: with gravity along one axis,
+    // a small column in place of a small axis stays within 1 %, where the
+    // logger's own magnitude is as close as its digits.
+    found
+        .iter()
+        .filter_map(|c| error(c).map(|e| (e, *c)))
+        .min_by(|x, y| x.0.total_cmp(&y.0))
+        .map(|(_, c)| c)
+}
+
+/// Whether `x` is larger in size than `d` at more rows than it is
+/// smaller. With gravity along one axis, that axis is within 1 % of the
+/// magnitude, and the magnitude of the other two and it passes for that
+/// axis: of the two readings, the magnitude is the column that is never
+/// below an axis.
+fn exceeds(x: &[f64], d: &[f64]) -> bool {
+    let (over, under) = x.iter().zip(d).fold((0usize, 0usize), |(o, u), (x, d)| {
+        (o + usize::from(x.abs() > *d), u + usize::from(x.abs() < *d))
+    });
+    over > under
 }
 
 /// The gravity error of the magnitude of three columns: |ln| of the ratio
@@ -202,33 +299,18 @@ pub(super) fn assign(free: &[FreeColumn], cols: &[ColumnSpec]) -> Result<Found, 
     let mut skip = vec![false; free.len()];
     let mut roles = Vec::new();
     let mut accel = None;
-    'outer: for d in 0..free.len() {
-        for a in 0..free.len() {
-            for b in a + 1..free.len() {
-                for c in b + 1..free.len() {
-                    if [a, b, c].contains(&d)
-                        || !derived(
-                            &free[d].values,
-                            [&free[a].values, &free[b].values, &free[c].values],
-                        )
-                    {
-                        continue;
-                    }
-                    let names = [a, b, c].map(|i| cols[free[i].col].name.clone()).join(", ");
-                    roles.push((
-                        free[d].col,
-                        Role::Other,
-                        format!("derived: the magnitude of {names}"),
-                    ));
-                    skip[d] = true;
-                    accel = Some((
-                        [a, b, c],
-                        format!("{names} have {} as their magnitude", cols[free[d].col].name),
-                    ));
-                    break 'outer;
-                }
-            }
-        }
+    if let Some((d, [a, b, c])) = magnitude_column(free) {
+        let names = [a, b, c].map(|i| cols[free[i].col].name.clone()).join(", ");
+        roles.push((
+            free[d].col,
+            Role::Other,
+            format!("derived: the magnitude of {names}"),
+        ));
+        skip[d] = true;
+        accel = Some((
+            [a, b, c],
+            format!("{names} have {} as their magnitude", cols[free[d].col].name),
+        ));
     }
     let (axes, why) = match accel {
         Some(a) => a,

@@ -336,3 +336,49 @@ fn a_stray_stamp_is_mended_not_taken_for_a_reset_or_a_gap() {
         );
     }
 }
+
+/// A wide headerless log (a clock, 36 small columns, the accelerometer in
+/// the middle and its magnitude last): the magnitude is told from the axis
+/// along gravity, which is within 1 % of it, and from a small column in
+/// place of a small axis, which stays within 1 % too, by how closely it
+/// matches; and the search over every three columns is not the search
+/// over every three times every fourth.
+#[test]
+fn a_magnitude_column_in_a_wide_headerless_log_is_told_from_the_axes() {
+    let mut text = String::new();
+    for i in 0..400 {
+        let w = (0.7 * i as f64).sin();
+        let (ax, ay, az) = (0.05 * w, -0.08 * w, 1.0 + 0.02 * w);
+        let noise: Vec<String> = (0..36)
+            .map(|k| {
+                format!(
+                    "{:.4}",
+                    0.2 * (0.37 * (i * (k + 1)) as f64 + k as f64).sin()
+                )
+            })
+            .collect();
+        let mag = (ax * ax + ay * ay + az * az).sqrt();
+        text.push_str(&format!(
+            "{},{},{ax:.4},{ay:.4},{az:.4},{},{mag:.4}\n",
+            1234 + 5 * i,
+            noise[..18].join(","),
+            noise[18..].join(",")
+        ));
+    }
+    let (rec, w) = crate::load_text("wide-magnitude", &text);
+    for (role, name) in [
+        (Role::AccelX, "col20"),
+        (Role::AccelY, "col21"),
+        (Role::AccelZ, "col22"),
+    ] {
+        assert_eq!(
+            rec.channel(role).map(|c| c.name.as_str()),
+            Some(name),
+            "{w:?}"
+        );
+    }
+    assert!(
+        w[0].contains("col41=other (derived: the magnitude of col20, col21, col22)"),
+        "{w:?}"
+    );
+}
