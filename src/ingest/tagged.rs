@@ -5,8 +5,9 @@
 //! rate, so such a log is found and pivoted before anything else:
 //!
 //! - the tag column is a text column of two to eight values that
-//!   alternate through the rows (at least a fifth of the rows change tag)
-//!   and under which the other columns' magnitudes differ (a median
+//!   alternate through the rows (at least a fifth of the rows change tag),
+//!   or whose rows span the same stretch of the log's time (rows sorted by
+//!   their tag), and under which the other columns' magnitudes differ (a median
 //!   magnitude at least twice another's);
 //! - each tag's meaning comes from its name (`A`, `acc`, `accel`, ...) or
 //!   as given, and a tag that cannot be told is refused, never guessed;
@@ -170,6 +171,42 @@ fn magnitudes_differ(
         })
 }
 
+/// Whether the rows of each of the `tags` tags span the same stretch of
+/// time, by the log's first clock column: any two tags' stamps overlap over
+/// at least half of the shorter's span. Rows sorted by their tag do (each
+/// sensor's block runs over the whole log); a column that labels the
+/// phases of a run (spin-up, then steady) does not.
+fn tags_share_time(
+    table: &RawTable,
+    cols: &[ColumnSpec],
+    tags: usize,
+    rows: &[Option<u8>],
+) -> bool {
+    let Some(col) = cols
+        .iter()
+        .find(|c| matches!(c.role, Role::Time(_)))
+        .and_then(|c| table.rows.column(c.index))
+    else {
+        return false;
+    };
+    let mut span = vec![(f64::INFINITY, f64::NEG_INFINITY); tags];
+    for (cell, t) in col.iter().zip(rows) {
+        if let (CellRef::Num(v) | CellRef::TimeOfDay(v) | CellRef::DateTime(v), Some(t)) = (cell, t)
+        {
+            if v.is_finite() {
+                let s = &mut span[*t as usize];
+                *s = (s.0.min(v), s.1.max(v));
+            }
+        }
+    }
+    span.iter().enumerate().all(|(i, a)| {
+        span[i + 1..].iter().all(|b| {
+            let shorter = (a.1 - a.0).min(b.1 - b.0);
+            shorter > 0.0 && a.1.min(b.1) - a.0.max(b.0) >= 0.5 * shorter
+        })
+    })
+}
+
 /// Find a tag column among the text columns of `table` (or the one
 /// named), and what each tag holds; `None` when the rows are one sensor's.
 pub(crate) fn detect(
@@ -201,7 +238,7 @@ pub(crate) fn detect(
         let changes = rows.windows(2).filter(|w| w[0] != w[1]).count();
         let partitions = (2..=8).contains(&tags.len())
             && tags.iter().all(|(_, k)| 100 * k >= n)
-            && 5 * changes >= n;
+            && (5 * changes >= n || tags_share_time(table, cols, tags.len(), &rows));
         if !partitions || !magnitudes_differ(table, cols, tags.len(), &rows) {
             continue;
         }
@@ -227,7 +264,7 @@ pub(crate) fn detect(
         return Err(IngestError::Tags {
             path: path.to_path_buf(),
             detail: format!(
-                "tags were given, but no text column{} partitions the rows into two to eight alternating tags",
+                "tags were given, but no text column{} partitions the rows into two to eight tags that alternate or share the log's time",
                 column.as_ref().map_or(String::new(), |c| format!(" named '{c}'"))
             ),
         });

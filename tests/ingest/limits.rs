@@ -382,3 +382,53 @@ fn a_magnitude_column_in_a_wide_headerless_log_is_told_from_the_axes() {
         "{w:?}"
     );
 }
+
+/// A tagged log sorted by its tag column (each sensor's rows in one block,
+/// as a spreadsheet's sort leaves them) is the same tagged log: the tags
+/// share the log's time. A column that labels the phases of a run, whose
+/// blocks follow one another in time, is not taken for tags.
+#[test]
+fn a_tagged_log_sorted_by_its_tags_is_still_tagged() {
+    let text = std::fs::read_to_string(good("tagged_irregular.csv")).unwrap();
+    let mut lines: Vec<&str> = text.lines().collect();
+    lines[1..].sort_by_key(|l| l.split(',').nth(1).unwrap_or(""));
+    assert_eq!(lines[1].split(',').nth(1), Some("A"));
+    let (sorted, _) = crate::load_text("tags-sorted", &(lines.join("\n") + "\n"));
+    let interleaved = load(&good("tagged_irregular.csv"), &IngestOptions::default()).unwrap();
+    let names = |r: &drumval::Recording| {
+        r.channels
+            .iter()
+            .map(|c| c.name.clone())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(names(&sorted), names(&interleaved));
+    for (a, b) in sorted.channels.iter().zip(&interleaved.channels) {
+        assert_eq!(a.data, b.data, "{}", a.name);
+    }
+    let mut phases = String::from("millis,phase,ax,ay,az\n");
+    for i in 0..800 {
+        let (label, amp) = if i < 400 {
+            ("rest", 0.01)
+        } else {
+            ("spin", 0.5)
+        };
+        let w = amp * (0.7 * i as f64).sin();
+        phases.push_str(&format!(
+            "{},{label},{w:.4},{:.4},{:.4}\n",
+            5 * i,
+            -w,
+            1.0 + w
+        ));
+    }
+    let (rec, _) = crate::load_text("tags-phases", &phases);
+    assert_eq!(rec.len(), 800);
+    assert_eq!(
+        rec.channel(Role::AccelX).map(|c| c.name.as_str()),
+        Some("ax")
+    );
+    assert!(
+        !log_text(&rec).contains("tagged rows"),
+        "{}",
+        log_text(&rec)
+    );
+}
