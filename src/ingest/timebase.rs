@@ -1067,6 +1067,14 @@ fn rate_without_clock(
                         "NO SAMPLE CLOCK: the rate {r:.3} Hz is an estimate from a 1 s time-of-day column and may be off by a few percent; give the sample rate for exact times"
                     ),
                 );
+            } else {
+                log.warn(
+                    "ingest",
+                    format!(
+                        "the time-of-day column '{}' does not advance through the log, so no rate comes from it: the sample rate is unknown (give it, or [sensor] sample_rate_hz in the config)",
+                        cols[ti].name
+                    ),
+                );
             }
             est
         }
@@ -1581,11 +1589,29 @@ fn kind_name(k: TimeKind) -> &'static str {
     }
 }
 
-/// Rows per second between the first and the last change of a 1 s clock.
+/// Rows per second between the first and the last change of a 1 s clock
+/// (its stamped rows; a step back of more than twelve hours passes
+/// midnight).
 fn rate_from_time_of_day(tod: &[f64]) -> Option<f64> {
-    let changes: Vec<usize> = (1..tod.len()).filter(|&i| tod[i] != tod[i - 1]).collect();
+    let stamped: Vec<usize> = (0..tod.len()).filter(|&i| tod[i].is_finite()).collect();
+    let changes: Vec<usize> = stamped
+        .windows(2)
+        .filter(|w| tod[w[1]] != tod[w[0]])
+        .map(|w| w[1])
+        .collect();
     let (&first, &last) = (changes.first()?, changes.last()?);
-    let secs = tod[last] - tod[first];
+    // A step back of more than twelve hours is midnight passed.
+    let secs: f64 = changes
+        .windows(2)
+        .map(|w| {
+            let d = tod[w[1]] - tod[w[0]];
+            if d < -43_200.0 {
+                d + 86_400.0
+            } else {
+                d
+            }
+        })
+        .sum();
     (secs > 0.0 && last > first).then(|| (last - first) as f64 / secs)
 }
 

@@ -451,3 +451,34 @@ fn a_header_that_changes_in_the_middle_is_refused() {
         .contains("('time,gx,gy,gz') that names other columns than the header at line 1"));
     assert_eq!(rows("t,ax,ay,az").unwrap(), 400);
 }
+
+/// A 1 s time-of-day column that passes midnight still gives the rate;
+/// one that does not advance says why there is none.
+#[test]
+fn a_time_of_day_column_past_midnight_gives_the_rate() {
+    let rows = |second: &dyn Fn(usize) -> usize| {
+        let mut text = String::from("Time,AcX,AcY,AcZ\n");
+        for i in 0..2000 {
+            let s = second(i) % 86_400;
+            let w = (0.7 * i as f64).sin();
+            text.push_str(&format!(
+                "{:02}:{:02}:{:02},{},{},{}\n",
+                s / 3600,
+                s % 3600 / 60,
+                s % 60,
+                (300.0 * w).round(),
+                (-1200.0 * w).round(),
+                (4096.0 + 40.0 * w).round()
+            ));
+        }
+        load_text("midnight", &text)
+    };
+    let (rec, _) = rows(&|i| 86_395 + i / 200);
+    assert_eq!(rec.timebase.sample_rate_hz, Some(200.0));
+    let (rec, w) = rows(&|_| 3600);
+    assert_eq!(rec.timebase.sample_rate_hz, None);
+    assert!(
+        w.contains(&"the time-of-day column 'Time' does not advance through the log, so no rate comes from it: the sample rate is unknown (give it, or [sensor] sample_rate_hz in the config)".to_string()),
+        "{w:?}"
+    );
+}
