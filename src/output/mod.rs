@@ -57,6 +57,16 @@ pub fn check_replaceable(out: &Path) -> Result<(), Error> {
     )))
 }
 
+/// Make sure files can be written into the directory `dir` (creating it
+/// if need be), by writing and removing an empty temporary file there: a
+/// job with a second output checks it so before the first is written.
+pub fn check_writable_dir(dir: &Path) -> Result<(), Error> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::output(dir, e))?;
+    let probe = temp_path(&dir.join("probe"));
+    std::fs::File::create(&probe).map_err(|e| Error::output(dir, e))?;
+    std::fs::remove_file(&probe).map_err(|e| Error::output(dir, e))
+}
+
 /// Refuse an output `out` that is one of `inputs`, or a directory that
 /// holds one, so that writing it cannot destroy what it was made from.
 pub fn check_not_input(out: &Path, inputs: &[&Path]) -> Result<(), Error> {

@@ -53,6 +53,10 @@ pub fn simulate(job: &SimulateJob) -> Result<Simulated> {
     // The parameters are checked before the output is opened, so that a
     // bad one is the error reported.
     job.params.validate()?;
+    // The figures' directory too, so that a CSV is not left without them.
+    if let Some(dir) = &job.plots {
+        crate::output::check_writable_dir(dir)?;
+    }
     let drum = crate::model::Drum::new(job.params, job.direction.sign());
     // Each row is written as the solve passes it; a failed solve abandons
     // the write (the target stays as it was) and is the error reported.
@@ -100,10 +104,6 @@ pub fn simulate(job: &SimulateJob) -> Result<Simulated> {
     let stats = stats.ok_or_else(|| Error::Internal("simulate: no solver counters".into()))?;
     if let Some(dir) = &job.plots {
         tr.stats = stats;
-        std::fs::create_dir_all(dir).map_err(|source| Error::Output {
-            path: dir.clone(),
-            source,
-        })?;
         simulation_plots(dir, &tr)?;
     }
     Ok(Simulated {

@@ -134,3 +134,30 @@ fn filter_does_not_overwrite_its_input() {
     assert_eq!(std::fs::read(&log).unwrap(), before);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `simulate` with a figures directory that cannot be made writes no CSV
+/// either: the directory is checked before the run.
+#[test]
+fn simulate_writes_nothing_when_its_figures_cannot_be_written() {
+    let dir = lab("simulate-plots");
+    let csv = dir.join("sim.csv");
+    let plots = dir.join("notes.txt").join("figures");
+    let (code, _, err) = drumval(&[
+        "simulate",
+        "--duration",
+        "1",
+        "--fs",
+        "100",
+        "--out",
+        s(&csv),
+        "--plots",
+        s(&plots),
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains(&format!("cannot write {}", plots.display())),
+        "{err}"
+    );
+    assert!(!csv.exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
