@@ -83,7 +83,7 @@ pub struct FilterJob {
 pub fn filter(job: &FilterJob, opts: &IngestOptions) -> Result<Column> {
     crate::output::check_not_input(&job.out, &[&job.input])?;
     let col = read_column(&job.input, &job.column, job.fs, opts)?;
-    let sos = butter(job.order, job.band, col.fs)?;
+    let sos = butter(job.order, job.band, col.fs).map_err(|e| at_rate(&job.input, &col, e))?;
     let y = if job.causal {
         crate::signal::sosfilt(&sos, &col.data)
     } else {
@@ -122,7 +122,8 @@ pub fn integrate(job: &IntegrateJob, opts: &IngestOptions) -> Result<Column> {
     }
     crate::output::check_not_input(&job.out, &[&job.input])?;
     let col = read_column(&job.input, &job.column, job.fs, opts)?;
-    let mut chain = Chain::new(job.chain.clone(), col.fs)?;
+    let mut chain =
+        Chain::new(job.chain.clone(), col.fs).map_err(|e| at_rate(&job.input, &col, e))?;
     let out = chain.run(&col.data, job.times)?;
     let t = time_for(&col);
     if job.times == 1 {
@@ -139,6 +140,17 @@ pub fn integrate(job: &IntegrateJob, opts: &IngestOptions) -> Result<Column> {
         )?;
     }
     Ok(col)
+}
+
+/// A filter design that the log's sample rate rules out, with the log
+/// named and where the rate came from.
+fn at_rate(input: &std::path::Path, col: &Column, e: crate::signal::SignalError) -> Error {
+    let from = if col.recording.timebase.sample_rate_hz == Some(col.fs) {
+        "the log's rate"
+    } else {
+        "the rate given"
+    };
+    crate::error::ConfigError::new(input, format!("{e} ({from})")).into()
 }
 
 /// Sample times: the file's own where its rate was used, else `k/fs`.

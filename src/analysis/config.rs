@@ -295,7 +295,9 @@ fn sensor_table(t: &toml::Table, s: &mut AnalysisSettings) -> Result<(), String>
         let f = |x: &toml::Value| x.as_float().or_else(|| x.as_integer().map(|i| i as f64));
         match (f(&a[0]), f(&a[1])) {
             (Some(y), Some(z)) if y.is_finite() && z.is_finite() => {
-                s.sensor_position_m = Some([y, z])
+                let p = crate::model::sensor::check_position([y, z])
+                    .map_err(|e| format!("[sensor] position_m = {v}: {e}"))?;
+                s.sensor_position_m = Some(p)
             }
             _ => return Err(bad()),
         }

@@ -324,7 +324,9 @@ fn position(columns: &[String], cells: &[Value]) -> Result<Option<[f64; 2]>, Str
     };
     let (y, z) = (get("sensor_position_y_m")?, get("sensor_position_z_m")?);
     match (y, z) {
-        (Some(y), Some(z)) => Ok(Some([y, z])),
+        (Some(y), Some(z)) => crate::model::sensor::check_position([y, z])
+            .map(Some)
+            .map_err(|e| format!("columns sensor_position_y_m, sensor_position_z_m: [{y}, {z}]: {e}")),
         (None, None) => Ok(None),
         (Some(_), None) => Err("column sensor_position_z_m: blank, but sensor_position_y_m is given; expected both or neither".into()),
         (None, Some(_)) => Err("column sensor_position_y_m: blank, but sensor_position_z_m is given; expected both or neither".into()),

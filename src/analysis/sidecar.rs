@@ -126,13 +126,22 @@ pub fn parse(text: &str) -> Result<Sidecar, String> {
                 .filter(|v| v.is_finite())
         };
         match (f(&arr[0]), f(&arr[1])) {
-            (Some(a), Some(b)) => run.sensor_position_m = Some([a, b]),
+            (Some(a), Some(b)) => {
+                let p = crate::model::sensor::check_position([a, b])
+                    .map_err(|e| format!("sensor_position_m = {v}: {e}"))?;
+                run.sensor_position_m = Some(p)
+            }
             _ => return Err(format!("sensor_position_m = {v}: expected [y, z] in m")),
         }
     }
     if let Some(r) = run.rpm {
         if r <= 0.0 {
             return Err(format!("rpm = {r}: expected a positive speed"));
+        }
+    }
+    if let Some(m) = run.unbalance_mass_kg {
+        if m < 0.0 {
+            return Err(format!("unbalance_mass_kg = {m}: expected a mass ≥ 0 kg"));
         }
     }
     const KNOWN: &[&str] = &[
@@ -157,4 +166,34 @@ pub fn parse(text: &str) -> Result<Sidecar, String> {
         values: run,
         unknown_keys,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse;
+
+    /// Values no drum has are refused with the key and what was expected.
+    #[test]
+    fn impossible_values_are_refused_by_key() {
+        let cases = [
+            ("rpm = -5", "rpm = -5: expected a positive speed"),
+            (
+                "unbalance_mass_kg = -1",
+                "unbalance_mass_kg = -1: expected a mass ≥ 0 kg",
+            ),
+            (
+                "sensor_position_m = [50, 0]",
+                "sensor_position_m = [50, 0]: expected y and z within 5 m of the drum's centre, in metres",
+            ),
+            (
+                "sensor_position_m = [0.1]",
+                "sensor_position_m = [0.1]: expected [y, z] in m",
+            ),
+        ];
+        for (text, want) in cases {
+            assert_eq!(parse(text).err().as_deref(), Some(want), "{text}");
+        }
+        let ok = parse("unbalance_mass_kg = 0.5\nsensor_position_m = [0.1, -0.2]").unwrap();
+        assert_eq!(ok.values.sensor_position_m, Some([0.1, -0.2]));
+    }
 }

@@ -16,6 +16,23 @@ use serde::{Deserialize, Serialize};
 
 use crate::ingest::units::{accel_lsb_per_g, gyro_lsb_per_dps, G};
 
+/// How far from the drum's centre a sensor on the drum may be, m in y or
+/// z: the drum of a washing machine or a lab centrifuge is well within it.
+pub const MAX_OFFSET_M: f64 = 5.0;
+
+/// Check a sensor mount position `[y, z]` (m from the drum's centre): what
+/// was expected, for the caller to say where the position came from, when
+/// it is not finite or lies more than [`MAX_OFFSET_M`] from the centre (a
+/// position in mm given as m, say).
+pub fn check_position(p: [f64; 2]) -> Result<[f64; 2], String> {
+    if p.iter().all(|v| v.is_finite() && v.abs() <= MAX_OFFSET_M) {
+        return Ok(p);
+    }
+    Err(format!(
+        "expected y and z within {MAX_OFFSET_M} m of the drum's centre, in metres"
+    ))
+}
+
 /// A small deterministic generator (SplitMix64) with normal deviates, so a
 /// seed always gives the same log on every machine.
 #[derive(Debug, Clone)]

@@ -161,3 +161,36 @@ fn simulate_writes_nothing_when_its_figures_cannot_be_written() {
     assert!(!csv.exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A filter that the log's rate rules out names the log.
+#[test]
+fn a_cutoff_the_logs_rate_rules_out_names_the_log() {
+    let dir = lab("cutoff");
+    let log = dir.join("run1.csv");
+    let (code, _, err) = drumval(&[
+        "filter",
+        s(&log),
+        "--column",
+        "AcX",
+        "--lowpass",
+        "500",
+        "--order",
+        "4",
+        "--out",
+        s(&dir.join("f.csv")),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains(&format!("{}: cutoff 500 Hz at fs 200.0", log.display()))
+            && err.contains("(the log's rate)"),
+        "{err}"
+    );
+    assert!(!dir.join("f.csv").exists());
+    let (code, _, err) = drumval(&["analyze", s(&log), "--sensor-position", "120,0"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("'120,0' m: expected y and z within 5 m of the drum's centre, in metres"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

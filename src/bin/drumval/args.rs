@@ -58,6 +58,11 @@ pub fn pair(s: &str) -> Result<[f64; 2], String> {
     }
 }
 
+/// A sensor position `Y,Z` on the drum, m, within reach of its centre.
+fn position(s: &str) -> Result<[f64; 2], String> {
+    drumval::model::sensor::check_position(pair(s)?).map_err(|e| format!("'{s}' m: {e}"))
+}
+
 /// A frequency band `LO,HI` in Hz, `0 < LO < HI`.
 fn band(s: &str) -> Result<[f64; 2], String> {
     let [lo, hi] = pair(s)?;
@@ -235,7 +240,7 @@ pub struct AnalyzeFlags {
     #[arg(long)]
     pub causal: bool,
     /// Sensor position on the drum `Y,Z`, m (default: the config's, else the sidecar's, else 0,0).
-    #[arg(long, value_parser = pair, allow_hyphen_values = true)]
+    #[arg(long, value_parser = position, allow_hyphen_values = true)]
     pub sensor_position: Option<[f64; 2]>,
     /// Leave clipped samples on the rail (de-clipping is on by default; docs/model.md §7.6).
     #[arg(long)]
@@ -486,7 +491,7 @@ pub struct SynthArgs {
     #[arg(long, default_value_t = 250.0, value_parser = gyro_range)]
     pub gyro_range: f64,
     /// Sensor mount position on the drum `Y,Z` in m.
-    #[arg(long, default_value = "0,0", value_parser = pair, allow_hyphen_values = true)]
+    #[arg(long, default_value = "0,0", value_parser = position, allow_hyphen_values = true)]
     pub sensor_position: [f64; 2],
     /// Override a model parameter (Table I symbols); synth starts from
     /// Table I with T_amp = 0.05 N m and T_bias = -1 N m.
