@@ -556,6 +556,12 @@ pub fn run_plan(
     write: &WriteRun,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<RunRow>> {
+    if out.exists() && !out.is_dir() {
+        return Err(Error::Refused {
+            path: out.to_path_buf(),
+            reason: "it is a file; a batch writes a directory of reports: name a new directory or one of earlier reports".into(),
+        });
+    }
     std::fs::create_dir_all(out).map_err(|source| Error::Output {
         path: out.to_path_buf(),
         source,

@@ -34,12 +34,13 @@ impl Cell {
     pub fn is_data(&self) -> bool {
         matches!(self, Cell::Num(_) | Cell::TimeOfDay(_) | Cell::DateTime(_))
     }
-    /// The cell for a message: `an empty cell`, its text or its value.
+    /// The cell for a message: `an empty cell`, its text (at most 80
+    /// characters, control characters escaped) or its value.
     pub fn describe(&self) -> String {
         match self {
             Cell::Empty => "an empty cell".into(),
             Cell::Num(v) => format!("{v}"),
-            Cell::Text(s) => s.to_string(),
+            Cell::Text(s) => super::text::truncate(s, 80),
             Cell::TimeOfDay(s) => format!("time of day {s} s"),
             Cell::DateTime(s) => format!("date-time {s} s"),
         }

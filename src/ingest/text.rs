@@ -761,12 +761,22 @@ pub fn read_text(
     })
 }
 
+/// `s` for a message: at most `n` characters (then `...`), its control
+/// characters escaped (`\0`, `\u{1b}`), so that a binary file's bytes
+/// never reach the terminal raw.
 pub(crate) fn truncate(s: &str, n: usize) -> String {
-    if s.chars().count() <= n {
-        s.to_string()
-    } else {
-        format!("{}...", s.chars().take(n).collect::<String>())
+    let shown = |c: char| -> String {
+        if c.is_control() && c != '\t' {
+            c.escape_default().collect()
+        } else {
+            c.to_string()
+        }
+    };
+    let mut out: String = s.chars().take(n).map(shown).collect();
+    if s.chars().count() > n {
+        out.push_str("...");
     }
+    out
 }
 
 #[cfg(test)]

@@ -194,3 +194,18 @@ fn a_cutoff_the_logs_rate_rules_out_names_the_log() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `batch --out` at a file is refused with exit 2, and the file is kept.
+#[test]
+fn a_batch_is_not_written_over_a_file() {
+    let dir = lab("batch-file");
+    let notes = dir.join("notes.txt");
+    let (code, _, err) = drumval(&["batch", s(&dir.join("run1.csv")), "--out", s(&notes)]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("it is a file; a batch writes a directory of reports"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read_to_string(&notes).unwrap(), "lab notes\n");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -482,3 +482,17 @@ fn a_time_of_day_column_past_midnight_gives_the_rate() {
         "{w:?}"
     );
 }
+
+/// A binary file's bytes are escaped in the message, never echoed raw to
+/// the terminal (a NUL, an escape sequence that would colour it).
+#[test]
+fn binary_bytes_are_escaped_in_messages() {
+    let path = std::env::temp_dir().join(format!("drumval-binary-{}.csv", std::process::id()));
+    std::fs::write(&path, b"\x00\x01\x02 garbage \x1b[31mred\n\x00\x00\n").unwrap();
+    let e = load(&path, &IngestOptions::default())
+        .unwrap_err()
+        .to_string();
+    std::fs::remove_file(&path).unwrap();
+    assert!(!e.chars().any(|c| c.is_control()), "{e:?}");
+    assert!(e.contains("(line 2: '\\u{0}\\u{0}')"), "{e}");
+}
