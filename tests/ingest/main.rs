@@ -12,10 +12,13 @@ mod marks;
 mod plxdaq;
 mod realdata;
 
-/// The log of `text`, loaded from a temporary file named after `name`,
-/// and its warnings.
+/// The log of `text`, loaded from a temporary file named after `name`
+/// (and numbered, so that tests on one thread each never share one), and
+/// its warnings.
 pub(crate) fn load_text(name: &str, text: &str) -> (drumval::Recording, Vec<String>) {
-    let path = std::env::temp_dir().join(format!("drumval-{name}-{}.csv", std::process::id()));
+    static CALLS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let path = std::env::temp_dir().join(format!("drumval-{name}-{}-{n}.csv", std::process::id()));
     std::fs::write(&path, text).unwrap();
     let rec = drumval::ingest::load(&path, &drumval::ingest::IngestOptions::default()).unwrap();
     std::fs::remove_file(&path).unwrap();
