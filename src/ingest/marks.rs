@@ -155,8 +155,14 @@ pub(super) struct Unsure {
 
 /// The marks of each column from the sample `lines` (`(line number,
 /// fields)`, quotes stripped), for a dialect whose decimal mark is a
-/// comma where `decimal_comma`; with the columns read as unsure.
-pub(super) fn of_sample(lines: &[(usize, Vec<&str>)], decimal_comma: bool) -> (Marks, Vec<Unsure>) {
+/// comma where `decimal_comma`, of a file whose fields are separated by
+/// semicolons where `semicolons` (the decimal-comma locales' CSV); with
+/// the columns read as unsure.
+pub(super) fn of_sample(
+    lines: &[(usize, Vec<&str>)],
+    decimal_comma: bool,
+    semicolons: bool,
+) -> (Marks, Vec<Unsure>) {
     let width = lines.iter().map(|l| l.1.len()).max().unwrap_or(0).min(64);
     let mut seen = vec![Seen::default(); width];
     for (k, (_, fields)) in lines.iter().enumerate() {
@@ -168,16 +174,21 @@ pub(super) fn of_sample(lines: &[(usize, Vec<&str>)], decimal_comma: bool) -> (M
     }
     let mut marks = Marks::default();
     let mut unsure = Vec::new();
-    let file = seen.iter().fold(0, |m, s| m | s.decimal);
+    let shown = seen.iter().fold(0, |m, s| m | s.decimal);
+    let file = File {
+        points: shown & 1 != 0,
+        commas: shown & 2 != 0 || decimal_comma,
+        comma_locale: shown & 2 != 0 || decimal_comma || semicolons,
+    };
     for (j, s) in seen.iter().enumerate() {
-        let (comma, groups) = decide(s, file, decimal_comma);
+        let (comma, groups, unsure_here) = decide(s, &file, decimal_comma);
         if comma {
             marks.comma_decimal |= 1 << j;
         }
         if groups {
             marks.grouped |= 1 << j;
         }
-        if let Some((k, jj)) = s.example.filter(|_| s.decimal == 0 && !s.integers) {
+        if let Some((k, jj)) = s.example.filter(|_| unsure_here) {
             unsure.push(Unsure {
                 column: j,
                 line: lines[k].0,
@@ -189,28 +200,53 @@ pub(super) fn of_sample(lines: &[(usize, Vec<&str>)], decimal_comma: bool) -> (M
     (marks, unsure)
 }
 
+/// What a file's columns say of its locale, for the columns that say
+/// nothing of their own.
+struct File {
+    /// Some column shows a decimal point.
+    points: bool,
+    /// Some column shows a decimal comma, or the dialect reads them.
+    commas: bool,
+    /// The file is of a decimal-comma locale: it shows or reads decimal
+    /// commas, or separates its fields by semicolons.
+    comma_locale: bool,
+}
+
 /// A column's reading from what it showed, and what the file's columns
-/// showed of decimal marks (`file`): whether its decimal mark is a comma,
-/// and whether the other mark groups its thousands.
-fn decide(s: &Seen, file: u8, decimal_comma: bool) -> (bool, bool) {
-    match s.decimal {
+/// showed (`file`): whether its decimal mark is a comma, whether the other
+/// mark groups its thousands, and whether that reading is unsure (the
+/// column's ambiguous cells read by the file, with no plain integer beside
+/// them, or in a file that shows both decimal marks).
+fn decide(s: &Seen, file: &File, decimal_comma: bool) -> (bool, bool, bool) {
+    match (s.decimal, s.ambiguous) {
         // One decimal mark shown: an ambiguous cell with the other mark
         // groups; one with the same mark is a decimal.
-        1 => (false, s.grouped || s.ambiguous & 2 != 0),
-        2 => (true, s.grouped || s.ambiguous & 1 != 0),
-        // Both shown: each cell as the dialect reads it.
-        3 => (decimal_comma, false),
-        // None shown: plain integers beside ambiguous cells make them
-        // grouped integers (a writer of three fixed decimals writes its
-        // integers with them), and so does a file whose other columns
-        // show the other mark as their decimal mark; else the cells' one
-        // mark is read as the decimal mark.
-        _ => match s.ambiguous {
-            1 if s.integers || file == 2 => (true, true),
-            2 if s.integers || file == 1 => (false, true),
-            2 => (true, false),
-            _ => (decimal_comma, false),
-        },
+        (1, _) => (false, s.grouped || s.ambiguous & 2 != 0, false),
+        (2, _) => (true, s.grouped || s.ambiguous & 1 != 0, false),
+        // Both shown, or no ambiguous cell: each cell as the dialect
+        // reads it.
+        (3, _) | (_, 0) | (_, 3) => (decimal_comma, false, false),
+        // A point and three digits, and nothing else: thousands in a file
+        // of a decimal-comma locale (that shows no decimal point), else a
+        // decimal point.
+        (_, 1) => {
+            let groups = file.comma_locale && !file.points;
+            (
+                groups,
+                groups,
+                file.comma_locale && (file.points || !s.integers),
+            )
+        }
+        // A comma and three digits: thousands in a file that shows
+        // decimal points and no decimal comma, or that shows no decimals
+        // and gives plain integers beside them in the column; else a
+        // decimal comma.
+        _ => {
+            let groups = !file.commas && (file.points || s.integers);
+            let unsure =
+                (file.points && file.commas) || (groups && !s.integers) || !file.commas && !groups;
+            (!groups, groups, unsure)
+        }
     }
 }
 
@@ -301,7 +337,7 @@ mod tests {
     #[test]
     fn a_point_groups_beside_decimal_commas_and_integers() {
         let s = sample(&["t;ax;n", "0,005;4.167;523", "0,010;-1.024,5;1.024"], ';');
-        let (m, unsure) = of_sample(&s, true);
+        let (m, unsure) = of_sample(&s, true, true);
         assert!(m.any_grouped());
         assert_eq!(m.grouped_columns().collect::<Vec<_>>(), [1, 2]);
         assert_eq!(m.parse(1, "4.167", true), Some(4167.0));
@@ -318,27 +354,32 @@ mod tests {
     fn three_decimals_alone_follow_the_file_and_are_reported() {
         // The other column's decimal commas make the points groups.
         let s = sample(&["n;ax", "1.005;0,5", "1.010;0,25"], ';');
-        let (m, unsure) = of_sample(&s, true);
+        let (m, unsure) = of_sample(&s, true, true);
         assert_eq!(m.grouped_columns().collect::<Vec<_>>(), [0]);
         assert_eq!(m.parse(0, "1.005", true), Some(1005.0));
         assert_eq!(unsure.len(), 1);
         assert_eq!((unsure[0].column, unsure[0].line), (0, 2));
         assert_eq!(unsure[0].cell, "1.005");
         assert!(unsure[0].as_groups);
-        // With nothing else to go by, a point is a decimal point.
-        let s = sample(&["t;n", "1.005;5", "1.010;6"], ';');
-        let (m, unsure) = of_sample(&s, false);
+        // In a file of points, a point is a decimal point, whatever its
+        // digits, and that is not unsure.
+        let s = sample(&["t|temp", "1.005|23.456", "1.010|23.461"], '|');
+        let (m, unsure) = of_sample(&s, false, false);
         assert!(!m.any_grouped());
-        assert_eq!(m.parse(0, "1.005", false), Some(1.005));
-        assert_eq!(unsure.len(), 1);
-        assert!(!unsure[0].as_groups);
+        assert_eq!(m.parse(1, "23.456", false), Some(23.456));
+        assert!(unsure.is_empty(), "{unsure:?}");
+        // Whole counts grouped in a semicolon file (no decimals at all).
+        let s = sample(&["n;AcZ", "5;4.096", "6;-1.024", "7;523"], ';');
+        let (m, unsure) = of_sample(&s, false, true);
+        assert_eq!(m.parse(1, "4.096", false), Some(4096.0));
+        assert!(unsure.is_empty(), "{unsure:?}");
     }
 
     #[test]
     fn quoted_decimal_commas_in_a_comma_file() {
         // As split and unquoted by the reader.
         let s = sample(&["t|ax|ay", "0|0,002|1,5", "5|-0,125|1,25"], '|');
-        let (m, unsure) = of_sample(&s, false);
+        let (m, unsure) = of_sample(&s, false, false);
         assert!(!m.any_grouped());
         assert!(m.comma_decimal(1, false) && m.comma_decimal(2, false));
         assert!(!m.comma_decimal(0, false));
@@ -350,7 +391,7 @@ mod tests {
     #[test]
     fn quoted_thousands_in_a_comma_file() {
         let s = sample(&["t|n|x", "0|523|1,234.5", "5|1,024|0.5"], '|');
-        let (m, _) = of_sample(&s, false);
+        let (m, _) = of_sample(&s, false, false);
         assert_eq!(m.grouped_columns().collect::<Vec<_>>(), [1, 2]);
         assert_eq!(m.parse(1, "1,024", false), Some(1024.0));
         assert_eq!(m.parse(2, "1,234.5", false), Some(1234.5));

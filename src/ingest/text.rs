@@ -634,7 +634,7 @@ fn sample_marks(
         .iter()
         .map(|&(n, l)| (n, delim.split(l).into_iter().map(strip_quotes).collect()))
         .collect();
-    super::marks::of_sample(&lines, decimal_comma)
+    super::marks::of_sample(&lines, decimal_comma, delim == Delim::Char(';'))
 }
 
 /// Record the columns read with digit groups, and warn of those whose
