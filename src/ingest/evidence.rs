@@ -114,16 +114,23 @@ fn temperature(s: &Stats) -> bool {
 
 /// How far column `d` is from the magnitude of the columns `t`: the
 /// median relative difference over the first 4000 rows, where it is under
-/// 1 % (and there are eight rows or more); else `None`.
+/// 1 % (and there are eight rows or more) and the magnitude follows `d`'s
+/// variation, not just its level (the difference's standard deviation
+/// under a quarter of `d`'s); else `None`. With gravity along one axis,
+/// any column near 1 g is within 1 % of the magnitude of three columns
+/// that hold gravity; only the logger's own magnitude moves with them.
 fn derived(d: &[f64], t: [&[f64]; 3]) -> Option<f64> {
-    let mut rel: Vec<f64> = (0..d.len().min(4000))
-        .filter_map(|i| {
-            let m = (t[0][i].powi(2) + t[1][i].powi(2) + t[2][i].powi(2)).sqrt();
-            (d[i].is_finite() && m.is_finite() && m > 0.0).then(|| (d[i] - m).abs() / m)
-        })
-        .collect();
+    let (mut rel, mut diff, mut own) = (Vec::new(), Vec::new(), Vec::new());
+    for i in 0..d.len().min(4000) {
+        let m = (t[0][i].powi(2) + t[1][i].powi(2) + t[2][i].powi(2)).sqrt();
+        if d[i].is_finite() && m.is_finite() && m > 0.0 {
+            rel.push((d[i] - m).abs() / m);
+            diff.push(d[i] - m);
+            own.push(d[i]);
+        }
+    }
     let e = median(&mut rel);
-    (rel.len() >= 8 && e < 0.01).then_some(e)
+    (rel.len() >= 8 && e < 0.01 && sd(&diff) <= 0.25 * sd(&own)).then_some(e)
 }
 
 /// Rows of a log at which every candidate magnitude column is first

@@ -432,3 +432,43 @@ fn a_tagged_log_sorted_by_its_tags_is_still_tagged() {
         log_text(&rec)
     );
 }
+
+/// A headerless log of two IMUs side by side (a clock, then each one's
+/// accelerometer and gyro) is refused with the override named, not read
+/// with one IMU's axis taken for a magnitude of the other's: with gravity
+/// along z, either z is within 1 % of the magnitude of three columns that
+/// hold gravity, but neither moves with it.
+#[test]
+fn two_imus_side_by_side_are_refused_not_mixed() {
+    let mut text = String::new();
+    for i in 0..2000 {
+        let w = (0.7 * i as f64).sin();
+        let n = |k: usize| 0.002 * (1.3 * (i * (k + 2)) as f64).sin();
+        let row = [
+            0.05 * w + n(0),
+            -0.08 * w + n(1),
+            1.0 + 0.02 * w,
+            0.3 * n(2) / 0.002,
+            0.3 * n(3) / 0.002,
+            5.0 * w,
+            0.04 * w + n(4),
+            -0.06 * w,
+            1.0 + 0.03 * w,
+            0.3 * n(5) / 0.002,
+            0.3 * n(6) / 0.002,
+            4.0 * w,
+        ];
+        let cells: Vec<String> = row.iter().map(|v| format!("{v:.4}")).collect();
+        text.push_str(&format!("{},{}\n", 1234 + 5 * i, cells.join(",")));
+    }
+    let path = temp_dir("two-imus").join("two_imus.csv");
+    std::fs::write(&path, text).unwrap();
+    let e = load(&path, &IngestOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("the file has no header, and the data does not say which columns are which: ")
+            && e.contains("runs of three columns have gravity's magnitude at rest, and none alone is followed by a gyro that sits near zero"),
+        "{e}"
+    );
+}
