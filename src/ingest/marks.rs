@@ -57,18 +57,26 @@ fn is_grouped(int: &[u8], group: u8) -> bool {
     let Some(head) = parts.next() else {
         return false;
     };
-    let head_ok = (1..=3).contains(&head.len())
-        && head.iter().all(u8::is_ascii_digit)
-        && (head[0] != b'0' || head.len() == 1);
-    head_ok && head != b"0" && parts.all(|p| p.len() == 3 && p.iter().all(u8::is_ascii_digit))
+    let head_ok =
+        (1..=3).contains(&head.len()) && head.iter().all(u8::is_ascii_digit) && head[0] != b'0';
+    head_ok && parts.all(|p| p.len() == 3 && p.iter().all(u8::is_ascii_digit))
+}
+
+/// `b` without its sign.
+fn unsigned(b: &[u8]) -> &[u8] {
+    b.strip_prefix(b"-").or(b.strip_prefix(b"+")).unwrap_or(b)
+}
+
+/// Whether column `j` is in the column set `mask` (the first 64 columns).
+fn has(mask: u64, j: usize) -> bool {
+    j < 64 && mask >> j & 1 == 1
 }
 
 /// What the number `s` (trimmed, unquoted) says of its marks; `None` for
 /// anything that is not digits with points and commas (an exponent, a
 /// time, text) or that groups wrongly.
 fn evidence(s: &str) -> Option<Evidence> {
-    let b = s.as_bytes();
-    let body = b.strip_prefix(b"-").or(b.strip_prefix(b"+")).unwrap_or(b);
+    let body = unsigned(s.as_bytes());
     if body.is_empty()
         || !body
             .iter()
@@ -258,13 +266,13 @@ impl Marks {
 
     /// The columns that group their thousands, for the report.
     pub(super) fn grouped_columns(&self) -> impl Iterator<Item = usize> + '_ {
-        (0..64).filter(|j| self.grouped >> j & 1 == 1)
+        (0..64).filter(|&j| has(self.grouped, j))
     }
 
     /// Whether column `j`'s cells may hold a decimal comma, in a dialect
     /// where every column's may when `decimal_comma`.
     pub(super) fn comma_decimal(&self, j: usize, decimal_comma: bool) -> bool {
-        decimal_comma || (j < 64 && self.comma_decimal >> j & 1 == 1)
+        decimal_comma || has(self.comma_decimal, j)
     }
 
     /// The number `s` (trimmed, unquoted) of column `j`, in a dialect
@@ -273,13 +281,12 @@ impl Marks {
     /// that does not group reads a point or a comma as a decimal mark,
     /// where a comma may be one; a grouping column, its own mark alone.
     pub(super) fn parse(&self, j: usize, s: &str, decimal_comma: bool) -> Option<f64> {
-        if j >= 64 || self.grouped >> j & 1 == 0 {
+        if !has(self.grouped, j) {
             return super::text::parse_number(s, self.comma_decimal(j, decimal_comma));
         }
-        let comma = self.comma_decimal >> j & 1 == 1;
+        let comma = has(self.comma_decimal, j);
         let (decimal, group) = if comma { (b',', b'.') } else { (b'.', b',') };
-        let b = s.as_bytes();
-        let body = b.strip_prefix(b"-").or(b.strip_prefix(b"+")).unwrap_or(b);
+        let body = unsigned(s.as_bytes());
         let int_end = body
             .iter()
             .position(|&c| c == decimal)
