@@ -11,7 +11,10 @@
 //! - estimate the error of order `k`: `h (g_k − g_{k−1}) Φ^p_k`, in SciPy's
 //!   norm (the RMS of `e_i / (atol + rtol·max(|y_n,i|, |y_{n+1},i|))`);
 //! - evaluate `f(t_{n+1}, y_{n+1})` and update the differences:
-//!   `Φ_{j+1}(n+1) = Φ_j(n+1) − Φ*_j(n)`, `Φ_0(n+1) = f_{n+1}`.
+//!   `Φ_{j+1}(n+1) = Φ_j(n+1) − Φ*_j(n)`, `Φ_0(n+1) = f_{n+1}`, kept as
+//!   `Φ_j(n+1) = f_{n+1} − P_j` with the prefix sums `P_j = Σ_{i<j} Φ*_i(n)`,
+//!   so that the predictor `y_n + h (G f_n − Σ_j g_j β_j P_j)`,
+//!   `G = Σ_j g_j β_j`, waits on the newest evaluation by one multiply.
 //!
 //! Here `g_j = ∫_0^1 B_j(s) ds` with `B_j(s) = Π_{i<j}(α_i s + 1 − α_i)`,
 //! `α_i = h/(t_{n+1} − t_{n−i})`, and `Φ*_j = β_j Φ_j` with
@@ -93,6 +96,12 @@ struct Coefficients {
     g: [f64; KS],
     /// `β_j`, `j < k`.
     beta: [f64; KS],
+    /// `g_j β_j`, `j < k`.
+    gb: [f64; KS],
+    /// `G = Σ_j g_j β_j` and `B = Σ_j β_j`, the weights of `f_n` in the
+    /// predictor and in `Σ Φ*_j`.
+    gsum: f64,
+    bsum: f64,
 }
 
 impl Coefficients {
@@ -105,6 +114,9 @@ impl Coefficients {
             bt: [[0.0; KS]; KS + 1],
             g: [0.0; KS],
             beta: [0.0; KS],
+            gb: [0.0; KS],
+            gsum: 0.0,
+            bsum: 0.0,
         }
     }
 
@@ -152,6 +164,11 @@ impl Coefficients {
             }
             self.g[j] = (0..=j).map(|m| self.bt[m][j]).sum();
         }
+        for j in (0..MAX_ORDER).rev() {
+            self.gb[j] = self.g[j] * self.beta[j];
+            self.gsum += self.gb[j];
+            self.bsum += self.beta[j];
+        }
     }
 }
 
@@ -189,7 +206,7 @@ fn sub<const N: usize>(acc: &mut [f64; N], x: &[f64; N]) {
 /// Each segment starts afresh at order 1, since the differences do not
 /// carry across a break of the right-hand side.
 #[inline(always)]
-pub(super) fn segment<const N: usize, S: OdeSystem<N>>(
+pub(super) fn segment<const N: usize, S: OdeSystem<N>, const V: bool>(
     sys: &S,
     t: f64,
     y: [f64; N],
@@ -198,14 +215,14 @@ pub(super) fn segment<const N: usize, S: OdeSystem<N>>(
     run: &mut Run,
     out: &mut impl FnMut(usize, &[f64; N]),
 ) -> Result<([f64; N], f64), OdeError> {
-    segment_to_order(sys, t, y, t_end, MAX_ORDER, run, out)
+    segment_to_order::<N, S, V>(sys, t, y, t_end, MAX_ORDER, run, out)
 }
 
 /// [`segment`] with the order capped at `max_order` (≤ [`MAX_ORDER`]): the
 /// tests measure the method's convergence at low orders, where the error
 /// stays above rounding.
 #[inline(always)]
-fn segment_to_order<const N: usize, S: OdeSystem<N>>(
+fn segment_to_order<const N: usize, S: OdeSystem<N>, const V: bool>(
     sys: &S,
     t: f64,
     y: [f64; N],
@@ -215,11 +232,11 @@ fn segment_to_order<const N: usize, S: OdeSystem<N>>(
     out: &mut impl FnMut(usize, &[f64; N]),
 ) -> Result<([f64; N], f64), OdeError> {
     if N <= 4 {
-        segment_rows::<N, 4, S>(sys, t, y, t_end, max_order, run, out)
+        segment_rows::<N, 4, S, V>(sys, t, y, t_end, max_order, run, out)
     } else if N <= 8 {
-        segment_rows::<N, 8, S>(sys, t, y, t_end, max_order, run, out)
+        segment_rows::<N, 8, S, V>(sys, t, y, t_end, max_order, run, out)
     } else {
-        segment_rows::<N, N, S>(sys, t, y, t_end, max_order, run, out)
+        segment_rows::<N, N, S, V>(sys, t, y, t_end, max_order, run, out)
     }
 }
 
@@ -238,7 +255,7 @@ fn unpad<const N: usize, const W: usize>(r: &[f64; W]) -> [f64; N] {
 /// [`segment_to_order`] with the state in rows of `W ≥ N` lanes (two
 /// whole AVX registers for the drum's six, so no row is split in three).
 #[inline(always)]
-fn segment_rows<const N: usize, const W: usize, S: OdeSystem<N>>(
+fn segment_rows<const N: usize, const W: usize, S: OdeSystem<N>, const V: bool>(
     sys: &S,
     mut t: f64,
     y0: [f64; N],
@@ -250,15 +267,16 @@ fn segment_rows<const N: usize, const W: usize, S: OdeSystem<N>>(
     let (pad, unpad) = (pad::<N, W>, unpad::<N, W>);
     let mut y: [f64; W] = pad(&y0);
     let max_order = max_order.clamp(1, MAX_ORDER);
-    // Φ_j(n) (valid for j ≤ k), Φ*_j(n) (zero for j ≥ k), and the steps
-    // before this one, the newest first.
-    let mut phi = [[0.0; W]; KS];
+    // f_n = Φ_0(n); the prefix sums `P_j = Σ_{i<j} Φ*_i(n−1)` (so that
+    // Φ_j(n) = f_n − P_j; P_0 = 0); Φ*_j(n) (zero for j ≥ k); and the
+    // steps before this one, the newest first.
+    let mut prefix = [[0.0; W]; KS];
     let mut star = [[0.0; W]; KS];
     let mut past = [0.0; KS];
-    // f(t, y) via a local: into Φ_0 directly, a step compiles ~28 instructions longer.
+    // f(t, y) into a local of N lanes, then padded into its row.
     let mut f0 = [0.0; N];
     let (mut h, h_max) = first_step(sys, t, &y0, t_end, 0.0, 1, run, &mut f0);
-    phi[0] = pad(&f0);
+    let mut f: [f64; W] = pad(&f0);
     let (times, opts) = (run.times, run.opts);
     let (next, stats) = (&mut run.next, &mut run.stats);
     // The order, and the rejections in a row.
@@ -269,7 +287,7 @@ fn segment_rows<const N: usize, const W: usize, S: OdeSystem<N>>(
     loop {
         let (tn, last) = clip_step(stats, opts, t, &mut h, t_end)?;
         co.update(k, h, &past);
-        let (p, sum) = predict(&co, &phi, &mut star, &y, h);
+        let (p, sum) = predict::<W, V>(&co, &f, &prefix, &y, h);
         let (drive, carry_next) = sys.drive_after(&carry, t, tn - t);
         let fp = pad(&evaluate(sys, tn, &unpad(&p), &drive, stats));
         let (top, yn, err) = correct::<N, W>(&co, k, h, &y, &p, &fp, &sum, opts.atol, opts.rtol);
@@ -284,13 +302,16 @@ fn segment_rows<const N: usize, const W: usize, S: OdeSystem<N>>(
         stats.steps += 1;
         let fnew = evaluate(sys, tn, &unpad(&yn), &drive, stats);
         carry = carry_next;
+        differences::<W, V>(&co, &f, &mut prefix, &mut star);
         if *next < times.len() && times[*next] <= tn {
             let at = |theta: f64| unpad(&dense_at(&co, k, &top, &star, &y, h, theta));
             serve_outputs(times, next, t, h, tn, &unpad(&yn), at, out);
         }
-        update_differences(&mut phi, &star, pad(&fnew), &mut past, h);
+        past.copy_within(0..KS - 1, 1);
+        past[0] = h;
         t = tn;
         y = yn;
+        f = pad(&fnew);
         if last {
             return Ok((unpad(&y), h));
         }
@@ -301,29 +322,36 @@ fn segment_rows<const N: usize, const W: usize, S: OdeSystem<N>>(
     }
 }
 
-/// Predict: `Φ*_j = β_j Φ_j` into `star`; returns the predictor
-/// `p = y_n + h Σ g_j Φ*_j` and `Σ Φ*_j`.
+/// Predict from `f_n` and the prefix sums `P_j`: with `Φ_j(n) = f_n − P_j`,
+/// `p = y_n + h (G f_n − Σ_j g_j β_j P_j)` and
+/// `Σ_j Φ*_j = B f_n − Σ_j β_j P_j`. The sums over `P` do not wait on
+/// `f_n`, so the step's chain from one evaluation to the next is a
+/// multiply and a subtraction long. Returns the predictor and `Σ Φ*_j`.
 #[inline(always)]
-fn predict<const N: usize>(
+fn predict<const N: usize, const V: bool>(
     co: &Coefficients,
-    phi: &[[f64; N]; KS],
-    star: &mut [[f64; N]; KS],
+    f: &[f64; N],
+    prefix: &[[f64; N]; KS],
     y: &[f64; N],
     h: f64,
 ) -> ([f64; N], [f64; N]) {
-    // Φ*_j = β_j Φ_j, the predictor Σ g_j Φ*_j and Σ Φ*_j, the
-    // smallest terms first.
-    let (mut pred, mut sum) = ([0.0; N], [0.0; N]);
-    for j in 0..MAX_ORDER {
-        star[j] = scaled(co.beta[j], &phi[j]);
+    #[cfg(target_arch = "x86_64")]
+    if V && N % 4 == 0 {
+        // SAFETY: `V` is set in the solver's AVX2 build alone, which runs
+        // after the CPU is checked for AVX2; `N` is a multiple of four.
+        let (g, b) = (co.gsum, co.bsum);
+        return unsafe { super::rows::predict(&co.gb, &co.beta, g, b, prefix, f, y, h) };
     }
-    for j in (0..MAX_ORDER).rev() {
-        axpy(&mut pred, co.g[j], &star[j]);
-        add(&mut sum, &star[j]);
+    // P_0 = 0; the smallest terms first.
+    let (mut q, mut r) = ([0.0; N], [0.0; N]);
+    for j in (1..MAX_ORDER).rev() {
+        axpy(&mut q, co.gb[j], &prefix[j]);
+        axpy(&mut r, co.beta[j], &prefix[j]);
     }
-    let mut p = [0.0; N];
+    let (mut p, mut sum) = ([0.0; N], [0.0; N]);
     for i in 0..N {
-        p[i] = y[i] + h * pred[i];
+        p[i] = y[i] + h * (co.gsum * f[i] - q[i]);
+        sum[i] = co.bsum * f[i] - r[i];
     }
     (p, sum)
 }
@@ -351,10 +379,16 @@ fn correct<const N: usize, const W: usize>(
         top[i] = fp[i] - sum[i];
         yn[i] = p[i] + hg * top[i];
     }
+    // The padding lanes hold zeros and add zero; summed all the same, so
+    // that every lane of a row is live and the rows stay whole registers.
     let mut err = 0.0;
-    for i in 0..N.min(W) {
+    for i in 0..W {
         let (a, b) = (y[i].abs(), yn[i].abs());
-        let sc = atol + rtol * if a > b { a } else { b };
+        let sc = if i < N {
+            atol + rtol * if a > b { a } else { b }
+        } else {
+            1.0
+        };
         let e = he * top[i] / sc;
         err += e * e;
     }
@@ -433,24 +467,32 @@ fn dense_at<const N: usize>(
     v
 }
 
-/// After an accepted step `h` with `fnew = f_{n+1}`: the differences at
-/// `n + 1` into `phi`, and `h` onto the past steps.
+/// After an accepted step from `t_n`: `Φ*_j(n) = β_j (f_n − P_j)` into
+/// `star` (for the dense output), and the prefix sums of the next step,
+/// `P_{j+1} = Σ_{i≤j} Φ*_i(n)`, so that `Φ_j(n+1) = f_{n+1} − P_j` is the
+/// recurrence `Φ_{j+1}(n+1) = Φ_j(n+1) − Φ*_j(n)`, `Φ_0(n+1) = f_{n+1}`.
 #[inline(always)]
-fn update_differences<const N: usize>(
-    phi: &mut [[f64; N]; KS],
-    star: &[[f64; N]; KS],
-    fnew: [f64; N],
-    past: &mut [f64; KS],
-    h: f64,
+fn differences<const N: usize, const V: bool>(
+    co: &Coefficients,
+    f: &[f64; N],
+    prefix: &mut [[f64; N]; KS],
+    star: &mut [[f64; N]; KS],
 ) {
-    // Φ_0(n+1) = f_{n+1}, Φ_{j+1}(n+1) = Φ_j(n+1) − Φ*_j(n).
-    let mut cur = fnew;
-    for j in 0..KS {
-        phi[j] = cur;
-        sub(&mut cur, &star[j]);
+    #[cfg(target_arch = "x86_64")]
+    if V && N % 4 == 0 {
+        // SAFETY: as in `predict`.
+        return unsafe { super::rows::differences(&co.beta, f, prefix, star) };
     }
-    past.copy_within(0..KS - 1, 1);
-    past[0] = h;
+    for j in 0..MAX_ORDER {
+        let mut d = *f;
+        sub(&mut d, &prefix[j]);
+        star[j] = scaled(co.beta[j], &d);
+    }
+    let mut acc = [0.0; N];
+    for j in 0..KS - 1 {
+        add(&mut acc, &star[j]);
+        prefix[j + 1] = acc;
+    }
 }
 
 #[cfg(test)]
@@ -498,7 +540,7 @@ mod tests {
         let times = [2.0];
         let mut run = Run::new(&times, &opts);
         let mut got = 0.0;
-        segment_to_order(&Forced, 0.0, [0.0, 0.0], 2.0, k, &mut run, &mut |_, x| {
+        segment_to_order::<2, _, false>(&Forced, 0.0, [0.0, 0.0], 2.0, k, &mut run, &mut |_, x| {
             got = x[0]
         })
         .unwrap();
@@ -541,7 +583,7 @@ mod tests {
         let times: Vec<f64> = (1..=40).map(|i| i as f64 * 0.05).collect();
         let mut run = Run::new(&times, &opts);
         let mut worst = 0.0f64;
-        segment(&Quartic, 0.0, [0.0], 2.0, 0.0, &mut run, &mut |i, x| {
+        segment::<1, _, false>(&Quartic, 0.0, [0.0], 2.0, 0.0, &mut run, &mut |i, x| {
             worst = worst.max((x[0] - times[i].powi(5)).abs() / 32.0)
         })
         .unwrap();
@@ -572,5 +614,66 @@ mod tests {
             }
         }
         assert!(co.uniform);
+    }
+
+    /// Three coupled, damped, nonlinear oscillators, one forced: six states,
+    /// so rows of eight lanes, as the drum's.
+    struct Chain;
+    impl Rhs<6> for Chain {
+        fn rhs(&self, t: f64, x: &[f64; 6], dx: &mut [f64; 6]) {
+            dx[..3].copy_from_slice(&x[3..]);
+            dx[3] = -4.0 * x[0] + 0.5 * (x[1] - x[0]) - 0.1 * x[3] + (3.0 * t).sin();
+            dx[4] = -9.0 * x[1].sin() + 0.5 * (x[0] - 2.0 * x[1] + x[2]) - 0.2 * x[4];
+            dx[5] = -x[2] * x[2] * x[2] - 0.3 * x[5] + 0.5 * (x[1] - x[2]);
+        }
+    }
+
+    /// Every output's bits and the step count of a solve of `sys` over
+    /// 20 s at rtol 1e-10, with the AVX rows (`V`) or without.
+    fn outputs<const N: usize, S: OdeSystem<N>, const V: bool>(sys: &S) -> (Vec<u64>, usize) {
+        let opts = SolverOptions {
+            rtol: 1e-10,
+            atol: 1e-13,
+            ..Default::default()
+        };
+        let times: Vec<f64> = (1..=400).map(|i| i as f64 * 0.05).collect();
+        let mut run = Run::new(&times, &opts);
+        let mut bits = Vec::new();
+        let mut y0 = [0.0; N];
+        y0[0] = 0.5;
+        segment::<N, S, V>(sys, 0.0, y0, 20.0, 0.0, &mut run, &mut |_, x| {
+            bits.extend(x.iter().map(|v| v.to_bits()))
+        })
+        .unwrap();
+        assert_eq!(run.next, times.len());
+        (bits, run.stats.steps)
+    }
+
+    /// [`outputs`] with the AVX rows, compiled for AVX2 as the solver's
+    /// AVX2 build is.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn outputs_avx2<const N: usize, S: OdeSystem<N>>(sys: &S) -> (Vec<u64>, usize) {
+        outputs::<N, S, true>(sys)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn avx_rows_give_the_baseline_bits() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            eprintln!("no AVX2 here: nothing to compare");
+            return;
+        }
+        // Rows of eight lanes (six states) and of four (two).
+        let (plain, steps) = outputs::<6, _, false>(&Chain);
+        // SAFETY: checked for AVX2 above.
+        let (avx, avx_steps) = unsafe { outputs_avx2::<6, _>(&Chain) };
+        assert!(steps > 500, "{steps} steps");
+        assert_eq!(steps, avx_steps);
+        assert!(plain == avx, "the AVX rows change the six-state solve");
+        let (plain, _) = outputs::<2, _, false>(&Forced);
+        // SAFETY: as above.
+        let (avx, _) = unsafe { outputs_avx2::<2, _>(&Forced) };
+        assert!(plain == avx, "the AVX rows change the two-state solve");
     }
 }

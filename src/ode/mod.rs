@@ -18,6 +18,7 @@ mod adams;
 mod dop853;
 mod dp54;
 pub(crate) mod elementary;
+mod rows;
 mod solve;
 
 pub use solve::{solve_at, Method, OdeSystem, Rhs, SolverOptions, SolverStats, MIN_RTOL};

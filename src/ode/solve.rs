@@ -298,7 +298,7 @@ pub fn solve_at<const N: usize, S: OdeSystem<N>>(
                 unsafe { segments_avx2::<$m, N, S>(sys, t_start, y0, &segs, &mut run, &mut out)? };
                 return Ok(run.stats);
             }
-            segments::<$m, N, S>(sys, t_start, y0, &segs, &mut run, &mut out)?;
+            segments::<$m, N, S, false>(sys, t_start, y0, &segs, &mut run, &mut out)?;
         }};
     }
     match opts.method {
@@ -334,7 +334,7 @@ impl<'a> Run<'a> {
 /// The segments between breaks, one after another, by method `M`
 /// (0: DP5(4), 1: DOP853, 2: Adams).
 #[inline(always)]
-fn segments<const M: u8, const N: usize, S: OdeSystem<N>>(
+fn segments<const M: u8, const N: usize, S: OdeSystem<N>, const V: bool>(
     sys: &S,
     mut t: f64,
     mut y: [f64; N],
@@ -347,7 +347,7 @@ fn segments<const M: u8, const N: usize, S: OdeSystem<N>>(
         let (ny, nh) = match M {
             0 => super::dp54::segment(sys, t, y, seg_end, h, run, out)?,
             1 => super::dop853::segment(sys, t, y, seg_end, h, run, out)?,
-            _ => super::adams::segment(sys, t, y, seg_end, h, run, out)?,
+            _ => super::adams::segment::<N, S, V>(sys, t, y, seg_end, h, run, out)?,
         };
         y = ny;
         h = nh;
@@ -357,7 +357,8 @@ fn segments<const M: u8, const N: usize, S: OdeSystem<N>>(
 }
 
 /// [`segments`] compiled for AVX2: the stage sums of the 6-state drum run
-/// four lanes wide. Only the instruction selection changes: Rust fuses no
+/// four lanes wide, and the Adams rows through the intrinsics of
+/// `rows.rs`. Only the instruction selection changes: Rust fuses no
 /// multiply–add by itself and the sums keep their order, so the results are
 /// bit for bit those of the baseline build.
 #[cfg(target_arch = "x86_64")]
@@ -370,7 +371,7 @@ unsafe fn segments_avx2<const M: u8, const N: usize, S: OdeSystem<N>>(
     run: &mut Run,
     out: &mut impl FnMut(usize, &[f64; N]),
 ) -> Result<(), OdeError> {
-    segments::<M, N, S>(sys, t, y, segs, run, out)
+    segments::<M, N, S, true>(sys, t, y, segs, run, out)
 }
 
 /// Hairer's initial step guess for a method of order `order`.
