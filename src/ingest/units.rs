@@ -215,12 +215,18 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
+/// The most samples a window of [`rest_magnitude`] spans: 1.3 s at 200 Hz,
+/// so that the few seconds of rest before a long run's spin hold a whole
+/// window.
+const REST_WINDOW_MAX: usize = 256;
+
 /// The magnitude at rest: the median over the steadiest stretch of the log
-/// (the window, 1/50 of the log or at least 16 samples, whose magnitudes
-/// scatter least), so a long spin at 6 g does not hide the 1 g of the rest.
+/// (the window, 1/50 of the log but 16 to [`REST_WINDOW_MAX`] samples,
+/// whose magnitudes scatter least), so a long spin at 6 g does not hide the
+/// 1 g of the rest.
 fn rest_magnitude(mags: &[f64]) -> f64 {
     let n = mags.len();
-    let w = (n / 50).max(16);
+    let w = (n / 50).clamp(16, REST_WINDOW_MAX);
     if n <= w {
         return median(mags.to_vec());
     }
@@ -650,6 +656,28 @@ pub fn time_unit(kind: TimeKind) -> Unit {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_long_spin_after_a_short_rest_keeps_the_rests_gravity() {
+        // 8 s of rest at 200 Hz, then 15 min of a 3 g vibration at 17.5 Hz,
+        // in ±8 g counts (4096 a g): 1/50 of this log is 18 s, longer than
+        // the rest, so a window that long never lies within it.
+        let (rest, n) = (1600, 1600 + 180_000);
+        let noise = |i: usize| ((i * 7919 % 41) as f64 - 20.0);
+        let spin = |i: usize, phase: f64| {
+            let t = (i - rest) as f64 / 200.0;
+            3.0 * 4096.0 * (2.0 * std::f64::consts::PI * 17.5 * t + phase).sin()
+        };
+        let x: Vec<f64> = (0..n)
+            .map(|i| if i < rest { noise(i) } else { spin(i, 0.0) })
+            .collect();
+        let y: Vec<f64> = (0..n)
+            .map(|i| 4096.0 + if i < rest { noise(i + 3) } else { spin(i, 1.5) })
+            .collect();
+        let z: Vec<f64> = (0..n).map(|i| noise(i + 5)).collect();
+        let (unit, how) = detect_accel_unit(&[&x, &y, &z], None);
+        assert_eq!(unit, Unit::AccelCounts { range_g: 8.0 }, "{how}");
+    }
 
     #[test]
     fn gravity_detection() {
