@@ -111,11 +111,36 @@ pub fn temp_path(target: &Path) -> PathBuf {
     target.with_file_name(format!(".{name}.tmp-{}-{n}", std::process::id()))
 }
 
+/// Refuse a `target` that exists and is not a regular file (through a
+/// symbolic link): renaming over a directory fails, and renaming over a
+/// device, a pipe or a socket (`/dev/stdout`, say) would replace it with a
+/// file, unseen.
+fn check_file_target(target: &Path) -> Result<(), Error> {
+    let Ok(meta) = std::fs::metadata(target) else {
+        return Ok(());
+    };
+    let what = if meta.is_file() {
+        return Ok(());
+    } else if meta.is_dir() {
+        "a directory"
+    } else {
+        "a device, a pipe or a socket"
+    };
+    Err(Error::Refused {
+        path: target.to_path_buf(),
+        reason: format!(
+            "it is {what}, not a file; drumval writes a file whole and renames it into \
+             place: name a file"
+        ),
+    })
+}
+
 /// Write `target` atomically with the bytes `fill` produces.
 pub fn write_atomic(
     target: &Path,
     fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> Result<(), Error> {
+    check_file_target(target)?;
     let tmp = temp_path(target);
     let res = (|| {
         let f = Writeback::new(std::fs::File::create(&tmp)?);
@@ -255,5 +280,30 @@ mod tests {
         std::fs::write(part.join(DIR_MARKER), "").unwrap();
         assert!(check_replaceable(&part).is_ok());
         std::fs::remove_dir_all(&root).unwrap();
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_device_or_a_directory_is_not_written_over() {
+        use std::os::unix::fs::FileTypeExt;
+        let msg = |t: &Path| {
+            write_atomic(t, |w| w.write_all(b"x"))
+                .unwrap_err()
+                .to_string()
+        };
+        assert_eq!(
+            msg(Path::new("/dev/null")),
+            "will not write /dev/null: it is a device, a pipe or a socket, not a file; drumval \
+             writes a file whole and renames it into place: name a file"
+        );
+        let null = std::fs::metadata("/dev/null").unwrap();
+        assert!(null.file_type().is_char_device(), "/dev/null was replaced");
+        let dir = std::env::temp_dir();
+        assert!(msg(&dir).contains("it is a directory, not a file"));
+        let stray = std::fs::read_dir("/dev")
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .any(|e| e.file_name().to_string_lossy().starts_with(".null.tmp-"));
+        assert!(!stray, "a temporary file was left in /dev");
     }
 }
