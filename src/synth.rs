@@ -466,6 +466,16 @@ fn spin_start_on_log_clock(cfg: &SynthConfig) -> f64 {
 /// Write the log, sidecar and truth of a run (each file atomically).
 pub fn write(run: &Run, log: &Path) -> Result<RunFiles> {
     let files = RunFiles::for_log(log);
+    let others = [&files.sidecar, &files.truth_csv, &files.truth_json];
+    if others.iter().any(|o| o.as_path() == log) {
+        return Err(Error::Refused {
+            path: log.to_path_buf(),
+            reason: "it is the name of one of the run's other files (its sidecar `.toml` or \
+                     its `.truth` files), which would be written over it: name the log \
+                     `.csv`, `.txt` or `.xlsx`"
+                .into(),
+        });
+    }
     if let Some(dir) = log.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| Error::output(dir, e))?;
     }

@@ -79,9 +79,17 @@ pub struct FilterJob {
     pub out: PathBuf,
 }
 
+/// Refuse an output that is the log `input` or its sidecar (the run's lab
+/// notebook), or a directory holding either.
+fn check_apart_from_log(out: &Path, input: &Path) -> Result<()> {
+    let sidecar = super::sidecar::path_for(input);
+    crate::output::check_not_input(out, &[input, &sidecar])?;
+    Ok(())
+}
+
 /// Filter one column and write `t,filtered`; returns the column as read.
 pub fn filter(job: &FilterJob, opts: &IngestOptions) -> Result<Column> {
-    crate::output::check_not_input(&job.out, &[&job.input])?;
+    check_apart_from_log(&job.out, &job.input)?;
     let col = read_column(&job.input, &job.column, job.fs, opts)?;
     let sos = butter(job.order, job.band, col.fs).map_err(|e| at_rate(&job.input, &col, e))?;
     let y = if job.causal {
@@ -120,7 +128,7 @@ pub fn integrate(job: &IntegrateJob, opts: &IngestOptions) -> Result<Column> {
             job.times
         ))));
     }
-    crate::output::check_not_input(&job.out, &[&job.input])?;
+    check_apart_from_log(&job.out, &job.input)?;
     let col = read_column(&job.input, &job.column, job.fs, opts)?;
     let mut chain =
         Chain::new(job.chain.clone(), col.fs).map_err(|e| at_rate(&job.input, &col, e))?;

@@ -135,6 +135,59 @@ fn filter_does_not_overwrite_its_input() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// `integrate` does not write over the log's sidecar, nor `synth` over
+/// its own log with the sidecar, nor any command over a device.
+#[test]
+fn the_sidecar_a_log_and_a_device_are_not_written_over() {
+    let dir = lab("sidecar");
+    let before = snapshot(&dir);
+    let (log, sidecar) = (dir.join("run1.csv"), dir.join("run1.toml"));
+    let (code, _, err) = drumval(&[
+        "integrate",
+        s(&log),
+        "--column",
+        "AcX",
+        "--highpass",
+        "1",
+        "--order",
+        "4",
+        "--out",
+        s(&sidecar),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains(&format!("it is the input {}", sidecar.display())),
+        "{err}"
+    );
+    let synth_out = dir.join("s10.toml");
+    let (code, _, err) = drumval(&["synth", "--out", s(&synth_out)]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("it is the name of one of the run's other files"),
+        "{err}"
+    );
+    assert!(!synth_out.exists());
+    let (code, _, err) = drumval(&[
+        "filter",
+        s(&log),
+        "--column",
+        "AcX",
+        "--lowpass",
+        "5",
+        "--order",
+        "4",
+        "--out",
+        "/dev/null",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("will not write /dev/null: it is a device"),
+        "{err}"
+    );
+    assert_eq!(snapshot(&dir), before, "the lab folder is untouched");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// `simulate` with a figures directory that cannot be made writes no CSV
 /// either: the directory is checked before the run.
 #[test]
