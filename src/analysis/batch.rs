@@ -119,7 +119,7 @@ pub fn distinct_files(files: Vec<PathBuf>) -> (Vec<PathBuf>, Vec<(PathBuf, PathB
     let mut first: std::collections::HashMap<PathBuf, usize> = std::collections::HashMap::new();
     let (mut kept, mut repeats): (Vec<PathBuf>, _) = (Vec::new(), Vec::new());
     for f in files {
-        let key = std::fs::canonicalize(&f).unwrap_or_else(|_| f.clone());
+        let key = super::manifest::log_key(&f);
         match first.get(&key) {
             Some(&i) => repeats.push((f, kept[i].clone())),
             None => {

@@ -210,6 +210,33 @@ fn bad(detail: String) -> crate::error::Error {
     AnalysisError::Options(detail).into()
 }
 
+/// Refuse a log given twice among the fitted ones (its residuals would
+/// count twice, and the intervals shrink as if there were more data), or
+/// one both fitted and held out (a held-out score on the fit's own data).
+fn check_distinct(logs: &[PathBuf], held: &[PathBuf]) -> Result<()> {
+    let key = super::manifest::log_key;
+    for (i, p) in logs.iter().enumerate() {
+        if let Some(q) = logs[..i].iter().find(|q| key(q) == key(p)) {
+            return Err(bad(format!(
+                "{} is {} again: each log is fitted once; give it once",
+                p.display(),
+                q.display()
+            )));
+        }
+    }
+    for h in held {
+        if let Some(q) = logs.iter().find(|q| key(q) == key(h)) {
+            return Err(bad(format!(
+                "{} is held out for validation and also fitted (as {}): a held-out log \
+                 must be one the fit has not seen",
+                h.display(),
+                q.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// The initial value of `target` over the runs.
 fn initial(target: &Target, runs: &[Analysis]) -> f64 {
     match target {
@@ -660,6 +687,7 @@ pub fn calibrate(
     if logs.is_empty() {
         return Err(bad("no log to calibrate on".into()));
     }
+    check_distinct(logs, &opts.validate)?;
     let before: Vec<Analysis> = logs
         .par_iter()
         .map(|p| analyze(p, &opts.analyze))

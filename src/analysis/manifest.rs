@@ -213,11 +213,12 @@ pub fn from_table(path: &Path, table: Table) -> Result<Manifest, ConfigError> {
         )));
     }
     let folder = path.parent().unwrap_or(Path::new(""));
-    let rows = table
+    let rows: Vec<ManifestRow> = table
         .rows
         .iter()
         .map(|(n, cells)| parse_row(folder, &table.columns, *n, cells))
         .collect();
+    check_distinct(&rows).map_err(err)?;
     let mut normalized = vec![table.columns.join("\u{1f}")];
     normalized.extend(table.rows.iter().map(|(_, cells)| {
         cells
@@ -232,6 +233,29 @@ pub fn from_table(path: &Path, table: Table) -> Result<Manifest, ConfigError> {
         rows,
         normalized,
     })
+}
+
+/// The key by which two paths name the same log: the canonical path where
+/// the file exists, else the path as given.
+pub fn log_key(p: &Path) -> PathBuf {
+    std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf())
+}
+
+/// Refuse a log listed on two rows: each row is one run of the claim, and
+/// the same run twice would count its bias twice.
+fn check_distinct(rows: &[ManifestRow]) -> Result<(), String> {
+    let mut first = std::collections::HashMap::new();
+    for r in rows {
+        let Some(file) = &r.file else { continue };
+        if let Some(at) = first.insert(log_key(file), r.row) {
+            return Err(format!(
+                "row {}: {} is the log of row {at} again; each log is one run of the claim, \
+                 counted once: list it on one row",
+                r.row, r.file_cell
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// A number cell, or what is wrong with it.

@@ -278,6 +278,16 @@ fn bad_input_exits_2_with_what_was_wrong() {
             &["--bounds", "k=1e300:1e301"][..],
             "bounds k=1e300:1e301 exclude",
         ),
+        // One log twice, or fitted and held out: its residuals counted
+        // twice shrank the intervals, and its held-out score was the fit's.
+        (
+            &["data/machine-b/./b1.csv"][..],
+            "data/machine-b/./b1.csv is data/machine-b/b1.csv again: each log is fitted once",
+        ),
+        (
+            &["--validate", "data/machine-b/b1.csv"][..],
+            "data/machine-b/b1.csv is held out for validation and also fitted",
+        ),
     ] {
         let mut all = vec!["calibrate", "data/machine-b/b1.csv"];
         all.extend_from_slice(args);

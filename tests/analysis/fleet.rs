@@ -464,6 +464,25 @@ fn a_manifest_that_cannot_be_read_exits_2() {
         err.contains("runs.csv: column rpm appears twice in the header"),
         "{err}"
     );
+    // One log on two rows (written two ways): its bias would count twice
+    // in the claim.
+    let log = data("run1.csv");
+    let again = data(".").join("run1.csv");
+    let rows = format!(
+        "file\n{}\n{}\n{}\n",
+        log.display(),
+        data("run4.csv").display(),
+        again.display()
+    );
+    std::fs::write(&m, rows).unwrap();
+    let err = batch(&m);
+    assert!(
+        err.contains(&format!(
+            "runs.csv: row 4: {} is the log of row 2 again; each log is one run of the claim",
+            again.display()
+        )),
+        "{err}"
+    );
     assert!(!out.exists());
 }
 
