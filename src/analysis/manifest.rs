@@ -213,12 +213,12 @@ pub fn from_table(path: &Path, table: Table) -> Result<Manifest, ConfigError> {
         )));
     }
     let folder = path.parent().unwrap_or(Path::new(""));
-    let rows: Vec<ManifestRow> = table
+    let mut rows: Vec<ManifestRow> = table
         .rows
         .iter()
         .map(|(n, cells)| parse_row(folder, &table.columns, *n, cells))
         .collect();
-    check_distinct(&rows).map_err(err)?;
+    mark_repeats(&mut rows);
     let mut normalized = vec![table.columns.join("\u{1f}")];
     normalized.extend(table.rows.iter().map(|(_, cells)| {
         cells
@@ -241,21 +241,23 @@ pub fn log_key(p: &Path) -> PathBuf {
     std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf())
 }
 
-/// Refuse a log listed on two rows: each row is one run of the claim, and
-/// the same run twice would count its bias twice.
-fn check_distinct(rows: &[ManifestRow]) -> Result<(), String> {
+/// Fail a row that names the log of an earlier good row again: each row
+/// is one run of the claim, and the same run twice would count its bias
+/// twice. Rows that fail for themselves are left to their own problem.
+fn mark_repeats(rows: &mut [ManifestRow]) {
     let mut first = std::collections::HashMap::new();
-    for r in rows {
+    for r in rows.iter_mut().filter(|r| r.problem.is_none()) {
         let Some(file) = &r.file else { continue };
-        if let Some(at) = first.insert(log_key(file), r.row) {
-            return Err(format!(
-                "row {}: {} is the log of row {at} again; each log is one run of the claim, \
-                 counted once: list it on one row",
+        if let Some(&at) = first.get(&log_key(file)) {
+            r.problem = Some(format!(
+                "row {}, column file: {}: the log of row {at} again; each log is one run of \
+                 the claim, counted once",
                 r.row, r.file_cell
             ));
+        } else {
+            first.insert(log_key(file), r.row);
         }
     }
-    Ok(())
 }
 
 /// A number cell, or what is wrong with it.

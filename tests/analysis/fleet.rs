@@ -432,6 +432,44 @@ fn bad_rows_fail_alone_naming_the_row_and_column() {
     assert!(err.contains("drumval: run1_2: "), "{err}");
 }
 
+/// One log on two rows (written two ways) is one run: the second row fails
+/// alone, so that its bias does not count twice in the claim (four rows
+/// each of a ccw and a cw log made the claim "supported").
+#[test]
+fn a_log_on_two_rows_is_one_run() {
+    let dir = tmp("repeats");
+    let (log, again) = (data("run1.csv"), data(".").join("run1.csv"));
+    let rows = format!(
+        "file\n{}\n{}\n{}\n",
+        log.display(),
+        data("run4.csv").display(),
+        again.display()
+    );
+    std::fs::write(dir.join("runs.csv"), rows).unwrap();
+    let out = dir.join("out");
+    let (code, _, err) = common::drumval(&[
+        "batch",
+        "--manifest",
+        dir.join("runs.csv").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(code, 3, "{err}");
+    let summary = read(&out.join("summary.csv"));
+    let repeat = summary.lines().nth(3).unwrap();
+    assert!(
+        repeat.contains(&format!(
+            "row 4, column file: {}: the log of row 2 again; each log is one run of the claim, counted once",
+            again.display()
+        )),
+        "{repeat}"
+    );
+    let claim = json(&out.join("claim.json"));
+    assert_eq!(claim["ccw"]["n"], 1, "{claim}");
+    assert_eq!(claim["cw"]["n"], 1, "{claim}");
+}
+
 #[test]
 fn a_manifest_that_cannot_be_read_exits_2() {
     let dir = tmp("unreadable");
@@ -462,25 +500,6 @@ fn a_manifest_that_cannot_be_read_exits_2() {
     let err = batch(&m);
     assert!(
         err.contains("runs.csv: column rpm appears twice in the header"),
-        "{err}"
-    );
-    // One log on two rows (written two ways): its bias would count twice
-    // in the claim.
-    let log = data("run1.csv");
-    let again = data(".").join("run1.csv");
-    let rows = format!(
-        "file\n{}\n{}\n{}\n",
-        log.display(),
-        data("run4.csv").display(),
-        again.display()
-    );
-    std::fs::write(&m, rows).unwrap();
-    let err = batch(&m);
-    assert!(
-        err.contains(&format!(
-            "runs.csv: row 4: {} is the log of row 2 again; each log is one run of the claim",
-            again.display()
-        )),
         "{err}"
     );
     assert!(!out.exists());
