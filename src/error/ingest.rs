@@ -111,6 +111,21 @@ pub enum IngestError {
         /// Its fields, joined by commas.
         header: String,
     },
+    /// A header with fewer names than the data rows have fields: which name
+    /// belongs to which field is unsure.
+    #[error("{path}: {loc}: the header ('{header}') names {names} columns, but the data rows hold {fields} fields: which name belongs to which field is unsure (a logger that prints its header without the time column gives this, and every name then sits one column off); expected a name for every field: add the missing names to the header, or name each column's role")]
+    HeaderShort {
+        /// The log.
+        path: PathBuf,
+        /// Where the header is.
+        loc: Location,
+        /// Its fields, joined by commas.
+        header: String,
+        /// How many columns it names.
+        names: usize,
+        /// How many fields the data rows hold.
+        fields: usize,
+    },
     /// Nothing in the file parses as a numeric data row.
     #[error("{path}: no numeric data found: {detail}")]
     NoNumericData {

@@ -328,6 +328,18 @@ pub(crate) fn assign(
     overrides: &[(Role, String)],
     log: &mut ProcessingLog,
 ) -> Result<Vec<ColumnSpec>, IngestError> {
+    if let Some(short) = &table.short_header {
+        if overrides.is_empty() {
+            return Err(short.error(path));
+        }
+        log.warn(
+            "ingest",
+            format!(
+                "the header names {} columns, but the rows hold {} fields: roles as named",
+                short.names, short.fields
+            ),
+        );
+    }
     let names = column_names(table);
     let mut cols = roles_from_cells_and_names(table, &names);
     // A header that names accelerometer axes by a bare x/y/z only counts

@@ -281,6 +281,7 @@ fn read_workbook_inner(
         dialect,
         header: shaped.header.as_ref().map(|(_, h)| h.clone()),
         rows: data,
+        short_header: shaped.header_short(),
         skipped: shaped.skipped,
     })
 }

@@ -573,6 +573,8 @@ pub struct RawTable {
     pub rows: DataBlock,
     /// Skipped rows, counted by reason.
     pub skipped: BTreeMap<String, usize>,
+    /// A header with fewer names than the rows have fields.
+    pub short_header: Option<ShortHeader>,
 }
 
 /// Is a row "data-like": at least half of its non-empty cells are numbers or
@@ -635,6 +637,33 @@ impl RowSet {
     }
 }
 
+/// A header with fewer names than the data rows have fields: which name
+/// belongs to which field is unsure unless the roles are named.
+#[derive(Debug, Clone)]
+pub struct ShortHeader {
+    /// Where the header is.
+    pub loc: Location,
+    /// Its names, joined by commas.
+    pub header: String,
+    /// How many columns it names.
+    pub names: usize,
+    /// How many fields the data rows hold.
+    pub fields: usize,
+}
+
+impl ShortHeader {
+    /// The error for the log at `path`.
+    pub fn error(&self, path: &std::path::Path) -> super::IngestError {
+        super::IngestError::HeaderShort {
+            path: path.to_path_buf(),
+            loc: self.loc.clone(),
+            header: self.header.clone(),
+            names: self.names,
+            fields: self.fields,
+        }
+    }
+}
+
 /// What [`shape`] found: the header, which rows are data, and why the
 /// others were skipped.
 pub struct Shaped {
@@ -644,6 +673,8 @@ pub struct Shaped {
     pub keep: RowSet,
     /// The widest data row.
     pub width: usize,
+    /// The most common width of the data rows.
+    pub common: usize,
     /// Skipped rows, counted by reason.
     pub skipped: BTreeMap<String, usize>,
     /// The first header met among the data rows that differs from
@@ -653,6 +684,22 @@ pub struct Shaped {
 }
 
 impl Shaped {
+    /// A header with fewer names than the most common data row has fields
+    /// (empty names past the last one do not count).
+    pub fn header_short(&self) -> Option<ShortHeader> {
+        let (loc, h) = self.header.as_ref()?;
+        let names = h
+            .iter()
+            .rposition(|s| !s.trim().is_empty())
+            .map_or(0, |i| i + 1);
+        (names < self.common).then(|| ShortHeader {
+            loc: loc.clone(),
+            header: h[..names].join(","),
+            names,
+            fields: self.common,
+        })
+    }
+
     /// The error for a header that changes in the middle of the data.
     pub fn header_change(&self, path: &std::path::Path) -> Option<super::IngestError> {
         let ((loc, found, reordered), (header_loc, header)) =
@@ -705,6 +752,7 @@ pub fn shape(
             header,
             keep: RowSet::default(),
             width: 0,
+            common: 0,
             skipped,
             changed_header: None,
         };
@@ -730,6 +778,7 @@ pub fn shape(
         header,
         keep: kept.keep,
         width: kept.widest,
+        common: data_width,
         skipped,
         changed_header: kept.changed_header,
     }

@@ -757,6 +757,7 @@ pub fn read_text(
         dialect,
         header,
         rows,
+        short_header: shaped.header_short(),
         skipped: shaped.skipped,
     })
 }

@@ -452,6 +452,49 @@ fn a_header_that_changes_in_the_middle_is_refused() {
     assert_eq!(rows("t,ax,ay,az").unwrap(), 400);
 }
 
+/// A header with one name fewer than the rows have fields (a sketch that
+/// prints the header without its millis) is refused: read as it was, each
+/// name sat one column off, `AcX` holding the millis. With the roles named
+/// the log reads, with a warning.
+#[test]
+fn a_header_short_of_the_fields_is_refused() {
+    let mut text = String::from("AcX,AcY,AcZ\n");
+    for i in 0..400 {
+        let w = (0.7 * i as f64).sin();
+        let (x, y) = ((300.0 * w).round(), (-1200.0 * w).round());
+        text.push_str(&format!("{},{x},{y},{}\n", 1000 + 5 * i, 4096.0 + y));
+    }
+    let path =
+        std::env::temp_dir().join(format!("drumval-short-header-{}.csv", std::process::id()));
+    std::fs::write(&path, &text).unwrap();
+    let err = load(&path, &IngestOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert_eq!(
+        err.replace(&path.display().to_string(), "LOG"),
+        "LOG: line 1: the header ('AcX,AcY,AcZ') names 3 columns, but the data rows hold 4 fields: which name belongs to which field is unsure (a logger that prints its header without the time column gives this, and every name then sits one column off); expected a name for every field: add the missing names to the header, or name each column's role"
+    );
+    let named = IngestOptions {
+        columns: drumval::ingest::parse_column_roles("millis=AcX,ax=AcY,ay=AcZ,az=col4").unwrap(),
+        ..Default::default()
+    };
+    let rec = load(&path, &named).unwrap();
+    std::fs::remove_file(&path).unwrap();
+    assert_eq!(rec.len(), 400);
+    assert!((rec.timebase.sample_rate_hz.unwrap() - 200.0).abs() < 1e-9);
+    let w: Vec<String> = rec
+        .log
+        .warnings()
+        .into_iter()
+        .map(|w| w.to_string())
+        .collect();
+    assert!(
+        w.iter().any(|w| w
+            .contains("the header names 3 columns, but the rows hold 4 fields: roles as named")),
+        "{w:?}"
+    );
+}
+
 /// A 1 s time-of-day column that passes midnight still gives the rate;
 /// one that does not advance says why there is none.
 #[test]

@@ -61,11 +61,17 @@ fn hint(err: &anyhow::Error) -> Option<&'static str> {
         (Some(IngestError::Column { detail, .. }), _) if detail.contains("no header") => {
             Some("name the columns with --columns, e.g. --columns ax=col2,ay=col3,az=col4,gz=col7")
         }
+        (Some(IngestError::HeaderShort { .. }), _) => Some(
+            "add the missing names to the header line, or name the roles with --columns \
+             role=name (the columns take the header's names from the left, then col<N>)",
+        ),
         (Some(IngestError::TagsSpec { .. }), _) => Some("see --tags in --help"),
         (Some(IngestError::Tags { .. }), _) => {
             Some("name what each tag holds with --tags, e.g. --tags A=accel,G=gyro,M=magnetometer (or --tags none)")
         }
-        (_, Some(AnalysisError::NoSpin { .. })) => Some("give the spin start with --spin-start S"),
+        (_, Some(AnalysisError::NoSpin { .. })) => {
+            Some("give the spin start with --spin-start S, or as spin_start_s in the log's sidecar")
+        }
         (_, Some(AnalysisError::MissingAxis { .. })) => {
             Some("name the columns with --columns, or set [sensor] axis_map in the config")
         }
