@@ -16,8 +16,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::ingest::units::{accel_lsb_per_g, gyro_lsb_per_dps, G};
 
-/// How far from the drum's centre a sensor on the drum may be, m in y or
-/// z: the drum of a washing machine or a lab centrifuge is well within it.
+/// How far from the drum's centre a sensor on the drum may be, m: the drum
+/// of a washing machine or a lab centrifuge is well within it.
 pub const MAX_OFFSET_M: f64 = 5.0;
 
 /// Check a sensor mount position `[y, z]` (m from the drum's centre): what
@@ -25,7 +25,7 @@ pub const MAX_OFFSET_M: f64 = 5.0;
 /// it is not finite or lies more than [`MAX_OFFSET_M`] from the centre (a
 /// position in mm given as m, say).
 pub fn check_position(p: [f64; 2]) -> Result<[f64; 2], String> {
-    if p.iter().all(|v| v.is_finite() && v.abs() <= MAX_OFFSET_M) {
+    if p.iter().all(|v| v.is_finite()) && p[0].hypot(p[1]) <= MAX_OFFSET_M {
         return Ok(p);
     }
     Err(format!(
@@ -241,4 +241,18 @@ pub fn observe(
     o.fy = fy;
     o.gz = gz;
     o
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_position_is_bounded_by_its_distance_from_the_centre() {
+        assert_eq!(check_position([3.0, -4.0]), Ok([3.0, -4.0]));
+        // Each coordinate within 5 m, the point 6.4 m away.
+        assert!(check_position([4.5, 4.5]).is_err());
+        assert!(check_position([f64::NAN, 0.0]).is_err());
+        assert!(check_position([0.0, f64::INFINITY]).is_err());
+    }
 }

@@ -80,9 +80,10 @@ crate::error::choice! {
     }
 }
 
-/// The smallest relative tolerance: 100 ε, as SciPy's `solve_ivp` floors
-/// it; below it the error estimate is rounding and no step passes.
-pub const MIN_RTOL: f64 = 100.0 * f64::EPSILON;
+/// The smallest relative tolerance: 100 ε (2.2204e-14, where SciPy's
+/// `solve_ivp` floors it) down to the 2.2e-14 that the messages and the
+/// README give; below it the error estimate is rounding and no step passes.
+pub const MIN_RTOL: f64 = 2.2e-14;
 
 /// Tolerances and limits. The default is Adams PECE at rtol 1e-9, atol
 /// 1e-12, no step limit and a budget of 5·10^7 steps.
@@ -505,7 +506,12 @@ mod tests {
             f: 0.0,
             wf: 0.0,
         };
-        for (rtol, ok) in [(1e-20, false), (0.0, false), (MIN_RTOL, true)] {
+        for (rtol, ok) in [
+            (1e-20, false),
+            (0.0, false),
+            (2.19e-14, false),
+            (2.2e-14, true),
+        ] {
             let opts = SolverOptions {
                 rtol,
                 atol: 1e-15,
