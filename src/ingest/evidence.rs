@@ -298,9 +298,21 @@ fn accelerometer(
     }
 }
 
+/// The most free columns whose roles the evidence is asked for: a sensor
+/// log holds a handful, and the search over triples grows as the cube of
+/// their number (1,000 columns took 13 s).
+pub const MAX_FREE_COLUMNS: usize = 64;
+
 /// The roles of the free columns of a headerless log from the evidence;
 /// `Err` with the reason where the accelerometer cannot be told.
 pub(super) fn assign(free: &[FreeColumn], cols: &[ColumnSpec]) -> Result<Found, String> {
+    if free.len() > MAX_FREE_COLUMNS {
+        return Err(format!(
+            "{} columns of values, more than the {MAX_FREE_COLUMNS} whose roles the data can \
+             tell apart",
+            free.len()
+        ));
+    }
     let rest = rest_rows(free);
     let st: Vec<Stats> = free.iter().map(|f| stats(f, rest)).collect();
     let mut skip = vec![false; free.len()];

@@ -452,6 +452,29 @@ fn a_header_that_changes_in_the_middle_is_refused() {
     assert_eq!(rows("t,ax,ay,az").unwrap(), 400);
 }
 
+/// A headerless log too wide for the evidence is refused at once: the
+/// search over column triples grows as the cube of the width (1,000
+/// columns took 13 s, 10,000 did not end).
+#[test]
+fn a_headerless_log_too_wide_for_the_evidence_is_refused() {
+    let row = |i: usize| {
+        let cells: Vec<String> = (0..1000)
+            .map(|j| format!("{:.3}", ((i * 31 + j * 17) % 101) as f64 / 7.0))
+            .collect();
+        cells.join(",") + "\n"
+    };
+    let text: String = (0..20).map(row).collect();
+    let path = std::env::temp_dir().join(format!("drumval-wide-{}.csv", std::process::id()));
+    std::fs::write(&path, &text).unwrap();
+    let read = load(&path, &IngestOptions::default()).map(|r| r.channels.len());
+    let err = read.unwrap_err().to_string();
+    std::fs::remove_file(&path).unwrap();
+    assert!(
+        err.contains("the file has no header, and the data does not say which columns are which: 1000 columns of values, more than the 64 whose roles the data can tell apart"),
+        "{err}"
+    );
+}
+
 /// A header with one name fewer than the rows have fields (a sketch that
 /// prints the header without its millis) is refused: read as it was, each
 /// name sat one column off, `AcX` holding the millis. With the roles named
