@@ -663,7 +663,7 @@ mod tests {
         // in ±8 g counts (4096 a g): 1/50 of this log is 18 s, longer than
         // the rest, so a window that long never lies within it.
         let (rest, n) = (1600, 1600 + 180_000);
-        let noise = |i: usize| ((i * 7919 % 41) as f64 - 20.0);
+        let noise = |i: usize| (i * 7919 % 41) as f64 - 20.0;
         let spin = |i: usize, phase: f64| {
             let t = (i - rest) as f64 / 200.0;
             3.0 * 4096.0 * (2.0 * std::f64::consts::PI * 17.5 * t + phase).sin()

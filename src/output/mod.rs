@@ -15,6 +15,56 @@ use crate::error::Error;
 
 static COUNTER: AtomicUsize = AtomicUsize::new(0);
 
+/// The temporary files and directories being written, for
+/// [`remove_pending`].
+static PENDING: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+/// A temporary file or directory being written, listed for
+/// [`remove_pending`] while it lives and taken off the list when dropped
+/// (after it was renamed into place, or removed).
+pub struct Pending(PathBuf);
+
+impl Pending {
+    /// List `path` as being written.
+    pub fn new(path: PathBuf) -> Self {
+        if let Ok(mut list) = PENDING.lock() {
+            list.push(path.clone());
+        }
+        Self(path)
+    }
+
+    /// The path.
+    pub fn path(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for Pending {
+    fn drop(&mut self) {
+        if let Ok(mut list) = PENDING.lock() {
+            if let Some(i) = list.iter().rposition(|p| *p == self.0) {
+                list.swap_remove(i);
+            }
+        }
+    }
+}
+
+/// Remove every temporary file and directory still being written: for a
+/// process stopped by a signal, so that it leaves nothing half-written.
+pub fn remove_pending() {
+    let list = match PENDING.lock() {
+        Ok(list) => list.clone(),
+        Err(poisoned) => poisoned.into_inner().clone(),
+    };
+    for p in list {
+        let _ = if p.is_dir() {
+            std::fs::remove_dir_all(&p)
+        } else {
+            std::fs::remove_file(&p)
+        };
+    }
+}
+
 /// The empty file in every directory drumval writes whole (a report), by
 /// which a later run knows it may replace that directory whole.
 pub const DIR_MARKER: &str = ".drumval";
@@ -141,17 +191,18 @@ pub fn write_atomic(
     fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> Result<(), Error> {
     check_file_target(target)?;
-    let tmp = temp_path(target);
+    let pending = Pending::new(temp_path(target));
+    let tmp = pending.path();
     let res = (|| {
-        let f = Writeback::new(std::fs::File::create(&tmp)?);
+        let f = Writeback::new(std::fs::File::create(tmp)?);
         let mut w = std::io::BufWriter::new(f);
         fill(&mut w)?;
         let f = w.into_inner().map_err(|e| e.into_error())?;
         f.file.sync_all()?;
-        std::fs::rename(&tmp, target)
+        std::fs::rename(tmp, target)
     })();
     res.map_err(|source| {
-        let _ = std::fs::remove_file(&tmp);
+        let _ = std::fs::remove_file(tmp);
         Error::Output {
             path: target.to_path_buf(),
             source,

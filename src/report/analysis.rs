@@ -40,22 +40,24 @@ pub fn replace_dir(out: &Path, fill: impl FnOnce(&Path) -> Result<()>) -> Result
         .file_name()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "report".into());
-    let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
+    let pending =
+        crate::output::Pending::new(parent.join(format!(".{name}.tmp-{}", std::process::id())));
+    let tmp = pending.path();
     if tmp.exists() {
-        std::fs::remove_dir_all(&tmp).map_err(io(&tmp))?;
+        std::fs::remove_dir_all(tmp).map_err(io(tmp))?;
     }
-    std::fs::create_dir_all(&tmp).map_err(io(&tmp))?;
+    std::fs::create_dir_all(tmp).map_err(io(tmp))?;
     let marker = tmp.join(crate::output::DIR_MARKER);
-    let filled = fill(&tmp).and_then(|_| std::fs::write(&marker, b"").map_err(io(&marker)));
+    let filled = fill(tmp).and_then(|_| std::fs::write(&marker, b"").map_err(io(&marker)));
     let old = parent.join(format!(".{name}.old-{}", std::process::id()));
     let swapped = filled.and_then(|_| {
         if out.exists() {
             std::fs::rename(out, &old).map_err(io(out))?;
         }
-        std::fs::rename(&tmp, out).map_err(io(out))
+        std::fs::rename(tmp, out).map_err(io(out))
     });
     if let Err(e) = swapped {
-        let _ = std::fs::remove_dir_all(&tmp);
+        let _ = std::fs::remove_dir_all(tmp);
         if old.exists() && !out.exists() {
             let _ = std::fs::rename(&old, out);
         }

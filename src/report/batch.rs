@@ -302,17 +302,18 @@ pub fn write_run(a: &Analysis, out: &Path, format: SeriesFormat) -> Result<()> {
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "run".into());
     let pid = std::process::id();
-    let staging = out.with_file_name(format!(".{name}.staging-{pid}"));
-    let done = super::write_report(a, &staging).and_then(|_| write_series_parquet(a, &staging));
+    let pending = crate::output::Pending::new(out.with_file_name(format!(".{name}.staging-{pid}")));
+    let staging = pending.path();
+    let done = super::write_report(a, staging).and_then(|_| write_series_parquet(a, staging));
     if let Err(e) = done {
-        let _ = std::fs::remove_dir_all(&staging);
+        let _ = std::fs::remove_dir_all(staging);
         return Err(e);
     }
     let old = out.with_file_name(format!(".{name}.old-{pid}"));
     if out.exists() {
         std::fs::rename(out, &old).map_err(|e| Error::output(out, e))?;
     }
-    std::fs::rename(&staging, out).map_err(|e| Error::output(out, e))?;
+    std::fs::rename(staging, out).map_err(|e| Error::output(out, e))?;
     if old.exists() {
         let _ = std::fs::remove_dir_all(&old);
     }

@@ -1233,7 +1233,8 @@ fn write_one(
     columns: usize,
     size: (u32, u32),
 ) -> Result<(), Error> {
-    let tmp = tmp_with_ext(target);
+    let pending = crate::output::Pending::new(tmp_with_ext(target));
+    let tmp = pending.path();
     let plotting = |m| std::io::Error::other(format!("plotting: {m}"));
     let res = if target.extension().is_some_and(|e| e == "svg") {
         let mut svg = String::new();
@@ -1242,15 +1243,15 @@ fn write_one(
             .map_err(plotting)
             .and_then(|embeds| {
                 embed_images(&mut svg, &embeds);
-                std::fs::write(&tmp, svg)
+                std::fs::write(tmp, svg)
             })
     } else {
-        let root = BitMapBackend::new(&tmp, size).into_drawing_area();
+        let root = BitMapBackend::new(tmp, size).into_drawing_area();
         draw(root, panels, columns).map(|_| ()).map_err(plotting)
     };
-    let res = res.and_then(|_| std::fs::rename(&tmp, target));
+    let res = res.and_then(|_| std::fs::rename(tmp, target));
     res.map_err(|source| {
-        let _ = std::fs::remove_file(&tmp);
+        let _ = std::fs::remove_file(tmp);
         Error::Output {
             path: target.to_path_buf(),
             source,

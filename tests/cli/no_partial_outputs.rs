@@ -107,6 +107,42 @@ fn a_batch_killed_halfway_leaves_no_truncated_file() {
     std::fs::remove_dir_all(&out).ok();
 }
 
+/// A run stopped by SIGTERM or SIGINT while it writes removes its
+/// temporaries and exits 128 plus the signal: a 1.2 GB temporary CSV of a
+/// long simulate had stayed behind.
+#[cfg(unix)]
+#[test]
+fn a_run_stopped_by_a_signal_removes_its_temporaries() {
+    for (sig, code) in [(libc::SIGTERM, 143), (libc::SIGINT, 130)] {
+        let dir = std::env::temp_dir().join(format!("drumval-signal-{sig}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_drumval"))
+            .args(["simulate", "--duration", "3000", "--fs", "1000", "--out"])
+            .arg(dir.join("long.csv"))
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        let listed = || std::fs::read_dir(&dir).unwrap().count();
+        let t0 = Instant::now();
+        while listed() == 0 && t0.elapsed() < Duration::from_secs(30) {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        assert_eq!(listed(), 1, "the temporary being written");
+        std::thread::sleep(Duration::from_millis(100));
+        // SAFETY: a signal to the child, which is still running.
+        assert_eq!(unsafe { libc::kill(child.id() as i32, sig) }, 0);
+        let status = child.wait().unwrap();
+        assert_eq!(status.code(), Some(code), "signal {sig}");
+        let left: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert!(left.is_empty(), "signal {sig} left {left:?}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
+
 #[test]
 fn a_failing_writer_leaves_nothing_behind() {
     // The target's directory does not exist: the CSV writer fails, and

@@ -1,6 +1,7 @@
 //! The drumval command line: parse, dispatch to the subcommand, and exit
 //! with the documented code (README): 0 success, 1 internal failure, 2 bad
-//! input or usage, 3 some batch runs failed.
+//! input or usage, 3 some batch runs failed, 4 a fit that did not
+//! converge, 128 plus the signal for a run stopped by one.
 
 mod analyze;
 mod args;
@@ -14,6 +15,7 @@ mod integrate;
 mod merge;
 mod modes;
 mod options;
+mod signals;
 mod simulate;
 mod synth;
 
@@ -28,6 +30,7 @@ use args::{Cli, Command};
 static ALLOC: drumval::alloc::LargePages = drumval::alloc::LargePages;
 
 fn main() -> ExitCode {
+    signals::stop_cleanly();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Analyze(a) => analyze::run(a),
