@@ -426,6 +426,23 @@ fn tub_direction(
     ((orbit, strength), direction)
 }
 
+/// Below this share of the rotation passed by the high-pass, a warning.
+const HIGHPASS_PASS_MIN: f64 = 0.9;
+/// Below this share, the results are unreliable.
+const HIGHPASS_PASS_RELIABLE: f64 = 0.5;
+
+/// The share of the rotation at `f1` Hz that the chain's high-passes pass
+/// into the displacement (the trapezoid's own loss left out).
+fn highpass_passed(recon: &ReconConfig, f1: f64, fs: f64) -> f64 {
+    let Ok(chain) = crate::signal::Chain::new(recon.chain.clone(), fs) else {
+        return 1.0;
+    };
+    match recon.chain.method {
+        Method::Spectral => chain.displacement_gain(f1),
+        Method::Trapezoid => chain.displacement_gain(f1) / trapezoid_gain(f1, fs).powi(2),
+    }
+}
+
 /// The trapezoid's gain at 1× and what the chain did about it.
 fn gain(recon: &ReconConfig, f1: f64, fs: f64, log: &mut ProcessingLog) -> Gain {
     let g1 = trapezoid_gain(f1, fs);
@@ -441,8 +458,21 @@ fn gain(recon: &ReconConfig, f1: f64, fs: f64, log: &mut ProcessingLog) -> Gain 
         (Method::Spectral, _) => "spectral integration: no trapezoid gain loss".to_string(),
     };
     log.estimate("analyze", note);
+    let passed = highpass_passed(recon, f1, fs);
+    if passed < HIGHPASS_PASS_MIN {
+        let (fc, unreliable) = (recon.chain.cutoff_hz, passed < HIGHPASS_PASS_RELIABLE);
+        log.warn(
+            "analyze",
+            format!(
+                "{}the high-pass at {fc} Hz passes only {:.1} % of the {f1:.2} Hz rotation into the displacement (the model's passes the same chain); expected a cutoff well below the rotation",
+                if unreliable { "RESULTS UNRELIABLE: " } else { "" },
+                100.0 * passed
+            ),
+        );
+    }
     Gain {
         f1_hz: f1,
+        highpass_passed: passed,
         trapezoid_per_integration: g1,
         trapezoid_displacement: g1 * g1,
         corrected: recon.correct_gain && recon.chain.method == Method::Trapezoid,
@@ -1072,6 +1102,7 @@ pub fn analyze(path: &Path, opts: &AnalyzeOptions) -> Result<Analysis> {
         scored.alpha_unavailable();
     }
     let (reliable, clip_ok) = reliability(&clipping, &t, &timing, &mut log);
+    let reliable = reliable && gain.highpass_passed >= HIGHPASS_PASS_RELIABLE;
     let alpha_bias_reliable = clip_ok && sign_resolved(bias, &mut log);
     Ok(Analysis {
         input: path.to_path_buf(),

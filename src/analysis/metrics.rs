@@ -146,6 +146,9 @@ pub struct Highpass {
 pub struct Gain {
     /// The rotation frequency, Hz.
     pub f1_hz: f64,
+    /// The share of the rotation that the high-passes pass into the
+    /// displacement (1 for none lost).
+    pub highpass_passed: f64,
     /// `(x/2)/tan(x/2)` for one integration.
     pub trapezoid_per_integration: f64,
     /// Its square: displacement.

@@ -188,6 +188,27 @@ fn the_sidecar_a_log_and_a_device_are_not_written_over() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// A high-pass above the rotation leaves nothing of it to compare: the
+/// report says so and is marked unreliable (it had `reliable: true` and no
+/// warning, with RMS values of 1e-12 and 1e-18 m).
+#[test]
+fn a_highpass_above_the_rotation_is_unreliable() {
+    let dir = lab("highpass");
+    let (log, out) = (dir.join("run1.csv"), dir.join("report"));
+    let (code, _, err) = drumval(&["analyze", s(&log), "--highpass", "99", "--out", s(&out)]);
+    assert_eq!(code, 0, "{err}");
+    let metrics: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(metrics["reliable"], false);
+    let warned = metrics["warnings"].as_array().unwrap().iter().any(|w| {
+        w.to_string().contains(
+            "RESULTS UNRELIABLE: the high-pass at 99 Hz passes only 0.0 % of the 17.55 Hz rotation",
+        )
+    });
+    assert!(warned, "{}", metrics["warnings"]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// `simulate` with a figures directory that cannot be made writes no CSV
 /// either: the directory is checked before the run.
 #[test]
