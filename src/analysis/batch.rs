@@ -546,6 +546,50 @@ fn run_one(run: &Run, out: &Path, write: &WriteRun) -> RunRow {
     }
 }
 
+/// The files a batch writes at the top of its directory.
+const BATCH_FILES: [&str; 6] = [
+    "summary.csv",
+    "summary.parquet",
+    "claim.json",
+    "batch.json",
+    "index.html",
+    "bias.svg",
+];
+
+/// Refuse a batch directory `out` that holds what a batch did not write:
+/// its own files are replaced, so a folder of the user's (or of the logs)
+/// could lose a `summary.csv` of theirs. Allowed: nothing there, or only
+/// [`BATCH_FILES`], report directories drumval wrote, and hidden names.
+fn check_batch_dir(out: &Path) -> Result<()> {
+    let Ok(entries) = std::fs::read_dir(out) else {
+        return Ok(());
+    };
+    let mut others: Vec<String> = entries
+        .filter_map(|e| e.ok())
+        .filter(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let report = e.path().join(crate::output::DIR_MARKER).is_file();
+            !(name.starts_with('.') || BATCH_FILES.contains(&name.as_str()) || report)
+        })
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    if others.is_empty() {
+        return Ok(());
+    }
+    others.sort_unstable();
+    let more = if others.len() > 3 { ", …" } else { "" };
+    others.truncate(3);
+    Err(Error::Refused {
+        path: out.to_path_buf(),
+        reason: format!(
+            "it holds files a batch did not write ({}{more}), and the batch's summary.csv, \
+             claim.json and index.html would replace any of those names: name a new or an \
+             empty directory",
+            others.join(", ")
+        ),
+    })
+}
+
 /// Analyze every run into `out/<name>/` with `write`, `jobs` at a time;
 /// `progress` is called after each run. The rows come back in the runs'
 /// order.
@@ -562,6 +606,7 @@ pub fn run_plan(
             reason: "it is a file; a batch writes a directory of reports: name a new directory or one of earlier reports".into(),
         });
     }
+    check_batch_dir(out)?;
     std::fs::create_dir_all(out).map_err(|source| Error::Output {
         path: out.to_path_buf(),
         source,

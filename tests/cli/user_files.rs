@@ -281,5 +281,15 @@ fn a_batch_is_not_written_over_a_file() {
         "{err}"
     );
     assert_eq!(std::fs::read_to_string(&notes).unwrap(), "lab notes\n");
+    // Nor into a folder of other files (here the logs' own): its
+    // summary.csv, claim.json or index.html would have replaced the user's.
+    let before = snapshot(&dir);
+    let (code, _, err) = drumval(&["batch", s(&dir.join("run1.csv")), "--out", s(&dir)]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("it holds files a batch did not write (notes.txt, run1.csv, run1.toml)"),
+        "{err}"
+    );
+    assert_eq!(snapshot(&dir), before, "the lab folder is untouched");
     std::fs::remove_dir_all(&dir).unwrap();
 }
