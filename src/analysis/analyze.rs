@@ -538,8 +538,28 @@ fn fit_run_drive(
             "the drive could not be fitted to the log: the model runs Eq. 48 from the spin start with the configured time constant",
         ),
     }
+    if let Some(d) = fit.as_ref().filter(|_| given_rpm) {
+        let off = (d.speed_rpm - d.plateau_tracked_rpm) / d.plateau_tracked_rpm;
+        if off.abs() > GIVEN_SPEED_TOLERANCE {
+            log.warn(
+                "analyze",
+                format!(
+                    "the {} speed ({:.1} rpm) is {:+.1} % off the speed tracked on the plateau ({:.1} rpm); the model runs at the given speed",
+                    timing.speed.source,
+                    d.speed_rpm,
+                    100.0 * off,
+                    d.plateau_tracked_rpm
+                ),
+            );
+        }
+    }
     Ok(fit)
 }
+
+/// How far a given tub speed may lie from the tracked plateau's before it
+/// is warned about: the spectral tracking reads a steady spin to a few
+/// tenths of a percent.
+const GIVEN_SPEED_TOLERANCE: f64 = 0.05;
 
 /// The model parameters of this run: the drive found, the unbalance and
 /// the torque given (or fitted; where none is given, none), each with its

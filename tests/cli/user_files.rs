@@ -209,6 +209,28 @@ fn a_highpass_above_the_rotation_is_unreliable() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// A given tub speed far from the one tracked in the log is warned about
+/// (`--rpm 1` ran the model at 1 rpm against a 1053 rpm spin, silently);
+/// one within 5 % is not.
+#[test]
+fn a_given_speed_far_from_the_tracked_one_is_warned_about() {
+    let dir = lab("rpm");
+    let log = dir.join("run1.csv");
+    let run = |rpm: &str| {
+        let out = dir.join(format!("report-{rpm}"));
+        let (code, text, err) = drumval(&["analyze", s(&log), "--rpm", rpm, "--out", s(&out)]);
+        assert_eq!(code, 0, "{err}");
+        text
+    };
+    let err = run("900");
+    assert!(
+        err.contains("the flag speed (900.0 rpm) is -14.5 % off the speed tracked on the plateau (1053.0 rpm)"),
+        "{err}"
+    );
+    assert!(!run("1100").contains("off the speed tracked"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// `simulate` with a figures directory that cannot be made writes no CSV
 /// either: the directory is checked before the run.
 #[test]
