@@ -564,28 +564,25 @@ fn check_batch_dir(out: &Path) -> Result<()> {
     let Ok(entries) = std::fs::read_dir(out) else {
         return Ok(());
     };
-    let mut others: Vec<String> = entries
+    let others: Vec<String> = entries
         .filter_map(|e| e.ok())
-        .filter(|e| {
+        .filter_map(|e| {
             let name = e.file_name().to_string_lossy().into_owned();
             let report = e.path().join(crate::output::DIR_MARKER).is_file();
-            !(name.starts_with('.') || BATCH_FILES.contains(&name.as_str()) || report)
+            let ours = name.starts_with('.') || BATCH_FILES.contains(&name.as_str()) || report;
+            (!ours).then_some(name)
         })
-        .map(|e| e.file_name().to_string_lossy().into_owned())
         .collect();
     if others.is_empty() {
         return Ok(());
     }
-    others.sort_unstable();
-    let more = if others.len() > 3 { ", …" } else { "" };
-    others.truncate(3);
     Err(Error::Refused {
         path: out.to_path_buf(),
         reason: format!(
-            "it holds files a batch did not write ({}{more}), and the batch's summary.csv, \
+            "it holds files a batch did not write ({}), and the batch's summary.csv, \
              claim.json and index.html would replace any of those names: name a new or an \
              empty directory",
-            others.join(", ")
+            crate::output::first_names(others)
         ),
     })
 }

@@ -248,14 +248,13 @@ fn mark_repeats(rows: &mut [ManifestRow]) {
     let mut first = std::collections::HashMap::new();
     for r in rows.iter_mut().filter(|r| r.problem.is_none()) {
         let Some(file) = &r.file else { continue };
-        if let Some(&at) = first.get(&log_key(file)) {
+        let at = *first.entry(log_key(file)).or_insert(r.row);
+        if at != r.row {
             r.problem = Some(format!(
                 "row {}, column file: {}: the log of row {at} again; each log is one run of \
                  the claim, counted once",
                 r.row, r.file_cell
             ));
-        } else {
-            first.insert(log_key(file), r.row);
         }
     }
 }

@@ -96,15 +96,20 @@ pub fn check_replaceable(out: &Path) -> Result<(), Error> {
     if names.is_empty() || has(DIR_MARKER) || legacy {
         return Ok(());
     }
-    let mut shown: Vec<&str> = names.iter().map(String::as_str).collect();
-    shown.sort_unstable();
-    let more = if shown.len() > 3 { ", …" } else { "" };
-    shown.truncate(3);
     Err(refuse(format!(
-        "it is a directory of other files ({}{more}), not one drumval wrote, and writing the \
+        "it is a directory of other files ({}), not one drumval wrote, and writing the \
          report would replace it whole: name a new or an empty directory",
-        shown.join(", ")
+        first_names(names)
     )))
+}
+
+/// The first three of `names` in order, joined by commas, with `…` after
+/// them where there are more: what a refusal shows of a folder.
+pub fn first_names(mut names: Vec<String>) -> String {
+    names.sort_unstable();
+    let more = if names.len() > 3 { ", …" } else { "" };
+    names.truncate(3);
+    format!("{}{more}", names.join(", "))
 }
 
 /// Make sure files can be written into the directory `dir` (creating it
