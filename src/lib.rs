@@ -7,7 +7,8 @@
 //! 1. [`error`] (every stage's errors and the exit codes), [`processing`]
 //!    (the log of every repair, filter and estimate), [`output`] (atomic
 //!    file writers) and [`alloc`] (the binary's allocator);
-//! 2. [`signal`] (filters, integration, spectra) and [`ode`] (the solvers);
+//! 2. [`signal`] (filters, integration, spectra), [`ode`] (the solvers) and
+//!    [`sensor`] (units, full scales and scale factors);
 //! 3. [`ingest`] (logs to a [`Recording`]) and [`model`] (the drum and the
 //!    MPU6050 on it);
 //! 4. [`analysis`] (reconstruction, comparison, batches and the claim) and
@@ -32,6 +33,7 @@ pub mod ode;
 pub mod output;
 pub mod processing;
 pub mod report;
+pub mod sensor;
 pub mod signal;
 pub mod synth;
 

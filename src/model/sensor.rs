@@ -14,7 +14,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::ingest::units::{accel_lsb_per_g, gyro_lsb_per_dps, G};
+use crate::sensor::{accel_lsb_per_g, gyro_lsb_per_dps, G};
 
 /// How far from the drum's centre a sensor on the drum may be, m: the drum
 /// of a washing machine or a lab centrifuge is well within it.
