@@ -8,6 +8,7 @@ use std::fmt::Write;
 use std::path::Path;
 
 use super::figures::STEMS;
+use super::plots::png::base64;
 use crate::analysis::metrics::Metrics;
 use crate::analysis::validate::{Scores, SignalValidation};
 use crate::analysis::Analysis;
@@ -19,25 +20,6 @@ pub fn esc(s: &str) -> String {
         .replace('<', "&lt;")
         .replace('>', "&gt;")
         .replace('"', "&quot;")
-}
-
-/// Standard base64 of `bytes`.
-fn base64(bytes: &[u8]) -> String {
-    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut out = String::with_capacity(bytes.len().div_ceil(3) * 4);
-    for c in bytes.chunks(3) {
-        let n = (c[0] as u32) << 16
-            | (*c.get(1).unwrap_or(&0) as u32) << 8
-            | *c.get(2).unwrap_or(&0) as u32;
-        for k in 0..4 {
-            if k <= c.len() {
-                out.push(A[(n >> (18 - 6 * k) & 63) as usize] as char);
-            } else {
-                out.push('=');
-            }
-        }
-    }
-    out
 }
 
 const STYLE: &str = "body{font-family:DejaVu Sans,Arial,sans-serif;max-width:1100px;margin:2em auto;color:#222}table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 8px;text-align:right}th{background:#eee}td.l{text-align:left}.warn{color:#a00}.fig img{max-width:100%;height:auto}li{margin:2px 0}";
@@ -246,16 +228,4 @@ pub fn render(a: &Analysis, dir: &Path) -> Result<String> {
     }
     h.push_str("</ol><p>Written by drumval. The model: docs/model.md §3 (exact planar dynamics with the gravity preload); the scores: §9.</p></body></html>\n");
     Ok(h)
-}
-
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn base64_of_known_strings() {
-        assert_eq!(super::base64(b""), "");
-        assert_eq!(super::base64(b"f"), "Zg==");
-        assert_eq!(super::base64(b"fo"), "Zm8=");
-        assert_eq!(super::base64(b"foo"), "Zm9v");
-        assert_eq!(super::base64(b"foobar"), "Zm9vYmFy");
-    }
 }
