@@ -1,11 +1,12 @@
 //! Link the `drumval` binary as a position-dependent executable on Linux.
 //!
-//! A position-independent one carries about 73,000 relative relocations
-//! (most of them polars' tables), which the loader applies at every start,
-//! copying about 1.6 MB of read-only data into fresh pages: 1.7 ms of a
-//! 3.2 ms `drumval --version` on the build machine (docs/benchmarks.md,
-//! "Process start"). Without PIE the image is not placed at a random
-//! address; the libraries, the stack and the heap still are.
+//! A position-independent one carries tens of thousands of relative
+//! relocations (most of them polars' tables), which the loader applies at
+//! every start, copying their read-only data into fresh pages: a large
+//! part of the time of a short command such as `drumval --version`
+//! (docs/benchmarks.md, "Process start"). Without PIE the image is not
+//! placed at a random address; the libraries, the stack and the heap still
+//! are.
 
 fn main() {
     let os = std::env::var("CARGO_CFG_TARGET_OS").unwrap_or_default();

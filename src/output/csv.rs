@@ -4,7 +4,7 @@
 //! Values are written in Rust's shortest round-trip form, the text of
 //! `Display for f64` byte for byte, so every value reads back bit-identical
 //! and files stay what they were. The digits come from `zmij` (Schubfach,
-//! about three times faster than std's Grisu/Dragon); `Display`'s plain
+//! faster than std's Grisu/Dragon); `Display`'s plain
 //! layout is kept (no exponent, no `.0`), and so is its rounding of an
 //! exact tie between two shortest candidates (up, where zmij picks the
 //! even one).

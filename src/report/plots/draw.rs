@@ -37,8 +37,9 @@ fn err<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> String
 /// A backend a figure is drawn on.
 pub(super) trait Canvas: DrawingBackend {
     /// Draw a heat map as one embedded image, not as its rectangles: in SVG
-    /// a 10-minute waterfall's noisy floor would be ~180,000 elements
-    /// (13 MB); the image is the same pixels in ~250 kB.
+    /// a long waterfall's noisy floor would be an element for nearly every
+    /// pixel cell; the image holds the same pixels in a small part of the
+    /// size.
     const HEAT_AS_IMAGE: bool;
     /// Draw a line wider than a pixel as separate segments: the bitmap
     /// backend's polygon for a wide polyline spikes far out of the plot at
