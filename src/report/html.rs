@@ -8,7 +8,7 @@ use std::fmt::Write;
 use std::path::Path;
 
 use super::figures::STEMS;
-use super::plots::png::base64;
+use super::plots::png::data_uri;
 use crate::analysis::metrics::Metrics;
 use crate::analysis::validate::{Scores, SignalValidation};
 use crate::analysis::Analysis;
@@ -190,8 +190,8 @@ fn figures(h: &mut String, dir: &Path) -> Result<()> {
         let png = std::fs::read(&p).map_err(|e| Error::output(&p, e))?;
         let _ = write!(
             h,
-            "<div class=\"fig\"><img alt=\"{stem}\" src=\"data:image/png;base64,{}\"></div>",
-            base64(&png)
+            "<div class=\"fig\"><img alt=\"{stem}\" src=\"{}\"></div>",
+            data_uri(&png)
         );
     }
     Ok(())

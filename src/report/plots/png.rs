@@ -1,6 +1,5 @@
 //! PNG and base64 with the `png` and `base64` crates: a figure's RGB
-//! pixels (fast deflate and adaptive row filters, as plotters' bitmap
-//! backend writes a file through the `image` crate), an 8-bit indexed image
+//! pixels (fast deflate and adaptive row filters), an 8-bit indexed image
 //! with one transparent index (a heat map embedded in an SVG), and the
 //! standard base64 alphabet with padding for `data:` URIs.
 
