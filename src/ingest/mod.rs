@@ -30,15 +30,14 @@
 pub mod columns;
 mod evidence;
 pub mod excel;
-mod harmonic;
+use resample::harmonic;
 mod marks;
 // The cell table every reader fills, and the text reader: no API (the
 // cell type is re-exported as [`Cell`]).
 mod fast;
-mod quantile;
 mod resample;
-mod retime;
 pub mod spec;
+mod steps;
 mod table;
 pub mod tagged;
 mod text;

@@ -6,19 +6,30 @@
 //! about a steady clock by their median distance from the best steady line:
 //! above a tenth of a period and twice the stamps' resolution, the misfit is
 //! the rule, not the exception. The samples' times are refined within the
-//! stamps' resolution from the tone ([`super::retime`]), and each channel
+//! stamps' resolution from the tone ([`retime`]), and each channel
 //! is then resampled onto a uniform grid at the median rate by the natural cubic
 //! spline ([`crate::signal::spline`]), and the resampling error is stated
 //! as the spline's error on a tone at each channel's dominant frequency
 //! sampled at the log's own stamps (a drum's acceleration is mostly that
 //! tone; the error grows as `(2π f h)⁴`).
+//!
+//! Here is the orchestration and the slow part from the stamps (§7.2,
+//! irregular sampling, step 3); beneath it, the tone model each channel is
+//! carried through ([`harmonic`], step 2), the times refined from the tone
+//! ([`retime`], step 1, whose basis the tone model shares), and the natural
+//! cubic spline with its error on a tone ([`spline`]).
 
-use super::columns::{ColumnSpec, Role, TimeKind};
-use super::timebase::median_positive_step;
-use super::timebase::OnGrid;
-use super::TimeBaseInfo;
+pub(super) mod harmonic;
+mod retime;
+mod spline;
+
+use crate::ingest::columns::{ColumnSpec, Role, TimeKind};
+use crate::ingest::spec::TimeBaseInfo;
+use crate::ingest::steps::{median_positive_step, OnGrid};
 use crate::processing::ProcessingLog;
-use crate::signal::spline::CubicSpline;
+use harmonic::ToneTrack;
+use spline::{grid, tone_error};
+pub(super) use spline::{spline_onto, spread};
 
 /// A gap (dropped rows) is an interval longer than this many median periods.
 const GAP_PERIODS: f64 = 2.5;
@@ -66,45 +77,6 @@ pub(super) fn irregular(kind: TimeKind, stamps: &[f64], p50_s: f64, b: f64) -> O
     })
 }
 
-/// The uniform grid from `first` to `last` at period `b`.
-pub(crate) fn grid(first: f64, last: f64, b: f64) -> Vec<f64> {
-    let n = ((last - first) / b + 1e-9).floor() as usize + 1;
-    (0..n).map(|j| first + b * j as f64).collect()
-}
-
-/// `values` sampled at `stamps` (increasing), resampled at `at` by the
-/// natural cubic spline through the finite samples; `None` with fewer than
-/// two.
-pub(crate) fn spline_onto(stamps: &[f64], values: &[f64], at: &[f64]) -> Option<Vec<f64>> {
-    let (x, y): (Vec<f64>, Vec<f64>) = stamps
-        .iter()
-        .zip(values)
-        .filter(|(s, v)| v.is_finite() && s.is_finite())
-        .map(|(s, v)| (*s, *v))
-        .unzip();
-    Some(CubicSpline::natural(&x, &y)?.eval(at))
-}
-
-/// The spline's resampling error for a tone at `f` Hz sampled at
-/// `stamps` and resampled at `at`: the RMS error of the spline of
-/// `sin(2π f t)` and of `cos(2π f t)` against the tones themselves,
-/// relative to their RMS (exact for a log whose content is that tone).
-pub(crate) fn tone_error(stamps: &[f64], at: &[f64], f: f64) -> Option<f64> {
-    let w = 2.0 * std::f64::consts::PI * f;
-    let mut sum = 0.0;
-    for phase in [0.0, std::f64::consts::FRAC_PI_2] {
-        let v: Vec<f64> = stamps.iter().map(|&t| (w * t + phase).sin()).collect();
-        let got = spline_onto(stamps, &v, at)?;
-        sum += got
-            .iter()
-            .zip(at)
-            .map(|(g, &t)| (g - (w * t + phase).sin()).powi(2))
-            .sum::<f64>();
-    }
-    // Each tone's RMS is 1/√2.
-    Some((sum / (2 * at.len()) as f64).sqrt() * std::f64::consts::SQRT_2)
-}
-
 /// Resample every data column of an irregular log from its stamps (s, in
 /// time order, one a row) onto a uniform grid at the median rate; `source`
 /// names the clock for [`TimeBaseInfo::source`].
@@ -123,7 +95,7 @@ pub(super) fn resample(
     let stamps = retimed.as_deref().unwrap_or(stamps);
     let track = lead
         .first()
-        .map(|&i| super::harmonic::ToneTrack::from_lead(stamps, &data[i]))
+        .map(|&i| ToneTrack::from_lead(stamps, &data[i]))
         .unwrap_or_default();
     let b = median_positive_step(stamps);
     let time = grid(stamps[0], stamps[stamps.len() - 1], b);
@@ -146,14 +118,14 @@ pub(super) fn resample(
                 return spline_onto(stamps, &col, &time)
                     .unwrap_or_else(|| vec![f64::NAN; time.len()]);
             }
-            let Some((mut on, carried)) = super::harmonic::onto(&track, stamps, &col, &time) else {
+            let Some((mut on, carried)) = harmonic::onto(&track, stamps, &col, &time) else {
                 return spline_onto(stamps, &col, &time)
                     .unwrap_or_else(|| vec![f64::NAN; time.len()]);
             };
             if retimed.is_some() {
                 slow_from(
                     &mut on,
-                    super::harmonic::onto(&track, raw, &col, &time).map(|r| r.0),
+                    harmonic::onto(&track, raw, &col, &time).map(|r| r.0),
                     1.0 / b,
                 );
             }
@@ -216,14 +188,14 @@ fn lead_channels(cols: &[ColumnSpec], data: &[Vec<f64>], n: usize) -> Vec<usize>
 }
 
 /// The sample times refined from the tone of the `lead` channels
-/// ([`super::retime`]); `None` without a tone.
+/// ([`retime`]); `None` without a tone.
 fn retime_from_tone(
     lead: &[&[f64]],
     stamps: &[f64],
     q: f64,
     log: &mut ProcessingLog,
 ) -> Option<Vec<f64>> {
-    let r = super::retime::retime(stamps, lead, q)?;
+    let r = retime::retime(stamps, lead, q)?;
     log.repair(
         "ingest",
         format!(
@@ -234,13 +206,6 @@ fn retime_from_tone(
         ),
     );
     Some(r.times)
-}
-
-/// The standard deviation of the finite values of `v`.
-pub(super) fn spread(v: &[f64]) -> f64 {
-    let f: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
-    let m = f.iter().sum::<f64>() / f.len().max(1) as f64;
-    (f.iter().map(|x| (x - m).powi(2)).sum::<f64>() / f.len().max(1) as f64).sqrt()
 }
 
 /// Log the resampling: the grid, the gaps bridged and the error estimate.

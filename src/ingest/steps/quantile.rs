@@ -17,12 +17,12 @@ use rayon::prelude::*;
 
 /// The fewest positions of a span, but the last (a little shorter at
 /// most) and a lone one.
-const PAR_MIN: usize = super::POOL_CHUNK;
+const PAR_MIN: usize = crate::ingest::POOL_CHUNK;
 
 /// The length of the spans of `0..n` (the last may be shorter): two for
 /// each thread of the pool, up to 16, and at most one for each
 /// [`PAR_MIN`] positions; `n` itself where that makes one span.
-pub(super) fn span_size(n: usize) -> usize {
+pub(in crate::ingest) fn span_size(n: usize) -> usize {
     let pieces = (2 * rayon::current_num_threads())
         .min(n / PAR_MIN)
         .clamp(1, 16);
@@ -31,7 +31,7 @@ pub(super) fn span_size(n: usize) -> usize {
 
 /// `0..n` cut into consecutive spans of [`span_size`] for the pool (none
 /// for `n` = 0).
-pub(super) fn spans(n: usize) -> Vec<Range<usize>> {
+pub(in crate::ingest) fn spans(n: usize) -> Vec<Range<usize>> {
     let size = span_size(n);
     (0..n).step_by(size).map(|a| a..(a + size).min(n)).collect()
 }
@@ -66,7 +66,7 @@ fn bucket(x: f64) -> usize {
 /// for many values without a copy of them: they are counted by bucket, and
 /// only the buckets that hold a rank are gathered, in a second read, and
 /// selected in.
-pub(super) fn quantiles<const N: usize, I>(
+pub(in crate::ingest) fn quantiles<const N: usize, I>(
     positions: usize,
     values: impl Fn(Range<usize>) -> I + Sync,
     ps: [f64; N],
@@ -200,7 +200,7 @@ fn count_distinct_bits(v: impl Iterator<Item = f64>) -> Option<Vec<(u64, usize)>
 /// The quantiles `ps` of the steps `d` of `s` that `keep(d)`. A clock's
 /// steps are few distinct values (its period, give or take the rounding
 /// of its stamps), and then they are counted in one read.
-pub(super) fn step_quantiles<const N: usize>(
+pub(in crate::ingest) fn step_quantiles<const N: usize>(
     s: &[f64],
     keep: impl Fn(f64) -> bool + Copy + Sync,
     ps: [f64; N],
@@ -234,8 +234,8 @@ pub(super) fn step_quantiles<const N: usize>(
 
 #[cfg(test)]
 mod tests {
-    use super::super::uniform;
     use super::*;
+    use crate::ingest::uniform;
 
     /// Spans cover `0..n` in order, without overlap, at every size, each
     /// of about [`PAR_MIN`] positions or more where there are several.

@@ -11,6 +11,8 @@
 //! channel is the spline alone.
 
 use super::retime::{basis, crossing_frequency};
+use super::spline::{spline_onto, spread};
+use crate::ingest::steps::median_positive_step;
 use nalgebra::{DMatrix, DVector};
 
 /// The highest harmonic fitted, in cycles per median sample period. Fitted
@@ -31,7 +33,7 @@ impl ToneTrack {
     /// The track of the lead channel `x` sampled at `t` (s, increasing),
     /// block by block of eight samples over a window of 88.
     pub(crate) fn from_lead(t: &[f64], x: &[f64]) -> ToneTrack {
-        let b = super::timebase::median_positive_step(t);
+        let b = median_positive_step(t);
         let mut track = ToneTrack::default();
         for i0 in (0..t.len()).step_by(8) {
             let (lo, hi) = (i0.saturating_sub(40), (i0 + 48).min(t.len()));
@@ -105,7 +107,7 @@ pub(crate) fn onto(track: &ToneTrack, t: &[f64], x: &[f64], at: &[f64]) -> Optio
     if t.len() < 2 || x.iter().any(|v| !v.is_finite()) {
         return None;
     }
-    let b = super::timebase::median_positive_step(t);
+    let b = median_positive_step(t);
     let mut residual = x.to_vec();
     // Each block: the index of its first sample and its fit.
     let mut blocks: Vec<(usize, Option<Block>)> = Vec::new();
@@ -133,7 +135,7 @@ pub(crate) fn onto(track: &ToneTrack, t: &[f64], x: &[f64], at: &[f64]) -> Optio
         blocks.push((i0, block));
         i0 = i1;
     }
-    let mut out = super::resample::spline_onto(t, &residual, at)?;
+    let mut out = spline_onto(t, &residual, at)?;
     let (mut row, mut drow) = (vec![0.0; 10], vec![0.0; 10]);
     let mut k = 0;
     for (j, tau) in at.iter().enumerate() {
@@ -144,10 +146,7 @@ pub(crate) fn onto(track: &ToneTrack, t: &[f64], x: &[f64], at: &[f64]) -> Optio
             out[j] += bl.eval(*tau, &mut row, &mut drow);
         }
     }
-    Some((
-        out,
-        super::resample::spread(&residual) / super::resample::spread(x).max(f64::MIN_POSITIVE),
-    ))
+    Some((out, spread(&residual) / spread(x).max(f64::MIN_POSITIVE)))
 }
 
 #[cfg(test)]
@@ -175,14 +174,10 @@ mod tests {
         let w = 2.0 * std::f64::consts::PI * 17.5;
         let f = |s: f64| 0.05 + 6.0 * (w * s).sin() + 0.8 * (2.0 * w * s + 0.3).cos();
         let x: Vec<f64> = t.iter().map(|&s| f(s)).collect();
-        let at = super::super::resample::grid(
-            t[0],
-            t[t.len() - 1],
-            super::super::timebase::median_positive_step(&t),
-        );
+        let at = super::super::spline::grid(t[0], t[t.len() - 1], median_positive_step(&t));
         let track = ToneTrack::from_lead(&t, &x);
         let (got, carried) = onto(&track, &t, &x, &at).unwrap();
-        let plain = super::super::resample::spline_onto(&t, &x, &at).unwrap();
+        let plain = spline_onto(&t, &x, &at).unwrap();
         let err = |g: &[f64]| {
             (g.iter()
                 .zip(&at)

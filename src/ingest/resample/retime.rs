@@ -19,6 +19,8 @@
 
 use nalgebra::{DMatrix, DVector};
 
+use crate::ingest::steps::median_positive_step;
+
 /// Rounds of fit and shift.
 const ROUNDS: usize = 8;
 /// The moving average whose part of the shifts is left alone, samples.
@@ -171,7 +173,7 @@ pub(crate) fn retime(stamps: &[f64], channels: &[&[f64]], q: f64) -> Option<Reti
     {
         return None;
     }
-    let b = super::timebase::median_positive_step(stamps);
+    let b = median_positive_step(stamps);
     let mut t = stamps.to_vec();
     for _ in 0..ROUNDS {
         let inc = fast_part(&round(&t, channels, b, q));
