@@ -30,6 +30,7 @@
 pub mod columns;
 mod evidence;
 pub mod excel;
+// The tone model of the resampling, where the tagged reader finds it.
 use resample::harmonic;
 mod marks;
 // The cell table every reader fills, and the text reader: no API (the
