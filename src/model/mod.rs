@@ -1,9 +1,10 @@
 //! The 3-DOF drum model (docs/model.md §1–§6): parameters ([`params`],
-//! Table I), geometry ([`geometry`], §2), the exact planar dynamics
-//! ([`dynamics`], §3), the paper's trigonometric form as a cross-check
-//! ([`paper_form`], §4), the excitation ([`excitation`], §5), runs of the
-//! model ([`simulate`](mod@simulate)), its linear modes ([`modes`]), and the
-//! MPU6050 on the drum ([`sensor`], §6). The solvers are in [`crate::ode`].
+//! Table I, checked by [`Params::validate`]), geometry ([`geometry`], §2),
+//! the exact planar dynamics ([`dynamics`], §3), the paper's trigonometric
+//! form as a cross-check ([`paper_form`], §4), the excitation
+//! ([`excitation`], §5), runs of the model ([`simulate`](mod@simulate)), its
+//! linear modes ([`modes`]), and the MPU6050 on the drum ([`sensor`], §6).
+//! The solvers are in [`crate::ode`].
 //!
 //! # Example
 //!
@@ -39,6 +40,7 @@ pub mod paper_form;
 pub mod params;
 pub mod sensor;
 pub mod simulate;
+mod validate;
 
 pub use crate::error::ModelError;
 pub use crate::ode::{Method, SolverOptions};

@@ -200,7 +200,7 @@ fn probe_states() -> Vec<State> {
 }
 
 /// The `modes` report of `params`.
-pub fn report(params: &super::Params) -> ModesReport {
+pub fn report(params: &super::params::Params) -> ModesReport {
     use super::paper_form;
     let drum = Drum::new(*params, 1.0);
     let m = modes(&drum);

@@ -297,9 +297,9 @@ fn states_each(
 
 /// The loosest relative tolerance a run of the drum is solved at. Looser,
 /// the error estimate, relative to states that grow, lets the explicit
-/// solvers step past their regions of stability: at 0.1 the Adams run of
-/// 30 s strays by about 60 % of the peak from the converged one, at 0.5
-/// it blows up (by 5 % at 0.01, from the phase lost over the run).
+/// solvers step past their regions of stability: at 0.1 a run of the drum
+/// strays far from the converged one and at 0.5 it blows up; at 0.01 it
+/// stays within a few percent of it (the phase lost over the run).
 pub const MAX_RTOL: f64 = 1e-2;
 
 /// The most sample periods one run is simulated over. [`simulate_drum`]
