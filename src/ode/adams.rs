@@ -30,9 +30,9 @@
 //! run-up and spin this is the cheapest of the three methods. Its region
 //! of stability is small (|hλ| ≲ 0.08 at order 11), so at loose tolerances
 //! the drum's step is held by the 7.8 Hz mode and hardly grows as the
-//! tolerance loosens (the 60 s benchmark run: 44,940 steps at rtol 1e-9,
-//! 37,909 at 1e-6, still fewer evaluations than DOP853's there); at 1e-9
-//! the tolerance holds it about as much (docs/design.md, "The solvers"). The run
+//! tolerance loosens (it still takes fewer evaluations than DOP853 there);
+//! at 1e-9 the tolerance holds it about as much (docs/design.md, "The
+//! solvers"; docs/benchmarks.md gives the step counts). The run
 //! starts at order 1 and rises by one a step to [`MAX_ORDER`], doubling
 //! the step while the error allows (Shampine & Gordon's start). The dense
 //! output is the corrector's own polynomial, integrated to `θh`:
@@ -40,14 +40,16 @@
 //! `G_j(θ) = ∫_0^θ B_j`, continuous at both ends of the step. Fixed-size
 //! arrays only: the stepping loop allocates nothing.
 
-use super::solve::{clip_step, first_step, serve_outputs, OdeSystem, Run, SolverStats};
+use super::step::{clip_step, first_step, serve_outputs, Run};
+use super::system::{OdeSystem, SolverStats};
 use crate::error::OdeError;
 
 /// The predictor's highest order; the corrector is one higher. Order 11
 /// is where PECE's region of stability still holds the drum's third mode
 /// (7.8 Hz, ζ 0.18) at the steps rtol 1e-9 asks for: at order 12 the region
-/// shrinks to |hλ| ≈ 0.05 and the steps with it (measured on the benchmark
-/// run: 44,940 steps at order 11, 64,410 at 12, 52,853 at 10).
+/// shrinks to |hλ| ≈ 0.05 and the steps with it, and at order 10 the error
+/// asks for more steps; 11 takes the fewest on the drum (docs/benchmarks.md
+/// gives the step count by order).
 pub const MAX_ORDER: usize = 11;
 /// Differences kept: `Φ_0 … Φ_{MAX_ORDER}`.
 const KS: usize = MAX_ORDER + 1;
@@ -202,7 +204,7 @@ fn sub<const N: usize>(acc: &mut [f64; N], x: &[f64; N]) {
     }
 }
 
-/// One segment without a break inside, as [`super::solve::solve_at`]'s.
+/// One segment without a break inside, as [`super::solve_at`]'s.
 /// Each segment starts afresh at order 1, since the differences do not
 /// carry across a break of the right-hand side.
 #[inline(always)]
@@ -497,7 +499,7 @@ fn differences<const N: usize, const V: bool>(
 
 #[cfg(test)]
 mod tests {
-    use super::super::solve::{Rhs, SolverOptions};
+    use super::super::system::{Rhs, SolverOptions};
     use super::*;
 
     /// `x'' + 2ζw x' + w² x = F sin(wf t)` from rest.

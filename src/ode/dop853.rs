@@ -7,11 +7,12 @@
 //!
 //! Twelve stages a step, plus three more only for a step that holds an
 //! output time. At tight tolerances (rtol 1e-9) it takes about a fifth of
-//! the steps of Dormand–Prince 5(4) ([`super::solver`]), which remains the
-//! default; both are checked against the same references. Fixed-size
+//! the steps of Dormand–Prince 5(4) (`dp54.rs`); both are checked
+//! against the same references. Fixed-size
 //! arrays only: the stepping loop allocates nothing.
 
-use super::solve::{clip_step, first_step, serve_outputs, OdeSystem, Run, SolverStats};
+use super::step::{clip_step, first_step, serve_outputs, Run};
+use super::system::{OdeSystem, SolverStats};
 use crate::error::OdeError;
 
 #[rustfmt::skip]
@@ -102,7 +103,7 @@ fn stage_state<const N: usize, const S: usize>(
     out
 }
 
-/// One segment without a break inside, as [`super::solve::solve_at`]'s.
+/// One segment without a break inside, as [`super::solve_at`]'s.
 #[inline(always)]
 pub(super) fn segment<const N: usize, S: OdeSystem<N>>(
     sys: &S,

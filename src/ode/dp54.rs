@@ -11,7 +11,8 @@
 //! off). Every buffer is a fixed-size array: the stepping loop allocates
 //! nothing.
 
-use super::solve::{check_step, combo, first_step, serve_outputs, OdeSystem, Run};
+use super::step::{check_step, combo, first_step, serve_outputs, Run};
+use super::system::OdeSystem;
 use crate::error::OdeError;
 
 const C2: f64 = 1.0 / 5.0;

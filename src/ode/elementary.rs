@@ -112,7 +112,7 @@ fn kernel_cos(x: f64, y: f64) -> f64 {
 /// The standard library's `sin_cos`, out of line. Inlined, LLVM treats
 /// its `sin` and `cos` intrinsics as free of side effects and hoists them
 /// out of the rare branch, so that every call paid for glibc's `sincos`
-/// as well as for the reduction here (measured: 13 % of a solve).
+/// as well as for the reduction here, a sizeable share of a solve.
 #[cold]
 #[inline(never)]
 fn libm_sin_cos(x: f64) -> (f64, f64) {
