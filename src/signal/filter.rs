@@ -13,7 +13,8 @@
 //! nothing.
 
 use super::butterworth::Sos;
-use super::sweep::{sweep, Copied, Dir, InPlace};
+use super::stream::{Copied, Dir, InPlace};
+use super::sweep::sweep;
 use super::SignalError;
 
 /// Run `sos` over `x` in place from the state `zi` (one `[s0, s1]` per

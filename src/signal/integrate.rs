@@ -7,7 +7,8 @@ use rustfft::num_complex::Complex64;
 
 use super::butterworth::{butter, Band, Sos};
 use super::filter::{FiltFilt, Source};
-use super::sweep::{sweep_with, Copied, Dir, Integral, Pre};
+use super::stream::{Copied, Dir, Integral, Pre};
+use super::sweep::sweep_with;
 use super::SignalError;
 
 /// Cumulative trapezoid with a uniform step: `y[0] = 0`,

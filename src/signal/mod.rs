@@ -44,7 +44,9 @@ pub mod filter;
 pub mod integrate;
 pub mod spectrum;
 pub mod spline;
-// The block-parallel sweeps behind `filter` and `integrate`: no API.
+// The block-parallel sweeps behind `filter` and `integrate`, and what
+// they run over: no API.
+mod stream;
 mod sweep;
 
 pub use butterworth::{butter, Band, Sos};
