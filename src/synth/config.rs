@@ -1,0 +1,171 @@
+//! What defines a synthetic run ([`SynthConfig`]: the model, the sample
+//! clock, the sensor, the log's format and layout, the link's losses) and
+//! the checks of its numbers before anything is simulated.
+
+use crate::error::{Error, Result, Shown};
+use crate::model::sensor::SensorModel;
+use crate::model::simulate::sample_periods;
+use crate::model::{Direction, Params};
+
+crate::error::choice! {
+    /// Output format of the log.
+    pub enum LogFormat("log format") {
+        /// Comma-separated, decimal point.
+        Csv = "csv",
+        /// Semicolon-separated, decimal comma (a European Excel export).
+        CsvSemicolon = "csv-semicolon",
+        /// An Excel workbook.
+        Xlsx = "xlsx",
+    }
+}
+
+crate::error::choice! {
+    /// How the rows of a log are laid out.
+    pub enum Layout("log layout") {
+        /// PLX-DAQ's: one row a sample, `Time,Timer,millis,AcX..GyZ` in raw
+        /// counts.
+        Plxdaq = "plxdaq",
+        /// One row a sensor's sample, `Millis,Sensor,X,Y,Z`, tagged `A`
+        /// (accelerometer, g), `G` (gyro, °/s) and `M` (magnetometer, µT,
+        /// every fourth loop), as serial loggers of several sensors write.
+        Tagged = "tagged",
+    }
+}
+
+/// Everything that defines a synthetic run.
+#[derive(Debug, Clone)]
+pub struct SynthConfig {
+    /// Model parameters (docs/model.md §2–§5); their `t0` is replaced by
+    /// `rest_s`.
+    pub params: Params,
+    /// Tub direction.
+    pub direction: Direction,
+    /// Seed of the generator behind the noise, the biases, the TIMER
+    /// latency and the dropped rows.
+    pub seed: u64,
+    /// Nominal sample rate (by the device's clock), Hz.
+    pub fs: f64,
+    /// Length of the log, s, rest included.
+    pub duration_s: f64,
+    /// Rest before the tub starts, s (the model's `t0`).
+    pub rest_s: f64,
+    /// The MPU6050's mounting, ranges and error model (docs/model.md §6).
+    pub sensor: SensorModel,
+    /// Output format of the log.
+    pub format: LogFormat,
+    /// Write the rows in PLX-DAQ's `ROW,SET` ring-buffer order: the oldest
+    /// rows (2 s, at most a quarter of the log) overwritten, the newest rows
+    /// first, then the older ones.
+    pub ring_buffer: bool,
+    /// The Arduino clock's rate error, ppm (positive: its millis runs fast).
+    pub clock_ppm: f64,
+    /// Largest PC-side latency of a TIMER stamp, s (uniform 0..jitter).
+    pub timer_jitter_s: f64,
+    /// Probability that a row is lost on the serial link.
+    pub drop_rate: f64,
+    /// Whether the log has the gyro's columns (or rows).
+    pub gyro: bool,
+    /// How the rows are laid out.
+    pub layout: Layout,
+    /// The device loop's wandering period, ms: the period drifts within
+    /// ±half of this about `1/fs`, and the rows are stamped by the device's
+    /// own `millis`. `None`: a steady sample clock.
+    pub loop_jitter_ms: Option<f64>,
+    /// The drive coasts down over the log's last seconds (`t_down` there,
+    /// `tau_down` a quarter of it). `None`: the log ends at full speed.
+    pub run_down_s: Option<f64>,
+}
+
+impl SynthConfig {
+    /// The defaults `drumval synth` starts from: Table I with a realistic
+    /// motor reaction torque (`T_bias = −1 N·m`, `T_amp = 0.05 N·m`), 200 Hz,
+    /// 10 s rest then 50 s of spin, ±8 g, ±250 °/s.
+    pub fn new() -> Self {
+        let mut params = Params::paper();
+        params.T_amp = 0.05;
+        params.T_bias = -1.0;
+        Self {
+            params,
+            direction: Direction::Ccw,
+            seed: 1,
+            fs: 200.0,
+            duration_s: 60.0,
+            rest_s: 10.0,
+            sensor: SensorModel::default(),
+            format: LogFormat::Csv,
+            ring_buffer: false,
+            clock_ppm: 300.0,
+            timer_jitter_s: 0.004,
+            drop_rate: 0.002,
+            gyro: true,
+            layout: Layout::Plxdaq,
+            loop_jitter_ms: None,
+            run_down_s: None,
+        }
+    }
+
+    /// Every error source off: exact clock, no jitter, no drops, ideal sensor.
+    pub fn noiseless(mut self) -> Self {
+        self.sensor = self.sensor.ideal();
+        self.clock_ppm = 0.0;
+        self.timer_jitter_s = 0.0;
+        self.drop_rate = 0.0;
+        self
+    }
+}
+
+impl Default for SynthConfig {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// Check a configuration's numbers.
+pub(super) fn check(cfg: &SynthConfig) -> Result<()> {
+    let bad = |m: String| Err(Error::Synth(m));
+    if !(cfg.fs.is_finite() && cfg.fs > 0.0 && cfg.duration_s > cfg.rest_s && cfg.rest_s >= 0.0) {
+        return bad(format!(
+            "fs {} Hz, duration {} s, rest {} s: expected fs > 0 and duration > rest ≥ 0",
+            Shown(cfg.fs),
+            Shown(cfg.duration_s),
+            Shown(cfg.rest_s)
+        ));
+    }
+    match sample_periods(cfg.duration_s, cfg.fs) {
+        Err(m) => return bad(m),
+        // A log needs two rows to be read at all.
+        Ok(0) => {
+            return bad(format!(
+                "duration {} s at {} Hz is 1 sample: expected at least 2 (a longer duration or a higher rate)",
+                Shown(cfg.duration_s),
+                Shown(cfg.fs)
+            ))
+        }
+        Ok(_) => {}
+    }
+    if !(0.0..0.5).contains(&cfg.drop_rate) {
+        return bad(format!(
+            "drop rate {}: expected 0 ≤ rate < 0.5",
+            Shown(cfg.drop_rate)
+        ));
+    }
+    if let Some(j) = cfg.loop_jitter_ms {
+        if !(j >= 0.0 && j < 1000.0 / cfg.fs) {
+            return bad(format!(
+                "loop jitter {} ms: expected 0 ≤ jitter < the period {} ms",
+                Shown(j),
+                Shown(1000.0 / cfg.fs)
+            ));
+        }
+    }
+    if let Some(r) = cfg.run_down_s {
+        if !(r > 0.0 && r < cfg.duration_s - cfg.rest_s) {
+            return bad(format!(
+                "run-down {} s: expected 0 < run-down < the spin ({} s)",
+                Shown(r),
+                Shown(cfg.duration_s - cfg.rest_s)
+            ));
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,233 @@
+//! A synthetic run in memory: the sample instants on the PC's and the
+//! device's clocks, the model simulated at them (docs/model.md §3–§5), the
+//! MPU6050's raw counts of each row (docs/model.md §6), the rows the link
+//! drops or a ring buffer reorders, and the steady-state truth.
+
+use serde::Serialize;
+
+use super::config::{check, SynthConfig};
+use crate::error::Result;
+use crate::model::sensor::{read, Biases, Rng};
+use crate::model::simulate::simulate;
+use crate::model::{Params, SolverOptions};
+
+/// One row of the log as PLX-DAQ writes it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Row {
+    /// True sample index (0-based).
+    pub k: usize,
+    /// PC time of day, whole seconds since midnight.
+    pub time_of_day: u32,
+    /// PLX-DAQ TIMER, whole ms on the PC's clock, latency included
+    /// (written as seconds with 3 decimals).
+    pub timer_ms: u64,
+    /// The Arduino's `millis()` at the sample, ms since boot, on the
+    /// device's clock.
+    pub millis: u64,
+    /// Raw counts `AcX, AcY, AcZ, GyX, GyY, GyZ` (a
+    /// [`RawSample`](crate::model::sensor::RawSample)).
+    pub raw: [i16; 6],
+}
+
+/// The truth of a run, for checking reconstruction (`<stem>.truth.json`).
+#[derive(Debug, Clone, Serialize)]
+pub struct Truth {
+    /// Mean of α over the steady window minus its mean at rest, rad.
+    pub alpha_bias_rad: f64,
+    /// RMS of y about its steady-window mean, m.
+    pub y_rms_m: f64,
+    /// RMS of z about its steady-window mean, m.
+    pub z_rms_m: f64,
+    /// RMS of α about its steady-window mean, rad.
+    pub alpha_rms_rad: f64,
+    /// The steady window `[t0 + τ·ln 50, end of log]`, s: from the time the
+    /// tub speed is within 2 % of its final value.
+    pub steady_window_s: [f64; 2],
+    /// The rest window `[0, t0]`, s.
+    pub rest_window_s: [f64; 2],
+    /// These definitions in words, for the JSON file.
+    pub definition: &'static str,
+}
+
+/// A generated run.
+pub struct Run {
+    /// The configuration the run was made from.
+    pub config: SynthConfig,
+    /// True sample instants, s (on the PC's clock, which is taken as true).
+    pub t: Vec<f64>,
+    /// True horizontal displacement of the drum centre at `t`, m.
+    pub y: Vec<f64>,
+    /// True vertical displacement of the drum centre at `t`, m.
+    pub z: Vec<f64>,
+    /// True drum rotation at `t`, rad.
+    pub alpha: Vec<f64>,
+    /// Rows in file order.
+    pub rows: Vec<Row>,
+    /// Rows lost on the serial link (not counting those a ring buffer
+    /// overwrote).
+    pub dropped: usize,
+    /// The run's steady-state truth.
+    pub truth: Truth,
+}
+
+const START_TOD: u32 = 10 * 3600 + 15 * 60; // 10:15:00
+/// The device's `millis` at the first sample, ms since boot.
+pub(super) const BOOT_MS: f64 = 1234.0;
+
+/// The true sample instants (on the PC's clock, which is taken as true),
+/// s, and the device's own time of each, ms: every `1/fs` by the device's
+/// clock (which runs fast by `clock_ppm`), or, with a wandering loop, every
+/// loop period, which drifts within its jitter.
+fn sample_times(cfg: &SynthConfig, rng: &mut Rng) -> (Vec<f64>, Vec<f64>) {
+    let rate = 1.0 + cfg.clock_ppm * 1e-6;
+    let Some(j) = cfg.loop_jitter_ms else {
+        let n = (cfg.duration_s * cfg.fs).round() as usize + 1;
+        let t = (0..n).map(|k| k as f64 / (cfg.fs * rate)).collect();
+        let ms = (0..n).map(|k| k as f64 * 1000.0 / cfg.fs).collect();
+        return (t, ms);
+    };
+    let (period, half) = (1000.0 / cfg.fs, 0.5 * j);
+    let (mut d, mut off, mut ms) = (0.0, 0.0f64, Vec::new());
+    while d <= cfg.duration_s * 1000.0 * rate {
+        ms.push(d);
+        off = (off + 0.2 * half * (2.0 * rng.uniform() - 1.0)).clamp(-half, half);
+        d += period + off;
+    }
+    (ms.iter().map(|d| d / 1000.0 / rate).collect(), ms)
+}
+
+/// The run's parameters: the spin starts after the rest, and a run-down
+/// takes the log's last seconds.
+fn run_params(cfg: &SynthConfig) -> Params {
+    let mut params = cfg.params;
+    params.t0 = cfg.rest_s;
+    if let Some(r) = cfg.run_down_s {
+        params.t_down = cfg.duration_s - r;
+        params.tau_down = r / 4.0;
+    }
+    params
+}
+
+/// Generate a run in memory: the simulated truth and the rows of its log.
+pub fn generate(cfg: &SynthConfig) -> Result<Run> {
+    check(cfg)?;
+    let params = run_params(cfg);
+    let mut rng = Rng::new(cfg.seed);
+    let (t, device) = if cfg.loop_jitter_ms.is_some() {
+        sample_times(cfg, &mut Rng::new(cfg.seed ^ 0x5eed))
+    } else {
+        sample_times(cfg, &mut rng)
+    };
+    // The truth is made with Dormand-Prince 5(4) at 1e-10, the method the
+    // shipped data/ was made with, whatever the solvers' default.
+    let opts = SolverOptions {
+        method: crate::model::Method::Dp54,
+        rtol: 1e-10,
+        atol: 1e-13,
+        ..Default::default()
+    };
+    let tr = simulate(&params, cfg.direction, &t, &opts)?;
+    let biases = Biases::draw(&cfg.sensor, &mut rng);
+    let (mut rows, dropped) = log_rows(cfg, &t, &device, &tr, &biases, &mut rng);
+    if cfg.ring_buffer {
+        rows = ring_buffer_order(rows, cfg.fs);
+    }
+    let (y, z, alpha) = (tr.y(), tr.z(), tr.alpha());
+    let truth = truth_of(&t, &y, &z, &alpha, &params);
+    Ok(Run {
+        config: cfg.clone(),
+        t,
+        y,
+        z,
+        alpha,
+        rows,
+        dropped,
+        truth,
+    })
+}
+
+/// The log's rows in time order, with the dropped ones left out.
+fn log_rows(
+    cfg: &SynthConfig,
+    t: &[f64],
+    device: &[f64],
+    tr: &crate::model::Trajectory,
+    biases: &Biases,
+    rng: &mut Rng,
+) -> (Vec<Row>, usize) {
+    let mut rows = Vec::with_capacity(t.len());
+    let mut dropped = 0;
+    let mut last_pc = 0.0f64;
+    for (k, &tk) in t.iter().enumerate() {
+        let raw = read(
+            &cfg.sensor,
+            biases,
+            &tr.states[k],
+            &tr.accel[k],
+            cfg.fs,
+            rng,
+        );
+        let latency = cfg.timer_jitter_s * rng.uniform();
+        let lost = k > 0 && rng.uniform() < cfg.drop_rate;
+        if lost {
+            dropped += 1;
+            continue;
+        }
+        // Lines reach the PC in order: a line that is late holds up the next.
+        let pc = (tk + latency).max(last_pc);
+        last_pc = pc;
+        rows.push(Row {
+            k,
+            time_of_day: START_TOD + pc.floor() as u32,
+            timer_ms: (pc * 1000.0).round() as u64,
+            millis: (BOOT_MS + device[k]).floor() as u64,
+            raw,
+        });
+    }
+    (rows, dropped)
+}
+
+/// PLX-DAQ's `ROW,SET,2` sends the write position back to the top after
+/// `cap` rows: the oldest 2 s are overwritten, and the sheet holds the
+/// newest rows first, then the older ones.
+fn ring_buffer_order(rows: Vec<Row>, fs: f64) -> Vec<Row> {
+    let lost = ((2.0 * fs).round() as usize).min(rows.len() / 4);
+    let cap = rows.len() - lost;
+    let newest = rows[cap..].to_vec();
+    let older = rows[lost..cap].to_vec();
+    newest.into_iter().chain(older).collect()
+}
+
+/// The truth's steady-state numbers: over the window from the time the tub
+/// speed is within 2 % of its final value (`t0 + τ·ln 50`) to the end, the
+/// mean of alpha minus its rest mean (the bias), and the RMS of each signal
+/// about its window mean (the oscillation, as a high-passed measurement
+/// shows it).
+fn truth_of(t: &[f64], y: &[f64], z: &[f64], a: &[f64], p: &Params) -> Truth {
+    let t_end = t.last().copied().unwrap_or(0.0).min(p.t_down);
+    let w0 = p.t0 + p.tau * 50f64.ln();
+    let idx: Vec<usize> = (0..t.len())
+        .filter(|&i| t[i] >= w0 && t[i] <= t_end)
+        .collect();
+    let rest: Vec<usize> = (0..t.len()).filter(|&i| t[i] < p.t0).collect();
+    let mean = |v: &[f64], ix: &[usize]| {
+        if ix.is_empty() {
+            0.0
+        } else {
+            ix.iter().map(|&i| v[i]).sum::<f64>() / ix.len() as f64
+        }
+    };
+    let rms = |v: &[f64]| {
+        let m = mean(v, &idx);
+        (idx.iter().map(|&i| (v[i] - m).powi(2)).sum::<f64>() / idx.len().max(1) as f64).sqrt()
+    };
+    Truth {
+        alpha_bias_rad: mean(a, &idx) - mean(a, &rest),
+        y_rms_m: rms(y),
+        z_rms_m: rms(z),
+        alpha_rms_rad: rms(a),
+        steady_window_s: [w0, t_end],
+        rest_window_s: [0.0, p.t0],
+        definition: "steady window from t0 + tau*ln(50) (tub speed within 2 % of final) to the end or the run-down's start; bias = mean(alpha) there minus at rest; RMS about the window mean",
+    }
+}
