@@ -97,7 +97,7 @@ pub struct Cli {
 }
 
 /// The subcommands. Each one's arguments are built only when it is the
-/// one run (`defer`): building all eleven took about 0.4 ms of every start.
+/// one run (`defer`), so that a start does not pay for building all eleven.
 #[derive(Subcommand)]
 #[command(defer = true)]
 pub enum Command {
