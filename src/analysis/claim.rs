@@ -30,6 +30,8 @@ use polars::prelude::{BooleanChunked, ChunkCompareEq, DataFrame};
 use serde::Serialize;
 
 use super::statistics::{fisher_exact, t975};
+use super::summary::columns::name;
+use super::summary::row::RunStatus;
 use super::summary::Summary;
 use crate::error::{Error, Result};
 use crate::model::Direction;
@@ -178,12 +180,12 @@ fn rows_where(df: &DataFrame, col: &str, v: &str) -> Result<DataFrame> {
 /// The analysed runs, and those in the test (reliable, with a measured
 /// bias).
 fn tested(df: &DataFrame) -> Result<(DataFrame, DataFrame)> {
-    let ok = rows_where(df, "status", "ok")?;
-    let reliable = ok.column("reliable").and_then(|c| c.bool()).map_err(pe)?;
-    let measured = ok
-        .column("alpha_bias_measured_rad")
-        .map_err(pe)?
-        .is_not_null();
+    let ok = rows_where(df, name::STATUS, RunStatus::Ok.name())?;
+    let reliable = ok
+        .column(name::RELIABLE)
+        .and_then(|c| c.bool())
+        .map_err(pe)?;
+    let measured = ok.column(name::BIAS_MEASURED).map_err(pe)?.is_not_null();
     let test = ok.filter(&(reliable & &measured)).map_err(pe)?;
     Ok((ok, test))
 }
@@ -197,9 +199,12 @@ fn by_direction_frames(df: &DataFrame) -> Result<ByDirection<DataFrame>> {
     if df.height() == 0 {
         return Ok(out);
     }
-    for part in df.partition_by_stable(["direction"], true).map_err(pe)? {
+    for part in df
+        .partition_by_stable([name::DIRECTION], true)
+        .map_err(pe)?
+    {
         let d = part
-            .column("direction")
+            .column(name::DIRECTION)
             .and_then(|c| c.str())
             .map_err(pe)?
             .get(0);
@@ -339,9 +344,9 @@ fn split(dirs: &ByDirection<DataFrame>, col: &str) -> Result<ByDirection<Vec<f64
 /// The evidence of the runs in a test.
 fn evidence(test: &DataFrame) -> Result<Evidence> {
     let dirs = by_direction_frames(test)?;
-    let meas = split(&dirs, "alpha_bias_measured_rad")?;
-    let sim = split(&dirs, "alpha_bias_simulated_rad")?;
-    let sim0 = split(&dirs, "alpha_bias_simulated_no_bias_torque_rad")?;
+    let meas = split(&dirs, name::BIAS_MEASURED)?;
+    let sim = split(&dirs, name::BIAS_SIMULATED)?;
+    let sim0 = split(&dirs, name::BIAS_SIMULATED_NO_B)?;
     let (supported, p) = flips(&meas.ccw, &meas.cw);
     let (repro, sign, fraction) = model_check(&meas, &sim);
     let (repro0, sign0, fraction0) = model_check(&meas, &sim0);
@@ -371,18 +376,18 @@ fn evidence(test: &DataFrame) -> Result<Evidence> {
 /// unlabelled runs left out.
 fn per_machine(df: &DataFrame) -> Result<Vec<MachineClaim>> {
     let labelled = df
-        .filter(&df.column("machine").map_err(pe)?.is_not_null())
+        .filter(&df.column(name::MACHINE).map_err(pe)?.is_not_null())
         .map_err(pe)?;
     if labelled.height() == 0 {
         return Ok(Vec::new());
     }
     let mut out = Vec::new();
     for part in labelled
-        .partition_by_stable(["machine"], true)
+        .partition_by_stable([name::MACHINE], true)
         .map_err(pe)?
     {
         let name = part
-            .column("machine")
+            .column(name::MACHINE)
             .and_then(|c| c.str())
             .map_err(pe)?
             .get(0);
@@ -400,12 +405,15 @@ fn per_machine(df: &DataFrame) -> Result<Vec<MachineClaim>> {
 /// How often the given directions (not estimated) agree with the orbits.
 fn label_agreement(ok: &DataFrame) -> Result<LabelAgreement> {
     let src = ok
-        .column("direction_source")
+        .column(name::DIRECTION_SOURCE)
         .and_then(|c| c.str())
         .map_err(pe)?;
-    let dir = ok.column("direction").and_then(|c| c.str()).map_err(pe)?;
+    let dir = ok
+        .column(name::DIRECTION)
+        .and_then(|c| c.str())
+        .map_err(pe)?;
     let orbit = ok
-        .column("orbit_direction")
+        .column(name::ORBIT_DIRECTION)
         .and_then(|c| c.str())
         .map_err(pe)?;
     let (mut labelled, mut agree) = (0, 0);
@@ -464,12 +472,12 @@ pub fn claim(summary: &Summary) -> Result<Claim> {
     let evidence = evidence(&test)?;
     let machines = per_machine(df)?;
     let estimated = ok
-        .column("direction_source")
+        .column(name::DIRECTION_SOURCE)
         .and_then(|c| c.str())
         .map_err(pe)?
         .into_iter()
         .any(|s| s.is_some_and(|s| s.starts_with("estimated")));
-    let unlabelled = df.column("machine").map_err(pe)?.null_count();
+    let unlabelled = df.column(name::MACHINE).map_err(pe)?.null_count();
     let notes = notes(
         df.height(),
         ok.height(),

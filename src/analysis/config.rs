@@ -145,10 +145,11 @@ impl Config {
 }
 
 /// Whether the config's `[model]` table or a `KEY=VALUE` override gives
-/// each of the Eq. 47 torque's keys `T_amp`, `T_omega`, `T_bias` (a
+/// each of the Eq. 47 torque's keys `T_amp`, `T_omega`, `T_bias` (the
+/// config's keys of the `torque_*` run keys, [`super::run_keys`]; a
 /// preset's values are no such statement about a run's motor).
 pub fn torque_given(config: &Config, sets: &[String]) -> [bool; 3] {
-    ["T_amp", "T_omega", "T_bias"].map(|k| {
+    super::run_keys::torque_config_keys().map(|k| {
         config.model.contains_key(k)
             || sets
                 .iter()

@@ -2,11 +2,11 @@
 //! CSV (through polars), a workbook (`.xlsx`, `.xlsm`, `.xls`, `.ods`,
 //! through calamine as ingest reads logs) or Parquet (polars).
 //!
-//! Columns ([`COLUMNS`]): `file` (required: the log, a relative path
+//! Columns ([`columns`]): `file` (required: the log, a relative path
 //! resolved against the manifest's folder), `machine` (a label carried into
 //! the summary, for the per-machine claim), `config` (a per-run config
-//! file, resolved the same way), and the sidecar's keys
-//! ([`super::sidecar`]): `direction`, `rpm`, `unbalance_mass_kg`,
+//! file, resolved the same way), and the run keys' columns
+//! ([`super::run_keys`], which the sidecar reads too): `direction`, `rpm`, `unbalance_mass_kg`,
 //! `spin_start_s`, `accel_range_g`, `gyro_range_dps`,
 //! `sensor_position_y_m` and `sensor_position_z_m` (both or neither),
 //! `torque_amp_nm`, `torque_omega_rad_s`, `torque_bias_nm`. A blank cell
@@ -24,27 +24,26 @@ use std::path::{Path, PathBuf};
 use polars::prelude::{AnyValue, CsvReadOptions, DataFrame, DataType, ParquetReader, SerReader};
 
 use super::analyze::AnalyzeOptions;
+use super::run_keys::{by_column, check_range, KeyKind, RunKey, Slot, RUN_KEYS};
 use super::source::{Source, Sourced};
 use crate::error::ConfigError;
 use crate::model::Direction;
 
-/// The columns a manifest may have; only `file` is required.
-pub const COLUMNS: &[&str] = &[
-    "file",
-    "machine",
-    "config",
-    "direction",
-    "rpm",
-    "unbalance_mass_kg",
-    "spin_start_s",
-    "accel_range_g",
-    "gyro_range_dps",
-    "sensor_position_y_m",
-    "sensor_position_z_m",
-    "torque_amp_nm",
-    "torque_omega_rad_s",
-    "torque_bias_nm",
-];
+/// The columns a manifest has of its own, before the run keys' columns.
+const OWN_COLUMNS: [&str; 3] = ["file", "machine", "config"];
+
+/// The columns a manifest may have, in order: `file` (the only one
+/// required), `machine`, `config`, then each run key's
+/// ([`super::run_keys::RUN_KEYS`]).
+pub fn columns() -> Vec<&'static str> {
+    let keys = RUN_KEYS.iter().flat_map(|k| k.manifest.iter().copied());
+    OWN_COLUMNS.into_iter().chain(keys).collect()
+}
+
+/// The columns but `file`, as the messages list them.
+fn optional_columns() -> String {
+    columns()[1..].join(", ")
+}
 
 /// One cell of a manifest, as read.
 #[derive(Debug, Clone, PartialEq)]
@@ -85,7 +84,7 @@ pub struct Table {
     pub rows: Vec<(usize, Vec<Value>)>,
 }
 
-pub use super::sidecar::RunValues;
+pub use super::run_keys::RunValues;
 
 impl RunValues {
     /// Put these values into a run's options, each with the manifest as
@@ -209,7 +208,7 @@ pub fn from_table(path: &Path, table: Table) -> Result<Manifest, ConfigError> {
             } else {
                 table.columns.join(", ")
             },
-            COLUMNS[1..].join(", ")
+            optional_columns()
         )));
     }
     let folder = path.parent().unwrap_or(Path::new(""));
@@ -302,11 +301,12 @@ fn resolve(folder: &Path, col: &str, v: &Value) -> Result<Option<PathBuf>, Strin
     }
 }
 
-/// One column's cell into the row's values.
-fn take(values: &mut RunValues, col: &str, v: &Value) -> Result<(), String> {
-    match col {
-        "direction" => {
-            values.direction = match v {
+/// One run key's cell into the row's values.
+fn take(values: &mut RunValues, key: &RunKey, v: &Value) -> Result<(), String> {
+    let col = key.manifest[0];
+    match (key.slot)(values) {
+        Slot::Direction(d) => {
+            *d = match v {
                 Value::Blank => None,
                 other => Some(
                     label(other)
@@ -316,45 +316,40 @@ fn take(values: &mut RunValues, col: &str, v: &Value) -> Result<(), String> {
                 ),
             }
         }
-        "rpm" => values.rpm = positive(col, v)?,
-        "unbalance_mass_kg" => values.unbalance_mass_kg = positive(col, v)?,
-        "spin_start_s" => values.spin_start_s = number(col, v)?,
-        "accel_range_g" => {
-            values.accel_range_g = number(col, v)?
-                .map(crate::ingest::units::accel_range)
-                .transpose()
-                .map_err(|e| format!("column {col}: {e}"))?
+        Slot::Number(x) => {
+            *x = match key.kind {
+                KeyKind::Speed | KeyKind::Mass => positive(col, v)?,
+                kind => number(col, v)?
+                    .map(|n| check_range(kind, n))
+                    .transpose()
+                    .map_err(|e| format!("column {col}: {e}"))?,
+            }
         }
-        "gyro_range_dps" => {
-            values.gyro_range_dps = number(col, v)?
-                .map(crate::ingest::units::gyro_range)
-                .transpose()
-                .map_err(|e| format!("column {col}: {e}"))?
-        }
-        "torque_amp_nm" => values.torque_amp_nm = number(col, v)?,
-        "torque_omega_rad_s" => values.torque_omega_rad_s = number(col, v)?,
-        "torque_bias_nm" => values.torque_bias_nm = number(col, v)?,
-        _ => {}
+        Slot::Position(_) => {}
     }
     Ok(())
 }
 
-/// The sensor position from its two columns: both or neither.
-fn position(columns: &[String], cells: &[Value]) -> Result<Option<[f64; 2]>, String> {
+/// The sensor position from the two columns of `key`: both or neither.
+fn position(key: &RunKey, columns: &[String], cells: &[Value]) -> Result<Option<[f64; 2]>, String> {
     let get = |name: &str| -> Result<Option<f64>, String> {
         match columns.iter().position(|c| c == name) {
             Some(j) => number(name, cells.get(j).unwrap_or(&Value::Blank)),
             None => Ok(None),
         }
     };
-    let (y, z) = (get("sensor_position_y_m")?, get("sensor_position_z_m")?);
+    let [yc, zc] = [key.manifest[0], key.manifest[1]];
+    let (y, z) = (get(yc)?, get(zc)?);
+    let one = |blank: &str, given: &str| {
+        format!("column {blank}: blank, but {given} is given; expected both or neither")
+    };
     match (y, z) {
         (Some(y), Some(z)) => crate::model::sensor::check_position([y, z])
             .map(Some)
-            .map_err(|e| format!("columns sensor_position_y_m, sensor_position_z_m: [{y}, {z}]: {e}")),
+            .map_err(|e| format!("columns {yc}, {zc}: [{y}, {z}]: {e}")),
         (None, None) => Ok(None),
-        (Some(_), None) => Err("column sensor_position_z_m: blank, but sensor_position_y_m is given; expected both or neither".into()),
-        (None, Some(_)) => Err("column sensor_position_y_m: blank, but sensor_position_z_m is given; expected both or neither".into()),
+        (Some(_), None) => Err(one(zc, yc)),
+        (None, Some(_)) => Err(one(yc, zc)),
     }
 }
 
@@ -385,21 +380,29 @@ fn parse_row(folder: &Path, columns: &[String], n: usize, cells: &[Value]) -> Ma
                 Ok(())
             }
             "config" => resolve(folder, col, v).map(|p| row.config = p),
-            "sensor_position_y_m" | "sensor_position_z_m" => Ok(()),
-            c if COLUMNS.contains(&c) => take(&mut row.values, c, v),
-            _ if *v == Value::Blank => Ok(()),
-            c => Err(format!(
-                "column {c}: unknown column; expected file and any of: {}",
-                COLUMNS[1..].join(", ")
-            )),
+            c => match by_column(c) {
+                Some(key) if key.kind == KeyKind::Position => Ok(()),
+                Some(key) => take(&mut row.values, key, v),
+                None if *v == Value::Blank => Ok(()),
+                None => Err(format!(
+                    "column {c}: unknown column; expected file and any of: {}",
+                    optional_columns()
+                )),
+            },
         };
         if let Err(p) = res {
             problems.push(p);
         }
     }
-    match position(columns, cells) {
-        Ok(p) => row.values.sensor_position_m = p,
-        Err(p) => problems.push(p),
+    for key in RUN_KEYS.iter().filter(|k| k.kind == KeyKind::Position) {
+        match position(key, columns, cells) {
+            Ok(p) => {
+                if let Slot::Position(slot) = (key.slot)(&mut row.values) {
+                    *slot = p;
+                }
+            }
+            Err(p) => problems.push(p),
+        }
     }
     if !problems.is_empty() {
         row.problem = Some(format!("row {n}, {}", problems.join("; ")));

@@ -24,6 +24,7 @@ pub mod merge;
 pub mod metrics;
 pub mod order;
 pub mod reconstruct;
+pub mod run_keys;
 pub mod sidecar;
 pub mod source;
 pub mod statistics;

@@ -1,42 +1,19 @@
 //! The sidecar `<stem>.toml` beside a log: the lab notebook of the run.
 //!
-//! Keys (all optional): `direction` (ccw/cw), `rpm`, `unbalance_mass_kg`,
-//! `spin_start_s` (on the TIMER clock where the log has one),
-//! `accel_range_g`, `gyro_range_dps`, `sensor_position_m = [y, z]`, and the
-//! assumed Eq. 47 torque `torque_amp_nm`, `torque_omega_rad_s`,
-//! `torque_bias_nm` (B for ccw; the run's bias is s·B).
+//! Keys (all optional, declared in [`super::run_keys`]): `direction`
+//! (ccw/cw), `rpm`, `unbalance_mass_kg`, `spin_start_s` (on the TIMER clock
+//! where the log has one), `accel_range_g`, `gyro_range_dps`,
+//! `sensor_position_m = [y, z]`, and the assumed Eq. 47 torque
+//! `torque_amp_nm`, `torque_omega_rad_s`, `torque_bias_nm` (B for ccw; the
+//! run's bias is s·B).
 
 use std::path::{Path, PathBuf};
 
+use super::run_keys::{by_name, check_range, sidecar_bound, RunKey, Slot, RUN_KEYS};
 use crate::error::ConfigError;
-use crate::ingest::units::{accel_range, gyro_range};
 use crate::model::Direction;
 
-/// What a lab notebook gives for its run, each value optional: the keys a
-/// sidecar and a manifest row share.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct RunValues {
-    /// The tub direction.
-    pub direction: Option<Direction>,
-    /// The plateau speed, rpm.
-    pub rpm: Option<f64>,
-    /// The unbalance mass, kg.
-    pub unbalance_mass_kg: Option<f64>,
-    /// The spin start, s on the log's clock.
-    pub spin_start_s: Option<f64>,
-    /// The accelerometer full scale, g.
-    pub accel_range_g: Option<f64>,
-    /// The gyro full scale, °/s.
-    pub gyro_range_dps: Option<f64>,
-    /// The sensor's mount position `[y, z]`, m.
-    pub sensor_position_m: Option<[f64; 2]>,
-    /// Eq. 47 amplitude A, N·m.
-    pub torque_amp_nm: Option<f64>,
-    /// Eq. 47 frequency Ω, rad/s.
-    pub torque_omega_rad_s: Option<f64>,
-    /// Eq. 47 bias B for ccw, N·m.
-    pub torque_bias_nm: Option<f64>,
-}
+pub use super::run_keys::RunValues;
 
 /// What a sidecar says.
 #[derive(Debug, Clone, Default)]
@@ -85,80 +62,22 @@ pub fn parse(text: &str) -> Result<Sidecar, String> {
     let doc: toml::Table = text
         .parse()
         .map_err(|e: toml::de::Error| e.to_string().trim().replace('\n', " "))?;
-    let num = |k: &str| -> Result<Option<f64>, String> {
-        match doc.get(k) {
-            None => Ok(None),
-            Some(toml::Value::Float(f)) if f.is_finite() => Ok(Some(*f)),
-            Some(toml::Value::Integer(i)) => Ok(Some(*i as f64)),
-            Some(v) => Err(format!("{k} = {v}: expected a number")),
+    let mut run = RunValues::default();
+    for key in RUN_KEYS {
+        if let Some(v) = doc.get(key.name) {
+            read(key, v, &mut run)?;
         }
-    };
-    let mut run = RunValues {
-        rpm: num("rpm")?,
-        unbalance_mass_kg: num("unbalance_mass_kg")?,
-        spin_start_s: num("spin_start_s")?,
-        accel_range_g: num("accel_range_g")?
-            .map(|r| accel_range(r).map_err(|e| format!("accel_range_g: {e}")))
-            .transpose()?,
-        gyro_range_dps: num("gyro_range_dps")?
-            .map(|r| gyro_range(r).map_err(|e| format!("gyro_range_dps: {e}")))
-            .transpose()?,
-        torque_amp_nm: num("torque_amp_nm")?,
-        torque_omega_rad_s: num("torque_omega_rad_s")?,
-        torque_bias_nm: num("torque_bias_nm")?,
-        ..Default::default()
-    };
-    if let Some(v) = doc.get("direction") {
-        let d = v
-            .as_str()
-            .and_then(|s| s.parse::<Direction>().ok())
-            .ok_or_else(|| format!("direction = {v}: expected \"ccw\" or \"cw\""))?;
-        run.direction = Some(d);
     }
-    if let Some(v) = doc.get("sensor_position_m") {
-        let arr = v
-            .as_array()
-            .filter(|a| a.len() == 2)
-            .ok_or_else(|| format!("sensor_position_m = {v}: expected [y, z] in m"))?;
-        let f = |x: &toml::Value| {
-            x.as_float()
-                .or_else(|| x.as_integer().map(|i| i as f64))
-                .filter(|v| v.is_finite())
-        };
-        match (f(&arr[0]), f(&arr[1])) {
-            (Some(a), Some(b)) => {
-                let p = crate::model::sensor::check_position([a, b])
-                    .map_err(|e| format!("sensor_position_m = {v}: {e}"))?;
-                run.sensor_position_m = Some(p)
+    for key in RUN_KEYS {
+        if let Slot::Number(Some(v)) = (key.slot)(&mut run) {
+            if let Some(e) = sidecar_bound(key, *v) {
+                return Err(e);
             }
-            _ => return Err(format!("sensor_position_m = {v}: expected [y, z] in m")),
         }
     }
-    if let Some(r) = run.rpm {
-        if r <= 0.0 {
-            return Err(format!("rpm = {r}: expected a positive speed"));
-        }
-    }
-    if let Some(m) = run.unbalance_mass_kg {
-        if m < 0.0 {
-            return Err(format!("unbalance_mass_kg = {m}: expected a mass ≥ 0 kg"));
-        }
-    }
-    const KNOWN: &[&str] = &[
-        "direction",
-        "rpm",
-        "unbalance_mass_kg",
-        "spin_start_s",
-        "accel_range_g",
-        "gyro_range_dps",
-        "sensor_position_m",
-        "torque_amp_nm",
-        "torque_omega_rad_s",
-        "torque_bias_nm",
-    ];
     let unknown_keys = doc
         .keys()
-        .filter(|k| !KNOWN.contains(&k.as_str()))
+        .filter(|k| by_name(k).is_none())
         .cloned()
         .collect();
     Ok(Sidecar {
@@ -166,6 +85,39 @@ pub fn parse(text: &str) -> Result<Sidecar, String> {
         values: run,
         unknown_keys,
     })
+}
+
+/// A TOML number: a finite float or an integer.
+fn number(v: &toml::Value) -> Option<f64> {
+    v.as_float()
+        .filter(|f| f.is_finite())
+        .or_else(|| v.as_integer().map(|i| i as f64))
+}
+
+/// One key's value into `run`, or what is wrong with it.
+fn read(key: &RunKey, v: &toml::Value, run: &mut RunValues) -> Result<(), String> {
+    let k = key.name;
+    match (key.slot)(run) {
+        Slot::Direction(d) => {
+            let dir = v.as_str().and_then(|s| s.parse::<Direction>().ok());
+            *d = Some(dir.ok_or_else(|| format!("{k} = {v}: expected \"ccw\" or \"cw\""))?);
+        }
+        Slot::Number(x) => {
+            let n = number(v).ok_or_else(|| format!("{k} = {v}: expected a number"))?;
+            *x = Some(check_range(key.kind, n).map_err(|e| format!("{k}: {e}"))?);
+        }
+        Slot::Position(p) => {
+            let bad = || format!("{k} = {v}: expected [y, z] in m");
+            let arr = v.as_array().filter(|a| a.len() == 2).ok_or_else(bad)?;
+            let (Some(y), Some(z)) = (number(&arr[0]), number(&arr[1])) else {
+                return Err(bad());
+            };
+            let checked = crate::model::sensor::check_position([y, z])
+                .map_err(|e| format!("{k} = {v}: {e}"))?;
+            *p = Some(checked);
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

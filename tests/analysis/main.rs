@@ -9,6 +9,7 @@ mod analyze;
 mod batch;
 mod calibrate;
 mod fleet;
+mod names;
 mod reconstruct;
 mod synth;
 mod validation;
