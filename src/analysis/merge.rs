@@ -7,7 +7,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use super::batch::{PartInfo, Shard, PART_FORMAT};
+use super::batch::plan::{PartInfo, Shard, PART_FORMAT};
 use super::summary::Summary;
 use crate::error::{AnalysisError, Result};
 
