@@ -132,7 +132,7 @@ fn options_fingerprint<'a>(opts: impl IntoIterator<Item = &'a AnalyzeOptions>) -
 }
 
 impl Plan {
-    /// The runs of files (as [`expand_inputs`] lists them), all with the
+    /// The runs of files (as [`super::inputs::expand_inputs`] lists them), all with the
     /// same options.
     pub fn of_files(files: &[PathBuf], opts: &AnalyzeOptions) -> Self {
         let names = run_names(files.iter().map(PathBuf::as_path));

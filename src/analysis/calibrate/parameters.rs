@@ -29,7 +29,7 @@ pub(super) enum Target {
     /// Run `i`'s unbalance phase: its angle at the start `p0` plus the
     /// turn the alignment shift adds at the plateau, `p0 + s·Ω·lag`. With
     /// `p0` and `lag` as they are, the steady window sees only their sum
-    /// (correlation −0.997) and the fit stalls along it; in these
+    /// (the two correlate almost perfectly) and the fit stalls along it; in these
     /// coordinates the two are apart.
     UnbalanceAngle(usize),
     /// Run `i`'s alignment shift, s.

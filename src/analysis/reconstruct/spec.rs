@@ -139,7 +139,7 @@ pub struct Measured {
     /// Vertical displacement of the drum centre, m (high-passed: no mean).
     pub z: Vec<f64>,
     /// The α series, rad: the gyro oscillation as reconstructed, then the
-    /// series of the configured [`AlphaMethod`] ([`alpha_series`]).
+    /// series of the configured [`AlphaMethod`] ([`super::alpha_series`]).
     pub alpha: Vec<f64>,
     /// The gyro-derived oscillation alone, rad.
     pub alpha_osc: Vec<f64>,
