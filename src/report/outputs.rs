@@ -4,18 +4,14 @@
 
 crate::error::choice! {
     /// The set of files an analyze report (and each run of a batch) writes.
+    #[derive(Default)]
     pub enum Outputs("report outputs") {
         /// `metrics.json` and `report.html` (interactive, self-contained),
         /// with the static figures a reader needs to see the run at a glance.
+        #[default]
         Lean = "lean",
         /// Everything: the series (CSV), every figure as PNG and SVG, the
         /// page.
         Full = "full",
-    }
-}
-
-impl Default for Outputs {
-    fn default() -> Self {
-        Outputs::Lean
     }
 }
