@@ -19,7 +19,7 @@
 //! Where the evidence does not single out the accelerometer, ingest refuses
 //! rather than guess, and names the override.
 
-use super::columns::{ColumnSpec, Role};
+use super::spec::{ColumnSpec, Role};
 use super::units::{accel_lsb_per_g, ACCEL_RANGES_G, G};
 
 /// A column left for the sensor axes, with its values.

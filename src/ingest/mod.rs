@@ -51,10 +51,11 @@ use serde::Serialize;
 
 pub use crate::error::{IngestError, Location};
 use crate::processing::ProcessingLog;
-pub use columns::{parse_column_roles, Role, TimeKind};
-pub use spec::{Channel, Format, IngestOptions, Provenance, TimeBaseInfo};
+pub use spec::{
+    parse_column_roles, parse_tags, Channel, Format, IngestOptions, Provenance, Role, Sensor,
+    TagOption, TimeBaseInfo, TimeKind,
+};
 pub use table::Cell;
-pub use tagged::{parse_tags, Sensor, TagOption};
 pub use units::Unit;
 
 /// The fewest items a pass hands to each task of the rayon pool: smaller
@@ -105,10 +106,10 @@ impl Recording {
     /// The channel named `name`, exactly or after normalisation (case,
     /// spaces and punctuation ignored).
     pub fn channel_by_name(&self, name: &str) -> Option<&Channel> {
-        let key = columns::normalize(name);
+        let key = spec::normalize(name);
         self.channels
             .iter()
-            .find(|c| c.name == name || columns::normalize(&c.name) == key)
+            .find(|c| c.name == name || spec::normalize(&c.name) == key)
     }
     /// The sample rate, or the error that says how to give one.
     pub fn require_rate(&self) -> Result<f64, IngestError> {

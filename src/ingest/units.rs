@@ -8,7 +8,8 @@
 
 use rayon::prelude::*;
 
-use super::columns::{unit_hint, ColumnSpec, Role, TimeKind};
+use super::columns::unit_hint;
+use super::spec::{ColumnSpec, Role, TimeKind};
 use super::{Channel, IngestOptions};
 use crate::processing::ProcessingLog;
 pub use crate::sensor::{

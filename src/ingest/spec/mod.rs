@@ -1,15 +1,21 @@
 //! The types every ingest stage shares: the options that steer a read,
 //! the file format, where a recording came from, a channel and the time
-//! base's statistics. They hold data only; the stages fill them.
+//! base's statistics; and the vocabularies they are written in, the
+//! column roles (`role.rs`) and the sensor tags (`tags.rs`). They hold data
+//! only; the stages fill them.
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use serde::Serialize;
 
-use super::columns::Role;
-use super::tagged::TagOption;
 use crate::sensor::Unit;
+
+mod role;
+mod tags;
+
+pub use role::{normalize, parse_column_roles, ColumnSpec, Role, TimeKind};
+pub use tags::{parse_tags, Sensor, TagOption};
 
 /// Options that steer ingest; all optional, detection fills the rest.
 #[derive(Debug, Clone, Default)]
@@ -31,7 +37,7 @@ pub struct IngestOptions {
     /// Frequency (Hz) of the dominant tone, for filling dropped rows with a
     /// local harmonic model. Default: estimated per channel from the data.
     pub fill_frequency_hz: Option<f64>,
-    /// How rows tagged by sensor are read ([`tagged`]).
+    /// How rows tagged by sensor are read ([`TagOption`]).
     pub tags: TagOption,
 }
 
