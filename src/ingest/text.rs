@@ -8,7 +8,7 @@ use std::path::Path;
 
 use super::fast;
 use super::marks::{Marks, Unsure};
-use super::table::{shape, Cell, Location, RawTable, Shaped};
+use super::table::{shape, truncate, Cell, Location, RawTable, Shaped};
 use super::{Format, IngestError};
 use crate::processing::ProcessingLog;
 
@@ -760,24 +760,6 @@ pub fn read_text(
         short_header: shaped.header_short(),
         skipped: shaped.skipped,
     })
-}
-
-/// `s` for a message: at most `n` characters (then `...`), its control
-/// characters escaped (`\0`, `\u{1b}`), so that a binary file's bytes
-/// never reach the terminal raw.
-pub(crate) fn truncate(s: &str, n: usize) -> String {
-    let shown = |c: char| -> String {
-        if c.is_control() && c != '\t' {
-            c.escape_default().collect()
-        } else {
-            c.to_string()
-        }
-    };
-    let mut out: String = s.chars().take(n).map(shown).collect();
-    if s.chars().count() > n {
-        out.push_str("...");
-    }
-    out
 }
 
 #[cfg(test)]
