@@ -29,19 +29,14 @@
 
 pub mod columns;
 mod evidence;
-pub mod excel;
 mod harmonic;
-mod marks;
-// The cell table every reader fills, and the text reader: no API (the
-// cell type is re-exported as [`Cell`]).
-mod fast;
 mod quantile;
+mod read;
 mod resample;
 mod retime;
 pub mod spec;
 mod table;
 pub mod tagged;
-mod text;
 pub mod timebase;
 pub mod units;
 
@@ -51,6 +46,7 @@ use serde::Serialize;
 
 pub use crate::error::{IngestError, Location};
 use crate::processing::ProcessingLog;
+pub use read::excel;
 pub use spec::{
     parse_column_roles, parse_tags, Channel, Format, IngestOptions, Provenance, Role, Sensor,
     TagOption, TimeBaseInfo, TimeKind,
@@ -153,7 +149,7 @@ pub fn load(path: &Path, opts: &IngestOptions) -> Result<Recording, IngestError>
             ),
         });
     }
-    let bytes = fast::read_file(path).map_err(|source| IngestError::Io {
+    let bytes = read::read_file(path).map_err(|source| IngestError::Io {
         path: path.to_path_buf(),
         source,
     })?;
@@ -211,7 +207,7 @@ fn read_table(
                     format!("a sheet ('{sheet}') was given, but the log is text, not a workbook: it is not used"),
                 );
             }
-            text::read_text(path, bytes, log)?
+            read::read_text(path, bytes, log)?
         }
     };
     if table.rows.len() > MAX_ROWS {

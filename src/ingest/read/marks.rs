@@ -282,7 +282,7 @@ impl Marks {
     /// where a comma may be one; a grouping column, its own mark alone.
     pub(super) fn parse(&self, j: usize, s: &str, decimal_comma: bool) -> Option<f64> {
         if !has(self.grouped, j) {
-            return super::text::parse_number(s, self.comma_decimal(j, decimal_comma));
+            return super::lex::parse_number(s, self.comma_decimal(j, decimal_comma));
         }
         let comma = has(self.comma_decimal, j);
         let (decimal, group) = if comma { (b',', b'.') } else { (b'.', b',') };
@@ -300,7 +300,7 @@ impl Marks {
             .filter(|&c| c != group)
             .map(|c| if c == decimal { '.' } else { c as char })
             .collect();
-        super::text::parse_number(&plain, false)
+        super::lex::parse_number(&plain, false)
     }
 }
 

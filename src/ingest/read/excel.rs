@@ -8,9 +8,11 @@ use std::path::Path;
 
 use calamine::{Data, DataRef, Range, Reader, ReaderRef};
 
-use super::table::{column_letters, shape, Cell, DataBlock, RawTable, RowInfo, RowInfos};
-use super::text::{parse_iso, parse_number, parse_time_of_day};
-use super::{Format, IngestError};
+use super::lex::{parse_iso, parse_number, parse_time_of_day};
+use crate::error::IngestError;
+use crate::ingest::columns::names_a_column;
+use crate::ingest::spec::Format;
+use crate::ingest::table::{column_letters, shape, Cell, DataBlock, RawTable, RowInfo, RowInfos};
 use crate::processing::ProcessingLog;
 
 /// Workbook format by magic bytes and extension, or `None` for text.
@@ -253,7 +255,7 @@ fn read_workbook_inner(
         &info,
         |i| (data.loc(i), data.row_cells(i)),
         None,
-        &super::columns::names_a_column,
+        &names_a_column,
     );
     drop(info);
     if let Some(e) = shaped.header_change(path) {

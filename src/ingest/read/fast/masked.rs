@@ -1,25 +1,26 @@
 //! A line of plain decimals read from byte-class masks, on x86-64 with
-//! AVX2: the same reading as [`super::plain_line`], for lines of up to 63
+//! AVX2: the same reading as [`super::fields::plain_line`], for lines of up to 63
 //! bytes, with no byte loop deciding where a number ends.
 //!
 //! One or two 32-byte loads give, for every byte of the line, whether it is
 //! a digit, a point, the delimiter or `\n`, as bits of four masks. The
 //! fields' ends come from the delimiter mask. A field is a plain decimal
 //! where its bytes after a sign are digits and at most one point, with 1 to
-//! 15 digits: exactly the fields that [`super::plain_decimal`] reads whole.
+//! 15 digits: exactly the fields that [`super::fields::plain_decimal`] reads whole.
 //! Its digits are gathered right-aligned from two 16-byte loads, one ending
 //! at the field's end and one ending a byte earlier (which closes the gap
 //! of the point), and folded into the integer `m` by three multiply-adds
 //! of neighbours (digit pairs, then fours, then eights). The value is then
-//! `m / 10^f`, as in [`super::plain_decimal`]: one correctly rounded
+//! `m / 10^f`, as in [`super::fields::plain_decimal`]: one correctly rounded
 //! division of two exact values (Clinger's fast path), so it is bit for bit
 //! the same. Any other line (longer, or with an exponent, 16 or more
 //! digits, a stray byte, a line break past the chunk) is left to
-//! [`super::plain_line`], which decides it as before.
+//! [`super::fields::plain_line`], which decides it as before.
 
 use std::arch::x86_64::*;
 
-use super::{Fast, RowInfo, Slots, POW10};
+use super::fields::{Fast, Slots, POW10};
+use crate::ingest::table::RowInfo;
 
 /// Whether this CPU has what [`plain_line`] needs.
 pub(super) fn available() -> bool {
@@ -143,10 +144,10 @@ unsafe fn field(line: *const u8, a: usize, e: usize, m: &Masks) -> Option<f64> {
     Some(f64::from_bits(v.to_bits() | u64::from(neg) << 63))
 }
 
-/// [`super::plain_line`] for the line at `pos` of `text` (its chunk ending
+/// [`super::fields::plain_line`] for the line at `pos` of `text` (its chunk ending
 /// at `end`), where that line is short enough and every field a plain
 /// decimal of at most 15 digits or empty; `None` leaves the line to
-/// [`super::plain_line`]. Cells are stored as it goes, as there.
+/// [`super::fields::plain_line`]. Cells are stored as it goes, as there.
 ///
 /// # Safety
 /// The CPU must have AVX2 ([`available`]).
@@ -213,7 +214,7 @@ pub(super) unsafe fn plain_line(
 
 #[cfg(test)]
 mod tests {
-    use super::super::{plain_line as byte_line, Slots};
+    use super::super::fields::{plain_line as byte_line, Slots};
     use super::*;
 
     /// A field for [`random_line`]: mostly plain decimals of 0 to 17
@@ -299,7 +300,8 @@ mod tests {
             let fields_plain = body.split(d).all(|f| {
                 let digits = f.bytes().filter(u8::is_ascii_digit).count();
                 f.is_empty()
-                    || (super::super::plain_decimal(f.as_bytes()).map(|r| r.1) == Some(f.len())
+                    || (super::super::fields::plain_decimal(f.as_bytes()).map(|r| r.1)
+                        == Some(f.len())
                         && digits <= 15)
             });
             // Read by the masks: exactly the lines of plain decimals of at
