@@ -1,10 +1,23 @@
 //! Ingest: sensor logs to a [`Recording`].
 //!
-//! Stage one of the pipeline (ingest → signal → model → compare → report).
-//! A log is read into a table of cells (text sniffing for delimited text,
-//! Excel and OpenDocument through calamine in [`excel`]), its columns are
-//! given roles and units ([`columns`], [`units`]; docs/model.md §7.1), and
-//! one uniform time base is built ([`timebase`], docs/model.md §7.2). Every
+//! Stage one of the pipeline (ingest → signal → model → compare → report),
+//! itself a pipeline of stages in the order the data flows, each with its
+//! vocabulary at the bottom:
+//!
+//! - `read/`: the bytes (mapped or read), then either a workbook through
+//!   calamine ([`excel`]) or a text log: decoding, the line filter, the
+//!   dialect and decimal marks sniffed from a sample, and the fast scan of
+//!   the regular data region into the column store;
+//! - `table/`: the cells, the column store and the shape (the header
+//!   search, the data block, every skipped row with its reason);
+//! - `roles/`: which column is which (names, the evidence in a headerless
+//!   log's data, or as given; docs/model.md §7.1), and tagged logs;
+//! - [`units`]: each channel's unit, detected or given, and its clipping;
+//! - [`timebase`] and resampling: one uniform time base (docs/model.md
+//!   §7.2).
+//!
+//! [`spec`] holds the types every stage shares ([`IngestOptions`],
+//! [`Format`], [`Channel`], [`TimeBaseInfo`], the role vocabulary). Every
 //! repair is recorded in the recording's processing log.
 //!
 //! # Example
@@ -27,18 +40,20 @@
 //! # }
 //! ```
 
-pub mod columns;
-mod evidence;
 mod harmonic;
 mod quantile;
 mod read;
 mod resample;
 mod retime;
+mod roles;
 pub mod spec;
 mod table;
-pub mod tagged;
 pub mod timebase;
 pub mod units;
+
+// The role vocabulary at the path the time base and resampling import it
+// from.
+use spec as columns;
 
 use std::path::Path;
 
@@ -241,9 +256,9 @@ fn build_recording(
     mut log: ProcessingLog,
 ) -> Result<Recording, IngestError> {
     let mut table = table;
-    let cols = columns::assign(path, &table, &opts.columns, &mut log)?;
-    let tagging = tagged::detect(path, &table, &cols, &opts.tags, &mut log)?;
-    let numeric = columns::extract(path, &mut table, &cols)?;
+    let cols = roles::assign(path, &table, &opts.columns, &mut log)?;
+    let tagging = roles::tagged::detect(path, &table, &cols, &opts.tags, &mut log)?;
+    let numeric = roles::extract(path, &mut table, &cols)?;
     let rows_read = table.rows.len();
     if rows_read < 2 {
         let loc = if table.rows.is_empty() {
@@ -261,7 +276,7 @@ fn build_recording(
     // What is left of the cells (text columns) is no longer needed.
     table.rows = Default::default();
     let (cols, (time, channels_data, tb)) = match &tagging {
-        Some(t) => tagged::build(path, &cols, numeric, t, opts, &mut log)?,
+        Some(t) => roles::tagged::build(path, &cols, numeric, t, opts, &mut log)?,
         None => {
             let on_grid = timebase::build(path, &cols, numeric, rows_read, opts, &mut log)?;
             (cols, on_grid)

@@ -8,7 +8,7 @@
 
 use rayon::prelude::*;
 
-use super::columns::unit_hint;
+use super::roles::unit_hint;
 use super::spec::{ColumnSpec, Role, TimeKind};
 use super::{Channel, IngestOptions};
 use crate::processing::ProcessingLog;

@@ -10,7 +10,7 @@ use calamine::{Data, DataRef, Range, Reader, ReaderRef};
 
 use super::lex::{parse_iso, parse_number, parse_time_of_day};
 use crate::error::IngestError;
-use crate::ingest::columns::names_a_column;
+use crate::ingest::roles::names_a_column;
 use crate::ingest::spec::Format;
 use crate::ingest::table::{column_letters, shape, Cell, DataBlock, RawTable, RowInfo, RowInfos};
 use crate::processing::ProcessingLog;

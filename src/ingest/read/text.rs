@@ -15,7 +15,7 @@ use super::fast;
 use super::lines::{filter_line, LineStats};
 use super::marks::{Marks, Unsure};
 use crate::error::IngestError;
-use crate::ingest::columns::names_a_column;
+use crate::ingest::roles::names_a_column;
 use crate::ingest::spec::Format;
 use crate::ingest::table::{shape, truncate, Location, RawTable, Shaped};
 use crate::processing::ProcessingLog;

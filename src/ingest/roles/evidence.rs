@@ -1,6 +1,6 @@
 //! Roles of a headerless log's columns from evidence in the data, not from
 //! their position (docs/model.md §7.1). After the clock and the flags
-//! ([`super::columns`]), each remaining column is judged against the
+//! ([`super::assign`]), each remaining column is judged against the
 //! quietest stretch of the log (its rest):
 //!
 //! - a column equal to the magnitude `√(a²+b²+c²)` of three others is
@@ -19,8 +19,8 @@
 //! Where the evidence does not single out the accelerometer, ingest refuses
 //! rather than guess, and names the override.
 
-use super::spec::{ColumnSpec, Role};
-use super::units::{accel_lsb_per_g, ACCEL_RANGES_G, G};
+use crate::ingest::spec::{ColumnSpec, Role};
+use crate::sensor::{accel_lsb_per_g, ACCEL_RANGES_G, G};
 
 /// A column left for the sensor axes, with its values.
 pub(super) struct FreeColumn {

@@ -1,110 +1,17 @@
 //! Column roles: which column is which accelerometer or gyro axis, which is
-//! a clock. Recognised by the usual names (AcX/ax/acc_x/accel_x/X, GyX/gx/
-//! gyro_x, Timer, millis, ISO timestamps, time of day) in any case or spacing,
-//! from the evidence in the data of a headerless file (`evidence.rs`),
-//! or as given by name (`role=name`).
+//! a clock. From the kind of its cells (times, text), else from its header
+//! name ([`super::names`]), from the evidence in the data of a headerless
+//! file ([`super::evidence`]), or as given by name (`role=name`), which
+//! overrides both (docs/model.md §7.1).
 
 use std::path::Path;
 
-use super::spec::normalize;
-/// The role vocabulary at its old path, for the time base and resampling.
-pub(crate) use super::spec::{ColumnSpec, Role, TimeKind};
-use super::table::{CellRef, RawTable};
-use super::IngestError;
+use super::evidence::{self, FreeColumn};
+use super::names::{role_from_name, time_unit, unit_hint};
+use crate::error::IngestError;
+use crate::ingest::spec::{normalize, ColumnSpec, Role, TimeKind};
+use crate::ingest::table::{CellRef, RawTable};
 use crate::processing::ProcessingLog;
-
-/// The unit written in a header, like `AcX (g)` or `gyro_x[rad/s]`.
-pub fn unit_hint(name: &str) -> Option<String> {
-    let open = name.find(['(', '['])?;
-    let close = name[open..].find([')', ']'])? + open;
-    Some(name[open + 1..close].trim().to_ascii_lowercase())
-}
-
-/// The clock kind a header's time unit names: `ms`, `µs`, `s` and their
-/// spellings.
-fn time_unit(unit: &str) -> Option<TimeKind> {
-    match unit {
-        "ms" | "msec" | "millis" | "millisecond" | "milliseconds" => Some(TimeKind::Millis),
-        "us" | "µs" | "μs" | "usec" | "micros" | "microsecond" | "microseconds" => {
-            Some(TimeKind::Micros)
-        }
-        "s" | "sec" | "secs" | "second" | "seconds" => Some(TimeKind::Seconds),
-        _ => None,
-    }
-}
-
-/// Whether `name` is one drumval knows as a column's (a clock, a sensor
-/// axis, a temperature, ...).
-pub(super) fn names_a_column(name: &str) -> bool {
-    role_from_name(name).is_some()
-}
-
-fn role_from_name(name: &str) -> Option<Role> {
-    let n = normalize(name);
-    let axis = |s: &str| -> Option<char> {
-        let c = s.chars().last()?;
-        matches!(c, 'x' | 'y' | 'z').then_some(c)
-    };
-    let pick = |accel: bool, c: char| match (accel, c) {
-        (true, 'x') => Role::AccelX,
-        (true, 'y') => Role::AccelY,
-        (true, _) => Role::AccelZ,
-        (false, 'x') => Role::GyroX,
-        (false, 'y') => Role::GyroY,
-        (false, _) => Role::GyroZ,
-    };
-    match n.as_str() {
-        "timer" => return Some(Role::Time(TimeKind::Timer)),
-        "millis" | "ms" | "timems" | "millis()" | "tms" | "timemillis" | "milliseconds" => {
-            return Some(Role::Time(TimeKind::Millis))
-        }
-        "micros" | "us" | "timeus" | "microseconds" => return Some(Role::Time(TimeKind::Micros)),
-        "timestamp" | "datetime" | "iso" | "date&time" | "datetimeiso" => {
-            return Some(Role::Time(TimeKind::Iso))
-        }
-        "time" | "clock" | "timeofday" | "hhmmss" => return Some(Role::Time(TimeKind::TimeOfDay)),
-        "t" | "times" | "seconds" | "sec" | "secs" | "elapsed" | "elapseds" => {
-            return Some(Role::Time(TimeKind::Seconds))
-        }
-        "tmp" | "temp" | "temperature" | "tempc" => return Some(Role::Temperature),
-        "x" => return Some(Role::AccelX),
-        "y" => return Some(Role::AccelY),
-        "z" => return Some(Role::AccelZ),
-        _ => {}
-    }
-    let c = axis(&n)?;
-    let stem = &n[..n.len() - 1];
-    const ACCEL: &[&str] = &[
-        "a",
-        "ac",
-        "acc",
-        "accel",
-        "acceleration",
-        "accelerometer",
-        "aa",
-        "acce",
-        "lin",
-        "linacc",
-    ];
-    const GYRO: &[&str] = &[
-        "g",
-        "gy",
-        "gyr",
-        "gyro",
-        "gyroscope",
-        "w",
-        "omega",
-        "rate",
-        "angvel",
-    ];
-    if ACCEL.contains(&stem) {
-        Some(pick(true, c))
-    } else if GYRO.contains(&stem) {
-        Some(pick(false, c))
-    } else {
-        None
-    }
-}
 
 /// What kind of cells a column holds.
 #[derive(Clone, Copy, PartialEq, Debug)]
@@ -330,7 +237,7 @@ fn assign_by_evidence(table: &RawTable, cols: &mut [ColumnSpec]) -> Result<Strin
     if free.is_empty() {
         return Ok("no sensor columns".into());
     }
-    let found = super::evidence::assign(&free, cols)?;
+    let found = evidence::assign(&free, cols)?;
     let mut said = Vec::new();
     for (i, role, why) in found.roles {
         cols[i].role = role;
@@ -343,7 +250,7 @@ fn assign_by_evidence(table: &RawTable, cols: &mut [ColumnSpec]) -> Result<Strin
 
 /// Headerless: mark the first monotone column (if no clock yet) as the
 /// clock and near-constant integer columns as flags; returns the others.
-fn clocks_and_flags(table: &RawTable, cols: &mut [ColumnSpec]) -> Vec<super::evidence::FreeColumn> {
+fn clocks_and_flags(table: &RawTable, cols: &mut [ColumnSpec]) -> Vec<FreeColumn> {
     let mut clock_taken = cols.iter().any(|c| matches!(c.role, Role::Time(_)));
     let mut free = Vec::new();
     for (ci, c) in cols.iter_mut().enumerate() {
@@ -362,7 +269,7 @@ fn clocks_and_flags(table: &RawTable, cols: &mut [ColumnSpec]) -> Vec<super::evi
             c.source = "position (near-constant flag)";
             continue;
         }
-        free.push(super::evidence::FreeColumn { col: ci, values: v });
+        free.push(FreeColumn { col: ci, values: v });
     }
     free
 }
@@ -397,107 +304,4 @@ fn is_flag(finite: &[f64]) -> bool {
         best = best.max(run);
     }
     finite.len() > 10 && best * 10 >= finite.len() * 9 && finite.iter().all(|x| x.fract() == 0.0)
-}
-
-/// The numeric values of every non-text column, checked: a cell that is not
-/// a finite number in a numeric column is an error that names it. The
-/// columns are taken out of the table and converted where they lie, so no
-/// second copy of the data is made.
-pub(crate) fn extract(
-    path: &Path,
-    table: &mut RawTable,
-    cols: &[ColumnSpec],
-) -> Result<Vec<Vec<f64>>, IngestError> {
-    let mut out = Vec::with_capacity(cols.len());
-    for c in cols {
-        if c.role == Role::Text {
-            out.push(Vec::new());
-            continue;
-        }
-        let want_time = matches!(
-            c.role,
-            Role::Time(TimeKind::TimeOfDay) | Role::Time(TimeKind::Iso)
-        );
-        let mut column = table.rows.take_column(c.index);
-        if !want_time {
-            match column.into_finite_numbers() {
-                Ok(v) => {
-                    out.push(v);
-                    continue;
-                }
-                Err(back) => column = back,
-            }
-        }
-        let block = &table.rows;
-        let v = column.into_values(|i, cell| {
-            let x = match (cell, want_time) {
-                // A missing value: filled later from a local model, and reported.
-                (CellRef::Empty, _) => return Ok(f64::NAN),
-                (CellRef::Num(x), false) => x,
-                (CellRef::TimeOfDay(x), true) | (CellRef::DateTime(x), true) => x,
-                (CellRef::Num(x), true)
-                    if c.role == Role::Time(TimeKind::TimeOfDay) && (0.0..1.0).contains(&x) =>
-                {
-                    x * 86400.0
-                }
-                _ => {
-                    let expected = if want_time {
-                        if c.role == Role::Time(TimeKind::Iso) {
-                            "an ISO-8601 date-time like 2024-10-31T04:06:18.17"
-                        } else {
-                            "a time of day like 19:28:02"
-                        }
-                    } else {
-                        "a number"
-                    };
-                    return Err(IngestError::BadCell {
-                        path: path.to_path_buf(),
-                        loc: block.cell_loc(i, c.index),
-                        column: c.name.clone(),
-                        found: cell.to_cell().describe(),
-                        expected: expected.into(),
-                    });
-                }
-            };
-            if !x.is_finite() {
-                // `inf` is also what a number past the doubles' range reads as.
-                let expected = if x.is_infinite() {
-                    "a finite number (a value beyond ±1.8e308 reads as infinite; drop or repair the row)"
-                } else {
-                    "a finite number (drop or repair the row)"
-                };
-                return Err(IngestError::BadCell {
-                    path: path.to_path_buf(),
-                    loc: block.cell_loc(i, c.index),
-                    column: c.name.clone(),
-                    found: format!("{x}"),
-                    expected: expected.into(),
-                });
-            }
-            Ok(x)
-        })?;
-        out.push(v);
-    }
-    Ok(out)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn names() {
-        assert_eq!(role_from_name(" AcX"), Some(Role::AccelX));
-        assert_eq!(role_from_name("acc_y"), Some(Role::AccelY));
-        assert_eq!(role_from_name("Accel Z (g)"), Some(Role::AccelZ));
-        assert_eq!(role_from_name("GyZ"), Some(Role::GyroZ));
-        assert_eq!(role_from_name("gyro_x"), Some(Role::GyroX));
-        assert_eq!(role_from_name("gx"), Some(Role::GyroX));
-        assert_eq!(role_from_name("X"), Some(Role::AccelX));
-        assert_eq!(role_from_name("Timer"), Some(Role::Time(TimeKind::Timer)));
-        assert_eq!(role_from_name("millis"), Some(Role::Time(TimeKind::Millis)));
-        assert_eq!(role_from_name("Tmp"), Some(Role::Temperature));
-        assert_eq!(role_from_name("motor_state"), None);
-        assert_eq!(unit_hint("AcX (m/s^2)").as_deref(), Some("m/s^2"));
-    }
 }

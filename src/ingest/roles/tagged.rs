@@ -19,10 +19,14 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use super::spec::{ColumnSpec, Role, Sensor, TagOption, TimeKind};
-use super::table::{CellRef, RawTable};
-use super::timebase::OnGrid;
-use super::{IngestError, IngestOptions};
+use crate::error::IngestError;
+use crate::ingest::harmonic::{self, ToneTrack};
+use crate::ingest::resample::{spline_onto, spread};
+use crate::ingest::spec::{
+    normalize, ColumnSpec, IngestOptions, Role, Sensor, TagOption, TimeKind,
+};
+use crate::ingest::table::{CellRef, RawTable};
+use crate::ingest::timebase::{self, median_positive_step, OnGrid};
 use crate::processing::ProcessingLog;
 
 /// A tag column found: its column, its tags and what each holds, and each
@@ -152,16 +156,12 @@ pub(crate) fn detect(
         TagOption::Off => return Ok(None),
         TagOption::Given {
             column: Some(c), ..
-        } => Some(super::spec::normalize(c)),
+        } => Some(normalize(c)),
         _ => None,
     };
     let n = table.rows.len();
     for (ci, c) in cols.iter().enumerate() {
-        if c.role != Role::Text
-            || named
-                .as_ref()
-                .is_some_and(|k| *k != super::spec::normalize(&c.name))
-        {
+        if c.role != Role::Text || named.as_ref().is_some_and(|k| *k != normalize(&c.name)) {
             continue;
         }
         let Some((tags, rows)) = tag_values(table, c.index) else {
@@ -381,7 +381,7 @@ pub(crate) fn build(
     let mut sub = vec![a.stamps.clone()];
     sub.extend(a.values);
     let n = a.stamps.len();
-    let (time, mut grid_data, info) = super::timebase::build(path, &specs, sub, n, opts, log)?;
+    let (time, mut grid_data, info) = timebase::build(path, &specs, sub, n, opts, log)?;
     for (t, (tag, sensor, _)) in tagging.tags.iter().enumerate().filter(|(t, _)| *t != accel) {
         let r = rows_of(&data, clock, &value_cols, &tagging.row_tag, t as u8);
         let on = onto(&track, &seconds(kind, &r.stamps, origin), &r.values, &time);
@@ -402,12 +402,12 @@ pub(crate) fn build(
 
 /// The tone's track from the strongest of the accelerometer's rows
 /// (`values` at stamps `s`, s).
-fn tone_track(s: &[f64], values: &[Vec<f64>]) -> super::harmonic::ToneTrack {
+fn tone_track(s: &[f64], values: &[Vec<f64>]) -> ToneTrack {
     let (st, vals) = sorted(s, values);
     vals.iter()
         .filter(|v| v.iter().all(|x| x.is_finite()))
-        .max_by(|a, b| super::resample::spread(a).total_cmp(&super::resample::spread(b)))
-        .map(|v| super::harmonic::ToneTrack::from_lead(&st, v))
+        .max_by(|a, b| spread(a).total_cmp(&spread(b)))
+        .map(|v| ToneTrack::from_lead(&st, v))
         .unwrap_or_default()
 }
 
@@ -429,19 +429,14 @@ fn sorted(s: &[f64], values: &[Vec<f64>]) -> (Vec<f64>, Vec<Vec<f64>>) {
 
 /// Each value column of one tag's rows, from its own stamps `s` (s) onto
 /// the time base `time` through the accelerometer's tone `track` where it
-/// has one ([`super::harmonic`]), else by the natural cubic spline.
-fn onto(
-    track: &super::harmonic::ToneTrack,
-    s: &[f64],
-    values: &[Vec<f64>],
-    time: &[f64],
-) -> Vec<Vec<f64>> {
+/// has one ([`harmonic`]), else by the natural cubic spline.
+fn onto(track: &ToneTrack, s: &[f64], values: &[Vec<f64>], time: &[f64]) -> Vec<Vec<f64>> {
     let (st, vals) = sorted(s, values);
     vals.iter()
         .map(|v| {
-            super::harmonic::onto(track, &st, v, time)
+            harmonic::onto(track, &st, v, time)
                 .map(|(on, _)| on)
-                .or_else(|| super::resample::spline_onto(&st, v, time))
+                .or_else(|| spline_onto(&st, v, time))
                 .unwrap_or_else(|| vec![f64::NAN; time.len()])
         })
         .collect()
@@ -467,7 +462,7 @@ fn record(
             .collect();
         let mut s = seconds(kind, &raw, origin);
         s.sort_by(f64::total_cmp);
-        rates.insert(tag.clone(), 1.0 / super::timebase::median_positive_step(&s));
+        rates.insert(tag.clone(), 1.0 / median_positive_step(&s));
     }
     log.repair(
         "ingest",
