@@ -1,0 +1,235 @@
+//! Each channel's unit: configured, written in the header, or detected
+//! ([`super::detect`]); gravity at rest checked against a unit not
+//! detected from it; the accelerometer range for clipping; and the
+//! channels built, with their clipped samples ([`super::clip`]).
+
+use super::clip::{clipped_samples, detect_range_from_plateau};
+use super::detect::{detect_accel_unit, detect_gyro_unit, magnitudes, rest_magnitude};
+use crate::ingest::roles::unit_hint;
+use crate::ingest::spec::{Channel, ColumnSpec, IngestOptions, Role, TimeKind};
+use crate::processing::ProcessingLog;
+use crate::sensor::{Unit, G};
+
+/// A unit and how it was decided.
+#[derive(Clone)]
+struct UnitChoice {
+    unit: Unit,
+    /// `configured`, `from the header`, `detected: ...` or `assumed: ...`.
+    source: String,
+}
+
+impl UnitChoice {
+    /// The unit `unit`, decided as `source` says.
+    fn new(unit: Unit, source: impl Into<String>) -> Self {
+        Self {
+            unit,
+            source: source.into(),
+        }
+    }
+    /// A detector's `(unit, how)` answer.
+    fn detected((unit, source): (Unit, String)) -> Self {
+        Self { unit, source }
+    }
+}
+
+/// Give each column its unit and build the channels.
+pub fn assign_units(
+    cols: &[ColumnSpec],
+    data: Vec<Vec<f64>>,
+    opts: &IngestOptions,
+    log: &mut ProcessingLog,
+) -> Vec<Channel> {
+    let accel_idx: Vec<usize> = (0..cols.len())
+        .filter(|&i| cols[i].role.is_accel())
+        .collect();
+    let gyro_idx: Vec<usize> = (0..cols.len())
+        .filter(|&i| cols[i].role.is_gyro())
+        .collect();
+    let accel_unit = choose_accel_unit(cols, &data, &accel_idx, opts);
+    let gyro_range = opts.gyro_range_dps.unwrap_or(250.0);
+    let gyro_unit = choose_gyro_unit(cols, &data, &gyro_idx, accel_unit.as_ref(), opts);
+    if let Some(UnitChoice {
+        unit: u,
+        source: src,
+    }) = &accel_unit
+    {
+        log.detect(
+            "ingest",
+            format!("accelerometer unit {} ({src})", u.label()),
+        );
+    }
+    if let Some(choice) = &accel_unit {
+        check_gravity(&data, &accel_idx, choice, log);
+    }
+    if let Some(UnitChoice {
+        unit: u,
+        source: src,
+    }) = &gyro_unit
+    {
+        log.detect("ingest", format!("gyro unit {} ({src})", u.label()));
+    }
+    // The accelerometer range, for clipping in g or m/s².
+    let accel_range = opts
+        .accel_range_g
+        .or_else(|| accel_range_of(&data, &accel_idx, accel_unit.as_ref(), log));
+    let mut out = Vec::new();
+    for (c, d) in cols.iter().zip(data) {
+        if matches!(c.role, Role::Time(_) | Role::Text) {
+            continue;
+        }
+        let UnitChoice { unit, source } = if c.role.is_accel() {
+            accel_unit
+                .clone()
+                .unwrap_or(UnitChoice::new(Unit::Unknown, String::new()))
+        } else if c.role.is_gyro() {
+            gyro_unit
+                .clone()
+                .unwrap_or(UnitChoice::new(Unit::Unknown, String::new()))
+        } else if c.role == Role::Temperature {
+            UnitChoice::new(Unit::Celsius, "assumed")
+        } else {
+            UnitChoice::new(Unit::Unknown, String::new())
+        };
+        let clipped = clipped_samples(c.role, &d, unit, accel_range, gyro_range, opts);
+        out.push(Channel {
+            name: c.name.clone(),
+            role: c.role,
+            unit,
+            unit_source: source,
+            data: d,
+            clipped,
+        });
+    }
+    out
+}
+
+/// Warn where gravity at rest, read in the accelerometer unit `choice`
+/// (configured, from the header, or assumed), is not 1 g within 30 %: mg
+/// read as counts, m/s² labelled g, counts at another range. A unit
+/// detected from gravity agrees by construction; a log with gravity taken
+/// out (below 0.03 g at rest) has nothing to check against.
+fn check_gravity(
+    data: &[Vec<f64>],
+    accel_idx: &[usize],
+    choice: &UnitChoice,
+    log: &mut ProcessingLog,
+) {
+    if accel_idx.len() < 2 || choice.source.starts_with("detected") {
+        return;
+    }
+    let axes: Vec<&[f64]> = accel_idx.iter().map(|&i| data[i].as_slice()).collect();
+    let g = rest_magnitude(&magnitudes(&axes)) * choice.unit.to_si_factor() / G;
+    if !g.is_finite() || g < 0.03 || g.ln().abs() < 1.3f64.ln() {
+        return;
+    }
+    let cause = if g < 0.3 {
+        "either gravity was taken out of the log or the unit or the range is wrong"
+    } else {
+        "the unit or the range is likely wrong"
+    };
+    log.warn(
+        "ingest",
+        format!(
+            "the accelerometer reads {g:.3} g at rest in {} ({}), not 1 g: {cause} (mg, m/s^2 taken for g, or counts at another range); set them in the config if so",
+            choice.unit.label(),
+            choice.source
+        ),
+    );
+}
+
+/// The first unit written in the header of the columns `idx`.
+fn header_unit(cols: &[ColumnSpec], idx: &[usize]) -> Option<String> {
+    idx.iter().find_map(|&i| unit_hint(&cols[i].name))
+}
+
+/// The accelerometer unit of the columns `accel_idx`: configured, from the
+/// header, or detected from gravity; `None` without accelerometer columns.
+fn choose_accel_unit(
+    cols: &[ColumnSpec],
+    data: &[Vec<f64>],
+    accel_idx: &[usize],
+    opts: &IngestOptions,
+) -> Option<UnitChoice> {
+    if accel_idx.is_empty() {
+        None
+    } else if let Some(u) = opts.accel_unit {
+        Some(UnitChoice::new(u, "configured"))
+    } else if let Some(u) = header_unit(cols, accel_idx)
+        .and_then(|h| Unit::parse_accel(&h, opts.accel_range_g.unwrap_or(2.0)))
+    {
+        Some(UnitChoice::new(u, "from the header"))
+    } else {
+        let axes: Vec<&[f64]> = accel_idx.iter().map(|&i| data[i].as_slice()).collect();
+        Some(UnitChoice::detected(detect_accel_unit(
+            &axes,
+            opts.accel_range_g,
+        )))
+    }
+}
+
+/// The gyro unit of the columns `gyro_idx`: configured, from the header,
+/// or detected (beside the accelerometer's `accel_unit`); `None` without
+/// gyro columns.
+fn choose_gyro_unit(
+    cols: &[ColumnSpec],
+    data: &[Vec<f64>],
+    gyro_idx: &[usize],
+    accel_unit: Option<&UnitChoice>,
+    opts: &IngestOptions,
+) -> Option<UnitChoice> {
+    let gyro_range = opts.gyro_range_dps.unwrap_or(250.0);
+    if gyro_idx.is_empty() {
+        None
+    } else if let Some(u) = opts.gyro_unit {
+        Some(UnitChoice::new(u, "configured"))
+    } else if let Some(u) =
+        header_unit(cols, gyro_idx).and_then(|h| Unit::parse_gyro(&h, gyro_range))
+    {
+        Some(UnitChoice::new(u, "from the header"))
+    } else {
+        let axes: Vec<&[f64]> = gyro_idx.iter().map(|&i| data[i].as_slice()).collect();
+        Some(UnitChoice::detected(detect_gyro_unit(
+            &axes,
+            accel_unit.map(|u| u.unit),
+            gyro_range,
+        )))
+    }
+}
+
+/// The accelerometer range when not configured: the one of raw counts, or
+/// the full scale where samples in g or m/s² plateau (reported).
+fn accel_range_of(
+    data: &[Vec<f64>],
+    accel_idx: &[usize],
+    accel_unit: Option<&UnitChoice>,
+    log: &mut ProcessingLog,
+) -> Option<f64> {
+    match accel_unit {
+        Some(&UnitChoice {
+            unit: Unit::AccelCounts { range_g },
+            ..
+        }) => Some(range_g),
+        Some(&UnitChoice { unit: u, .. }) => {
+            let r = accel_idx
+                .iter()
+                .find_map(|&i| detect_range_from_plateau(&data[i], u));
+            if let Some(r) = r {
+                log.detect(
+                    "ingest",
+                    format!("accelerometer range ±{r} g (samples sit at that full scale)"),
+                );
+            }
+            r
+        }
+        None => None,
+    }
+}
+
+/// Unit of a clock column.
+pub fn time_unit(kind: TimeKind) -> Unit {
+    match kind {
+        TimeKind::Millis => Unit::Millis,
+        TimeKind::Micros => Unit::Micros,
+        _ => Unit::Seconds,
+    }
+}
