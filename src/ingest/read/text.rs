@@ -4,7 +4,7 @@
 //! pass the line filter ([`lines`](super::lines)) sniffs the dialect and
 //! each column's marks ([`dialect`](super::dialect),
 //! [`marks`](super::marks)); every line is then described and the regular
-//! data lines parsed ([`fast`](super::fast)); the shape picks the header
+//! data lines parsed ([`fast`]); the shape picks the header
 //! and the data rows, which become the table's column store.
 
 use std::path::Path;

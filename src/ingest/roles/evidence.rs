@@ -1,6 +1,6 @@
 //! Roles of a headerless log's columns from evidence in the data, not from
 //! their position (docs/model.md §7.1). After the clock and the flags
-//! ([`super::assign`]), each remaining column is judged against the
+//! ([`assign`](mod@super::assign)), each remaining column is judged against the
 //! quietest stretch of the log (its rest):
 //!
 //! - a column equal to the magnitude `√(a²+b²+c²)` of three others is

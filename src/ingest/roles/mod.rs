@@ -1,8 +1,8 @@
 //! Roles: what each column of the table holds. Header names are matched
-//! ([`names`]), every column is given a role ([`assign`]: by the kind of
+//! ([`names`]), every column is given a role ([`assign`](mod@assign): by the kind of
 //! its cells, its name, the evidence in a headerless log's data
 //! ([`evidence`]), or as given), its numbers are taken out of the table
-//! ([`extract`]), and a log whose rows are tagged by sensor is found and
+//! ([`extract`](mod@extract)), and a log whose rows are tagged by sensor is found and
 //! pivoted ([`tagged`]). The role vocabulary itself is in
 //! [`spec`](crate::ingest::spec).
 

@@ -88,7 +88,7 @@ pub struct Channel {
     pub unit: Unit,
     /// How the unit was decided: `configured`, `detected: ...`, `assumed: ...`.
     pub unit_source: String,
-    /// One sample per entry of [`Recording::time`], in `unit`.
+    /// One sample per entry of [`Recording::time`](crate::ingest::Recording::time), in `unit`.
     #[serde(skip)]
     pub data: Vec<f64>,
     /// Samples at the sensor's full scale (int16 limits or the range).

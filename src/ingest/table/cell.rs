@@ -39,7 +39,7 @@ impl Cell {
     }
 }
 
-/// A borrowed view of one cell of a [`DataBlock`].
+/// A borrowed view of one cell of a [`DataBlock`](super::DataBlock).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum CellRef<'a> {
     /// No content.

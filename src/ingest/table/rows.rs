@@ -6,7 +6,7 @@ use rayon::prelude::*;
 
 use super::cell::Cell;
 
-/// What [`shape`] needs to know of a row, in 4 bytes (a log has millions
+/// What [`shape`](super::shape()) needs to know of a row, in 4 bytes (a log has millions
 /// of rows): its width up to the last non-empty cell (at most 2^30 - 1),
 /// whether it is data-like (at least half of the non-empty cells are
 /// numbers or times, and one is) and whether it is text-like (text cells
@@ -113,8 +113,6 @@ impl FromIterator<RowInfo> for RowInfos {
         v
     }
 }
-
-/// Where the rows of a [`DataBlock`] came from, 4 bytes a row (none for
 
 /// Is a row "data-like": at least half of its non-empty cells are numbers or
 /// times, and at least one is.

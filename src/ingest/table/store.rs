@@ -10,6 +10,7 @@ use super::rows::RowSet;
 use crate::error::Location;
 use crate::ingest::POOL_CHUNK;
 
+/// Where the rows of a [`DataBlock`] came from, 4 bytes a row (none for
 /// rows on consecutive lines).
 #[derive(Debug, Clone)]
 enum RowLocs {

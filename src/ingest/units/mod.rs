@@ -5,8 +5,8 @@
 //! LSB/(°/s) (the sensor vocabulary, [`crate::sensor`], re-exported here).
 //! Where the unit is not configured it is detected from the gravity
 //! magnitude at rest (1 g in g, 9.81 in m/s², 16384/… in counts) and
-//! reported as detected ([`detect`]); samples at full scale are counted
-//! ([`clip`]); [`assign_units`] gives each channel its unit.
+//! reported as detected (`detect.rs`); samples at full scale are counted
+//! (`clip.rs`); [`assign_units`] gives each channel its unit.
 
 mod assign;
 mod clip;

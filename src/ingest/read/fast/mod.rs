@@ -2,7 +2,7 @@
 //! read in parallel chunks straight into the column store.
 //!
 //! The sniffer has the dialect and, from its sample, the data's width and
-//! which columns hold times. [`scan`] cuts the text into chunks at line
+//! which columns hold times. [`scan()`] cuts the text into chunks at line
 //! ends and runs them on the rayon pool ([`scan`](mod@scan)). A line of
 //! plain numbers is parsed up to its line break in one go
 //! ([`fields::plain_line`]; on x86-64 with AVX2 a line of up to 63 bytes
