@@ -300,7 +300,7 @@ fn accelerometer(
 
 /// The most free columns whose roles the evidence is asked for: a sensor
 /// log holds a handful, and the search over triples grows as the cube of
-/// their number (1,000 columns took 13 s).
+/// their number.
 pub const MAX_FREE_COLUMNS: usize = 64;
 
 /// The roles of the free columns of a headerless log from the evidence;

@@ -203,8 +203,7 @@ fn decode_cell(v: f64, kind: u8, texts: &[Box<str>]) -> CellRef<'_> {
 
 /// The data rows of a log, stored column by column: 8 bytes a cell and 4
 /// a row for its location (none where the rows lie on consecutive lines),
-/// so a million-row log costs about what its numbers do (a row of
-/// `Vec<Cell>` cost ~30 bytes a cell).
+/// so a million-row log costs about what its numbers do.
 #[derive(Debug, Clone)]
 pub struct DataBlock {
     locs: RowLocs,
