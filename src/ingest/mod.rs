@@ -213,8 +213,11 @@ fn read_table(
     opts: &IngestOptions,
     log: &mut ProcessingLog,
 ) -> Result<table::RawTable, IngestError> {
+    // The readers ask which header names are known column names (to tell
+    // a changed header from a row of notes) of the roles stage.
+    let names = &roles::names_a_column;
     let table = match excel::workbook_format(path, bytes) {
-        Some(fmt) => excel::read_workbook(path, bytes, fmt, opts.sheet.as_deref(), log)?,
+        Some(fmt) => excel::read_workbook(path, bytes, fmt, opts.sheet.as_deref(), names, log)?,
         None => {
             if let Some(sheet) = &opts.sheet {
                 log.warn(
@@ -222,7 +225,7 @@ fn read_table(
                     format!("a sheet ('{sheet}') was given, but the log is text, not a workbook: it is not used"),
                 );
             }
-            read::read_text(path, bytes, log)?
+            read::read_text(path, bytes, names, log)?
         }
     };
     if table.rows.len() > MAX_ROWS {

@@ -10,7 +10,6 @@ use calamine::{Data, DataRef, Range, Reader, ReaderRef};
 
 use super::lex::{parse_iso, parse_number, parse_time_of_day};
 use crate::error::IngestError;
-use crate::ingest::roles::names_a_column;
 use crate::ingest::spec::Format;
 use crate::ingest::table::{column_letters, shape, Cell, DataBlock, RawTable, RowInfo, RowInfos};
 use crate::processing::ProcessingLog;
@@ -153,12 +152,15 @@ fn quiet_panics_in_reader() {
     });
 }
 
-/// Read the data sheet of a workbook into the raw cell table.
+/// Read the data sheet of a workbook into the raw cell table;
+/// `names_a_column` tells a known column name, for a header that changes
+/// in the middle of the data.
 pub(crate) fn read_workbook(
     path: &Path,
     bytes: &[u8],
     fmt: Format,
     sheet: Option<&str>,
+    names_a_column: &dyn Fn(&str) -> bool,
     log: &mut ProcessingLog,
 ) -> Result<RawTable, IngestError> {
     // calamine has arithmetic that overflows on malformed records (found by
@@ -168,7 +170,7 @@ pub(crate) fn read_workbook(
     quiet_panics_in_reader();
     READER_ACTIVE.with(|a| a.set(true));
     let res = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        read_workbook_inner(path, bytes, fmt, sheet, log)
+        read_workbook_inner(path, bytes, fmt, sheet, names_a_column, log)
     }));
     READER_ACTIVE.with(|a| a.set(false));
     match res {
@@ -234,6 +236,7 @@ fn read_workbook_inner(
     bytes: &[u8],
     fmt: Format,
     sheet: Option<&str>,
+    names_a_column: &dyn Fn(&str) -> bool,
     log: &mut ProcessingLog,
 ) -> Result<RawTable, IngestError> {
     let mut wb = open(path, bytes, fmt)?;
@@ -255,7 +258,7 @@ fn read_workbook_inner(
         &info,
         |i| (data.loc(i), data.row_cells(i)),
         None,
-        &names_a_column,
+        names_a_column,
     );
     drop(info);
     if let Some(e) = shaped.header_change(path) {

@@ -15,7 +15,6 @@ use super::fast;
 use super::lines::{filter_line, LineStats};
 use super::marks::{Marks, Unsure};
 use crate::error::IngestError;
-use crate::ingest::roles::names_a_column;
 use crate::ingest::spec::Format;
 use crate::ingest::table::{shape, truncate, Location, RawTable, Shaped};
 use crate::processing::ProcessingLog;
@@ -70,7 +69,12 @@ fn log_filtered_lines(stats: &LineStats<'_>, log: &mut ProcessingLog) {
 /// [`shape`] over the lines `scan` described: the header (or the `LABEL`
 /// line `label`) and the data rows. Only the text-only lines (header
 /// candidates) are parsed again, and only if shape asks for their cells.
-fn shape_lines(scan: &fast::Scan<'_>, dialect: Dialect, label: Option<(Location, &str)>) -> Shaped {
+fn shape_lines(
+    scan: &fast::Scan<'_>,
+    dialect: Dialect,
+    label: Option<(Location, &str)>,
+    names_a_column: &dyn Fn(&str) -> bool,
+) -> Shaped {
     let label_cells = label.map(|(loc, l)| {
         let cells: Vec<String> = dialect
             .delim
@@ -84,7 +88,7 @@ fn shape_lines(scan: &fast::Scan<'_>, dialect: Dialect, label: Option<(Location,
         &scan.info,
         |i| scan.careful_row(i),
         label_cells,
-        &names_a_column,
+        names_a_column,
     )
 }
 
@@ -206,10 +210,12 @@ fn dialect_name(dialect: Dialect, notes: &[String], stats: &LineStats<'_>) -> St
 /// regular data lines straight into the column store; the third
 /// ([`fast::Scan::into_block`]) moves the kept rows together and parses
 /// the irregular ones among them the careful way. So a million-row log
-/// costs its bytes plus its numbers.
+/// costs its bytes plus its numbers. `names_a_column` tells a known
+/// column name, for a header that changes in the middle of the data.
 pub fn read_text(
     path: &Path,
     bytes: &[u8],
+    names_a_column: &dyn Fn(&str) -> bool,
     log: &mut ProcessingLog,
 ) -> Result<RawTable, IngestError> {
     let mut notes = Vec::new();
@@ -235,7 +241,7 @@ pub fn read_text(
     }
     log_filtered_lines(&scan.stats, log);
     let label = scan.stats.label.take();
-    let mut shaped = shape_lines(&scan, dialect, label);
+    let mut shaped = shape_lines(&scan, dialect, label, names_a_column);
     if let Some(e) = shaped.header_change(path) {
         return Err(e);
     }
