@@ -1,10 +1,23 @@
 //! Ingest: sensor logs to a [`Recording`].
 //!
-//! Stage one of the pipeline (ingest → signal → model → compare → report).
-//! A log is read into a table of cells (text sniffing for delimited text,
-//! Excel and OpenDocument through calamine in [`excel`]), its columns are
-//! given roles and units ([`columns`], [`units`]; docs/model.md §7.1), and
-//! one uniform time base is built ([`timebase`], docs/model.md §7.2). Every
+//! Stage one of the pipeline (ingest → signal → model → compare → report),
+//! itself a pipeline of stages in the order the data flows, each with its
+//! vocabulary at the bottom:
+//!
+//! - `read/`: the bytes (mapped or read), then either a workbook through
+//!   calamine ([`excel`]) or a text log: decoding, the line filter, the
+//!   dialect and decimal marks sniffed from a sample, and the fast scan of
+//!   the regular data region into the column store;
+//! - `table/`: the cells, the column store and the shape (the header
+//!   search, the data block, every skipped row with its reason);
+//! - `roles/`: which column is which (names, the evidence in a headerless
+//!   log's data, or as given; docs/model.md §7.1), and tagged logs;
+//! - [`units`]: each channel's unit, detected or given, and its clipping;
+//! - [`timebase`] and resampling: one uniform time base (docs/model.md
+//!   §7.2).
+//!
+//! [`spec`] holds the types every stage shares ([`IngestOptions`],
+//! [`Format`], [`Channel`], [`TimeBaseInfo`], the role vocabulary). Every
 //! repair is recorded in the recording's processing log.
 //!
 //! # Example
@@ -27,21 +40,12 @@
 //! # }
 //! ```
 
-pub mod columns;
-mod evidence;
-pub mod excel;
-// The tone model of the resampling, where the tagged reader finds it.
-use resample::harmonic;
-mod marks;
-// The cell table every reader fills, and the text reader: no API (the
-// cell type is re-exported as [`Cell`]).
-mod fast;
+mod read;
 mod resample;
+mod roles;
 pub mod spec;
 mod steps;
 mod table;
-pub mod tagged;
-mod text;
 pub mod timebase;
 pub mod units;
 
@@ -51,10 +55,12 @@ use serde::Serialize;
 
 pub use crate::error::{IngestError, Location};
 use crate::processing::ProcessingLog;
-pub use columns::{parse_column_roles, Role, TimeKind};
-pub use spec::{Channel, Format, IngestOptions, Provenance, TimeBaseInfo};
+pub use read::excel;
+pub use spec::{
+    parse_column_roles, parse_tags, Channel, Format, IngestOptions, Provenance, Role, Sensor,
+    TagOption, TimeBaseInfo, TimeKind,
+};
 pub use table::Cell;
-pub use tagged::{parse_tags, Sensor, TagOption};
 pub use units::Unit;
 
 /// The fewest items a pass hands to each task of the rayon pool: smaller
@@ -105,10 +111,10 @@ impl Recording {
     /// The channel named `name`, exactly or after normalisation (case,
     /// spaces and punctuation ignored).
     pub fn channel_by_name(&self, name: &str) -> Option<&Channel> {
-        let key = columns::normalize(name);
+        let key = spec::normalize(name);
         self.channels
             .iter()
-            .find(|c| c.name == name || columns::normalize(&c.name) == key)
+            .find(|c| c.name == name || spec::normalize(&c.name) == key)
     }
     /// The sample rate, or the error that says how to give one.
     pub fn require_rate(&self) -> Result<f64, IngestError> {
@@ -152,7 +158,7 @@ pub fn load(path: &Path, opts: &IngestOptions) -> Result<Recording, IngestError>
             ),
         });
     }
-    let bytes = fast::read_file(path).map_err(|source| IngestError::Io {
+    let bytes = read::read_file(path).map_err(|source| IngestError::Io {
         path: path.to_path_buf(),
         source,
     })?;
@@ -201,8 +207,11 @@ fn read_table(
     opts: &IngestOptions,
     log: &mut ProcessingLog,
 ) -> Result<table::RawTable, IngestError> {
+    // The readers ask which header names are known column names (to tell
+    // a changed header from a row of notes) of the roles stage.
+    let names = &roles::names_a_column;
     let table = match excel::workbook_format(path, bytes) {
-        Some(fmt) => excel::read_workbook(path, bytes, fmt, opts.sheet.as_deref(), log)?,
+        Some(fmt) => excel::read_workbook(path, bytes, fmt, opts.sheet.as_deref(), names, log)?,
         None => {
             if let Some(sheet) = &opts.sheet {
                 log.warn(
@@ -210,7 +219,7 @@ fn read_table(
                     format!("a sheet ('{sheet}') was given, but the log is text, not a workbook: it is not used"),
                 );
             }
-            text::read_text(path, bytes, log)?
+            read::read_text(path, bytes, names, log)?
         }
     };
     if table.rows.len() > MAX_ROWS {
@@ -244,9 +253,9 @@ fn build_recording(
     mut log: ProcessingLog,
 ) -> Result<Recording, IngestError> {
     let mut table = table;
-    let cols = columns::assign(path, &table, &opts.columns, &mut log)?;
-    let tagging = tagged::detect(path, &table, &cols, &opts.tags, &mut log)?;
-    let numeric = columns::extract(path, &mut table, &cols)?;
+    let cols = roles::assign(path, &table, &opts.columns, &mut log)?;
+    let tagging = roles::tagged::detect(path, &table, &cols, &opts.tags, &mut log)?;
+    let numeric = roles::extract(path, &mut table, &cols)?;
     let rows_read = table.rows.len();
     if rows_read < 2 {
         let loc = if table.rows.is_empty() {
@@ -264,7 +273,7 @@ fn build_recording(
     // What is left of the cells (text columns) is no longer needed.
     table.rows = Default::default();
     let (cols, (time, channels_data, tb)) = match &tagging {
-        Some(t) => tagged::build(path, &cols, numeric, t, opts, &mut log)?,
+        Some(t) => roles::tagged::build(path, &cols, numeric, t, opts, &mut log)?,
         None => {
             let on_grid = timebase::build(path, &cols, numeric, rows_read, opts, &mut log)?;
             (cols, on_grid)

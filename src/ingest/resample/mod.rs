@@ -19,12 +19,12 @@
 //! ([`retime`], step 1, whose basis the tone model shares), and the natural
 //! cubic spline with its error on a tone ([`spline`]).
 
-pub(super) mod harmonic;
+pub(crate) mod harmonic;
 mod retime;
 mod spline;
 
-use crate::ingest::columns::{ColumnSpec, Role, TimeKind};
 use crate::ingest::spec::TimeBaseInfo;
+use crate::ingest::spec::{ColumnSpec, Role, TimeKind};
 use crate::ingest::steps::{median_positive_step, OnGrid};
 use crate::processing::ProcessingLog;
 use harmonic::ToneTrack;

@@ -8,7 +8,7 @@
 //! are warned about.
 
 use crate::error::Shown;
-use crate::ingest::columns::{ColumnSpec, Role, TimeKind};
+use crate::ingest::spec::{ColumnSpec, Role, TimeKind};
 use crate::ingest::spec::{IngestOptions, TimeBaseInfo};
 use crate::processing::ProcessingLog;
 

@@ -12,7 +12,7 @@
 use rayon::prelude::*;
 
 use super::index::SampleIndex;
-use crate::ingest::columns::{ColumnSpec, Role};
+use crate::ingest::spec::{ColumnSpec, Role};
 use crate::ingest::spec::{IngestOptions, TimeBaseInfo};
 use crate::processing::ProcessingLog;
 

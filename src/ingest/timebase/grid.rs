@@ -13,7 +13,7 @@ use super::clock::{kind_name, warn_seconds_like_a_counter};
 use super::fill::fill_columns;
 use super::index::{indexed, Fitted, SampleIndex};
 use super::line::{fit_line, jitter};
-use crate::ingest::columns::{ColumnSpec, TimeKind};
+use crate::ingest::spec::{ColumnSpec, TimeKind};
 use crate::ingest::spec::{IngestOptions, TimeBaseInfo};
 use crate::ingest::steps::{OnGrid, PositiveSteps};
 use crate::processing::ProcessingLog;

@@ -45,9 +45,8 @@ use index::SampleIndex;
 use repair::{drop_duplicates, drop_unstamped, order_in_time, Deduped};
 
 use crate::error::IngestError;
-use crate::ingest::columns::ColumnSpec;
+use crate::ingest::spec::ColumnSpec;
 use crate::ingest::spec::{IngestOptions, TimeBaseInfo};
-pub(super) use crate::ingest::steps::median_positive_step;
 pub use crate::ingest::steps::OnGrid;
 use crate::processing::ProcessingLog;
 pub use fill::MAX_FILL_S;

@@ -12,8 +12,8 @@ use rayon::prelude::*;
 
 use super::fill::MAX_FILL_S;
 use crate::error::Shown;
-use crate::ingest::columns::{ColumnSpec, TimeKind};
 use crate::ingest::spec::TimeBaseInfo;
+use crate::ingest::spec::{ColumnSpec, TimeKind};
 use crate::ingest::steps::{
     backward_steps, count_steps, median_positive_step, positive_steps, spans, PositiveSteps,
 };

@@ -19,79 +19,16 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use super::columns::{ColumnSpec, Role, TimeKind};
-use super::table::{CellRef, RawTable};
-use super::timebase::OnGrid;
-use super::{IngestError, IngestOptions};
+use crate::error::IngestError;
+use crate::ingest::resample::harmonic::{self, ToneTrack};
+use crate::ingest::resample::{spline_onto, spread};
+use crate::ingest::spec::{
+    normalize, ColumnSpec, IngestOptions, Role, Sensor, TagOption, TimeKind,
+};
+use crate::ingest::steps::{median_positive_step, OnGrid};
+use crate::ingest::table::{CellRef, RawTable};
+use crate::ingest::timebase;
 use crate::processing::ProcessingLog;
-
-crate::error::choice! {
-    /// What a tag's rows hold.
-    pub enum Sensor("sensor") {
-        /// The accelerometer: its rows make the time base.
-        Accel = "accel" | "a" | "acc" | "accelerometer" | "acceleration" | "xl",
-        /// The gyro.
-        Gyro = "gyro" | "g" | "gyr" | "gyroscope" | "w",
-        /// A magnetometer: kept as `other`.
-        Magnetometer = "magnetometer" | "m" | "mag" | "compass",
-        /// Anything else: kept as `other`.
-        Other = "other",
-    }
-}
-
-/// How tagged rows are read: detected (the default), not at all, or with
-/// each tag's sensor given.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub enum TagOption {
-    /// Detect a tag column and read the tags by name.
-    #[default]
-    Detect,
-    /// No tag column: read every row as one sensor's.
-    Off,
-    /// The tags' sensors as given (`tag=sensor,...`), optionally with the
-    /// tag column's name.
-    Given {
-        /// The tag column's name, if given (`Sensor:A=accel,...`).
-        column: Option<String>,
-        /// Each tag and its sensor.
-        tags: Vec<(String, Sensor)>,
-    },
-}
-
-/// Parse `none`, or `[column:]tag=sensor,...` (`A=accel,G=gyro,M=mag`).
-pub fn parse_tags(spec: &str) -> Result<TagOption, IngestError> {
-    let err = |detail: String| IngestError::TagsSpec {
-        spec: spec.to_string(),
-        detail,
-    };
-    if spec.trim().eq_ignore_ascii_case("none") {
-        return Ok(TagOption::Off);
-    }
-    let (column, list) = match spec.split_once(':') {
-        Some((c, l)) => (Some(c.trim().to_string()), l),
-        None => (None, spec),
-    };
-    let mut tags = Vec::new();
-    for part in list.split(',').filter(|p| !p.trim().is_empty()) {
-        let (tag, sensor) = part
-            .split_once('=')
-            .ok_or_else(|| err(format!("'{part}' is not tag=sensor")))?;
-        let sensor: Sensor = sensor
-            .parse()
-            .map_err(|e: crate::error::ChoiceError| err(e.to_string()))?;
-        let tag = tag.trim().to_string();
-        if tags.iter().any(|(t, _)| *t == tag) {
-            return Err(err(format!("tag '{tag}' is named twice")));
-        }
-        tags.push((tag, sensor));
-    }
-    if tags.is_empty() {
-        return Err(err(
-            "no tag=sensor pair; expected e.g. A=accel,G=gyro,M=magnetometer, or none".into(),
-        ));
-    }
-    Ok(TagOption::Given { column, tags })
-}
 
 /// A tag column found: its column, its tags and what each holds, and each
 /// row's tag.
@@ -220,16 +157,12 @@ pub(crate) fn detect(
         TagOption::Off => return Ok(None),
         TagOption::Given {
             column: Some(c), ..
-        } => Some(super::columns::normalize(c)),
+        } => Some(normalize(c)),
         _ => None,
     };
     let n = table.rows.len();
     for (ci, c) in cols.iter().enumerate() {
-        if c.role != Role::Text
-            || named
-                .as_ref()
-                .is_some_and(|k| *k != super::columns::normalize(&c.name))
-        {
+        if c.role != Role::Text || named.as_ref().is_some_and(|k| *k != normalize(&c.name)) {
             continue;
         }
         let Some((tags, rows)) = tag_values(table, c.index) else {
@@ -449,7 +382,7 @@ pub(crate) fn build(
     let mut sub = vec![a.stamps.clone()];
     sub.extend(a.values);
     let n = a.stamps.len();
-    let (time, mut grid_data, info) = super::timebase::build(path, &specs, sub, n, opts, log)?;
+    let (time, mut grid_data, info) = timebase::build(path, &specs, sub, n, opts, log)?;
     for (t, (tag, sensor, _)) in tagging.tags.iter().enumerate().filter(|(t, _)| *t != accel) {
         let r = rows_of(&data, clock, &value_cols, &tagging.row_tag, t as u8);
         let on = onto(&track, &seconds(kind, &r.stamps, origin), &r.values, &time);
@@ -470,12 +403,12 @@ pub(crate) fn build(
 
 /// The tone's track from the strongest of the accelerometer's rows
 /// (`values` at stamps `s`, s).
-fn tone_track(s: &[f64], values: &[Vec<f64>]) -> super::harmonic::ToneTrack {
+fn tone_track(s: &[f64], values: &[Vec<f64>]) -> ToneTrack {
     let (st, vals) = sorted(s, values);
     vals.iter()
         .filter(|v| v.iter().all(|x| x.is_finite()))
-        .max_by(|a, b| super::resample::spread(a).total_cmp(&super::resample::spread(b)))
-        .map(|v| super::harmonic::ToneTrack::from_lead(&st, v))
+        .max_by(|a, b| spread(a).total_cmp(&spread(b)))
+        .map(|v| ToneTrack::from_lead(&st, v))
         .unwrap_or_default()
 }
 
@@ -497,19 +430,14 @@ fn sorted(s: &[f64], values: &[Vec<f64>]) -> (Vec<f64>, Vec<Vec<f64>>) {
 
 /// Each value column of one tag's rows, from its own stamps `s` (s) onto
 /// the time base `time` through the accelerometer's tone `track` where it
-/// has one ([`super::harmonic`]), else by the natural cubic spline.
-fn onto(
-    track: &super::harmonic::ToneTrack,
-    s: &[f64],
-    values: &[Vec<f64>],
-    time: &[f64],
-) -> Vec<Vec<f64>> {
+/// has one ([`harmonic`]), else by the natural cubic spline.
+fn onto(track: &ToneTrack, s: &[f64], values: &[Vec<f64>], time: &[f64]) -> Vec<Vec<f64>> {
     let (st, vals) = sorted(s, values);
     vals.iter()
         .map(|v| {
-            super::harmonic::onto(track, &st, v, time)
+            harmonic::onto(track, &st, v, time)
                 .map(|(on, _)| on)
-                .or_else(|| super::resample::spline_onto(&st, v, time))
+                .or_else(|| spline_onto(&st, v, time))
                 .unwrap_or_else(|| vec![f64::NAN; time.len()])
         })
         .collect()
@@ -535,7 +463,7 @@ fn record(
             .collect();
         let mut s = seconds(kind, &raw, origin);
         s.sort_by(f64::total_cmp);
-        rates.insert(tag.clone(), 1.0 / super::timebase::median_positive_step(&s));
+        rates.insert(tag.clone(), 1.0 / median_positive_step(&s));
     }
     log.repair(
         "ingest",
