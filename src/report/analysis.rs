@@ -1,13 +1,25 @@
-//! The analyze report: `metrics.json`, `measured.csv`, `simulated.csv`
-//! (the model seen like the log), `model.csv` (the model's own motion), the
-//! figures ([`super::figures`], PNG and SVG) and one self-contained
-//! `report.html` ([`super::html`]), all written into a temporary directory
-//! that is renamed into place, so a failure never leaves a mixed report.
+//! The analyze report, written into a temporary directory that is renamed
+//! into place, so a failure never leaves a mixed report. Which files, by
+//! [`Outputs`]:
+//!
+//! - lean (the default): `metrics.json` and one self-contained
+//!   `report.html` ([`super::html`]: interactive panels, the orbit and the
+//!   waterfall as images) — [`LEAN_FILES`];
+//! - full: also `measured.csv`, `simulated.csv` (the model seen like the
+//!   log), `model.csv` (the model's own motion) and every figure
+//!   ([`super::figures`]) as PNG and SVG, each embedded in the page too.
 
 use std::path::{Path, PathBuf};
 
+use super::outputs::Outputs;
 use crate::analysis::Analysis;
 use crate::error::{Error, Result};
+
+/// The files of a lean report.
+pub const LEAN_FILES: [&str; 2] = ["metrics.json", "report.html"];
+
+/// The series a full report adds, as CSV with the columns `t,y,z,alpha`.
+pub const SERIES_FILES: [&str; 3] = ["measured.csv", "simulated.csv", "model.csv"];
 
 fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
     move |source| Error::Output {
@@ -16,11 +28,17 @@ fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
     }
 }
 
-/// Write the report of `a` into `out` (replacing it whole), never over
-/// its log.
+/// Write the full report of `a` into `out` (replacing it whole), never
+/// over its log: [`write_report_with`] with [`Outputs::Full`].
 pub fn write_report(a: &Analysis, out: &Path) -> Result<Vec<PathBuf>> {
+    write_report_with(a, out, Outputs::Full)
+}
+
+/// Write the report of `a` with the files `outputs` chooses into `out`
+/// (replacing it whole), never over its log.
+pub fn write_report_with(a: &Analysis, out: &Path, outputs: Outputs) -> Result<Vec<PathBuf>> {
     crate::output::check_not_input(out, &[&a.input])?;
-    replace_dir(out, |tmp| write_into(a, tmp))
+    replace_dir(out, |tmp| write_into(a, tmp, outputs))
 }
 
 /// Fill a fresh temporary directory beside `out` with `fill`, mark it as
@@ -84,7 +102,7 @@ pub fn default_report_dir(log: &Path) -> PathBuf {
     PathBuf::from("reports").join(stem)
 }
 
-/// Analyze a log and write its report directory atomically.
+/// Analyze a log and write its full report directory atomically.
 pub fn analyze_to_dir(
     log: &Path,
     opts: &crate::analysis::AnalyzeOptions,
@@ -156,19 +174,20 @@ pub fn summary_text(a: &crate::analysis::Analysis) -> String {
     s
 }
 
-fn write_into(a: &Analysis, dir: &Path) -> Result<()> {
+fn write_into(a: &Analysis, dir: &Path, outputs: Outputs) -> Result<()> {
     let json =
         serde_json::to_string_pretty(&a.metrics()).map_err(|e| Error::Internal(e.to_string()))?;
     crate::output::write_atomic(&dir.join("metrics.json"), |w| writeln!(w, "{json}"))?;
-    let header = ["t", "y", "z", "alpha"];
-    for (name, [y, z, al]) in [
-        ("measured.csv", &a.measured),
-        ("simulated.csv", &a.simulated),
-        ("model.csv", &a.model),
-    ] {
-        crate::output::write_csv(&dir.join(name), &header, &[&a.t, y, z, al])?;
+    if outputs == Outputs::Full {
+        let header = ["t", "y", "z", "alpha"];
+        for (name, [y, z, al]) in SERIES_FILES
+            .iter()
+            .zip([&a.measured, &a.simulated, &a.model])
+        {
+            crate::output::write_csv(&dir.join(name), &header, &[&a.t, y, z, al])?;
+        }
+        super::figures::write_all(a, dir)?;
     }
-    super::figures::write_all(a, dir)?;
-    let html = super::html::render(a, dir)?;
+    let html = super::html::render(a, dir, outputs)?;
     crate::output::write_atomic(&dir.join("report.html"), |w| w.write_all(html.as_bytes()))
 }

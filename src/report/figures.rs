@@ -7,18 +7,23 @@
 //!   model's own motion beside; the residual over the whole run;
 //! - `orbit`: z against y in the steady window on equal axes, one
 //!   synchronous-averaged revolution of each side over the faint cloud;
-//! - `residual_spectrum`: the amplitude spectrum of measured minus
+//! - `residual_spectrum`: the amplitude spectrum (0-peak) of measured minus
 //!   simulated over the whole run, y and z;
-//! - `order_track`: the 1× amplitude and phase against the tub speed,
-//!   measured and simulated (Bode);
-//! - `waterfall`: the measured spectrum of y against the tub speed, with
-//!   the 1× and 2× lines and the model's natural frequencies;
+//! - `order_track`: the 1× amplitude (0-peak) and phase against the tub
+//!   speed, measured and simulated (Bode; the amplitude on a log axis when
+//!   it spans more than a decade, so that its ticks are labelled);
+//! - `waterfall`: the measured spectrum of y against the tub speed, in dB
+//!   of the 0-peak amplitude (`2|X|/Σw` of each Hann frame), with the 1×
+//!   and 2× lines and the model's natural frequencies;
 //! - `tub_speed`: the tracked speed against the drive the model ran with;
 //! - `theta`: the simulated element inclinations (Fig. 27).
+//!
+//! Each is a [`Figure`], written as files ([`Figure::write`]) or drawn to
+//! PNG bytes for a lean page ([`Figure::png`], [`LEAN_STEMS`]).
 
 use std::path::{Path, PathBuf};
 
-use super::plots::{write_figure, write_grid, Heatmap, Panel, Series};
+use super::plots::{render_png, write_figure, write_grid, Heatmap, Panel, Series};
 use crate::analysis::statistics::index_range;
 use crate::analysis::Analysis;
 use crate::error::Result;
@@ -37,28 +42,89 @@ pub const STEMS: [&str; 9] = [
     "theta",
 ];
 
-/// Write every figure of `a` into `dir`.
-pub fn write_all(a: &Analysis, dir: &Path) -> Result<Vec<PathBuf>> {
+/// The figures a lean page shows as images, beside its interactive panels:
+/// the ones those panels do not draw (an orbit, a heat map).
+pub const LEAN_STEMS: [&str; 2] = ["orbit", "waterfall"];
+
+/// One figure: its stem, its panels and how many columns they are laid out
+/// in (1: stacked, 1000 px wide and 300 px a panel; more: a grid of 500 ×
+/// 400 px cells).
+pub struct Figure {
+    /// The file name without its extension.
+    pub stem: &'static str,
+    /// The panels, row-major.
+    pub panels: Vec<Panel>,
+    /// The columns of the layout.
+    pub columns: usize,
+}
+
+impl Figure {
+    fn new(stem: &'static str, panels: Vec<Panel>, columns: usize) -> Self {
+        Self {
+            stem,
+            panels,
+            columns,
+        }
+    }
+    /// Write `dir/stem.png` and `dir/stem.svg`.
+    pub fn write(&self, dir: &Path) -> Result<Vec<PathBuf>> {
+        if self.columns == 1 {
+            write_figure(dir, self.stem, &self.panels)
+        } else {
+            write_grid(dir, self.stem, &self.panels, self.columns)
+        }
+    }
+    /// The figure as PNG bytes, as [`Figure::write`] draws it.
+    pub fn png(&self) -> Result<Vec<u8>> {
+        render_png(&self.panels, self.columns)
+    }
+}
+
+/// The tub's angle and speed (rpm) the model ran with, at its times.
+fn tub_motion(a: &Analysis) -> Vec<(f64, f64)> {
     let drive = Drive::new(&a.params, a.direction.value.sign());
-    let tub: Vec<(f64, f64)> = a
-        .trajectory
+    a.trajectory
         .t
         .iter()
         .map(|&t| {
             let (p, pd, _) = drive.motion(t);
             (p, pd.abs() * 60.0 / (2.0 * std::f64::consts::PI))
         })
-        .collect();
+        .collect()
+}
+
+/// The figure of `a` named `stem` (one of [`STEMS`]); None for another name.
+pub fn figure(a: &Analysis, stem: &str) -> Option<Figure> {
+    Some(match stem {
+        "comparison_y" => comparison(a, 0),
+        "comparison_z" => comparison(a, 1),
+        "comparison_alpha" => comparison(a, 2),
+        "orbit" => orbit(a, &tub_motion(a)),
+        "order_track" => order_track(a),
+        "waterfall" => waterfall(a, &tub_motion(a)),
+        "residual_spectrum" => residual_spectrum(a),
+        "tub_speed" => tub_speed(a, &tub_motion(a)),
+        "theta" => theta(a),
+        _ => return None,
+    })
+}
+
+/// Write every figure of `a` into `dir`.
+pub fn write_all(a: &Analysis, dir: &Path) -> Result<Vec<PathBuf>> {
+    let tub = tub_motion(a);
+    let mut figs: Vec<Figure> = (0..3).map(|j| comparison(a, j)).collect();
+    figs.extend([
+        orbit(a, &tub),
+        order_track(a),
+        waterfall(a, &tub),
+        residual_spectrum(a),
+        tub_speed(a, &tub),
+        theta(a),
+    ]);
     let mut files = Vec::new();
-    for (j, name) in ["y", "z", "alpha"].iter().enumerate() {
-        files.extend(comparison(a, dir, j, name)?);
+    for f in &figs {
+        files.extend(f.write(dir)?);
     }
-    files.extend(orbit(a, dir, &tub)?);
-    files.extend(order_track(a, dir)?);
-    files.extend(waterfall(a, dir, &tub)?);
-    files.extend(residual_spectrum(a, dir)?);
-    files.extend(tub_speed(a, dir, &tub)?);
-    files.extend(theta(a, dir)?);
     Ok(files)
 }
 
@@ -66,10 +132,10 @@ pub fn write_all(a: &Analysis, dir: &Path) -> Result<Vec<PathBuf>> {
 /// (a calibration's before and after).
 pub fn write_comparisons(a: &Analysis, dir: &Path) -> Result<Vec<PathBuf>> {
     let mut files = Vec::new();
-    for (j, name) in ["y", "z", "alpha"].iter().enumerate() {
-        files.extend(comparison(a, dir, j, name)?);
+    for j in 0..3 {
+        files.extend(comparison(a, j).write(dir)?);
     }
-    files.extend(order_track(a, dir)?);
+    files.extend(order_track(a).write(dir)?);
     Ok(files)
 }
 
@@ -90,7 +156,7 @@ fn edges(a: &Analysis) -> Vec<(f64, f64)> {
     vec![(t0, (t0 + margin).min(w0)), (w1, t1)]
 }
 
-fn comparison(a: &Analysis, dir: &Path, j: usize, name: &str) -> Result<Vec<PathBuf>> {
+fn comparison(a: &Analysis, j: usize) -> Figure {
     let (label, unit, fig) = signal(j);
     let [w0, w1] = a.windows.whole;
     let (m, s) = (&a.measured[j], &a.simulated[j]);
@@ -131,7 +197,11 @@ fn comparison(a: &Analysis, dir: &Path, j: usize, name: &str) -> Result<Vec<Path
     .with(Series::new("residual", &a.t, &residual, 3));
     res.grey = edges(a);
     res.y_range = Some(super::plots::span_range(&a.t, &residual, w0, w1));
-    write_figure(dir, &format!("comparison_{name}"), &[whole, zoom, res])
+    Figure::new(
+        ["comparison_y", "comparison_z", "comparison_alpha"][j],
+        vec![whole, zoom, res],
+        1,
+    )
 }
 
 /// One revolution of `y` and `z` averaged over the tub angle's 72 bins.
@@ -157,7 +227,7 @@ fn synchronous_average(y: &[f64], z: &[f64], p: &[f64]) -> (Vec<f64>, Vec<f64>) 
     (ys, zs)
 }
 
-fn orbit(a: &Analysis, dir: &Path, tub: &[(f64, f64)]) -> Result<Vec<PathBuf>> {
+fn orbit(a: &Analysis, tub: &[(f64, f64)]) -> Figure {
     let (lo, hi) = index_range(&a.t, a.steady.0, a.steady.1);
     let p: Vec<f64> = tub[lo..hi].iter().map(|x| x.0).collect();
     let mut panels = Vec::new();
@@ -174,10 +244,10 @@ fn orbit(a: &Analysis, dir: &Path, tub: &[(f64, f64)]) -> Result<Vec<PathBuf>> {
         panel.equal_axes = true;
         panels.push(panel);
     }
-    write_grid(dir, "orbit", &panels, 2)
+    Figure::new("orbit", panels, 2)
 }
 
-fn residual_spectrum(a: &Analysis, dir: &Path) -> Result<Vec<PathBuf>> {
+fn residual_spectrum(a: &Analysis) -> Figure {
     let fs = a.recording.timebase.sample_rate_hz.unwrap_or(1.0);
     let [w0, w1] = a.windows.whole;
     let (lo, hi) = index_range(&a.t, w0, w1);
@@ -195,7 +265,7 @@ fn residual_spectrum(a: &Analysis, dir: &Path) -> Result<Vec<PathBuf>> {
         let mut p = Panel::new(
             format!("{label}: spectrum of the residual, whole run"),
             "f [Hz]",
-            format!("amplitude [{unit}]"),
+            format!("amplitude, 0-peak [{unit}]"),
         )
         .with(Series::new(
             "measured minus simulated",
@@ -207,10 +277,21 @@ fn residual_spectrum(a: &Analysis, dir: &Path) -> Result<Vec<PathBuf>> {
         p.log_y = true;
         panels.push(p);
     }
-    write_figure(dir, "residual_spectrum", &panels)
+    Figure::new("residual_spectrum", panels, 1)
 }
 
-fn order_track(a: &Analysis, dir: &Path) -> Result<Vec<PathBuf>> {
+/// Whether the positive values span more than a decade: a log axis over
+/// less would show at most one labelled tick.
+fn spans_decades(vals: &[&[f64]]) -> bool {
+    let pos = vals
+        .iter()
+        .flat_map(|v| v.iter())
+        .filter(|v| **v > 0.0 && v.is_finite());
+    let (lo, hi) = pos.fold((f64::INFINITY, 0.0f64), |(l, h), v| (l.min(*v), h.max(*v)));
+    hi > 10.0 * lo
+}
+
+fn order_track(a: &Analysis) -> Figure {
     let o = &a.order_track;
     let mut panels = Vec::new();
     for (j, tr) in [&o.y, &o.z, &o.alpha].iter().enumerate() {
@@ -218,11 +299,11 @@ fn order_track(a: &Analysis, dir: &Path) -> Result<Vec<PathBuf>> {
         let mut amp = Panel::new(
             format!("{label}: 1x amplitude against speed"),
             "tub speed [rpm]",
-            format!("amplitude [{unit}]"),
+            format!("1x amplitude, 0-peak [{unit}]"),
         )
         .with(Series::new("measured", &o.speed_rpm, &tr.measured_amp, 0).width(2))
         .with(Series::new("simulated", &o.speed_rpm, &tr.simulated_amp, 1));
-        amp.log_y = true;
+        amp.log_y = spans_decades(&[&tr.measured_amp, &tr.simulated_amp]);
         let deg = |v: &[f64]| -> Vec<f64> { v.iter().map(|x| x.to_degrees()).collect() };
         let phase = Panel::new(
             format!("{label}: 1x phase against speed"),
@@ -238,14 +319,20 @@ fn order_track(a: &Analysis, dir: &Path) -> Result<Vec<PathBuf>> {
         ));
         panels.extend([amp, phase]);
     }
-    write_grid(dir, "order_track", &panels, 2)
+    Figure::new("order_track", panels, 2)
 }
 
-fn waterfall(a: &Analysis, dir: &Path, tub: &[(f64, f64)]) -> Result<Vec<PathBuf>> {
+fn waterfall(a: &Analysis, tub: &[(f64, f64)]) -> Figure {
     let fs = a.recording.timebase.sample_rate_hz.unwrap_or(1.0);
     let (lo, hi) = index_range(&a.t, a.spin_start_s.value, a.windows.whole[1]);
     let nper = ((2.0 * fs) as usize).max(16);
     let sg = crate::signal::stft(&a.measured[0][lo..hi], fs, nper, (nper / 4).max(1), nper);
+    // |FFT| of a Hann-windowed frame to a 0-peak amplitude: 2|X|/Σw.
+    let gain = 2.0
+        / crate::signal::spectrum::hann(nper)
+            .iter()
+            .sum::<f64>()
+            .max(1e-300);
     let fmax = (4.0 * a.f1_hz).min(0.45 * fs);
     let rows = sg
         .freqs
@@ -260,7 +347,7 @@ fn waterfall(a: &Analysis, dir: &Path, tub: &[(f64, f64)]) -> Result<Vec<PathBuf
             let i = (lo + (t * fs) as usize).min(tub.len() - 1);
             let db = m[..rows]
                 .iter()
-                .map(|v| 20.0 * v.max(1e-300).log10())
+                .map(|v| 20.0 * (v * gain).max(1e-300).log10())
                 .collect();
             (tub[i].1, db)
         })
@@ -295,13 +382,13 @@ fn waterfall(a: &Analysis, dir: &Path, tub: &[(f64, f64)]) -> Result<Vec<PathBuf
         x: rpm,
         y: sg.freqs[..rows].to_vec(),
         z: cols.into_iter().map(|c| c.1).collect(),
-        z_label: "dB re 1 m".into(),
+        z_label: "dB re 1 m, 0-peak".into(),
     });
     p.heatmap_db = true;
-    write_figure(dir, "waterfall", &[p])
+    Figure::new("waterfall", vec![p], 1)
 }
 
-fn tub_speed(a: &Analysis, dir: &Path, tub: &[(f64, f64)]) -> Result<Vec<PathBuf>> {
+fn tub_speed(a: &Analysis, tub: &[(f64, f64)]) -> Figure {
     let spun: Vec<(f64, f64)> = a
         .track
         .iter()
@@ -318,7 +405,7 @@ fn tub_speed(a: &Analysis, dir: &Path, tub: &[(f64, f64)]) -> Result<Vec<PathBuf
         ),
         None => "Eq. 48 as configured".to_string(),
     };
-    let mut p = Panel::new(format!("tub speed ({how})"), "t [s]", "speed [rpm]")
+    let mut p = Panel::new(format!("tub speed ({how})"), "t [s]", "tub speed [rpm]")
         .with(Series::points(
             "tracked (dominant frequency, 2 s frames)",
             &tt,
@@ -327,10 +414,10 @@ fn tub_speed(a: &Analysis, dir: &Path, tub: &[(f64, f64)]) -> Result<Vec<PathBuf
         ))
         .with(Series::new("the model's drive", &a.trajectory.t, &model, 1).width(2));
     p.shade = Some((a.steady.0, a.steady.1, "steady window".into()));
-    write_figure(dir, "tub_speed", &[p])
+    Figure::new("tub_speed", vec![p], 1)
 }
 
-fn theta(a: &Analysis, dir: &Path) -> Result<Vec<PathBuf>> {
+fn theta(a: &Analysis) -> Figure {
     let mut th = Panel::new(
         "element inclination, simulated (Fig. 27)",
         "t [s]",
@@ -347,5 +434,5 @@ fn theta(a: &Analysis, dir: &Path) -> Result<Vec<PathBuf>> {
         th = th.with(Series::new(format!("theta{} ({name})", i + 1), &a.t, &v, i));
     }
     th.shade = Some((a.steady.0, a.steady.1, "steady window".into()));
-    write_figure(dir, "theta", &[th])
+    Figure::new("theta", vec![th], 1)
 }

@@ -1,13 +1,17 @@
-//! `report.html`: one self-contained page (the figures embedded as PNG
-//! data) with the run, the excitation and where each of its values came
-//! from, the steady-window comparison, the validation scores of every
-//! window (docs/model.md §9), the alpha bias, the warnings, the figures and
-//! the processing log.
+//! `report.html`: one self-contained page with the run, the excitation and
+//! where each of its values came from, the steady-window comparison, the
+//! validation scores of every window (docs/model.md §9), the alpha bias,
+//! the warnings, the interactive panels ([`super::interactive`]), the
+//! static figures (embedded as PNG data: every one in a full report, only
+//! [`super::figures::LEAN_STEMS`] in a lean one) and the processing log.
+//! Nothing on it is fetched: its Content-Security-Policy forbids it.
+//! Amplitudes carry their convention: RMS where RMS, 0-peak for orders.
 
 use std::fmt::Write;
 use std::path::Path;
 
-use super::figures::STEMS;
+use super::figures::{figure, LEAN_STEMS, STEMS};
+use super::outputs::Outputs;
 use super::plots::png::data_uri;
 use crate::analysis::metrics::Metrics;
 use crate::analysis::validate::{Scores, SignalValidation};
@@ -107,7 +111,7 @@ fn excitation_table(h: &mut String, m: &Metrics) {
 }
 
 fn comparison_table(h: &mut String, a: &Analysis) {
-    h.push_str("<h2>Comparison (steady window)</h2><table><tr><th>signal</th><th>RMS measured</th><th>RMS simulated</th><th>ratio</th><th>RMS error</th><th>NRMSE</th><th>correlation</th><th>lag [s]</th><th>1x amp measured</th><th>1x amp simulated</th></tr>");
+    h.push_str("<h2>Comparison (steady window)</h2><table><tr><th>signal</th><th>RMS measured</th><th>RMS simulated</th><th>ratio</th><th>RMS error</th><th>NRMSE</th><th>correlation</th><th>lag [s]</th><th>1x amp measured, 0-peak</th><th>1x amp simulated, 0-peak</th></tr>");
     for (j, name) in ["y [m]", "z [m]", "alpha [rad]"].iter().enumerate() {
         let c = &a.comparison[j];
         let _ = write!(
@@ -183,25 +187,48 @@ fn bias_and_warnings(h: &mut String, a: &Analysis) {
     }
 }
 
-fn figures(h: &mut String, dir: &Path) -> Result<()> {
+fn figure_img(h: &mut String, stem: &str, png: &[u8]) {
+    let _ = write!(
+        h,
+        "<div class=\"fig\"><img alt=\"{stem}\" src=\"{}\"></div>",
+        data_uri(png)
+    );
+}
+
+/// The static figures: in a full report every one, read from `dir`; in a
+/// lean one those the interactive panels do not draw, drawn here.
+fn figures(h: &mut String, a: &Analysis, dir: &Path, outputs: Outputs) -> Result<()> {
     h.push_str("<h2>Figures</h2>");
-    for stem in STEMS {
-        let p = dir.join(format!("{stem}.png"));
-        let png = std::fs::read(&p).map_err(|e| Error::output(&p, e))?;
-        let _ = write!(
-            h,
-            "<div class=\"fig\"><img alt=\"{stem}\" src=\"{}\"></div>",
-            data_uri(&png)
-        );
+    match outputs {
+        Outputs::Full => {
+            h.push_str("<p>Each is also in this directory as PNG and SVG.</p>");
+            for stem in STEMS {
+                let p = dir.join(format!("{stem}.png"));
+                let png = std::fs::read(&p).map_err(|e| Error::output(&p, e))?;
+                figure_img(h, stem, &png);
+            }
+        }
+        Outputs::Lean => {
+            h.push_str("<p>The orbit and the waterfall, which the panels above do not draw; <code>--outputs full</code> writes every figure as PNG and SVG.</p>");
+            for stem in LEAN_STEMS {
+                let fig =
+                    figure(a, stem).ok_or_else(|| Error::Internal(format!("no figure {stem}")))?;
+                figure_img(h, stem, &fig.png()?);
+            }
+        }
     }
     Ok(())
 }
 
-/// The page of `a`, whose figures are already in `dir`.
-pub fn render(a: &Analysis, dir: &Path) -> Result<String> {
+/// The page of `a`; in a full report its figures are already in `dir`.
+pub fn render(a: &Analysis, dir: &Path, outputs: Outputs) -> Result<String> {
     let m = a.metrics();
     let mut h = String::new();
-    let _ = write!(h, "<!DOCTYPE html><html><head><meta charset=\"utf-8\"><title>drumval report</title><style>{STYLE}</style></head><body>");
+    let _ = write!(
+        h,
+        "<!DOCTYPE html><html><head><meta charset=\"utf-8\">{}<title>drumval report</title><style>{STYLE}</style></head><body>",
+        super::interactive::head()
+    );
     let _ = write!(
         h,
         "<h1>drumval report: {}</h1>",
@@ -215,7 +242,8 @@ pub fn render(a: &Analysis, dir: &Path) -> Result<String> {
     comparison_table(&mut h, a);
     validation_table(&mut h, &m);
     bias_and_warnings(&mut h, a);
-    figures(&mut h, dir)?;
+    h.push_str(&super::interactive::section(a)?);
+    figures(&mut h, a, dir, outputs)?;
     h.push_str("<h2>Processing log</h2><ol>");
     for s in a.log.steps() {
         let _ = write!(

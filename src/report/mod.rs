@@ -9,9 +9,12 @@ pub mod batch;
 pub mod calibration;
 pub mod figures;
 pub mod html;
+pub mod interactive;
 pub mod outputs;
 pub mod plots;
 pub mod simulation;
 
-pub use analysis::{analyze_to_dir, default_report_dir, summary_text, write_report};
+pub use analysis::{
+    analyze_to_dir, default_report_dir, summary_text, write_report, write_report_with,
+};
 pub use outputs::Outputs;

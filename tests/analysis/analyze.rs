@@ -21,12 +21,19 @@ fn truth(stem: &str) -> serde_json::Value {
 }
 
 fn analyze(file: &str, out: &std::path::Path) -> serde_json::Value {
-    let (code, stdout, err) = common::drumval(&[
+    analyze_with(file, out, &[])
+}
+
+fn analyze_with(file: &str, out: &std::path::Path, extra: &[&str]) -> serde_json::Value {
+    let log = data(file);
+    let mut args = vec![
         "analyze",
-        data(file).to_str().unwrap(),
+        log.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
-    ]);
+    ];
+    args.extend_from_slice(extra);
+    let (code, stdout, err) = common::drumval(&args);
     assert_eq!(code, 0, "{file}: {err}");
     assert!(stdout.contains("alpha bias"), "{stdout}");
     serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap()
@@ -242,19 +249,39 @@ fn without_declipping_the_clipped_run_is_unreliable() {
     std::fs::remove_dir_all(&out).ok();
 }
 
+/// The files of a report directory, sorted, with the marker.
+fn listing(out: &std::path::Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+/// By default a report is lean: exactly the metrics and the page.
+#[test]
+fn the_default_report_is_lean() {
+    let out = std::env::temp_dir().join(format!("drumval-anlean-{}", std::process::id()));
+    analyze("run1.csv", &out);
+    assert_eq!(listing(&out), [".drumval", "metrics.json", "report.html"]);
+    std::fs::remove_dir_all(&out).ok();
+}
+
 #[test]
 fn the_report_has_every_file_and_the_html_is_self_contained() {
     let out = std::env::temp_dir().join(format!("drumval-an1-{}", std::process::id()));
-    analyze("run1.csv", &out);
-    for f in [
-        "metrics.json",
-        "measured.csv",
-        "simulated.csv",
-        "model.csv",
-        "report.html",
-    ] {
-        assert!(out.join(f).is_file(), "{f}");
+    analyze_with("run1.csv", &out, &["--outputs", "full"]);
+    let mut want: Vec<String> = [".drumval", "metrics.json", "report.html"]
+        .iter()
+        .chain(&["measured.csv", "simulated.csv", "model.csv"])
+        .map(|s| s.to_string())
+        .collect();
+    for p in drumval::report::figures::STEMS {
+        want.extend([format!("{p}.png"), format!("{p}.svg")]);
     }
+    want.sort();
+    assert_eq!(listing(&out), want, "every file of a full report");
     for p in drumval::report::figures::STEMS {
         for ext in ["png", "svg"] {
             assert!(
@@ -294,7 +321,7 @@ fn the_report_has_every_file_and_the_html_is_self_contained() {
         "legend, labels, shading"
     );
     // Rerunning replaces the report whole, leaving no temporary directory.
-    analyze("run1.csv", &out);
+    analyze_with("run1.csv", &out, &["--outputs", "full"]);
     let parent = out.parent().unwrap();
     let name = out.file_name().unwrap().to_string_lossy().into_owned();
     assert!(std::fs::read_dir(parent).unwrap().all(|e| !e

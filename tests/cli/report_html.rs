@@ -1,6 +1,7 @@
 //! `report.html` as a reader sees it: headless Chromium opens a copy of the
-//! report with a checking script added, and the test reads the script's
-//! verdict from the dumped DOM. The page loads with no script or resource
+//! full report (every static figure embedded) with a checking script
+//! added, and the test reads the script's verdict from the dumped DOM
+//! (`interactive_report.rs` drives the lean page's panels). The page loads with no script or resource
 //! error, every figure (`.fig svg`, `.fig img`, `figure svg`, `figure img`)
 //! has a non-zero box and every image decoded, nothing on the page is marked
 //! as an error, and the report is self-contained (no http(s) resource).
@@ -91,10 +92,10 @@ const CHECK_SCRIPT: &str = r##"<script>
 "##;
 
 /// A scratch directory removed when the test ends, passed or failed.
-struct TempDir(PathBuf);
+pub(crate) struct TempDir(pub(crate) PathBuf);
 
 impl TempDir {
-    fn new(tag: &str) -> Self {
+    pub(crate) fn new(tag: &str) -> Self {
         let p = std::env::temp_dir().join(format!("drumval-{tag}-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&p);
         std::fs::create_dir_all(&p).expect("create temp dir");
@@ -113,7 +114,7 @@ const NO_CHROMIUM: &str =
 
 /// `DRUMVAL_CHROMIUM`, else /usr/bin/chromium, else `chromium` or
 /// `chromium-browser` on PATH. Absent: the test fails, it never skips.
-fn chromium() -> PathBuf {
+pub(crate) fn chromium() -> PathBuf {
     if let Some(p) = std::env::var_os("DRUMVAL_CHROMIUM").filter(|p| !p.is_empty()) {
         let p = PathBuf::from(p);
         assert!(
@@ -140,7 +141,7 @@ fn chromium() -> PathBuf {
 }
 
 /// The last `n` characters of `s`, for an assertion message.
-fn tail(s: &str, n: usize) -> &str {
+pub(crate) fn tail(s: &str, n: usize) -> &str {
     let start = s.len().saturating_sub(n);
     let start = (start..=s.len())
         .find(|&i| s.is_char_boundary(i))
@@ -148,15 +149,15 @@ fn tail(s: &str, n: usize) -> &str {
     &s[start..]
 }
 
-struct Rendered {
-    dom: String,
-    stderr: String,
-    elapsed: Duration,
+pub(crate) struct Rendered {
+    pub(crate) dom: String,
+    pub(crate) stderr: String,
+    pub(crate) elapsed: Duration,
 }
 
 /// `chromium --headless --dump-dom file://<page>`, in its own process group
 /// with a fresh profile, killed (the whole group) after 60 s.
-fn render(page: &Path, scratch: &Path) -> Rendered {
+pub(crate) fn render(page: &Path, scratch: &Path) -> Rendered {
     use std::os::unix::process::CommandExt;
     let bin = chromium();
     let profile = scratch.join("profile");
@@ -227,7 +228,7 @@ fn render(page: &Path, scratch: &Path) -> Rendered {
 }
 
 /// Undo the escaping of text content in serialised HTML.
-fn unescape(s: &str) -> String {
+pub(crate) fn unescape(s: &str) -> String {
     s.replace("&lt;", "<")
         .replace("&gt;", ">")
         .replace("&quot;", "\"")
@@ -236,10 +237,34 @@ fn unescape(s: &str) -> String {
         .replace("&amp;", "&")
 }
 
+/// `html` with the text of every `/* ... */` comment inside a `<script>`
+/// element blanked (byte for byte, so offsets hold): a URL in a script's
+/// comment (a vendored library's banner) is never fetched.
+fn without_script_comments(html: &str) -> String {
+    let mut b = html.as_bytes().to_vec();
+    let lower = html.to_ascii_lowercase();
+    let mut from = 0;
+    while let Some(open) = lower[from..].find("<script").map(|i| i + from) {
+        let end = lower[open..]
+            .find("</script")
+            .map_or(lower.len(), |i| i + open);
+        let mut at = open;
+        while let Some(c) = lower[at..end].find("/*").map(|i| i + at) {
+            let close = lower[c + 2..end].find("*/").map_or(end, |i| i + c + 2);
+            b[c + 2..close].fill(b' ');
+            at = (close + 2).min(end);
+        }
+        from = end.max(open + 1);
+    }
+    String::from_utf8_lossy(&b).into_owned()
+}
+
 /// http(s) or protocol-relative URLs that would make the page load
 /// something from outside: any but an XML namespace name (`xmlns="http://
-/// www.w3.org/2000/svg"` is a name, never fetched) and a link (`<a href>`).
-fn external_references(html: &str) -> Vec<String> {
+/// www.w3.org/2000/svg"` is a name, never fetched), a link (`<a href>`) and
+/// text in a script's comment.
+pub(crate) fn external_references(html: &str) -> Vec<String> {
+    let html = &without_script_comments(html);
     let lower = html.to_ascii_lowercase();
     let mut found = Vec::new();
     for pat in [
@@ -288,8 +313,14 @@ fn report_html_renders_in_chromium_with_every_figure_shown() {
     let bin = chromium();
     let scratch = TempDir::new("report-html");
     let out = scratch.0.join("out");
-    let (code, _, err) =
-        common::drumval(&["analyze", "data/run1.csv", "--out", out.to_str().unwrap()]);
+    let (code, _, err) = common::drumval(&[
+        "analyze",
+        "data/run1.csv",
+        "--out",
+        out.to_str().unwrap(),
+        "--outputs",
+        "full",
+    ]);
     assert_eq!(code, 0, "drumval analyze: {err}");
     let html = std::fs::read_to_string(out.join("report.html")).expect("read report.html");
 

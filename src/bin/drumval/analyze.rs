@@ -1,4 +1,5 @@
-//! `drumval analyze`: the main job, one log into its report directory.
+//! `drumval analyze`: the main job, one log into its report directory
+//! (lean by default, `--outputs full` for every series and figure).
 
 use std::process::ExitCode;
 
@@ -10,7 +11,8 @@ pub fn run(args: AnalyzeArgs) -> anyhow::Result<ExitCode> {
     let out = args
         .out
         .unwrap_or_else(|| drumval::report::default_report_dir(&args.file));
-    let (a, files) = drumval::report::analyze_to_dir(&args.file, &opts, &out)?;
+    let a = drumval::analysis::analyze(&args.file, &opts)?;
+    let files = drumval::report::write_report_with(&a, &out, args.outputs)?;
     print!("{}", drumval::report::summary_text(&a));
     eprintln!("wrote {} ({} files)", out.display(), files.len());
     Ok(ExitCode::SUCCESS)

@@ -187,6 +187,9 @@ pub struct AnalyzeArgs {
     /// Report directory (default: reports/<stem>).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Which files: lean (metrics.json and an interactive report.html) or full (also the series as CSV and every figure as PNG and SVG).
+    #[arg(long, default_value = "lean", value_parser = choice::<drumval::report::Outputs>(drumval::report::Outputs::NAMES))]
+    pub outputs: drumval::report::Outputs,
 }
 
 // The analysis flags that override the config and the sidecar.

@@ -1,19 +1,65 @@
 //! Axis arithmetic: automatic ranges (linear with 5 % padding, or by
 //! decades on a log axis), a usable range from any given one, the drawing
-//! scale (a value or its log10), tick labels, and the cell edges and extent
+//! scale (a value or its log10), tick labels from the axis' span (no
+//! round-off digits), and the cell edges and extent
 //! of a grid of centres (a heat map's axes).
 
-/// A tick label: plain decimals for ordinary magnitudes, else scientific.
-pub(super) fn tick(v: f64) -> String {
-    let a = v.abs();
-    if a == 0.0 {
-        "0".into()
-    } else if (1e-3..1e5).contains(&a) {
-        let s = format!("{v:.4}");
-        let s = s.trim_end_matches('0').trim_end_matches('.');
-        s.to_string()
+/// `s` without trailing zeros after a decimal point (`1.50` → `1.5`,
+/// `2.00e-4` → `2e-4`).
+fn trim(s: &str) -> String {
+    let (mantissa, exp) = match s.find('e') {
+        Some(i) => s.split_at(i),
+        None => (s, ""),
+    };
+    let m = if mantissa.contains('.') {
+        mantissa.trim_end_matches('0').trim_end_matches('.')
     } else {
-        format!("{v:.2e}")
+        mantissa
+    };
+    format!("{m}{exp}")
+}
+
+/// A tick label on an axis from `lo` to `hi`, with as many digits as ticks
+/// about a tenth of the span apart need and no more, so that round-off
+/// (`1.73e-18` for 0) never shows: a value within a billionth of the span of
+/// zero reads `0`. Plain decimals when the axis' magnitude is ordinary
+/// (1e-3 to 1e5), else scientific; on a log axis, three significant digits.
+pub(super) fn tick(v: f64, (lo, hi): (f64, f64), log: bool) -> String {
+    if !v.is_finite() {
+        return String::new();
+    }
+    let mag = lo.abs().max(hi.abs());
+    let plain = (1e-3..1e5).contains(&mag);
+    if log {
+        let a = v.abs();
+        return if a == 0.0 {
+            "0".into()
+        } else if (1e-3..1e5).contains(&a) {
+            trim(&format!(
+                "{:.*}",
+                (2 - a.log10().floor() as i32).max(0) as usize,
+                v
+            ))
+        } else {
+            trim(&format!("{v:.2e}"))
+        };
+    }
+    let span = (hi - lo).abs();
+    let step = if span > 0.0 {
+        span / 10.0
+    } else {
+        mag.max(1e-300)
+    };
+    if v.abs() <= span * 1e-9 {
+        return "0".into();
+    }
+    let step_exp = step.log10().floor() as i32;
+    if plain {
+        let decimals = (1 - step_exp).clamp(0, 12) as usize;
+        trim(&format!("{v:.decimals$}"))
+    } else {
+        let digits = (v.abs().log10().floor() as i32 - step_exp + 1).clamp(0, 6) as usize;
+        trim(&format!("{v:.digits$e}"))
     }
 }
 
@@ -120,5 +166,29 @@ pub(super) fn extent(c: &[f64], log: bool) -> (f64, f64) {
     match (fin.next(), fin.next_back()) {
         (Some(a), Some(b)) if b > a => (inv(log, a), inv(log, b)),
         _ => (f64::NAN, f64::NAN),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::tick;
+
+    /// Round-off reads 0, and no label carries more digits than the span
+    /// needs.
+    #[test]
+    fn ticks_show_no_round_off() {
+        let y = (-2.2e-4, 2.2e-4);
+        assert_eq!(tick(1.73e-18, y, false), "0");
+        assert_eq!(tick(-1.5e-4, y, false), "-1.5e-4");
+        assert_eq!(tick(1e-4, y, false), "1e-4");
+        assert_eq!(tick(0.30000000000000004, (0.0, 1.0), false), "0.3");
+        assert_eq!(tick(0.25, (0.0, 2.0), false), "0.25");
+        assert_eq!(tick(1e-17, (-0.5, 0.5), false), "0");
+        assert_eq!(tick(300.0, (100.0, 1100.0), false), "300");
+        assert_eq!(tick(-162.0, (-181.0, -161.0), false), "-162");
+        assert_eq!(tick(2.5e5, (0.0, 1e6), false), "2.5e5");
+        assert_eq!(tick(0.01, (1e-3, 0.02), true), "0.01");
+        assert_eq!(tick(2e-5, (1e-6, 1e-3), true), "2e-5");
+        assert_eq!(tick(f64::NAN, (0.0, 1.0), false), "");
     }
 }

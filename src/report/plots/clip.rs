@@ -1,7 +1,9 @@
 //! Clipping and decimation: a line series is cut to the plot area
 //! (Liang–Barsky, a non-finite sample breaking the line) and, along an
 //! ascending x, decimated to per-pixel min/max pairs, which keeps every
-//! peak; a point cloud is thinned by an even stride to [`MAX_POINTS`].
+//! peak; a point cloud keeps one dot per pixel of the plot area (so an
+//! orbit's SVG holds no more circles than it shows), thinned by an even
+//! stride to [`MAX_POINTS`] beyond that.
 
 use super::frame::Frame;
 use super::panel::{Series, MAX_POINTS};
@@ -151,9 +153,26 @@ pub(super) fn line_pieces(s: &Series, f: &Frame) -> Vec<Vec<(f64, f64)>> {
         .collect()
 }
 
-/// A point series thinned to [`MAX_POINTS`], without the points outside.
+/// A point series as the dots it draws: the samples inside the frame, one
+/// per pixel of the plot area (the first to land on it), thinned by an even
+/// stride to [`MAX_POINTS`] if there are still more.
 pub(super) fn point_cloud(s: &Series, f: &Frame) -> Vec<(f64, f64)> {
-    let mut pts = thin(&s.x, &s.y, MAX_POINTS);
-    pts.retain(|&p| f.contains_u(f.scaled(p)));
-    pts
+    let ((u0, u1), (v0, v1)) = f.u_box();
+    let (w, h) = (f64::from(f.px.0.max(1)), f64::from(f.px.1.max(1)));
+    let mut seen = std::collections::HashSet::new();
+    let pts: Vec<(f64, f64)> =
+        s.x.iter()
+            .zip(&s.y)
+            .map(|(x, y)| (*x, *y))
+            .filter(|&p| {
+                let (u, v) = f.scaled(p);
+                let pixel = (
+                    ((u - u0) / (u1 - u0) * w).floor() as i64,
+                    ((v - v0) / (v1 - v0) * h).floor() as i64,
+                );
+                f.contains_u((u, v)) && seen.insert(pixel)
+            })
+            .collect();
+    let (x, y): (Vec<f64>, Vec<f64>) = pts.into_iter().unzip();
+    thin(&x, &y, MAX_POINTS)
 }

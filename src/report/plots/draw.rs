@@ -66,15 +66,17 @@ type Area<DB> = DrawingArea<DB, Shift>;
 fn draw_mesh<DB: DrawingBackend, X: Scale, Y: Scale>(
     chart: &mut Chart<'_, DB, X, Y>,
     p: &Panel,
+    f: &Frame,
 ) -> Result<(), String> {
+    let (fx, fy) = (*f, *f);
     chart
         .configure_mesh()
         .x_desc(p.x_label.as_str())
         .y_desc(p.y_label.as_str())
         .label_style(("sans-serif", 13))
         .axis_desc_style(("sans-serif", 14))
-        .y_label_formatter(&|v| tick(*v))
-        .x_label_formatter(&|v| tick(*v))
+        .y_label_formatter(&move |v| tick(*v, fy.y, fy.log_y))
+        .x_label_formatter(&move |v| tick(*v, fx.x, fx.log_x))
         .draw()
         .map_err(err)
 }
@@ -194,7 +196,7 @@ fn fill_chart<'a, DB: Canvas + 'a, X: Scale, Y: Scale>(
     f: &Frame,
     index: usize,
 ) -> Result<Option<Embed>, String> {
-    draw_mesh(chart, p)?;
+    draw_mesh(chart, p, f)?;
     let embed = match &p.heatmap {
         Some(h) => draw_heat_map(chart, &heat_cells(h, p.heatmap_db, f), f, index)?,
         None => None,
@@ -298,7 +300,7 @@ fn draw_colour_bar<DB: DrawingBackend>(
         .y_desc(h.z_label.as_str())
         .label_style(("sans-serif", 12))
         .axis_desc_style(("sans-serif", 13))
-        .y_label_formatter(&|v| tick(*v))
+        .y_label_formatter(&|v| tick(*v, (lo, hi), false))
         .draw()
         .map_err(err)?;
     const STEPS: usize = 64;

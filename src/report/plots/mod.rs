@@ -10,10 +10,11 @@
 //!
 //! Long line series along an ascending x are decimated to per-pixel
 //! min/max pairs, which keeps every peak (a line that turns back, an
-//! orbit, keeps its last [`MAX_POINTS`] samples); point clouds are thinned
-//! by an even stride to [`MAX_POINTS`]; a heat map (`heat`) is merged to
-//! at most one rectangle per pixel column and row (by the maximum), and in
-//! the SVG it is one embedded image of those same pixels (`png`).
+//! orbit, keeps its last [`MAX_POINTS`] samples); point clouds keep one
+//! dot per pixel, thinned by an even stride to [`MAX_POINTS`] beyond that;
+//! a heat map (`heat`) is merged to at most one rectangle per pixel column
+//! and row (by the maximum), and in the SVG it is one embedded image of
+//! those same pixels (`png`). [`render_png`] draws a figure into memory.
 //!
 //! The files depend on one another in one direction: `axes` ← `panel` ←
 //! `frame` ← `clip`, `heat` ← `draw` ← `write`, with `png` a leaf.
@@ -32,4 +33,6 @@ mod tests;
 
 pub use clip::decimate;
 pub use panel::{span_range, Heatmap, Panel, Series, Style, MAX_POINTS};
-pub use write::{register_fonts, write_figure, write_figure_sized, write_grid, write_grid_sized};
+pub use write::{
+    register_fonts, render_png, write_figure, write_figure_sized, write_grid, write_grid_sized,
+};

@@ -18,7 +18,8 @@ pub enum Style {
     /// [`Style::Points`].
     #[default]
     Line,
-    /// A small dot per sample (thinned to [`MAX_POINTS`] by an even stride).
+    /// A small dot per sample, at most one per pixel of the plot area
+    /// (thinned to [`MAX_POINTS`] by an even stride beyond that).
     Points,
 }
 

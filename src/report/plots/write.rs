@@ -2,7 +2,8 @@
 //! `stem.png` and `stem.svg` at once on two threads, each written whole
 //! through [`crate::output::write_atomic`]. The PNG is the bitmap
 //! backend's pixels encoded with the `png` crate; the SVG has each heat map
-//! placeholder replaced by its embedded image. Text is drawn with DejaVu
+//! placeholder replaced by its embedded image. [`render_png`] draws the
+//! same PNG into memory, for a page that embeds it without the files. Text is drawn with DejaVu
 //! Sans from the `dejavu` crate, registered once with plotters' `ab_glyph`
 //! backend, so nothing depends on system fonts.
 
@@ -79,6 +80,30 @@ fn write_one(
     }
 }
 
+/// The pixel size of `panels` laid out in `columns` columns of `cell`.
+fn layout_size(panels: &[Panel], columns: usize, cell: (u32, u32)) -> (usize, (u32, u32)) {
+    let columns = columns.clamp(1, panels.len().max(1));
+    let rows = panels.len().div_ceil(columns).max(1) as u32;
+    (
+        columns,
+        (cell.0.max(1) * columns as u32, cell.1.max(1) * rows),
+    )
+}
+
+/// The PNG bytes of `panels` as [`write_figure`] (one column) or
+/// [`write_grid`] (more) draws them, for a page to embed.
+pub fn render_png(panels: &[Panel], columns: usize) -> Result<Vec<u8>, Error> {
+    register_fonts();
+    let cell = if columns <= 1 { FIGURE } else { CELL };
+    let (columns, size) = layout_size(panels, columns, cell);
+    let mut rgb = vec![0u8; size.0 as usize * size.1 as usize * 3];
+    let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
+    draw(root, panels, columns).map_err(|m| Error::Internal(format!("plotting: {m}")))?;
+    let mut out = Vec::new();
+    png::write_rgb(&mut out, size, &rgb).map_err(|e| Error::Internal(e.to_string()))?;
+    Ok(out)
+}
+
 /// Write `dir/stem.png` and `dir/stem.svg` (drawn at once, on two threads):
 /// the panels row-major in `columns` columns of `cell` pixels each.
 fn write_layout(
@@ -89,9 +114,7 @@ fn write_layout(
     cell: (u32, u32),
 ) -> Result<Vec<PathBuf>, Error> {
     register_fonts();
-    let columns = columns.clamp(1, panels.len().max(1));
-    let rows = panels.len().div_ceil(columns).max(1) as u32;
-    let size = (cell.0.max(1) * columns as u32, cell.1.max(1) * rows);
+    let (columns, size) = layout_size(panels, columns, cell);
     let (png, svg) = (
         dir.join(format!("{stem}.png")),
         dir.join(format!("{stem}.svg")),
