@@ -30,57 +30,79 @@ const PROBE: &str = r##"<script>
     var l = u.cursor.left;
     return l == null || l < 0 ? null : u.posToVal(l, "x");
   }
+  // uPlot commits a new scale in a microtask: each step reads what the
+  // step before did, a moment later.
+  function steps(list, done) {
+    var i = 0;
+    (function next() {
+      if (i === list.length) return done();
+      try { list[i++](); } catch (e) { errors.push("probe: " + e); return done(); }
+      setTimeout(next, 30);
+    })();
+  }
   function probe() {
     var r = { errors: errors, csp: csp };
-    try {
-      r.uplot = typeof uPlot === "function";
-      var d = window.drumval;
-      r.panels = d ? Object.keys(d.plots).sort() : [];
-      var y = d.plots.trace_y;
-      r.full = range(y);
-      y.setScale("x", { min: 30, max: 31 });
-      r.zoomed = range(y);
-      r.followed = {};
-      ["trace_z", "residual_alpha", "speed", "theta"].forEach(function (k) {
-        r.followed[k] = range(d.plots[k]);
-      });
-      var box = y.over.getBoundingClientRect();
-      var at = { clientX: box.left + y.valToPos(30.5, "x"), clientY: box.top + 20, bubbles: true };
-      y.over.dispatchEvent(new MouseEvent("mouseenter", at));
-      y.over.dispatchEvent(new MouseEvent("mousemove", at));
-      r.cursor = {};
-      ["trace_y", "trace_z", "residual_y", "speed", "theta", "order_amplitude_y"].forEach(function (k) {
-        r.cursor[k] = cursorAt(d.plots[k]);
-      });
-      var rows = y.root.querySelectorAll(".u-legend .u-series");
-      rows[2].querySelector("th").click();
-      r.hidden_after_click = !y.series[2].show;
-      document.querySelector("#panel-trace_y .dv-reset").click();
-      r.reset = range(y);
-      var w0 = r.reset[1] - r.reset[0];
-      y.over.dispatchEvent(new WheelEvent("wheel", {
-        deltaY: -100, clientX: box.left + box.width / 2, clientY: box.top + 20,
-        bubbles: true, cancelable: true
-      }));
-      r.wheel_ratio = (y.scales.x.max - y.scales.x.min) / w0;
-      r.ticks = {};
-      Object.keys(d.plots).forEach(function (k) {
-        r.ticks[k] = d.plots[k].axes.map(function (a) {
-          return (a._values || []).filter(function (v) { return v != null && v !== ""; });
+    var d, y, box, w0;
+    steps([
+      function () {
+        r.uplot = typeof uPlot === "function";
+        d = window.drumval;
+        r.panels = d ? Object.keys(d.plots).sort() : [];
+        y = d.plots.trace_y;
+        r.full = range(y);
+        y.setScale("x", { min: 30, max: 31 });
+      },
+      function () {
+        r.zoomed = range(y);
+        r.followed = {};
+        ["trace_z", "residual_alpha", "speed", "theta"].forEach(function (k) {
+          r.followed[k] = range(d.plots[k]);
         });
-      });
-      r.labels = {};
-      Object.keys(d.plots).forEach(function (k) {
-        r.labels[k] = d.plots[k].axes.map(function (a) { return a.label || ""; });
-      });
-    } catch (e) {
-      errors.push("probe: " + e);
-    }
-    r.resources = performance.getEntriesByType("resource").map(function (e) { return e.name; });
-    var pre = document.createElement("pre");
-    pre.id = "drumval-probe";
-    pre.textContent = JSON.stringify(r);
-    document.body.appendChild(pre);
+        box = y.over.getBoundingClientRect();
+        var at = { clientX: box.left + y.valToPos(30.5, "x"), clientY: box.top + 20, bubbles: true };
+        y.over.dispatchEvent(new MouseEvent("mouseenter", at));
+        y.over.dispatchEvent(new MouseEvent("mousemove", at));
+      },
+      function () {
+        r.cursor = {};
+        ["trace_y", "trace_z", "residual_y", "speed", "theta", "order_amplitude_y"].forEach(function (k) {
+          r.cursor[k] = cursorAt(d.plots[k]);
+        });
+        var rows = y.root.querySelectorAll(".u-legend .u-series");
+        rows[2].querySelector("th").click();
+      },
+      function () {
+        r.hidden_after_click = !y.series[2].show;
+        document.querySelector("#panel-trace_y .dv-reset").click();
+      },
+      function () {
+        r.reset = range(y);
+        w0 = r.reset[1] - r.reset[0];
+        y.over.dispatchEvent(new WheelEvent("wheel", {
+          deltaY: -100, clientX: box.left + box.width / 2, clientY: box.top + 20,
+          bubbles: true, cancelable: true
+        }));
+      },
+      function () {
+        r.wheel_ratio = (y.scales.x.max - y.scales.x.min) / w0;
+        r.ticks = {};
+        r.labels = {};
+        Object.keys(d.plots).forEach(function (k) {
+          d.plots[k].axes.forEach(function (a, i) {
+            (r.ticks[k] = r.ticks[k] || [])[i] = (a._values || []).filter(function (v) {
+              return v != null && v !== "";
+            });
+            (r.labels[k] = r.labels[k] || [])[i] = a.label || "";
+          });
+        });
+      }
+    ], function () {
+      r.resources = performance.getEntriesByType("resource").map(function (e) { return e.name; });
+      var pre = document.createElement("pre");
+      pre.id = "drumval-probe";
+      pre.textContent = JSON.stringify(r);
+      document.body.appendChild(pre);
+    });
   }
   window.addEventListener("load", function () { setTimeout(probe, 50); });
 })();

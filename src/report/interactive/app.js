@@ -32,10 +32,15 @@
 
   function lg(v) { return Math.floor(Math.log10(v) + 1e-9); }
 
-  // Decimals that show a tick step exactly (0.25 needs 2, 5e-5 needs 5).
+  // Whether a step's mantissa is fractional (2.5 × 10^e).
+  function fractional(incr) {
+    var m = incr / Math.pow(10, lg(incr));
+    return Math.abs(m - Math.round(m)) > 1e-6;
+  }
+
+  // Decimals that show a tick step exactly (0.25 needs 2, 250 none).
   function decimals(incr) {
-    var e = lg(incr), m = incr / Math.pow(10, e);
-    return Math.max(0, -e) + (Math.abs(m - Math.round(m)) > 1e-6 ? 1 : 0);
+    return Math.max(0, -lg(incr) + (fractional(incr) ? 1 : 0));
   }
 
   // A linear tick: 0 for round-off, plain decimals for ordinary
@@ -46,7 +51,7 @@
     if (Math.abs(v) < incr * 1e-6) return "0";
     var big = Math.max(Math.abs(v), incr);
     if (big >= 1e5 || big < 1e-3) {
-      var d = lg(Math.abs(v)) - lg(incr) + (decimals(incr) > Math.max(0, -lg(incr)) ? 1 : 0);
+      var d = lg(Math.abs(v)) - lg(incr) + (fractional(incr) ? 1 : 0);
       return v.toExponential(Math.max(0, Math.min(6, d)));
     }
     return v.toFixed(Math.min(12, decimals(incr)));
@@ -229,7 +234,7 @@
     });
     var opts = {
       width: Math.max(300, box.clientWidth - 8),
-      height: p.group === "time" && p.id.indexOf("residual") === 0 ? 150 : 220,
+      height: p.id.indexOf("residual_") === 0 && p.group === "time" ? 180 : 230,
       series: series,
       scales: {
         x: { time: false },
@@ -237,7 +242,7 @@
       },
       axes: [
         { label: p.xlabel, values: linVals, size: 42 },
-        { label: p.ylabel, values: p.logy ? logVals : linVals, size: 86 }
+        { label: p.ylabel, values: p.logy ? logVals : linVals, size: 86, space: 24 }
       ],
       cursor: p.group ? { sync: { key: "drumval-" + p.group, scales: ["x", null] } } : {},
       legend: { live: true },
