@@ -3,7 +3,10 @@
 //! and 2; and a fleet of synthetic runs (1000 by default,
 //! `DRUMVAL_BENCH_RUNS` to change it) listed in a run manifest over four
 //! machines, analysed with two jobs as one batch and as two shards merged,
-//! each with the figure per run printed. `cargo bench --bench batch`.
+//! each with the figure per run and the bytes written printed. Each run's
+//! report is lean (`drumval batch`'s default), or full with
+//! `DRUMVAL_BENCH_OUTPUTS=full`. `one_run_phases` prints where one run's
+//! time goes. `cargo bench --bench batch`.
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -14,6 +17,7 @@ use drumval::analysis::batch::{expand_inputs, run_all, run_plan, Plan, Run, Shar
 use drumval::analysis::{claim, manifest, merge, summary::Summary};
 use drumval::model::Direction;
 use drumval::report::batch::{write_outputs, write_run, SeriesFormat};
+use drumval::report::Outputs;
 use drumval::synth::{generate, write, SynthConfig};
 use rayon::prelude::*;
 
@@ -64,9 +68,32 @@ fn main() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// Each run's files: `DRUMVAL_BENCH_OUTPUTS` (lean or full), else lean.
+fn outputs() -> Outputs {
+    std::env::var("DRUMVAL_BENCH_OUTPUTS")
+        .ok()
+        .map(|v| v.parse().expect("DRUMVAL_BENCH_OUTPUTS: lean or full"))
+        .unwrap_or_default()
+}
+
 /// Each run's report, as `drumval batch` writes it.
 fn write_report(a: &drumval::analysis::Analysis, dir: &Path) -> drumval::Result<()> {
-    write_run(a, dir, SeriesFormat::Csv)
+    write_run(a, dir, SeriesFormat::Csv, outputs())
+}
+
+/// The bytes of every file under `dir`.
+fn dir_bytes(dir: &Path) -> u64 {
+    std::fs::read_dir(dir)
+        .map(|entries| {
+            entries
+                .filter_map(|e| e.ok())
+                .map(|e| match e.file_type() {
+                    Ok(t) if t.is_dir() => dir_bytes(&e.path()),
+                    _ => e.metadata().map_or(0, |m| m.len()),
+                })
+                .sum()
+        })
+        .unwrap_or(0)
 }
 
 #[divan::bench(sample_count = 3, sample_size = 1)]
@@ -124,11 +151,29 @@ fn fleet_plan() -> Plan {
     Plan::of_manifest(&m, &AnalyzeOptions::default(), &|_| unreachable!())
 }
 
-fn per_run(what: &str, t: Instant, n: usize) {
-    let s = t.elapsed().as_secs_f64();
+/// The process's CPU time so far (user and system, every thread), s,
+/// from `/proc/self/stat` (in clock ticks of 1/100 s).
+fn cpu_s() -> f64 {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let after = stat.rsplit(')').next().unwrap_or("");
+    let f: Vec<&str> = after.split_whitespace().collect();
+    let tick = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok()).unwrap_or(0.0);
+    // utime and stime are the stat line's fields 14 and 15, the 12th and
+    // 13th after the command's closing parenthesis.
+    (tick(11) + tick(12)) / 100.0
+}
+
+fn per_run(what: &str, t: (Instant, f64), n: usize, outs: &[&Path]) {
+    let s = t.0.elapsed().as_secs_f64();
+    let cpu = cpu_s() - t.1;
+    let bytes: u64 = outs.iter().map(|o| dir_bytes(o)).sum();
     eprintln!(
-        "{what}: {n} runs in {s:.1} s, {:.1} ms per run",
-        1e3 * s / n as f64
+        "{what} ({} reports): {n} runs in {s:.1} s, {:.1} ms per run, CPU {cpu:.1} s ({:.1} ms per run); {:.3} GB written, {:.2} MB per run",
+        outputs().name(),
+        1e3 * s / n as f64,
+        1e3 * cpu / n as f64,
+        bytes as f64 / 1e9,
+        bytes as f64 / 1e6 / n as f64
     );
 }
 
@@ -136,11 +181,11 @@ fn per_run(what: &str, t: Instant, n: usize) {
 fn fleet_manifest_unsharded(b: divan::Bencher) {
     let out = DIR.get().unwrap().join("fleet-whole");
     b.bench_local(|| {
-        let t = Instant::now();
+        let t = (Instant::now(), cpu_s());
         let plan = fleet_plan();
         let ok = fleet_part(&plan, Shard::WHOLE, &out);
         assert_eq!(ok, plan.runs.len());
-        per_run("fleet, one batch, 2 jobs", t, plan.runs.len());
+        per_run("fleet, one batch, 2 jobs", t, plan.runs.len(), &[&out]);
     });
 }
 
@@ -148,7 +193,7 @@ fn fleet_manifest_unsharded(b: divan::Bencher) {
 fn fleet_manifest_two_shards_merged(b: divan::Bencher) {
     let dir = DIR.get().unwrap();
     b.bench_local(|| {
-        let t = Instant::now();
+        let t = (Instant::now(), cpu_s());
         let plan = fleet_plan();
         let outs: Vec<PathBuf> = (1..=2)
             .map(|k| dir.join(format!("fleet-part{k}")))
@@ -164,10 +209,85 @@ fn fleet_manifest_two_shards_merged(b: divan::Bencher) {
         std::fs::create_dir_all(&merged).unwrap();
         write_outputs(&merged, &summary, &c, &whole, &|r| r.run.clone()).unwrap();
         eprintln!("fleet merge: {:.3} s", tm.elapsed().as_secs_f64());
+        let dirs: Vec<&Path> = outs.iter().map(PathBuf::as_path).collect();
         per_run(
             "fleet, two shards in turn, 2 jobs each, and the merge",
             t,
             plan.runs.len(),
+            &dirs,
+        );
+    });
+}
+
+/// The median of `reps` timings of `f`, in ms.
+fn median_ms(reps: usize, mut f: impl FnMut()) -> f64 {
+    let mut v: Vec<f64> = (0..reps)
+        .map(|_| {
+            let t = Instant::now();
+            f();
+            1e3 * t.elapsed().as_secs_f64()
+        })
+        .collect();
+    v.sort_by(f64::total_cmp);
+    v[reps / 2]
+}
+
+/// Where one synthetic run's time goes, one thread: the analysis, the
+/// second simulation (`B = 0`), and each part of the report (the
+/// metrics, the series as CSV, the figures, the page), printed in ms.
+#[divan::bench(sample_count = 1, sample_size = 1)]
+fn one_run_phases(b: divan::Bencher) {
+    use drumval::analysis::batch::bias_without_torque;
+    let dir = DIR.get().unwrap();
+    let log = dir.join("logs").join("r0000.csv");
+    let out = dir.join("phases");
+    std::fs::create_dir_all(&out).unwrap();
+    b.bench_local(|| {
+        let opts = AnalyzeOptions::default();
+        let a = drumval::analysis::analyze(&log, &opts).unwrap();
+        let reps = 5;
+        let analyze = median_ms(reps, || {
+            drumval::analysis::analyze(&log, &opts).unwrap();
+        });
+        let no_b = median_ms(reps, || {
+            bias_without_torque(&a, opts.rtol).unwrap();
+        });
+        let metrics = median_ms(reps, || {
+            serde_json::to_string_pretty(&a.metrics()).unwrap();
+        });
+        let csv = median_ms(reps, || {
+            for (name, [y, z, al]) in [
+                ("measured.csv", &a.measured),
+                ("simulated.csv", &a.simulated),
+                ("model.csv", &a.model),
+            ] {
+                drumval::output::write_csv(
+                    &out.join(name),
+                    &["t", "y", "z", "alpha"],
+                    &[&a.t, y, z, al],
+                )
+                .unwrap();
+            }
+        });
+        let figures = median_ms(reps, || {
+            drumval::report::figures::write_all(&a, &out).unwrap();
+        });
+        let page = median_ms(reps, || {
+            drumval::report::html::render(&a, &out).unwrap();
+        });
+        let report = dir.join("phases-report");
+        let whole = median_ms(reps, || {
+            write_report(&a, &report).unwrap();
+        });
+        let bytes: u64 = std::fs::read_dir(&report)
+            .unwrap()
+            .map(|e| e.unwrap().metadata().unwrap().len())
+            .sum();
+        eprintln!(
+            "one run (ms, median of {reps}): analyze {analyze:.1}, B = 0 simulation {no_b:.1}, \
+             report {whole:.1} (metrics {metrics:.1}, series CSV {csv:.1}, figures {figures:.1}, \
+             page {page:.1}); the report {:.2} MB",
+            bytes as f64 / 1e6
         );
     });
 }

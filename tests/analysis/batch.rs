@@ -220,3 +220,304 @@ fn a_log_named_twice_is_one_run() {
     assert_eq!(summary.lines().count(), 2, "{summary}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A manifest of five shipped runs on two machines (A: run1, run2; B:
+/// run3, run4, run5; run1, run3 and run5 ccw, run2 and run4 cw) and one
+/// missing log on A, batched: (batch dir, the batch's summary.csv).
+fn index_batch(name: &str) -> (PathBuf, String) {
+    let dir = tmp(name);
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut m = String::from("file,machine\n");
+    for (f, machine) in [
+        ("run1.csv", "A"),
+        ("run2.csv", "A"),
+        ("run3.csv", "B"),
+        ("run4.csv", "B"),
+        ("run5.csv", "B"),
+    ] {
+        m.push_str(&format!("{},{machine}\n", data(f).display()));
+    }
+    m.push_str(&format!("{},A\n", dir.join("missing.csv").display()));
+    std::fs::write(dir.join("runs.csv"), m).unwrap();
+    let out = dir.join("out");
+    let (code, _, err) = common::drumval(&[
+        "batch",
+        "--manifest",
+        dir.join("runs.csv").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(code, 3, "{err}");
+    let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    (out, summary)
+}
+
+/// A CSV line's fields (quoted fields with `""` inside).
+fn csv_fields(line: &str) -> Vec<String> {
+    let (mut out, mut cur, mut quoted, mut chars) =
+        (Vec::new(), String::new(), false, line.chars().peekable());
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                cur.push('"');
+                chars.next();
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => out.push(std::mem::take(&mut cur)),
+            _ => cur.push(c),
+        }
+    }
+    out.push(cur);
+    out
+}
+
+/// The summary's rows as maps of column to text.
+fn summary_rows(summary: &str) -> Vec<std::collections::HashMap<String, String>> {
+    let mut lines = summary.lines();
+    let header = csv_fields(lines.next().unwrap());
+    lines
+        .map(|l| header.iter().cloned().zip(csv_fields(l)).collect())
+        .collect()
+}
+
+#[test]
+fn index_html_holds_every_run_linked_to_its_report_and_loads_nothing() {
+    let (out, summary) = index_batch("index-static");
+    let index = std::fs::read_to_string(out.join("index.html")).unwrap();
+    let rows = summary_rows(&summary);
+    assert_eq!(rows.len(), 6);
+    assert_eq!(index.matches("<tr data-status=").count(), 6);
+    for r in &rows {
+        let run = &r["run"];
+        if r["status"] == "ok" {
+            assert!(
+                index.contains(&format!(
+                    "<td data-c=\"run\" class=\"l\"><a href=\"{run}/report.html\">{run}</a></td>"
+                )),
+                "{run}"
+            );
+            assert!(out.join(run).join("report.html").is_file(), "{run}");
+        } else {
+            assert_eq!(run, "missing");
+            assert!(index.contains("<td data-c=\"run\" class=\"l\">missing</td>"));
+            assert!(index.contains("<tr data-status=\"error\""));
+        }
+    }
+    // The claim's figure, each ok run a linked mark in it, and per machine.
+    assert!(index.contains("<figure class=\"fig\" id=\"claim\"><svg"));
+    assert_eq!(
+        index
+            .matches("<a href=\"run1/report.html\"><title>")
+            .count(),
+        2
+    );
+    assert!(index.contains("<title>machine A: "));
+    assert!(index.contains("<title>machine B: "));
+    // Self-contained: no script, style or image from anywhere else.
+    for bad in [
+        "<script src",
+        "<link",
+        "<img",
+        "http://",
+        "https://",
+        "url(",
+    ] {
+        let hits: Vec<_> = index.match_indices(bad).collect();
+        let only_ns = hits.iter().all(|(i, _)| index[..*i].ends_with("xmlns=\""));
+        assert!(only_ns, "{bad} in index.html");
+    }
+    std::fs::remove_dir_all(out.parent().unwrap()).ok();
+}
+
+/// Headless Chromium: `DRUMVAL_CHROMIUM`, else /usr/bin/chromium (the
+/// test fails without it; `.ci/run` installs Debian's `chromium`).
+fn chromium() -> PathBuf {
+    let p = std::env::var_os("DRUMVAL_CHROMIUM")
+        .filter(|p| !p.is_empty())
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from("/usr/bin/chromium"));
+    assert!(
+        p.is_file(),
+        "headless Chromium is needed at {} (Debian package chromium; DRUMVAL_CHROMIUM names another)",
+        p.display()
+    );
+    p
+}
+
+/// `page` rendered by headless Chromium, its DOM dumped after the load
+/// (the browser and its helpers killed by their group after 60 s).
+fn dump_dom(page: &Path, scratch: &Path) -> String {
+    use std::os::unix::process::CommandExt;
+    use std::process::{Command, Stdio};
+    let bin = chromium();
+    let profile = scratch.join("profile");
+    std::fs::create_dir_all(&profile).unwrap();
+    let dom = scratch.join("dom.html");
+    let mut child = Command::new(&bin)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--virtual-time-budget=10000",
+            "--dump-dom",
+        ])
+        .arg(format!("--user-data-dir={}", profile.display()))
+        .arg(format!("file://{}", page.display()))
+        .stdin(Stdio::null())
+        .stdout(std::fs::File::create(&dom).unwrap())
+        .stderr(Stdio::null())
+        .process_group(0)
+        .spawn()
+        .unwrap_or_else(|e| panic!("start {}: {e}", bin.display()));
+    let t0 = std::time::Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break Some(s);
+        }
+        if t0.elapsed() > std::time::Duration::from_secs(60) {
+            break None;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    };
+    let _ = Command::new("kill")
+        .args(["-s", "KILL", "--", &format!("-{}", child.id())])
+        .stderr(Stdio::null())
+        .status();
+    let _ = child.wait();
+    assert!(
+        status.is_some_and(|s| s.success()),
+        "{}: {status:?}",
+        bin.display()
+    );
+    std::fs::read_to_string(dom).unwrap()
+}
+
+/// Run after the page's own script: sorts and filters through the page's
+/// controls (header clicks, the text box, the selects, reset) and records
+/// the visible rows' run names after each step, the page's script errors
+/// and every resource it loaded, as JSON in `<pre id="check">`.
+const CHECK: &str = r##"<script>
+window.addEventListener("load", function () {
+  var out = { errors: window.__errors || [] };
+  function visible() {
+    return Array.prototype.filter.call(document.querySelectorAll("#runs tbody tr"),
+      function (r) { return r.offsetParent !== null; })
+      .map(function (r) { return r.querySelector('[data-c="run"]').textContent; });
+  }
+  function th(k) { return document.querySelector('#runs th[data-k="' + k + '"]'); }
+  function set(id, v) {
+    var el = document.getElementById(id);
+    el.value = v;
+    el.dispatchEvent(new Event(id === "q" ? "input" : "change"));
+  }
+  out.initial = visible();
+  th("y_rms").click(); out.y_rms_up = visible();
+  th("y_rms").click(); out.y_rms_down = visible();
+  th("run").click(); out.run_up = visible();
+  set("q", "run3"); out.q_run3 = visible(); set("q", "");
+  set("f-machine", "B"); out.machine_b = visible();
+  th("bias").click(); out.machine_b_bias = visible();
+  set("f-machine", "");
+  set("f-direction", "cw"); out.cw = visible();
+  set("f-machine", "A"); set("f-direction", "ccw"); out.a_ccw = visible();
+  out.shown = document.getElementById("shown").textContent;
+  document.getElementById("reset").click(); out.reset = visible();
+  set("f-status", "error"); out.errors_only = visible();
+  document.getElementById("reset").click();
+  document.querySelector('button.pick[data-machine="B"]').click();
+  out.pick_b = visible();
+  out.resources = performance.getEntriesByType("resource").map(function (e) { return e.name; });
+  var pre = document.createElement("pre");
+  pre.id = "check";
+  pre.textContent = JSON.stringify(out);
+  document.body.appendChild(pre);
+});
+</script>"##;
+
+#[test]
+fn index_html_sorts_and_filters_in_chromium() {
+    let (out, summary) = index_batch("index-browser");
+    let rows = summary_rows(&summary);
+    let index = std::fs::read_to_string(out.join("index.html")).unwrap();
+    let page = index
+        .replacen(
+            "<head>",
+            "<head><script>window.__errors=[];window.onerror=function(m){window.__errors.push(String(m));};</script>",
+            1,
+        )
+        .replace("</body>", &format!("{CHECK}</body>"));
+    let scratch = out.parent().unwrap().join("browser");
+    std::fs::create_dir_all(&scratch).unwrap();
+    let file = scratch.join("index.html");
+    std::fs::write(&file, page).unwrap();
+    let dom = dump_dom(&file, &scratch);
+    let json = dom
+        .split("<pre id=\"check\">")
+        .nth(1)
+        .and_then(|s| s.split("</pre>").next())
+        .unwrap_or_else(|| panic!("no verdict in the DOM:\n{dom}"))
+        .replace("&quot;", "\"")
+        .replace("&lt;", "<")
+        .replace("&gt;", ">")
+        .replace("&amp;", "&");
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let names = |k: &str| -> Vec<String> {
+        v[k].as_array()
+            .unwrap_or_else(|| panic!("{k}: {v}"))
+            .iter()
+            .map(|s| s.as_str().unwrap().to_string())
+            .collect()
+    };
+    assert_eq!(v["errors"], serde_json::json!([]), "{v}");
+    assert_eq!(v["resources"], serde_json::json!([]), "{v}");
+    let run = |r: &std::collections::HashMap<String, String>| r["run"].clone();
+    assert_eq!(names("initial"), rows.iter().map(run).collect::<Vec<_>>());
+    // By y's RMS, as the summary has it (five distinct values); the failed
+    // run (none) last either way.
+    let mut by_y: Vec<(f64, String)> = rows
+        .iter()
+        .filter(|r| r["status"] == "ok")
+        .map(|r| (r["y_rms_m"].parse().unwrap(), run(r)))
+        .collect();
+    by_y.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut up: Vec<String> = by_y.iter().map(|(_, n)| n.clone()).collect();
+    assert_ne!(up, ["run1", "run2", "run3", "run4", "run5"]);
+    up.push("missing".into());
+    assert_eq!(names("y_rms_up"), up);
+    let mut down: Vec<String> = by_y.iter().rev().map(|(_, n)| n.clone()).collect();
+    down.push("missing".into());
+    assert_eq!(names("y_rms_down"), down);
+    assert_eq!(
+        names("run_up"),
+        ["missing", "run1", "run2", "run3", "run4", "run5"]
+    );
+    assert_eq!(names("q_run3"), ["run3"]);
+    assert_eq!(names("machine_b"), ["run3", "run4", "run5"]);
+    // Machine B sorted by the measured bias: the filter holds.
+    let mut b: Vec<(f64, String)> = rows
+        .iter()
+        .filter(|r| r["machine"] == "B")
+        .map(|r| (r["alpha_bias_measured_rad"].parse().unwrap(), run(r)))
+        .collect();
+    b.sort_by(|x, y| x.0.total_cmp(&y.0));
+    assert_eq!(
+        names("machine_b_bias"),
+        b.into_iter().map(|(_, n)| n).collect::<Vec<_>>()
+    );
+    let mut cw = names("cw");
+    cw.sort();
+    assert_eq!(cw, ["run2", "run4"]);
+    assert_eq!(names("a_ccw"), ["run1"]);
+    assert_eq!(v["shown"], "1 of 6 runs shown");
+    assert_eq!(names("reset").len(), 6);
+    assert_eq!(names("errors_only"), ["missing"]);
+    let mut picked = names("pick_b");
+    picked.sort();
+    assert_eq!(picked, ["run3", "run4", "run5"]);
+    std::fs::remove_dir_all(out.parent().unwrap()).ok();
+}

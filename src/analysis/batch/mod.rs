@@ -71,8 +71,9 @@ impl RunRow {
     }
 }
 
-/// The simulated steady-state bias of the same run with `B = 0`.
-fn bias_without_torque(a: &Analysis, rtol: f64) -> Result<f64> {
+/// The simulated steady-state bias of the same run with `B = 0`, solved
+/// with the run's tolerance `rtol`.
+pub fn bias_without_torque(a: &Analysis, rtol: f64) -> Result<f64> {
     let mut p = a.params;
     p.T_bias = 0.0;
     let opts = crate::model::SolverOptions {

@@ -308,7 +308,10 @@ pub struct BatchArgs {
     /// Analyze only part K of N of the run list (run i is in part ((i-1) mod N) + 1), for a job array; `drumval merge` joins the parts.
     #[arg(long, value_name = "K/N", value_parser = shard)]
     pub shard: Option<Shard>,
-    /// Each run's series: csv, or parquet (measured/simulated/model.parquet beside the CSVs).
+    /// Each run's files: lean (metrics.json and report.html) or full (also the series as CSV and every figure as PNG and SVG). The batch's summary, claim and index.html are written either way.
+    #[arg(long, default_value = "lean", value_parser = choice::<drumval::report::Outputs>(drumval::report::Outputs::NAMES))]
+    pub outputs: drumval::report::Outputs,
+    /// Each run's series: csv (in a full report), or parquet (measured/simulated/model.parquet, in a lean report too, beside the CSVs of a full one).
     #[arg(long, default_value = "csv", value_parser = choice::<SeriesFormat>(SeriesFormat::NAMES))]
     pub format: SeriesFormat,
     #[command(flatten)]

@@ -1,5 +1,6 @@
 //! `drumval batch`: many logs (inputs or a run manifest) in parallel, or one
-//! shard of them, then the summary, the claim and the part's `batch.json`.
+//! shard of them, each into a report of `--outputs` (lean by default), then
+//! the summary, the claim, `index.html` and the part's `batch.json`.
 
 use std::io::IsTerminal;
 use std::process::ExitCode;
@@ -57,9 +58,9 @@ pub fn run(args: BatchArgs) -> anyhow::Result<ExitCode> {
         || std::thread::available_parallelism().map_or(1, |n| n.get()),
         usize::from,
     );
-    let format = args.format;
+    let (format, outputs) = (args.format, args.outputs);
     let write = move |a: &drumval::analysis::Analysis, dir: &std::path::Path| {
-        drumval::report::batch::write_run(a, dir, format)
+        drumval::report::batch::write_run(a, dir, format, outputs)
     };
     let rows = batch::run_plan(&runs, &args.out, jobs, &write, &|| bar.inc(1))?;
     bar.finish_and_clear();
