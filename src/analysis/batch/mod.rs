@@ -72,21 +72,26 @@ impl RunRow {
 }
 
 /// The simulated steady-state bias of the same run with `B = 0`, solved
-/// with the run's tolerance `rtol`.
+/// with the run's tolerance `rtol`. The bias is alpha's mean at rest and in
+/// the steady window, so the run is solved up to the steady window's end
+/// only, for its states alone (no accelerations or element records).
 pub fn bias_without_torque(a: &Analysis, rtol: f64) -> Result<f64> {
     let mut p = a.params;
     p.T_bias = 0.0;
+    p.validate()?;
     let opts = crate::model::SolverOptions {
         rtol,
         atol: rtol * 1e-3,
         ..Default::default()
     };
-    let tr = crate::model::simulate(&p, a.direction.value, &a.t, &opts)?;
+    let n = (a.t.partition_point(|&t| t < a.steady.1) + 1).min(a.t.len());
+    let times = &a.t[..n];
+    let drum = crate::model::Drum::new(p, a.direction.value.sign());
+    let mut states = vec![[0.0; 6]; n];
+    crate::model::simulate::states_into(&drum, [0.0; 6], times, &opts, &mut states)?;
+    let alpha: Vec<f64> = states.iter().map(|s| s[2]).collect();
     Ok(super::analyze::simulated_bias(
-        &a.t,
-        &tr.alpha(),
-        a.rest,
-        a.steady,
+        times, &alpha, a.rest, a.steady,
     ))
 }
 
@@ -206,4 +211,34 @@ pub fn run_all(
     let plan = Plan::of_files(files, opts);
     let runs: Vec<&Run> = plan.runs.iter().collect();
     run_plan(&runs, out, jobs, write, progress)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The bias without the torque, solved to the steady window's end,
+    /// is the one of the whole run simulated (within 1e-9 of it).
+    #[test]
+    fn the_bias_without_torque_needs_the_run_up_to_the_steady_window_only() {
+        let log = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/run1.csv");
+        let opts = AnalyzeOptions::default();
+        let a = crate::analysis::analyze(&log, &opts).unwrap();
+        assert!(a.steady.1 < a.t[a.t.len() - 1] - 1.0, "{:?}", a.steady);
+        let mut p = a.params;
+        p.T_bias = 0.0;
+        let solver = crate::model::SolverOptions {
+            rtol: opts.rtol,
+            atol: opts.rtol * 1e-3,
+            ..Default::default()
+        };
+        let whole = crate::model::simulate(&p, a.direction.value, &a.t, &solver).unwrap();
+        let want = super::super::analyze::simulated_bias(&a.t, &whole.alpha(), a.rest, a.steady);
+        let got = bias_without_torque(&a, opts.rtol).unwrap();
+        assert!(want.abs() > 1e-5, "{want}");
+        assert!(
+            (got - want).abs() <= 1e-9 * want.abs(),
+            "{got} against {want}"
+        );
+    }
 }
