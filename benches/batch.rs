@@ -232,16 +232,22 @@ fn median_ms(reps: usize, mut f: impl FnMut()) -> f64 {
     v[reps / 2]
 }
 
+/// The bytes of the report in `dir` (its files).
+fn report_mb(dir: &Path) -> f64 {
+    dir_bytes(dir) as f64 / 1e6
+}
+
 /// Where one synthetic run's time goes, one thread: the analysis, the
-/// second simulation (`B = 0`), and each part of the report (the
-/// metrics, the series as CSV, the figures, the page), printed in ms.
+/// second simulation (`B = 0`), the lean report and the full one, and of
+/// the full one its series as CSV and its static figures (PNG and SVG),
+/// printed in ms with each report's size.
 #[divan::bench(sample_count = 1, sample_size = 1)]
 fn one_run_phases(b: divan::Bencher) {
     use drumval::analysis::batch::bias_without_torque;
     let dir = DIR.get().unwrap();
     let log = dir.join("logs").join("r0000.csv");
-    let out = dir.join("phases");
-    std::fs::create_dir_all(&out).unwrap();
+    let scratch = dir.join("phases");
+    std::fs::create_dir_all(&scratch).unwrap();
     b.bench_local(|| {
         let opts = AnalyzeOptions::default();
         let a = drumval::analysis::analyze(&log, &opts).unwrap();
@@ -252,9 +258,6 @@ fn one_run_phases(b: divan::Bencher) {
         let no_b = median_ms(reps, || {
             bias_without_torque(&a, opts.rtol).unwrap();
         });
-        let metrics = median_ms(reps, || {
-            serde_json::to_string_pretty(&a.metrics()).unwrap();
-        });
         let csv = median_ms(reps, || {
             for (name, [y, z, al]) in [
                 ("measured.csv", &a.measured),
@@ -262,7 +265,7 @@ fn one_run_phases(b: divan::Bencher) {
                 ("model.csv", &a.model),
             ] {
                 drumval::output::write_csv(
-                    &out.join(name),
+                    &scratch.join(name),
                     &["t", "y", "z", "alpha"],
                     &[&a.t, y, z, al],
                 )
@@ -270,24 +273,21 @@ fn one_run_phases(b: divan::Bencher) {
             }
         });
         let figures = median_ms(reps, || {
-            drumval::report::figures::write_all(&a, &out).unwrap();
+            drumval::report::figures::write_all(&a, &scratch).unwrap();
         });
-        let page = median_ms(reps, || {
-            drumval::report::html::render(&a, &out).unwrap();
+        let (lean_dir, full_dir) = (dir.join("phases-lean"), dir.join("phases-full"));
+        let lean = median_ms(reps, || {
+            write_run(&a, &lean_dir, SeriesFormat::Csv, Outputs::Lean).unwrap();
         });
-        let report = dir.join("phases-report");
-        let whole = median_ms(reps, || {
-            write_report(&a, &report).unwrap();
+        let full = median_ms(reps, || {
+            write_run(&a, &full_dir, SeriesFormat::Csv, Outputs::Full).unwrap();
         });
-        let bytes: u64 = std::fs::read_dir(&report)
-            .unwrap()
-            .map(|e| e.unwrap().metadata().unwrap().len())
-            .sum();
         eprintln!(
-            "one run (ms, median of {reps}): analyze {analyze:.1}, B = 0 simulation {no_b:.1}, \
-             report {whole:.1} (metrics {metrics:.1}, series CSV {csv:.1}, figures {figures:.1}, \
-             page {page:.1}); the report {:.2} MB",
-            bytes as f64 / 1e6
+            "one run (ms, median of {reps}): analyze {analyze:.1}, B = 0 simulation {no_b:.1}; \
+             lean report {lean:.1} ({:.2} MB); full report {full:.1} ({:.2} MB), of which \
+             series CSV {csv:.1}, static figures {figures:.1}",
+            report_mb(&lean_dir),
+            report_mb(&full_dir)
         );
     });
 }
