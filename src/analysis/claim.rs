@@ -21,19 +21,17 @@
 //! difference's 95 % (Welch) interval gives it; the simulated biases are
 //! taken as exact, since the model is deterministic given the run.
 //!
-//! The grouping is done on the summary's DataFrame: the runs in the test
-//! are a filter, the directions and the machines partitions of it (stable,
-//! so the numbers come out in the run list's order, the same for a batch
-//! and for the merge of its shards).
+//! The grouping is done on the summary's rows: the runs in the test are a
+//! filter, the directions and the machines partitions of it (stable, so
+//! the numbers come out in the run list's order, the same for a batch and
+//! for the merge of its shards).
 
-use polars::prelude::{BooleanChunked, ChunkCompareEq, DataFrame};
 use serde::Serialize;
 
 use super::statistics::{fisher_exact, t975};
-use super::summary::columns::name;
-use super::summary::row::RunStatus;
+use super::summary::row::RunRow;
 use super::summary::Summary;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::model::Direction;
 
 /// The biases of one direction's runs.
@@ -156,65 +154,38 @@ pub struct Claim {
 
 const METHOD: &str = "Fisher's exact test (two-sided) of tub direction against the sign of the measured alpha bias, reliable runs only; supported when p < 0.05 and the mean biases of the two directions have opposite signs. The model reproduces the sign when its biases pass the same test with the measured signs, and reproduces the flip when each direction's measured 95 % interval also holds the simulated mean";
 
-fn pe(e: polars::error::PolarsError) -> Error {
-    Error::Internal(format!("claim: {e}"))
-}
-
-/// A number column's values, nulls left out, in row order.
-fn values(df: &DataFrame, col: &str) -> Result<Vec<f64>> {
-    Ok(df
-        .column(col)
-        .and_then(|c| c.f64())
-        .map_err(pe)?
-        .into_iter()
-        .flatten()
-        .collect())
-}
-
-/// The rows whose text column `col` equals `v`.
-fn rows_where(df: &DataFrame, col: &str, v: &str) -> Result<DataFrame> {
-    let mask: BooleanChunked = df.column(col).and_then(|c| c.str()).map_err(pe)?.equal(v);
-    df.filter(&mask).map_err(pe)
-}
-
 /// The analysed runs, and those in the test (reliable, with a measured
 /// bias).
-fn tested(df: &DataFrame) -> Result<(DataFrame, DataFrame)> {
-    let ok = rows_where(df, name::STATUS, RunStatus::Ok.name())?;
-    let reliable = ok
-        .column(name::RELIABLE)
-        .and_then(|c| c.bool())
-        .map_err(pe)?;
-    let measured = ok.column(name::BIAS_MEASURED).map_err(pe)?.is_not_null();
-    let test = ok.filter(&(reliable & &measured)).map_err(pe)?;
-    Ok((ok, test))
+fn tested<'a>(rows: &[&'a RunRow]) -> (Vec<&'a RunRow>, Vec<&'a RunRow>) {
+    let ok: Vec<&RunRow> = rows.iter().copied().filter(|r| r.is_ok()).collect();
+    let test = ok
+        .iter()
+        .copied()
+        .filter(|r| r.reliable && r.alpha_bias_measured_rad.is_some())
+        .collect();
+    (ok, test)
 }
 
-/// The runs of each direction: a stable partition by `direction`.
-fn by_direction_frames(df: &DataFrame) -> Result<ByDirection<DataFrame>> {
-    let mut out = ByDirection {
-        ccw: df.clear(),
-        cw: df.clear(),
+/// The runs of each direction, in order; runs of no direction are left
+/// out.
+fn by_direction<'a>(rows: &[&'a RunRow]) -> ByDirection<Vec<&'a RunRow>> {
+    let of = |d: Direction| {
+        rows.iter()
+            .copied()
+            .filter(|r| r.direction == Some(d))
+            .collect()
     };
-    if df.height() == 0 {
-        return Ok(out);
+    ByDirection {
+        ccw: of(Direction::Ccw),
+        cw: of(Direction::Cw),
     }
-    for part in df
-        .partition_by_stable([name::DIRECTION], true)
-        .map_err(pe)?
-    {
-        let d = part
-            .column(name::DIRECTION)
-            .and_then(|c| c.str())
-            .map_err(pe)?
-            .get(0);
-        match d.and_then(|d| d.parse::<Direction>().ok()) {
-            Some(Direction::Ccw) => out.ccw = part,
-            Some(Direction::Cw) => out.cw = part,
-            None => {}
-        }
-    }
-    Ok(out)
+}
+
+/// Whether a run's direction was estimated, not given: its source, as
+/// the summary writes it, says so.
+fn estimated(r: &RunRow) -> bool {
+    r.direction_source
+        .is_some_and(|s| s.to_string().starts_with("estimated"))
 }
 
 fn group(v: &[f64]) -> Group {
@@ -333,20 +304,24 @@ fn model_check(
     )
 }
 
-/// One bias column of the test's runs, by direction.
-fn split(dirs: &ByDirection<DataFrame>, col: &str) -> Result<ByDirection<Vec<f64>>> {
-    Ok(ByDirection {
-        ccw: values(&dirs.ccw, col)?,
-        cw: values(&dirs.cw, col)?,
-    })
+/// One bias of the test's runs, by direction, absent ones left out.
+fn split(
+    dirs: &ByDirection<Vec<&RunRow>>,
+    bias: fn(&RunRow) -> Option<f64>,
+) -> ByDirection<Vec<f64>> {
+    let values = |rows: &[&RunRow]| rows.iter().filter_map(|r| bias(r)).collect();
+    ByDirection {
+        ccw: values(&dirs.ccw),
+        cw: values(&dirs.cw),
+    }
 }
 
 /// The evidence of the runs in a test.
-fn evidence(test: &DataFrame) -> Result<Evidence> {
-    let dirs = by_direction_frames(test)?;
-    let meas = split(&dirs, name::BIAS_MEASURED)?;
-    let sim = split(&dirs, name::BIAS_SIMULATED)?;
-    let sim0 = split(&dirs, name::BIAS_SIMULATED_NO_B)?;
+fn evidence(test: &[&RunRow]) -> Evidence {
+    let dirs = by_direction(test);
+    let meas = split(&dirs, |r| r.alpha_bias_measured_rad);
+    let sim = split(&dirs, |r| r.alpha_bias_simulated_rad);
+    let sim0 = split(&dirs, |r| r.alpha_bias_simulated_no_bias_torque_rad);
     let (supported, p) = flips(&meas.ccw, &meas.cw);
     let (repro, sign, fraction) = model_check(&meas, &sim);
     let (repro0, sign0, fraction0) = model_check(&meas, &sim0);
@@ -355,8 +330,8 @@ fn evidence(test: &DataFrame) -> Result<Evidence> {
         cw: group(&v.cw),
     };
     let m = groups(&meas);
-    Ok(Evidence {
-        runs_in_test: test.height(),
+    Evidence {
+        runs_in_test: test.len(),
         ccw: m.ccw,
         cw: m.cw,
         sign_flip_supported: supported,
@@ -369,66 +344,49 @@ fn evidence(test: &DataFrame) -> Result<Evidence> {
         simulated_without_bias_torque_fraction_of_measured: fraction0,
         simulated: groups(&sim),
         simulated_without_bias_torque: groups(&sim0),
-    })
+    }
 }
 
-/// The claim per machine: a stable partition of the batch by `machine`,
-/// unlabelled runs left out.
-fn per_machine(df: &DataFrame) -> Result<Vec<MachineClaim>> {
-    let labelled = df
-        .filter(&df.column(name::MACHINE).map_err(pe)?.is_not_null())
-        .map_err(pe)?;
-    if labelled.height() == 0 {
-        return Ok(Vec::new());
+/// The claim per machine: a stable partition of the batch by `machine`
+/// (in the order the machines first appear), unlabelled runs left out.
+fn per_machine(rows: &[&RunRow]) -> Vec<MachineClaim> {
+    let mut machines: Vec<&str> = Vec::new();
+    for m in rows.iter().filter_map(|r| r.machine.as_deref()) {
+        if !machines.contains(&m) {
+            machines.push(m);
+        }
     }
-    let mut out = Vec::new();
-    for part in labelled
-        .partition_by_stable([name::MACHINE], true)
-        .map_err(pe)?
-    {
-        let name = part
-            .column(name::MACHINE)
-            .and_then(|c| c.str())
-            .map_err(pe)?
-            .get(0);
-        let (ok, test) = tested(&part)?;
-        out.push(MachineClaim {
-            machine: name.unwrap_or_default().to_string(),
-            runs: part.height(),
-            runs_ok: ok.height(),
-            evidence: evidence(&test)?,
-        });
-    }
-    Ok(out)
+    machines
+        .into_iter()
+        .map(|m| {
+            let part: Vec<&RunRow> = rows
+                .iter()
+                .copied()
+                .filter(|r| r.machine.as_deref() == Some(m))
+                .collect();
+            let (ok, test) = tested(&part);
+            MachineClaim {
+                machine: m.to_string(),
+                runs: part.len(),
+                runs_ok: ok.len(),
+                evidence: evidence(&test),
+            }
+        })
+        .collect()
 }
 
 /// How often the given directions (not estimated) agree with the orbits.
-fn label_agreement(ok: &DataFrame) -> Result<LabelAgreement> {
-    let src = ok
-        .column(name::DIRECTION_SOURCE)
-        .and_then(|c| c.str())
-        .map_err(pe)?;
-    let dir = ok
-        .column(name::DIRECTION)
-        .and_then(|c| c.str())
-        .map_err(pe)?;
-    let orbit = ok
-        .column(name::ORBIT_DIRECTION)
-        .and_then(|c| c.str())
-        .map_err(pe)?;
-    let (mut labelled, mut agree) = (0, 0);
-    for i in 0..ok.height() {
-        if src.get(i).is_some_and(|s| s.starts_with("estimated")) {
-            continue;
-        }
-        labelled += 1;
-        agree += usize::from(dir.get(i) == orbit.get(i));
-    }
-    Ok(LabelAgreement {
-        labelled,
+fn label_agreement(ok: &[&RunRow]) -> LabelAgreement {
+    let labelled: Vec<&&RunRow> = ok.iter().filter(|r| !estimated(r)).collect();
+    let agree = labelled
+        .iter()
+        .filter(|r| r.direction == r.orbit_direction)
+        .count();
+    LabelAgreement {
+        labelled: labelled.len(),
         agree,
-        disagree: labelled - agree,
-    })
+        disagree: labelled.len() - agree,
+    }
 }
 
 /// The notes that say what limits the evidence.
@@ -467,30 +425,25 @@ fn notes(
 /// The claim tested over a batch's summary, over all its runs and per
 /// machine.
 pub fn claim(summary: &Summary) -> Result<Claim> {
-    let df = summary.frame();
-    let (ok, test) = tested(df)?;
-    let evidence = evidence(&test)?;
-    let machines = per_machine(df)?;
-    let estimated = ok
-        .column(name::DIRECTION_SOURCE)
-        .and_then(|c| c.str())
-        .map_err(pe)?
-        .into_iter()
-        .any(|s| s.is_some_and(|s| s.starts_with("estimated")));
-    let unlabelled = df.column(name::MACHINE).map_err(pe)?.null_count();
+    let rows: Vec<&RunRow> = summary.runs().iter().collect();
+    let (ok, test) = tested(&rows);
+    let evidence = evidence(&test);
+    let machines = per_machine(&rows);
+    let estimated = ok.iter().any(|r| estimated(r));
+    let unlabelled = rows.iter().filter(|r| r.machine.is_none()).count();
     let notes = notes(
-        df.height(),
-        ok.height(),
+        rows.len(),
+        ok.len(),
         &evidence,
         estimated,
         &machines,
         unlabelled,
     );
     Ok(Claim {
-        runs: df.height(),
-        runs_ok: ok.height(),
+        runs: rows.len(),
+        runs_ok: ok.len(),
         method: METHOD,
-        direction_label_agreement: label_agreement(&ok)?,
+        direction_label_agreement: label_agreement(&ok),
         machines_supporting: machines
             .iter()
             .filter(|m| m.evidence.sign_flip_supported == Some(true))

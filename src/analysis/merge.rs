@@ -2,13 +2,15 @@
 //! one another (the same run list, the same options, the same split, every
 //! part there once, each holding the runs its shard should), then their
 //! summaries stacked and sorted by `run_index` into the summary the whole
-//! batch would have had ([`Summary::concat`]).
+//! batch would have had ([`Summary::concat`]). The parts' summaries are
+//! read from their `summary.parquet`, so the merge needs the `fleet`
+//! feature; a build without it says so.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use super::batch::plan::{PartInfo, Shard, PART_FORMAT};
-use super::summary::Summary;
+use super::summary::{without_fleet, Summary};
 use crate::error::{AnalysisError, Result};
 
 /// One part of a batch, as read from its directory.
@@ -26,8 +28,14 @@ fn bad(msg: String) -> crate::error::Error {
     AnalysisError::Inputs(msg).into()
 }
 
-/// Read a part: `batch.json` and `summary.parquet` in `dir`.
+/// Read a part: `batch.json` and `summary.parquet` in `dir`. A build
+/// without the `fleet` feature reads no Parquet: an error that says so.
 pub fn read_part(dir: &Path) -> Result<Part> {
+    if !cfg!(feature = "fleet") {
+        return Err(without_fleet(
+            "merging the parts of a sharded batch (drumval merge)",
+        ));
+    }
     let info_path = dir.join("batch.json");
     let text = std::fs::read_to_string(&info_path).map_err(|e| {
         bad(format!(
@@ -48,6 +56,18 @@ pub fn read_part(dir: &Path) -> Result<Part> {
             info.format
         )));
     }
+    let summary = read_summary(dir)?;
+    Ok(Part {
+        dir: dir.to_path_buf(),
+        info,
+        summary,
+    })
+}
+
+/// A part's `summary.parquet`, checked to be a batch summary.
+#[cfg(feature = "fleet")]
+fn read_summary(dir: &Path) -> Result<Summary> {
+    use polars::prelude::{ParquetReader, SerReader};
     let sp = dir.join("summary.parquet");
     let file = std::fs::File::open(&sp).map_err(|e| {
         bad(format!(
@@ -55,21 +75,19 @@ pub fn read_part(dir: &Path) -> Result<Part> {
             dir.display()
         ))
     })?;
-    use polars::prelude::SerReader;
-    let frame = polars::prelude::ParquetReader::new(file)
-        .finish()
-        .map_err(|e| {
-            bad(format!(
-                "{}: not a readable Parquet file: {e}",
-                sp.display()
-            ))
-        })?;
-    let summary = Summary::from_frame(frame, &sp)?;
-    Ok(Part {
-        dir: dir.to_path_buf(),
-        info,
-        summary,
-    })
+    let frame = ParquetReader::new(file).finish().map_err(|e| {
+        bad(format!(
+            "{}: not a readable Parquet file: {e}",
+            sp.display()
+        ))
+    })?;
+    Summary::from_frame(frame, &sp)
+}
+
+/// Without the `fleet` feature, no Parquet is read.
+#[cfg(not(feature = "fleet"))]
+fn read_summary(_dir: &Path) -> Result<Summary> {
+    Err(without_fleet("reading a part's summary.parquet"))
 }
 
 /// The directories of parts, for a message.

@@ -12,7 +12,8 @@ use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use polars::prelude::{AnyValue, Column, DataFrame, ParquetWriter};
+#[cfg(feature = "fleet")]
+use polars::prelude::{Column, DataFrame, ParquetWriter};
 
 use crate::analysis::batch::{PartInfo, RunRow};
 use crate::analysis::claim::Claim;
@@ -195,7 +196,8 @@ pub fn write_outputs(
     part: &PartInfo,
     link: &RunLink,
 ) -> Result<()> {
-    write_summary_csv(summary.frame(), &dir.join("summary.csv"))?;
+    write_summary_csv(summary, &dir.join("summary.csv"))?;
+    #[cfg(feature = "fleet")]
     write_parquet(summary.frame(), &dir.join("summary.parquet"))?;
     write_json(&dir.join("claim.json"), claim)?;
     let rows = summary.rows().map_err(Error::Internal)?;
@@ -208,55 +210,14 @@ fn write_json(path: &Path, v: &impl serde::Serialize) -> Result<()> {
     crate::output::write_atomic(path, |w| writeln!(w, "{text}"))
 }
 
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n', '\r']) {
-        format!("\"{}\"", s.replace('"', "\"\"").replace(['\n', '\r'], " "))
-    } else {
-        s.to_string()
-    }
-}
-
-/// One cell as CSV: empty for null, numbers in Rust's shortest round-trip
-/// form, text quoted where it must be.
-fn csv_cell(v: &AnyValue) -> String {
-    match v {
-        AnyValue::Null => String::new(),
-        AnyValue::Float64(x) => format!("{x}"),
-        AnyValue::Int64(i) => i.to_string(),
-        AnyValue::Boolean(b) => b.to_string(),
-        AnyValue::String(s) => csv_field(s),
-        AnyValue::StringOwned(s) => csv_field(s),
-        other => csv_field(&other.to_string()),
-    }
-}
-
-/// A frame as CSV: its header, then one line a row, written atomically.
-pub fn write_summary_csv(df: &DataFrame, path: &Path) -> Result<()> {
-    let names: Vec<String> = df
-        .get_column_names()
-        .iter()
-        .map(|c| c.to_string())
-        .collect();
-    let mut lines = Vec::with_capacity(df.height());
-    for i in 0..df.height() {
-        let cells: Vec<String> = df
-            .get_columns()
-            .iter()
-            .map(|c| c.get(i).map(|v| csv_cell(&v)))
-            .collect::<std::result::Result<_, _>>()
-            .map_err(|e| Error::Internal(format!("summary row {i}: {e}")))?;
-        lines.push(cells.join(","));
-    }
-    crate::output::write_atomic(path, |w| {
-        writeln!(w, "{}", names.join(","))?;
-        for l in &lines {
-            writeln!(w, "{l}")?;
-        }
-        Ok(())
-    })
+/// `summary.csv` ([`Summary::to_csv`]), written atomically.
+pub fn write_summary_csv(summary: &Summary, path: &Path) -> Result<()> {
+    let text = summary.to_csv();
+    crate::output::write_atomic(path, |w| w.write_all(text.as_bytes()))
 }
 
 /// A frame as Parquet, written atomically.
+#[cfg(feature = "fleet")]
 pub fn write_parquet(df: &DataFrame, path: &Path) -> Result<()> {
     let mut df = df.clone();
     crate::output::write_atomic(path, |w| {
@@ -269,6 +230,7 @@ pub fn write_parquet(df: &DataFrame, path: &Path) -> Result<()> {
 
 /// The run's series as Parquet: `measured.parquet`, `simulated.parquet`
 /// and `model.parquet` with the columns `t, y, z, alpha`, as the CSVs.
+#[cfg(feature = "fleet")]
 fn write_series_parquet(a: &Analysis, dir: &Path) -> Result<()> {
     for (name, [y, z, al]) in [
         ("measured.parquet", &a.measured),
@@ -287,6 +249,15 @@ fn write_series_parquet(a: &Analysis, dir: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Without the `fleet` feature no Parquet is written ([`write_run`] says so
+/// first).
+#[cfg(not(feature = "fleet"))]
+fn write_series_parquet(_: &Analysis, _: &Path) -> Result<()> {
+    Err(crate::analysis::summary::without_fleet(
+        "the series as Parquet",
+    ))
+}
+
 /// Write one batch run's report into `out`: the analyze report, and with
 /// [`SeriesFormat::Parquet`] its series as Parquet too. Either way the
 /// directory appears whole: the Parquet report is finished under a hidden
@@ -294,6 +265,11 @@ fn write_series_parquet(a: &Analysis, dir: &Path) -> Result<()> {
 pub fn write_run(a: &Analysis, out: &Path, format: SeriesFormat) -> Result<()> {
     if format == SeriesFormat::Csv {
         return super::write_report(a, out).map(|_| ());
+    }
+    if !cfg!(feature = "fleet") {
+        return Err(crate::analysis::summary::without_fleet(
+            "the series as Parquet",
+        ));
     }
     crate::output::check_replaceable(out)?;
     crate::output::check_not_input(out, &[&a.input])?;

@@ -11,7 +11,9 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use drumval::analysis::batch::Shard;
+#[cfg(feature = "fleet")]
 use drumval::analysis::manifest;
+#[cfg(feature = "fleet")]
 use polars::prelude::*;
 
 fn data(name: &str) -> PathBuf {
@@ -171,6 +173,7 @@ fn per_machine_claims_say_which_machines_support_it() {
     assert!(index.contains("<th>machine</th>"));
 }
 
+#[cfg(feature = "fleet")]
 #[test]
 fn shards_merged_equal_the_unsharded_batch_to_the_last_bit() {
     let (_, whole, m) = batches();
@@ -238,6 +241,7 @@ fn shards_merged_equal_the_unsharded_batch_to_the_last_bit() {
     assert!((c["p_value"].as_f64().unwrap() - 1.0 / 462.0).abs() < 1e-12);
 }
 
+#[cfg(feature = "fleet")]
 #[test]
 fn summary_parquet_reads_back_equal_to_summary_csv() {
     let (_, man, _) = batches();
@@ -292,9 +296,11 @@ fn the_model_reproduces_the_sign_only_without_the_bias_torque() {
 }
 
 /// A manifest row: file, machine, direction, rpm, sensor position (y = z).
+#[cfg(feature = "fleet")]
 type Row<'a> = (&'a str, &'a str, &'a str, Option<f64>, Option<f64>);
 
 /// The same manifest as CSV, as a workbook and as Parquet.
+#[cfg(feature = "fleet")]
 fn same_manifest_three_ways(dir: &Path) -> [PathBuf; 3] {
     let header = [
         "file",
@@ -351,6 +357,7 @@ fn same_manifest_three_ways(dir: &Path) -> [PathBuf; 3] {
     [c, x, q]
 }
 
+#[cfg(feature = "fleet")]
 #[test]
 fn csv_xlsx_and_parquet_manifests_read_alike() {
     let dir = tmp("formats");
@@ -507,6 +514,7 @@ fn a_manifest_that_cannot_be_read_exits_2() {
 
 /// A part of a batch whose runs all fail at once (their logs are missing):
 /// cheap, and a real part all the same.
+#[cfg(feature = "fleet")]
 fn failing_part(dir: &Path, manifest: &str, shard: &str, extra: &[&str]) -> PathBuf {
     let m = dir.join(format!("{manifest}.csv"));
     if !m.exists() {
@@ -535,6 +543,7 @@ fn failing_part(dir: &Path, manifest: &str, shard: &str, extra: &[&str]) -> Path
     out
 }
 
+#[cfg(feature = "fleet")]
 fn merge_err(parts: &[&Path], out: &Path) -> String {
     let mut args = vec!["merge"];
     args.extend(parts.iter().map(|p| p.to_str().unwrap()));
@@ -545,6 +554,7 @@ fn merge_err(parts: &[&Path], out: &Path) -> String {
     err
 }
 
+#[cfg(feature = "fleet")]
 #[test]
 fn merges_of_parts_that_do_not_belong_together_fail_saying_which() {
     let dir = tmp("bad-merge");
@@ -624,6 +634,7 @@ fn shards_are_fixed_by_the_run_list() {
     }
 }
 
+#[cfg(feature = "fleet")]
 #[test]
 fn format_parquet_writes_the_series_as_parquet_too() {
     let dir = tmp("series");
@@ -678,4 +689,67 @@ fn format_parquet_writes_the_series_as_parquet_too() {
     ]);
     assert_eq!(code, 2);
     assert!(err.contains("feather"), "{err}");
+}
+
+/// Without the `fleet` feature, what needs Parquet (a Parquet manifest,
+/// the series as Parquet, the merge of a sharded batch's parts) is bad
+/// input that names the feature and how to build it in: exit 2.
+#[cfg(not(feature = "fleet"))]
+#[test]
+fn without_the_fleet_feature_parquet_and_the_merge_name_the_feature() {
+    let dir = tmp("no-fleet");
+    let out = dir.join("out");
+    let needs = "needs drumval built with the `fleet` feature";
+    let build = "cargo build --release --features fleet";
+    let m = dir.join("runs.parquet");
+    std::fs::write(&m, b"PAR1 not read").unwrap();
+    let (code, _, err) = common::drumval(&[
+        "batch",
+        "--manifest",
+        m.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains(&format!("runs.parquet: a Parquet manifest {needs}")),
+        "{err}"
+    );
+    assert!(err.contains(build), "{err}");
+    assert!(!out.exists());
+
+    let (code, _, err) = common::drumval(&[
+        "batch",
+        data("run1.csv").to_str().unwrap(),
+        "--format",
+        "parquet",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains(&format!("the series as Parquet {needs}")),
+        "{err}"
+    );
+    // The batch's own files stand, without summary.parquet.
+    assert!(out.join("summary.csv").is_file() && out.join("claim.json").is_file());
+    assert!(!out.join("summary.parquet").exists());
+
+    let merged = dir.join("merged");
+    let (code, _, err) = common::drumval(&[
+        "merge",
+        out.to_str().unwrap(),
+        "--out",
+        merged.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains(&format!(
+            "merging the parts of a sharded batch (drumval merge) {needs}"
+        )),
+        "{err}"
+    );
+    assert!(err.contains(build), "{err}");
+    assert!(!merged.exists());
 }

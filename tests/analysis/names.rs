@@ -7,18 +7,27 @@
 
 use std::path::{Path, PathBuf};
 
+#[cfg(feature = "fleet")]
 use drumval::analysis::batch::{PartInfo, RunRow, RunStatus, Shard, PART_FORMAT};
+#[cfg(feature = "fleet")]
 use drumval::analysis::claim::claim;
 use drumval::analysis::config::Config;
 use drumval::analysis::manifest::{self, Table, Value};
+#[cfg(feature = "fleet")]
 use drumval::analysis::merge::{merge, Part};
 use drumval::analysis::run_keys::{KeyKind, Slot, RUN_KEYS};
 use drumval::analysis::sidecar;
+#[cfg(feature = "fleet")]
 use drumval::analysis::source::Source;
+#[cfg(feature = "fleet")]
 use drumval::analysis::summary::columns::{ColumnKind, SUMMARY};
+#[cfg(feature = "fleet")]
 use drumval::analysis::summary::Summary;
 use drumval::analysis::AnalyzeOptions;
-use drumval::model::{Direction, Params};
+#[cfg(feature = "fleet")]
+use drumval::model::Direction;
+use drumval::model::Params;
+#[cfg(feature = "fleet")]
 use polars::prelude::{DataType, ParquetReader, SerReader};
 
 fn tmp(name: &str) -> PathBuf {
@@ -29,6 +38,7 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 /// A run's row with every value given, `i` making each run's different.
+#[cfg(feature = "fleet")]
 fn row(i: usize) -> RunRow {
     let x = i as f64;
     RunRow {
@@ -60,6 +70,7 @@ fn row(i: usize) -> RunRow {
     }
 }
 
+#[cfg(feature = "fleet")]
 fn dtype(kind: ColumnKind) -> DataType {
     match kind {
         ColumnKind::Text => DataType::String,
@@ -69,6 +80,7 @@ fn dtype(kind: ColumnKind) -> DataType {
     }
 }
 
+#[cfg(feature = "fleet")]
 fn part(rows: &[RunRow], k: usize) -> Part {
     Part {
         dir: PathBuf::from(format!("part{k}")),
@@ -94,13 +106,14 @@ fn part(rows: &[RunRow], k: usize) -> Part {
 /// Every summary column is in summary.csv's header and the Parquet schema
 /// (in order, with its type), reads back to the cell it was written from,
 /// survives the merge of two parts, and the claim reads the frame.
+#[cfg(feature = "fleet")]
 #[test]
 fn every_summary_column_reaches_the_csv_the_parquet_the_merge_and_the_claim() {
     let rows: Vec<RunRow> = (1..=8).map(row).collect();
     let summary = Summary::from_rows(&rows).unwrap();
     let dir = tmp("summary");
     let (csv, pq) = (dir.join("summary.csv"), dir.join("summary.parquet"));
-    drumval::report::batch::write_summary_csv(summary.frame(), &csv).unwrap();
+    drumval::report::batch::write_summary_csv(&summary, &csv).unwrap();
     drumval::report::batch::write_parquet(summary.frame(), &pq).unwrap();
 
     let text = std::fs::read_to_string(&csv).unwrap();

@@ -1,10 +1,10 @@
 //! The batch summary's columns, declared once: [`SUMMARY`], each column's
 //! name, kind and the accessors that write it from a [`RunRow`] and read it
-//! back. The summary frame (and so `summary.csv` and the Parquet schema of
-//! `summary.parquet`) is built in this order, a part's frame is checked
-//! against it by the merge, and the claim reads its inputs by these
-//! columns' names. The first fifteen are as `summary.csv` always had them,
-//! then what the merge and the per-machine claim need.
+//! back. `summary.csv` (and, with the `fleet` feature, the summary frame
+//! and so the Parquet schema of `summary.parquet`) is written in this
+//! order, and a part's frame is checked against it by the merge. The first
+//! fifteen are as `summary.csv` always had them, then what the merge and
+//! the per-machine claim need.
 //!
 //! Adding a column is one entry here (and, for a new value, a field of
 //! [`RunRow`]); `tests/analysis/names.rs` checks that it reaches the written
@@ -78,7 +78,7 @@ impl Cell {
 /// column says it all.
 pub type CellError = String;
 
-/// The names of the columns the claim and the merge read, each spelled
+/// The names of the columns the claim and the merge rest on, each spelled
 /// once: [`SUMMARY`] names its columns by them.
 pub mod name {
     /// `status`.

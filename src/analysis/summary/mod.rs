@@ -1,170 +1,123 @@
-//! The batch summary as a polars DataFrame: one row a run ([`row::RunRow`]),
-//! the columns of [`columns::SUMMARY`] in that order. `summary.csv` and `summary.parquet` are this
-//! frame written out (by the report layer); the claim groups it
-//! ([`super::claim`]); the merge of a sharded batch stacks the parts'
-//! frames and sorts them by `run_index` ([`super::merge`]).
-
-use std::path::Path;
-
-use polars::prelude::{Column, DataFrame, PolarsResult, SortMultipleOptions};
+//! The batch summary: one row a run ([`row::RunRow`]), read and written by
+//! the columns of [`columns::SUMMARY`] in that order. The rows are the
+//! summary, in plain Rust: `summary.csv` is their cells as text
+//! ([`csv`]), and the claim groups them ([`super::claim`]). With the
+//! `fleet` feature the summary also carries them as a polars DataFrame
+//! ([`frame`]), which `summary.parquet` is written from and a part's
+//! `summary.parquet` is read back into; the merge of a sharded batch stacks
+//! the parts' rows and sorts them by `run_index` ([`super::merge`]).
 
 use crate::error::{AnalysisError, Error, Result};
-use columns::{name, names, Cell, ColumnKind, SummaryColumn, SUMMARY};
 use row::RunRow;
 
 pub mod columns;
+pub mod csv;
+#[cfg(feature = "fleet")]
+pub mod frame;
 pub mod row;
+
+/// The cargo feature that builds in Parquet (the manifest, the summary and
+/// the series) and the merge of a sharded batch.
+pub const FLEET_FEATURE: &str = "fleet";
+
+/// The error of a fleet feature asked of a build without it: `what` needs
+/// drumval built with [`FLEET_FEATURE`], and how to build it so. Bad
+/// input (exit 2), since the same command works with such a build.
+pub fn without_fleet(what: &str) -> Error {
+    AnalysisError::Inputs(format!(
+        "{what} needs drumval built with the `{FLEET_FEATURE}` feature (Parquet and the merge \
+         of a sharded batch), which this build lacks: build it with \
+         `cargo build --release --features {FLEET_FEATURE}` \
+         (or `cargo install --path . --features {FLEET_FEATURE}`)"
+    ))
+    .into()
+}
 
 /// A batch's summary: one row a run, in the order of the batch's run list.
 #[derive(Debug, Clone)]
 pub struct Summary {
-    frame: DataFrame,
-}
-
-fn polars_err(what: &str) -> impl Fn(polars::error::PolarsError) -> Error + '_ {
-    move |e| Error::Internal(format!("{what}: {e}"))
-}
-
-/// One column of the frame: `col`'s cells of every row, in its type.
-fn frame_column(col: &SummaryColumn, rows: &[RunRow]) -> Column {
-    let cells = rows.iter().map(|r| (col.get)(r));
-    let name = col.name.into();
-    match col.kind {
-        ColumnKind::Text => Column::new(name, cells.map(Cell::text).collect::<Vec<_>>()),
-        ColumnKind::Number => Column::new(name, cells.map(Cell::number).collect::<Vec<_>>()),
-        ColumnKind::Index => {
-            let v: Vec<i64> = cells.map(|c| c.index().unwrap_or_default()).collect();
-            Column::new(name, v)
-        }
-        ColumnKind::Flag => {
-            let v: Vec<bool> = cells.map(|c| c.flag().unwrap_or(false)).collect();
-            Column::new(name, v)
-        }
-    }
+    rows: Vec<RunRow>,
+    /// The rows as a DataFrame, for Parquet.
+    #[cfg(feature = "fleet")]
+    frame: polars::prelude::DataFrame,
 }
 
 impl Summary {
     /// The summary of a batch's rows, in their order.
     pub fn from_rows(rows: &[RunRow]) -> Result<Self> {
-        let columns = SUMMARY.iter().map(|c| frame_column(c, rows)).collect();
-        let frame = DataFrame::new(columns).map_err(polars_err("summary frame"))?;
-        Ok(Self { frame })
-    }
-
-    /// A frame read back (a part's `summary.parquet`), checked to have the
-    /// summary's columns; `file` names it in errors.
-    pub fn from_frame(frame: DataFrame, file: &Path) -> Result<Self> {
-        let have: Vec<String> = frame
-            .get_column_names()
-            .iter()
-            .map(|c| c.to_string())
-            .collect();
-        if have != names() {
-            return Err(AnalysisError::Inputs(format!(
-                "{}: not a drumval batch summary: its columns are {}; expected {}",
-                file.display(),
-                have.join(", "),
-                names().join(", ")
-            ))
-            .into());
-        }
-        let s = Self { frame };
-        s.rows().map_err(|e| {
-            AnalysisError::Inputs(format!(
-                "{}: not a drumval batch summary: {e}",
-                file.display()
-            ))
-        })?;
-        Ok(s)
-    }
-
-    /// The frame.
-    pub fn frame(&self) -> &DataFrame {
-        &self.frame
+        Ok(Self {
+            rows: rows.to_vec(),
+            #[cfg(feature = "fleet")]
+            frame: frame::rows_frame(rows)?,
+        })
     }
 
     /// Runs in the summary.
     pub fn len(&self) -> usize {
-        self.frame.height()
+        self.rows.len()
     }
 
     /// Whether it holds no run.
     pub fn is_empty(&self) -> bool {
-        self.frame.height() == 0
+        self.rows.is_empty()
+    }
+
+    /// The rows, in the run list's order.
+    pub fn runs(&self) -> &[RunRow] {
+        &self.rows
+    }
+
+    /// The rows, for the report's table and plot.
+    pub fn rows(&self) -> std::result::Result<Vec<RunRow>, String> {
+        Ok(self.rows.clone())
+    }
+
+    /// `summary.csv`: the header, then one line a run ([`csv::text`]).
+    pub fn to_csv(&self) -> String {
+        csv::text(&self.rows)
     }
 
     /// The parts' summaries stacked and sorted by `run_index` (stable), as
     /// one batch would have listed them.
     pub fn concat(parts: &[Summary]) -> Result<Self> {
-        let Some(first) = parts.first() else {
-            return Self::from_rows(&[]);
+        let mut rows: Vec<RunRow> = parts.iter().flat_map(|p| p.rows.iter().cloned()).collect();
+        rows.sort_by_key(|r| r.index);
+        Self::from_rows(&rows)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_error_without_the_fleet_feature_names_it_and_is_bad_input() {
+        let e = without_fleet("a Parquet manifest");
+        let text = e.to_string();
+        assert!(
+            text.starts_with("a Parquet manifest needs drumval built with the `fleet` feature"),
+            "{text}"
+        );
+        assert!(
+            text.contains("cargo build --release --features fleet"),
+            "{text}"
+        );
+        assert_eq!(e.exit_code(), crate::error::EXIT_BAD_INPUT);
+    }
+
+    #[test]
+    fn concat_sorts_the_parts_rows_by_run_index_keeping_their_order() {
+        let row = |index: usize, run: &str| RunRow {
+            index,
+            run: run.into(),
+            ..RunRow::empty()
         };
-        let mut frame = first.frame.clone();
-        for p in &parts[1..] {
-            frame
-                .vstack_mut(&p.frame)
-                .map_err(polars_err("stacking the parts"))?;
-        }
-        let mut frame = frame
-            .sort(
-                [name::RUN_INDEX],
-                SortMultipleOptions::default().with_maintain_order(true),
-            )
-            .map_err(polars_err("sorting the runs"))?;
-        // One chunk, as a batch's own frame has: the Parquet writer lays
-        // out its row groups by chunk.
-        frame.as_single_chunk();
-        Ok(Self { frame })
+        let a = Summary::from_rows(&[row(1, "a"), row(3, "c")]).unwrap();
+        let b = Summary::from_rows(&[row(2, "b"), row(3, "c2")]).unwrap();
+        let all = Summary::concat(&[b, a]).unwrap();
+        let names: Vec<&str> = all.runs().iter().map(|r| r.run.as_str()).collect();
+        assert_eq!(names, ["a", "b", "c2", "c"]);
+        assert_eq!(all.len(), 4);
+        assert!(Summary::concat(&[]).unwrap().is_empty());
     }
-
-    /// The rows, for the report's table and plot.
-    pub fn rows(&self) -> std::result::Result<Vec<RunRow>, String> {
-        read_rows(&self.frame)
-    }
-}
-
-/// One cell of a frame read back, as its column's kind.
-fn read_cell(col: &SummaryColumn, c: &polars::prelude::Column, i: usize) -> PolarsResult<Cell> {
-    Ok(match col.kind {
-        ColumnKind::Text => Cell::Text(c.str()?.get(i).map(str::to_string)),
-        ColumnKind::Number => Cell::Number(c.f64()?.get(i)),
-        ColumnKind::Index => Cell::Index(c.i64()?.get(i)),
-        ColumnKind::Flag => Cell::Flag(c.bool()?.get(i)),
-    })
-}
-
-/// Whether a frame's column has the type of its summary column.
-fn check_kind(col: &SummaryColumn, c: &polars::prelude::Column) -> PolarsResult<()> {
-    match col.kind {
-        ColumnKind::Text => c.str().map(|_| ()),
-        ColumnKind::Number => c.f64().map(|_| ()),
-        ColumnKind::Index => c.i64().map(|_| ()),
-        ColumnKind::Flag => c.bool().map(|_| ()),
-    }
-}
-
-/// The rows of a summary frame, each column read back by its accessor.
-fn read_rows(df: &DataFrame) -> std::result::Result<Vec<RunRow>, String> {
-    let cols = SUMMARY
-        .iter()
-        .map(|c| {
-            let col = df.column(c.name)?;
-            check_kind(c, col)?;
-            Ok((c, col))
-        })
-        .collect::<PolarsResult<Vec<_>>>()
-        .map_err(|e| e.to_string())?;
-    (0..df.height())
-        .map(|i| {
-            let mut row = RunRow::empty();
-            for (c, col) in &cols {
-                let cell = read_cell(c, col, i).map_err(|e| e.to_string())?;
-                (c.set)(&mut row, cell).map_err(|e| match e.is_empty() {
-                    true => format!("row {}, column {}", i + 1, c.name),
-                    false => format!("row {}, column {}: {e}", i + 1, c.name),
-                })?;
-            }
-            Ok(row)
-        })
-        .collect()
 }

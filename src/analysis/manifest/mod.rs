@@ -1,6 +1,8 @@
 //! The run manifest: a lab's table of its runs, one row a run, read from
-//! CSV (through polars), a workbook (`.xlsx`, `.xlsm`, `.xls`, `.ods`,
-//! through calamine as ingest reads logs) or Parquet (polars).
+//! CSV (plain Rust, RFC 4180), a workbook (`.xlsx`, `.xlsm`, `.xls`, `.ods`, through
+//! calamine as ingest reads logs) or Parquet (through polars, with the
+//! `fleet` feature; without it a Parquet manifest is an error that names
+//! the feature).
 //!
 //! Columns ([`columns`]): `file` (required: the log, a relative path
 //! resolved against the manifest's folder), `machine` (a label carried into
@@ -21,13 +23,19 @@
 
 use std::path::{Path, PathBuf};
 
-use polars::prelude::{AnyValue, CsvReadOptions, DataFrame, DataType, ParquetReader, SerReader};
-
 use super::analyze::AnalyzeOptions;
 use super::run_keys::{by_column, check_range, KeyKind, RunKey, Slot, RUN_KEYS};
 use super::source::{Source, Sourced};
 use crate::error::ConfigError;
 use crate::model::Direction;
+
+mod csv;
+#[cfg(feature = "fleet")]
+mod parquet;
+mod table;
+mod workbook;
+
+pub use table::{Table, Value};
 
 /// The columns a manifest has of its own, before the run keys' columns.
 const OWN_COLUMNS: [&str; 3] = ["file", "machine", "config"];
@@ -43,45 +51,6 @@ pub fn columns() -> Vec<&'static str> {
 /// The columns but `file`, as the messages list them.
 fn optional_columns() -> String {
     columns()[1..].join(", ")
-}
-
-/// One cell of a manifest, as read.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Value {
-    /// Empty: not given.
-    Blank,
-    /// A number (a numeric cell; text cells stay text until a column asks).
-    Number(f64),
-    /// Text, trimmed.
-    Text(String),
-}
-
-impl Value {
-    fn text(s: &str) -> Self {
-        match s.trim() {
-            "" => Value::Blank,
-            t => Value::Text(t.to_string()),
-        }
-    }
-
-    /// The cell as the fingerprint sees it: numbers in their shortest
-    /// round-trip form, text as it is.
-    fn normal(&self) -> String {
-        match self {
-            Value::Blank => String::new(),
-            Value::Number(v) => format!("{v}"),
-            Value::Text(s) => s.clone(),
-        }
-    }
-}
-
-/// A manifest's cells: the header and the rows, each with its number.
-#[derive(Debug, Clone, Default)]
-pub struct Table {
-    /// The column names, trimmed.
-    pub columns: Vec<String>,
-    /// The rows: their number (the header is row 1) and their cells.
-    pub rows: Vec<(usize, Vec<Value>)>,
 }
 
 pub use super::run_keys::RunValues;
@@ -178,15 +147,29 @@ fn kind(path: &Path, head: &[u8]) -> Kind {
     }
 }
 
+/// A Parquet manifest's cells.
+#[cfg(feature = "fleet")]
+fn read_parquet(path: &Path) -> Result<Result<Table, String>, ConfigError> {
+    Ok(parquet::read(path))
+}
+
+/// Without the `fleet` feature, a Parquet manifest is the error that
+/// names the feature it needs.
+#[cfg(not(feature = "fleet"))]
+fn read_parquet(path: &Path) -> Result<Result<Table, String>, ConfigError> {
+    let e = super::summary::without_fleet("a Parquet manifest");
+    Err(ConfigError::new(path, e.to_string()))
+}
+
 /// Read a manifest and check each row: a row's problems stay with the
 /// row; a table that cannot be read, or has no `file` column, is an error.
 pub fn load(path: &Path) -> Result<Manifest, ConfigError> {
     let err = |d: String| ConfigError::new(path, d);
     let bytes = std::fs::read(path).map_err(|e| err(format!("cannot read: {e}")))?;
     let table = match kind(path, &bytes[..bytes.len().min(8)]) {
-        Kind::Csv => read_csv(path),
-        Kind::Parquet => read_parquet(path),
-        Kind::Workbook => read_workbook(path, bytes),
+        Kind::Csv => csv::read(&bytes),
+        Kind::Parquet => read_parquet(path)?,
+        Kind::Workbook => workbook::read(path, bytes),
     }
     .map_err(err)?;
     from_table(path, table)
@@ -408,127 +391,6 @@ fn parse_row(folder: &Path, columns: &[String], n: usize, cells: &[Value]) -> Ma
         row.problem = Some(format!("row {n}, {}", problems.join("; ")));
     }
     row
-}
-
-/// A polars frame (every column of it) as manifest cells.
-fn frame_table(df: &DataFrame) -> Result<Table, String> {
-    let columns: Vec<String> = df
-        .get_column_names()
-        .iter()
-        .map(|c| c.trim().to_string())
-        .collect();
-    let mut rows: Vec<(usize, Vec<Value>)> = (0..df.height())
-        .map(|i| (i + 2, Vec::with_capacity(columns.len())))
-        .collect();
-    for col in df.get_columns() {
-        for (i, row) in rows.iter_mut().enumerate() {
-            let v = col.get(i).map_err(|e| e.to_string())?;
-            row.1.push(cell(&v));
-        }
-    }
-    Ok(Table { columns, rows })
-}
-
-/// One polars value as a manifest cell.
-fn cell(v: &AnyValue) -> Value {
-    match v {
-        AnyValue::Null => Value::Blank,
-        AnyValue::String(s) => Value::text(s),
-        AnyValue::StringOwned(s) => Value::text(s),
-        AnyValue::Boolean(b) => Value::Text(b.to_string()),
-        other if other.dtype().is_primitive_numeric() => {
-            other.extract::<f64>().map_or(Value::Blank, Value::Number)
-        }
-        other => Value::text(&other.to_string()),
-    }
-}
-
-/// A CSV manifest, every cell read as text (`#` starts a comment line).
-fn read_csv(path: &Path) -> Result<Table, String> {
-    let df = CsvReadOptions::default()
-        .with_has_header(true)
-        .with_infer_schema_length(Some(0))
-        .map_parse_options(|o| o.with_comment_prefix(Some("#")))
-        .try_into_reader_with_file_path(Some(path.to_path_buf()))
-        .and_then(|r| r.finish())
-        .map_err(|e| format!("not a readable CSV table: {e}"))?;
-    debug_assert!(df
-        .get_columns()
-        .iter()
-        .all(|c| c.dtype() == &DataType::String));
-    let mut table = frame_table(&df)?;
-    undo_duplicate_renames(&mut table.columns);
-    Ok(table)
-}
-
-/// polars' CSV reader renames a repeated header name `x` to
-/// `x_duplicated_0`, `x_duplicated_1`, …; the names as the file has them,
-/// so that the header check reports the repeat.
-fn undo_duplicate_renames(columns: &mut [String]) {
-    for i in 0..columns.len() {
-        let Some((base, k)) = columns[i].rsplit_once("_duplicated_") else {
-            continue;
-        };
-        if k.parse::<usize>().is_ok() && columns[..i].iter().any(|c| c == base) {
-            columns[i] = base.to_string();
-        }
-    }
-}
-
-/// A Parquet manifest.
-fn read_parquet(path: &Path) -> Result<Table, String> {
-    let f = std::fs::File::open(path).map_err(|e| format!("cannot read: {e}"))?;
-    let df = ParquetReader::new(f)
-        .finish()
-        .map_err(|e| format!("not a readable Parquet table: {e}"))?;
-    frame_table(&df)
-}
-
-/// A workbook manifest: its first sheet, the first non-empty row the
-/// header, rows numbered as the sheet numbers them.
-fn read_workbook(path: &Path, bytes: Vec<u8>) -> Result<Table, String> {
-    use calamine::{Data, Reader};
-    // A panic inside the workbook reader (calamine is built with overflow
-    // checks) is a malformed file, as ingest treats it.
-    let read = std::panic::catch_unwind(move || {
-        let mut wb = calamine::open_workbook_auto_from_rs(std::io::Cursor::new(bytes))
-            .map_err(|e| format!("not a readable workbook: {e}"))?;
-        let range = wb
-            .worksheet_range_at(0)
-            .ok_or("the workbook has no sheet")?
-            .map_err(|e| format!("not a readable workbook: {e}"))?;
-        let (h, w) = range.get_size();
-        if h.saturating_mul(w) > crate::ingest::excel::MAX_SHEET_CELLS {
-            return Err(format!("the sheet spans {h} x {w} cells; too large"));
-        }
-        let r0 = range.start().map_or(0, |(r, _)| r as usize);
-        let to_value = |d: &Data| match d {
-            Data::Empty => Value::Blank,
-            Data::Int(i) => Value::Number(*i as f64),
-            Data::Float(f) => Value::Number(*f),
-            Data::String(s) => Value::text(s),
-            other => Value::text(&other.to_string()),
-        };
-        let mut rows = range
-            .rows()
-            .enumerate()
-            .map(|(i, r)| (r0 + i + 1, r.iter().map(to_value).collect::<Vec<_>>()))
-            .filter(|(_, r)| r.iter().any(|v| *v != Value::Blank));
-        let Some((_, header)) = rows.next() else {
-            return Ok(Table::default());
-        };
-        let columns = header.iter().map(Value::normal).collect();
-        Ok(Table {
-            columns,
-            rows: rows.collect(),
-        })
-    });
-    read.unwrap_or_else(|_| {
-        Err(format!(
-            "{}: the workbook reader failed on malformed content",
-            path.display()
-        ))
-    })
 }
 
 /// The options of a run with its own config file: that config's
