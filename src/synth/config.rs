@@ -153,7 +153,11 @@ impl Default for SynthConfig {
 /// Check a configuration's numbers.
 pub(super) fn check(cfg: &SynthConfig) -> Result<()> {
     let bad = |m: String| Err(Error::Synth(m));
-    let rest = if cfg.profile.is_some() { 0.0 } else { cfg.rest_s };
+    let rest = if cfg.profile.is_some() {
+        0.0
+    } else {
+        cfg.rest_s
+    };
     if !(cfg.fs.is_finite() && cfg.fs > 0.0 && cfg.duration_s > rest && rest >= 0.0) {
         return bad(format!(
             "fs {} Hz, duration {} s, rest {} s: expected fs > 0 and duration > rest ≥ 0",

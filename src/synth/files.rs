@@ -79,7 +79,9 @@ fn device_reading(cfg: &SynthConfig, r: &Row) -> u64 {
 fn on_log_clock(cfg: &SynthConfig, t: f64) -> f64 {
     match cfg.layout {
         Layout::Plxdaq => cfg.clock_start_ms.map_or(0.0, |c| c * 1e-3) + t,
-        Layout::Tagged => (device_start_ms(cfg) + t * 1000.0 * (1.0 + cfg.clock_ppm * 1e-6)) / 1000.0,
+        Layout::Tagged => {
+            (device_start_ms(cfg) + t * 1000.0 * (1.0 + cfg.clock_ppm * 1e-6)) / 1000.0
+        }
     }
 }
 

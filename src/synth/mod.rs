@@ -26,6 +26,6 @@ pub mod profile;
 mod run;
 
 pub use config::{DeviceClock, Layout, LogFormat, SynthConfig};
-pub use profile::Profile;
 pub use files::{write, RunFiles};
+pub use profile::Profile;
 pub use run::{generate, Row, Run, Truth};

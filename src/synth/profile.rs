@@ -299,7 +299,9 @@ pub fn simulate_profile(
         drum: Drum::new(*params, direction.sign()),
         drive: ProfileDrive::new(profile, params, direction.sign()),
     };
-    let start = sys.drive.pieces[0].start.min(times.first().copied().unwrap_or(0.0));
+    let start = sys.drive.pieces[0]
+        .start
+        .min(times.first().copied().unwrap_or(0.0));
     let mut states = vec![[0.0; 6]; times.len()];
     let stats = crate::ode::solve_at(
         &sys,

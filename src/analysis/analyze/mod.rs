@@ -15,11 +15,16 @@
 //!    in every window ([`super::validate`]) and order-tracked
 //!    ([`super::order`]).
 //!
+//! Every step computes on the time since the log's first sample and the
+//! result is reported on the log's own clock (`clock`), so that no result
+//! depends on where the device's clock started.
+//!
 //! The options are in [`options`], the result in [`outcome`] (its
 //! `metrics.json` projection in `to_metrics`), and what `calibrate` needs
 //! to see the model like the log again in [`replay`].
 
 mod clipping;
+mod clock;
 mod excitation;
 mod gain;
 mod load;
@@ -36,6 +41,7 @@ use crate::analysis::likewise::ranges;
 use crate::analysis::reconstruct::{alpha_series, measure_bias, reconstruct};
 use crate::error::Result;
 use clipping::{declip_recording, reliability, sign_resolved};
+use clock::Clock;
 use excitation::{implied_bias_torque, the_run};
 use gain::{gain, HIGHPASS_PASS_RELIABLE};
 use load::load;
@@ -44,7 +50,7 @@ use timing::{timing, tub_direction, windows};
 
 pub use options::{AnalyzeOptions, Overrides};
 pub use outcome::Analysis;
-pub use replay::Replay;
+pub use replay::{simulate_from_rest, Replay};
 pub use simulated::simulated_bias;
 
 /// Run the analysis of one log (no files written).
@@ -53,8 +59,10 @@ pub fn analyze(path: &Path, opts: &AnalyzeOptions) -> Result<Analysis> {
     let mut log = run.log.clone();
     let ranges = ranges(&run.recording, run.accel_range_g, run.gyro_range_dps);
     let clipping = declip_recording(&mut run.recording, ranges, opts.declip, &mut log);
+    let clock = Clock::relative(&mut run.recording, run.fs);
     let mut m = reconstruct(&run.recording, &run.recon, &mut log)?;
-    let timing = timing(path, &m, &run, opts, &mut log)?;
+    m.origin_s = clock.origin;
+    let timing = timing(path, &m, &run, opts, &clock, &mut log)?;
     let (orbit, direction) = tub_direction(&m, &run, &timing, opts, &mut log);
     let bias = measure_bias(&m, timing.rest, timing.steady, &mut log);
     m.alpha = alpha_series(&m, &run.recon, bias, Some(timing.steady), &mut log)?;
@@ -84,7 +92,7 @@ pub fn analyze(path: &Path, opts: &AnalyzeOptions) -> Result<Analysis> {
     let (reliable, clip_ok) = reliability(&clipping, &t, &timing, &mut log);
     let reliable = reliable && gain.highpass_passed >= HIGHPASS_PASS_RELIABLE;
     let alpha_bias_reliable = clip_ok && sign_resolved(bias, &mut log);
-    Ok(Analysis {
+    let mut a = Analysis {
         input: path.to_path_buf(),
         recording: run.recording,
         sidecar: run.sidecar,
@@ -116,5 +124,7 @@ pub fn analyze(path: &Path, opts: &AnalyzeOptions) -> Result<Analysis> {
         gain,
         replay: Replay::of(opts, &run.recon, ranges, m.gyro, sim.lag, run.fs),
         log,
-    })
+    };
+    clock.onto_log(&mut a);
+    Ok(a)
 }

@@ -8,6 +8,7 @@
 use rustfft::num_complex::Complex64;
 
 use super::options::AnalyzeOptions;
+use super::replay::simulate_from_rest;
 use super::timing::Timing;
 use crate::analysis::compare::{align, compare, Comparison};
 use crate::analysis::likewise::{like_with_like, LikeWithLike};
@@ -18,7 +19,6 @@ use crate::analysis::statistics::{hann_mean, index_range, rms_about_mean};
 use crate::analysis::validate::{validate_signal, SignalValidation, Windows};
 use crate::error::Result;
 use crate::model::excitation::Drive;
-use crate::model::simulate::simulate;
 use crate::model::{Direction, Params, SolverOptions, Trajectory};
 use crate::processing::ProcessingLog;
 
@@ -103,7 +103,7 @@ pub(super) fn simulate_aligned(
             tr, t, m.fs, ctx.recon, ctx.ranges, rest, steady, m.gyro, ctx.declip, log,
         )
     };
-    let first = simulate(params, direction, t, &sopts)?;
+    let first = simulate_from_rest(params, direction, t, &sopts)?;
     log.estimate(
         "analyze",
         format!(
@@ -123,7 +123,7 @@ pub(super) fn simulate_aligned(
         m.fs,
     );
     let shifted: Vec<f64> = t.iter().map(|v| v + lag).collect();
-    let trajectory = simulate(params, direction, &shifted, &sopts)?;
+    let trajectory = simulate_from_rest(params, direction, &shifted, &sopts)?;
     log.estimate("analyze", format!("aligned the simulation by {lag:+.5} s (cross-correlation of y and z within one revolution)"));
     let seen = see(&trajectory, log)?;
     let model = [trajectory.y(), trajectory.z(), trajectory.alpha()];

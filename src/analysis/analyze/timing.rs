@@ -5,6 +5,7 @@
 
 use std::path::Path;
 
+use super::clock::Clock;
 use super::load::Loaded;
 use super::options::AnalyzeOptions;
 use crate::analysis::compare::{orbit_direction, steady_window, track_speed, vibration_onset};
@@ -34,14 +35,17 @@ pub(super) fn timing(
     m: &Measured,
     run: &Loaded,
     opts: &AnalyzeOptions,
+    clock: &Clock,
     log: &mut ProcessingLog,
 ) -> Result<Timing> {
     let (t, fs) = (&m.t, run.fs);
     let (t_first, t_last) = (t[0], t[t.len() - 1]);
     let onset = vibration_onset(t, &m.ay, fs);
+    let given =
+        |v: Option<Sourced<f64>>| v.map(|s| Sourced::new(clock.from_log(s.value), s.source));
     let spin_start = pick(
-        opts.overrides.spin_start_s,
-        run.sidecar.values.spin_start_s,
+        given(opts.overrides.spin_start_s),
+        run.sidecar.values.spin_start_s.map(|v| clock.from_log(v)),
         || onset.map(|v| Sourced::new(v, Source::Estimated("onset of vibration"))),
     )
     .ok_or_else(|| AnalysisError::NoSpin {
@@ -51,7 +55,8 @@ pub(super) fn timing(
         "analyze",
         format!(
             "spin start {:.3} s ({})",
-            spin_start.value, spin_start.source
+            clock.to_log(spin_start.value),
+            spin_start.source
         ),
     );
     let track = track_speed(&m.ay, fs);
@@ -73,8 +78,8 @@ pub(super) fn timing(
             "tub speed tracked at {:.2} rpm ({:.3} Hz); steady window {:.2}-{:.2} s (the spin plateau: speed within 2 % of its own level, {margin:.1} s clear of the ends)",
             f_track * 60.0,
             f_track,
-            steady.0,
-            steady.1
+            clock.to_log(steady.0),
+            clock.to_log(steady.1)
         ),
     );
     let tracked = Sourced::new(
