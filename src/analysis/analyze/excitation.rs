@@ -79,6 +79,7 @@ fn fit_run_drive(
         spin_start_given: timing.spin_start.source.is_given(),
         sign: direction.sign(),
         given_rpm: given_rpm.then_some(timing.speed.value),
+        mid_spin: timing.spin_start.value <= m.t[0] && !timing.spin_start.source.is_given(),
         highest_mode_hz: highest,
     };
     let fit = fit_drive(&inputs)?;

@@ -31,7 +31,9 @@ mod load;
 pub mod options;
 pub mod outcome;
 pub mod replay;
+mod settle;
 mod simulated;
+mod still;
 mod timing;
 mod to_metrics;
 
@@ -52,6 +54,16 @@ pub use options::{AnalyzeOptions, Overrides};
 pub use outcome::Analysis;
 pub use replay::{simulate_from_rest, Replay};
 pub use simulated::simulated_bias;
+pub use timing::NO_STILL_STRETCH;
+
+/// Why the alpha bias is null, where it is.
+fn bias_missing(still: bool, measured: bool) -> Option<&'static str> {
+    match (still, measured) {
+        (false, _) => Some(NO_STILL_STRETCH),
+        (true, false) => Some("the rest or steady window is too short to measure it"),
+        (true, true) => None,
+    }
+}
 
 /// Run the analysis of one log (no files written).
 pub fn analyze(path: &Path, opts: &AnalyzeOptions) -> Result<Analysis> {
@@ -60,11 +72,15 @@ pub fn analyze(path: &Path, opts: &AnalyzeOptions) -> Result<Analysis> {
     let ranges = ranges(&run.recording, run.accel_range_g, run.gyro_range_dps);
     let clipping = declip_recording(&mut run.recording, ranges, opts.declip, &mut log);
     let clock = Clock::relative(&mut run.recording, run.fs);
+    settle::fit_cutoff(&run.recording, &mut run.recon, run.fs, &mut log)?;
     let mut m = reconstruct(&run.recording, &run.recon, &mut log)?;
     m.origin_s = clock.origin;
     let timing = timing(path, &m, &run, opts, &clock, &mut log)?;
     let (orbit, direction) = tub_direction(&m, &run, &timing, opts, &mut log);
-    let bias = measure_bias(&m, timing.rest, timing.steady, &mut log);
+    let bias = timing
+        .still
+        .then(|| measure_bias(&m, timing.rest, timing.steady, &mut log))
+        .flatten();
     m.alpha = alpha_series(&m, &run.recon, bias, Some(timing.steady), &mut log)?;
     let (drive, params, torque) =
         the_run(opts, &run, &m, &timing, bias, direction.value, &mut log)?;
@@ -112,6 +128,7 @@ pub fn analyze(path: &Path, opts: &AnalyzeOptions) -> Result<Analysis> {
         spin_start_s: timing.spin_start,
         drive,
         bias,
+        bias_missing: bias_missing(timing.still, bias.is_some()),
         bias_simulated,
         implied_torque_bias_nm: implied,
         comparison: scored.comparison,
