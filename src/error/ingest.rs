@@ -164,7 +164,7 @@ pub enum IngestError {
         min: usize,
     },
     /// A workbook none of whose sheets holds numeric data.
-    #[error("{path}: no sheet holds numeric data; sheets: {sheets}")]
+    #[error("{path}: no sheet holds numeric data; sheets: {sheets}; expected a sheet of numeric rows (name the one to read by its sheet name, or export it as CSV)")]
     NoNumericSheet {
         /// The workbook.
         path: PathBuf,
@@ -172,7 +172,7 @@ pub enum IngestError {
         sheets: String,
     },
     /// A sheet asked for by name that the workbook does not have.
-    #[error("{path}: no sheet named '{sheet}'; sheets: {available}")]
+    #[error("{path}: no sheet named '{sheet}'; sheets: {available}; expected one of them")]
     SheetNotFound {
         /// The workbook.
         path: PathBuf,
@@ -223,12 +223,15 @@ pub enum IngestError {
         detail: String,
     },
     /// A log with no time column and no sample rate given.
-    #[error("{path}: no time base: the log has no time column ({columns}); expected a sample rate for it ([sensor] sample_rate_hz in the config)")]
+    #[error("{path}: no time base: the log has no time column ({columns}); expected a sample rate for it ([sensor] sample_rate_hz in the config){clock_like}")]
     NoTimeBase {
         /// The log.
         path: PathBuf,
         /// The log's columns.
         columns: String,
+        /// A column whose name says it may be the clock, and the role to
+        /// give it (`; or, if column 'stamp' is the clock, ...`), or empty.
+        clock_like: String,
     },
     /// A clock column or rate that gives no usable time base
     /// (docs/model.md §7.2).

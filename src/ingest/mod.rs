@@ -128,6 +128,27 @@ impl Recording {
                     .map(|c| c.name.as_str())
                     .collect::<Vec<_>>()
                     .join(", "),
+                clock_like: self.clock_like(),
+            })
+    }
+
+    /// For the error of a log without a clock: a column whose name says it
+    /// may be one, with the roles that would read it.
+    fn clock_like(&self) -> String {
+        const WORDS: &[&str] = &[
+            "time", "stamp", "clock", "elapsed", "millis", "micros", "epoch",
+        ];
+        self.channels
+            .iter()
+            .find(|c| {
+                let n = spec::normalize(&c.name);
+                c.role == Role::Other && WORDS.iter().any(|w| n.contains(w))
+            })
+            .map_or_else(String::new, |c| {
+                format!(
+                    "; or, if column '{0}' is the clock, its role: time={0} (seconds), millis={0} or micros={0}",
+                    c.name
+                )
             })
     }
 }
@@ -213,6 +234,7 @@ fn read_table(
     let table = match excel::workbook_format(path, bytes) {
         Some(fmt) => excel::read_workbook(path, bytes, fmt, opts.sheet.as_deref(), names, log)?,
         None => {
+            excel::not_a_workbook(path, bytes, log)?;
             if let Some(sheet) = &opts.sheet {
                 log.warn(
                     "ingest",
@@ -255,7 +277,7 @@ fn build_recording(
     let mut table = table;
     let cols = roles::assign(path, &table, &opts.columns, &mut log)?;
     let tagging = roles::tagged::detect(path, &table, &cols, &opts.tags, &mut log)?;
-    let numeric = roles::extract(path, &mut table, &cols)?;
+    let numeric = roles::extract(path, &mut table, &cols, &mut log)?;
     let rows_read = table.rows.len();
     if rows_read < 2 {
         let loc = if table.rows.is_empty() {

@@ -10,6 +10,7 @@ mod fast_path;
 mod limits;
 mod marks;
 mod plxdaq;
+mod reader_hostile;
 mod realdata;
 
 /// The log of `text`, loaded from a temporary file named after `name`

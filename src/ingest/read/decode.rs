@@ -1,7 +1,9 @@
 //! Bytes to text: UTF-8 with or without a BOM (checked on the pool's
-//! threads in pieces for a large text), UTF-16 "Unicode text" from Excel,
-//! or lossy UTF-8 where the bytes are not valid; and line ends of a
-//! carriage return alone read as `\n`.
+//! threads in pieces for a large text), UTF-16 "Unicode text" from Excel
+//! and UTF-32, each with a BOM or, without one, told by where the zero
+//! bytes of ASCII text fall ([`wide_encoding`]), or lossy UTF-8 where the
+//! bytes are not valid; and line ends of a carriage return alone read as
+//! `\n`.
 
 use std::borrow::Cow;
 
@@ -13,25 +15,20 @@ pub(super) fn decode<'a>(
     notes: &mut Vec<String>,
     log: &mut ProcessingLog,
 ) -> Cow<'a, str> {
-    if bytes.starts_with(&[0xFF, 0xFE]) || bytes.starts_with(&[0xFE, 0xFF]) {
-        let le = bytes[0] == 0xFF;
-        let units: Vec<u16> = bytes[2..]
-            .chunks_exact(2)
-            .map(|c| {
-                if le {
-                    u16::from_le_bytes([c[0], c[1]])
-                } else {
-                    u16::from_be_bytes([c[0], c[1]])
-                }
-            })
-            .collect();
-        let s = String::from_utf16_lossy(&units);
-        let enc = if le { "UTF-16LE" } else { "UTF-16BE" };
+    if let Some((wide, bom)) = wide_encoding(bytes) {
+        let s = wide.decode(&bytes[bom..]);
+        let enc = wide.name();
         notes.push(enc.into());
-        log.repair(
-            "ingest",
-            format!("decoded {enc} text (an Excel \"Unicode text\" export)"),
-        );
+        let how = if bom > 0 {
+            "by its byte-order mark"
+        } else {
+            "without a byte-order mark, by where its zero bytes fall"
+        };
+        let what = match wide {
+            Wide::Utf16 { .. } => " (an Excel \"Unicode text\" export)",
+            Wide::Utf32 { .. } => "",
+        };
+        log.repair("ingest", format!("decoded {enc} text{what}, told {how}"));
         return Cow::Owned(s);
     }
     let body = if bytes.starts_with(&[0xEF, 0xBB, 0xBF]) {
@@ -54,6 +51,129 @@ pub(super) fn decode<'a>(
             String::from_utf8_lossy(body)
         }
     }
+}
+
+/// A text in code units wider than a byte.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Wide {
+    /// UTF-16, little-endian or not.
+    Utf16 { le: bool },
+    /// UTF-32, little-endian or not.
+    Utf32 { le: bool },
+}
+
+impl Wide {
+    fn name(self) -> &'static str {
+        match self {
+            Wide::Utf16 { le: true } => "UTF-16LE",
+            Wide::Utf16 { le: false } => "UTF-16BE",
+            Wide::Utf32 { le: true } => "UTF-32LE",
+            Wide::Utf32 { le: false } => "UTF-32BE",
+        }
+    }
+
+    /// `bytes` (past any BOM) decoded, a unit that is no character as
+    /// U+FFFD.
+    fn decode(self, bytes: &[u8]) -> String {
+        match self {
+            Wide::Utf16 { le } => {
+                let units: Vec<u16> = bytes
+                    .chunks_exact(2)
+                    .map(|c| {
+                        let b = [c[0], c[1]];
+                        if le {
+                            u16::from_le_bytes(b)
+                        } else {
+                            u16::from_be_bytes(b)
+                        }
+                    })
+                    .collect();
+                String::from_utf16_lossy(&units)
+            }
+            Wide::Utf32 { le } => bytes
+                .chunks_exact(4)
+                .map(|c| {
+                    let b = [c[0], c[1], c[2], c[3]];
+                    let u = if le {
+                        u32::from_le_bytes(b)
+                    } else {
+                        u32::from_be_bytes(b)
+                    };
+                    char::from_u32(u).unwrap_or(char::REPLACEMENT_CHARACTER)
+                })
+                .collect(),
+        }
+    }
+}
+
+/// The bytes a wide encoding is told from when there is no BOM.
+const SNIFF_BYTES: usize = 4096;
+
+/// The wide encoding of `bytes` and the length of its BOM: by the BOM
+/// (UTF-32's before UTF-16's, whose little-endian BOM opens it), else by
+/// where the zero bytes fall in the first [`SNIFF_BYTES`]. A log is ASCII
+/// text, so in UTF-16 one byte of each pair is zero (the high byte: the
+/// second in little-endian, the first in big-endian) and the other never
+/// is, and in UTF-32 three bytes of each four are. UTF-8 text holds no
+/// zero byte at all.
+fn wide_encoding(bytes: &[u8]) -> Option<(Wide, usize)> {
+    for (bom, wide) in [
+        (&[0xFF, 0xFE, 0, 0][..], Wide::Utf32 { le: true }),
+        (&[0, 0, 0xFE, 0xFF][..], Wide::Utf32 { le: false }),
+        (&[0xFF, 0xFE][..], Wide::Utf16 { le: true }),
+        (&[0xFE, 0xFF][..], Wide::Utf16 { le: false }),
+    ] {
+        if bytes.starts_with(bom) {
+            return Some((wide, bom.len()));
+        }
+    }
+    let head = &bytes[..bytes.len().min(SNIFF_BYTES) / 4 * 4];
+    if head.len() < 8 {
+        return None;
+    }
+    // The share of zero bytes at each place of four.
+    let mut zeros = [0usize; 4];
+    for (i, &b) in head.iter().enumerate() {
+        zeros[i % 4] += usize::from(b == 0);
+    }
+    let quarter = head.len() / 4;
+    let all = |k: usize| zeros[k] * 100 >= quarter * 95;
+    let none = |k: usize| zeros[k] * 100 <= quarter * 5;
+    let wide = if all(1) && all(2) && all(3) && none(0) {
+        Wide::Utf32 { le: true }
+    } else if all(0) && all(1) && all(2) && none(3) {
+        Wide::Utf32 { le: false }
+    } else if all(1) && all(3) && none(0) && none(2) {
+        Wide::Utf16 { le: true }
+    } else if all(0) && all(2) && none(1) && none(3) {
+        Wide::Utf16 { le: false }
+    } else {
+        return None;
+    };
+    Some((wide, 0))
+}
+
+/// Whether the first [`SNIFF_BYTES`] of `bytes` read as text: in a wide
+/// encoding, or UTF-8 (a character cut at the end allowed) with no more
+/// than one control character in a hundred besides tab and line ends.
+pub(super) fn looks_like_text(bytes: &[u8]) -> bool {
+    let head = &bytes[..bytes.len().min(SNIFF_BYTES)];
+    let text = match wide_encoding(head) {
+        Some((wide, bom)) => wide.decode(&head[bom..]),
+        None => match std::str::from_utf8(head) {
+            Ok(s) => s.to_string(),
+            Err(e) if e.error_len().is_none() => {
+                String::from_utf8_lossy(&head[..e.valid_up_to()]).into_owned()
+            }
+            Err(_) => return false,
+        },
+    };
+    let n = text.chars().count();
+    let control = text
+        .chars()
+        .filter(|c| c.is_control() && !matches!(c, '\t' | '\r' | '\n'))
+        .count();
+    n > 0 && control * 100 <= n
 }
 
 /// A text whose lines end in a carriage return alone (Excel for Mac's
@@ -121,6 +241,68 @@ mod tests {
     /// invalid (a stray continuation byte, a byte never in UTF-8, a
     /// truncated character) at, before and after a cut and at the ends,
     /// with std's `valid_up_to`.
+    /// UTF-16 and UTF-32 of either order are told with a BOM and
+    /// without one, and decode to the text; UTF-8 and binary are not.
+    #[test]
+    fn wide_encodings_are_told_with_or_without_a_bom() {
+        let text = "millis,AcX,AcY\r\n0,12,-4096\r\n10,13,-4095\r\n";
+        let utf16 = |le: bool| -> Vec<u8> {
+            let f = if le {
+                u16::to_le_bytes
+            } else {
+                u16::to_be_bytes
+            };
+            text.encode_utf16().flat_map(f).collect()
+        };
+        let utf32 = |le: bool| -> Vec<u8> {
+            let f = if le {
+                u32::to_le_bytes
+            } else {
+                u32::to_be_bytes
+            };
+            text.chars().flat_map(|c| f(c as u32)).collect()
+        };
+        for le in [true, false] {
+            for (wide, bytes, bom) in [
+                (
+                    Wide::Utf16 { le },
+                    utf16(le),
+                    if le {
+                        vec![0xFF, 0xFE]
+                    } else {
+                        vec![0xFE, 0xFF]
+                    },
+                ),
+                (
+                    Wide::Utf32 { le },
+                    utf32(le),
+                    if le {
+                        vec![0xFF, 0xFE, 0, 0]
+                    } else {
+                        vec![0, 0, 0xFE, 0xFF]
+                    },
+                ),
+            ] {
+                assert_eq!(wide_encoding(&bytes), Some((wide, 0)), "{}", wide.name());
+                assert_eq!(wide.decode(&bytes), text);
+                let with_bom = [bom.clone(), bytes].concat();
+                assert_eq!(
+                    wide_encoding(&with_bom),
+                    Some((wide, bom.len())),
+                    "{}",
+                    wide.name()
+                );
+                let mut notes = Vec::new();
+                let mut log = ProcessingLog::new();
+                assert_eq!(decode(&with_bom, &mut notes, &mut log), text);
+                assert_eq!(notes, [wide.name()]);
+            }
+        }
+        assert_eq!(wide_encoding(text.as_bytes()), None);
+        let binary: Vec<u8> = (0..4096u32).map(|i| (i * 7 % 256) as u8).collect();
+        assert_eq!(wide_encoding(&binary), None);
+    }
+
     #[test]
     fn utf8_in_pieces_as_std_checks_it() {
         let n = 3 * PAR_UTF8_BYTES + 11;

@@ -14,20 +14,30 @@ use crate::ingest::spec::Format;
 use crate::ingest::table::{column_letters, shape, Cell, DataBlock, RawTable, RowInfo, RowInfos};
 use crate::processing::ProcessingLog;
 
-/// Workbook format by magic bytes and extension, or `None` for text.
-pub fn workbook_format(path: &Path, bytes: &[u8]) -> Option<Format> {
-    let ext = path
-        .extension()
+/// The extensions of the workbooks read.
+const WORKBOOK_EXTENSIONS: &[&str] = &["xlsx", "xlsm", "xls", "ods"];
+
+/// A file's extension, in lower case.
+fn extension(path: &Path) -> String {
+    path.extension()
         .and_then(|e| e.to_str())
         .map(|e| e.to_ascii_lowercase())
-        .unwrap_or_default();
+        .unwrap_or_default()
+}
+
+/// Workbook format by magic bytes (a zip for .xlsx, .xlsm and .ods, an
+/// OLE compound file for .xls) and extension, or `None` for text: a file
+/// named as a workbook that opens as neither is not read as one (see
+/// [`not_a_workbook`]).
+pub fn workbook_format(path: &Path, bytes: &[u8]) -> Option<Format> {
+    let ext = extension(path);
     let zip = bytes.starts_with(b"PK\x03\x04");
     let ole = bytes.starts_with(&[0xD0, 0xCF, 0x11, 0xE0, 0xA1, 0xB1, 0x1A, 0xE1]);
     match ext.as_str() {
-        "xlsx" => Some(Format::Xlsx),
-        "xlsm" => Some(Format::Xlsm),
+        "xlsx" if zip => Some(Format::Xlsx),
+        "xlsm" if zip => Some(Format::Xlsm),
         "xls" if ole => Some(Format::Xls),
-        "ods" => Some(Format::Ods),
+        "ods" if zip => Some(Format::Ods),
         _ if ole => Some(Format::Xls),
         _ if zip => {
             // A zip with another extension: guess from its content.
@@ -40,6 +50,44 @@ pub fn workbook_format(path: &Path, bytes: &[u8]) -> Option<Format> {
         }
         _ => None,
     }
+}
+
+/// For a file [`workbook_format`] does not read as a workbook: where its
+/// name says it is one, a warning if its content is text (a CSV saved
+/// under a workbook's name, which is then read as text), else the error
+/// that says it is neither.
+pub fn not_a_workbook(
+    path: &Path,
+    bytes: &[u8],
+    log: &mut ProcessingLog,
+) -> Result<(), IngestError> {
+    let ext = extension(path);
+    if bytes.is_empty() || !WORKBOOK_EXTENSIONS.contains(&ext.as_str()) {
+        return Ok(());
+    }
+    let opens = if ext == "xls" {
+        "an OLE compound file (bytes D0 CF 11 E0)"
+    } else {
+        "a zip archive (bytes 50 4B 03 04, 'PK')"
+    };
+    if super::decode::looks_like_text(bytes) {
+        log.warn(
+            "ingest",
+            format!(
+                "{} is named .{ext}, but it holds text, not a workbook (a .{ext} opens as {opens}): read as a text log",
+                path.display()
+            ),
+        );
+        return Ok(());
+    }
+    let head: Vec<String> = bytes.iter().take(8).map(|b| format!("{b:02X}")).collect();
+    Err(IngestError::Workbook {
+        path: path.to_path_buf(),
+        detail: format!(
+            "it is named .{ext}, but it is neither a workbook nor text: it opens with bytes {}, where a .{ext} opens as {opens}; expected a workbook saved by Excel or LibreOffice, or a text log (rename it to what it holds, or export the sheet again)",
+            if head.is_empty() { "none".to_string() } else { head.join(" ") }
+        ),
+    })
 }
 
 /// Seconds since the Unix epoch for an Excel serial date (1900 system).
@@ -111,9 +159,14 @@ fn open(
     fmt: Format,
 ) -> Result<calamine::Sheets<Cursor<Vec<u8>>>, IngestError> {
     let cur = Cursor::new(bytes.to_vec());
-    let err = |e: String| IngestError::Workbook {
+    let err = |e: String| {
+        IngestError::Workbook {
         path: path.to_path_buf(),
-        detail: e,
+        detail: format!(
+            "{e}; expected a whole .{} workbook (a file cut short or damaged reads so: open it and save it again in Excel or LibreOffice, or export the sheet as CSV)",
+            format!("{fmt:?}").to_ascii_lowercase()
+        ),
+    }
     };
     Ok(match fmt {
         Format::Xlsx | Format::Xlsm => {
@@ -261,6 +314,9 @@ fn read_workbook_inner(
         names_a_column,
     );
     drop(info);
+    if let Some(note) = shaped.units_note() {
+        log.detect("ingest", note);
+    }
     if let Some(e) = shaped.header_change(path) {
         return Err(e);
     }

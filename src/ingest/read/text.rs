@@ -38,6 +38,44 @@ fn sample_lines(text: &str) -> Vec<(usize, &str)> {
     sample
 }
 
+/// `text` without a last line the logger stopped inside its number, and
+/// the reason it was skipped. Such a line has no line end (where the lines
+/// before it have one), as many fields as the line before, and a last
+/// field shorter than that line's: kept, a value cut short (`-10` of
+/// `-1060`) would be read as a sample. A last line with fewer fields is
+/// left to the shape, which skips it as truncated.
+fn without_cut_last_line(text: &str) -> (&str, Option<String>) {
+    let body = text.trim_end_matches([' ', '\t']);
+    if body.ends_with('\n') {
+        return (text, None);
+    }
+    let Some(start) = body.rfind('\n').map(|i| i + 1) else {
+        return (text, None);
+    };
+    let last = &body[start..];
+    let before = body[..start - 1].trim_end_matches('\r');
+    let before = &before[before.rfind('\n').map_or(0, |i| i + 1)..];
+    let fields = |l: &str| -> Vec<String> {
+        l.trim()
+            .split([',', ';', '\t', ' '])
+            .map(|f| f.trim_matches('"').to_string())
+            .collect()
+    };
+    let (a, b) = (fields(before), fields(last));
+    let (Some(was), Some(cut)) = (a.last(), b.last()) else {
+        return (text, None);
+    };
+    if a.len() != b.len() || cut.chars().count() >= was.chars().count() {
+        return (text, None);
+    }
+    let reason = format!(
+        "last line cut inside its number (no line end; its last field '{}' is shorter than the line before's '{}')",
+        truncate(cut, 20),
+        truncate(was, 20)
+    );
+    (&text[..start], Some(reason))
+}
+
 /// Record the PLX-DAQ command lines, comments and `DATA,` words skipped.
 fn log_filtered_lines(stats: &LineStats<'_>, log: &mut ProcessingLog) {
     if stats.plx_commands > 0 {
@@ -225,7 +263,7 @@ pub fn read_text(
             path: path.to_path_buf(),
         });
     }
-    let text: &str = &text;
+    let (text, cut) = without_cut_last_line(&text);
     let sample = sample_lines(text);
     let only: Vec<&str> = sample.iter().map(|(_, l)| *l).collect();
     let (delim, decimal_comma) = sniff(&only);
@@ -245,6 +283,9 @@ pub fn read_text(
     if let Some(e) = shaped.header_change(path) {
         return Err(e);
     }
+    if let Some(reason) = cut {
+        *shaped.skipped.entry(reason).or_default() += 1;
+    }
     if shaped.keep.is_empty() {
         return Err(no_data_error(
             path,
@@ -255,6 +296,9 @@ pub fn read_text(
         ));
     }
     let header = shaped.header.as_ref().map(|(_, h)| h.clone());
+    if let Some(note) = shaped.units_note() {
+        log.detect("ingest", note);
+    }
     log_marks(path, dialect.marks, &unsure, header.as_deref(), log);
     let dialect = dialect_name(dialect, &notes, &scan.stats);
     let rows = scan.into_block(std::mem::take(&mut shaped.keep), shaped.width);

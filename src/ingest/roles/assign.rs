@@ -52,6 +52,39 @@ fn numeric_column(table: &RawTable, j: usize) -> Vec<f64> {
         .collect()
 }
 
+/// The median of the first 15 numbers of column `j`, if it has one.
+fn first_values(table: &RawTable, j: usize) -> Option<f64> {
+    let mut v: Vec<f64> = table
+        .rows
+        .column(j)
+        .into_iter()
+        .flat_map(|c| c.iter())
+        .filter_map(|c| match c {
+            CellRef::Num(v) if v.is_finite() => Some(v),
+            _ => None,
+        })
+        .take(15)
+        .collect();
+    v.sort_by(f64::total_cmp);
+    v.get(v.len() / 2).copied()
+}
+
+/// The unit of a time column whose stamps `median` (of its first values)
+/// are Unix epoch stamps in ms or µs, by their magnitude: the years 2001
+/// to 5138 span 1e12–1e14 ms and 1e15–1e17 µs, where no device clock (a
+/// 32-bit `millis` wraps at 4.3e9) and no seconds of a run reach. Epoch
+/// seconds (1e9–1e11) are seconds already.
+fn epoch_kind(median: Option<f64>) -> Option<TimeKind> {
+    let m = median?;
+    if (1e12..1e14).contains(&m) {
+        Some(TimeKind::Millis)
+    } else if (1e15..1e17).contains(&m) {
+        Some(TimeKind::Micros)
+    } else {
+        None
+    }
+}
+
 fn monotone_nondecreasing(v: &[f64]) -> bool {
     v.len() > 2
         && v.windows(2).filter(|w| w[1] < w[0]).count() * 100 <= v.len()
@@ -143,11 +176,15 @@ fn roles_from_cells_and_names(table: &RawTable, names: &[String]) -> Vec<ColumnS
             Kind::Text => (Role::Text, "cell type"),
             _ => match table.header.as_ref().and(role_from_name(name)) {
                 // A numeric column named "time", "t" or "timestamp": in the
-                // unit its header gives (`Time (ms)`), else seconds.
+                // unit its header gives (`Time (ms)`), else in ms or µs where
+                // its values are Unix epoch stamps in them, else seconds.
                 Some(Role::Time(TimeKind::TimeOfDay | TimeKind::Iso | TimeKind::Seconds)) => {
                     match unit_hint(name).as_deref().and_then(time_unit) {
                         Some(kind) => (Role::Time(kind), "name and unit"),
-                        None => (Role::Time(TimeKind::Seconds), "name"),
+                        None => match epoch_kind(first_values(table, j)) {
+                            Some(kind) => (Role::Time(kind), "name, and epoch by magnitude"),
+                            None => (Role::Time(TimeKind::Seconds), "name"),
+                        },
                     }
                 }
                 Some(r) => (r, "name"),

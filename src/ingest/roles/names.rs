@@ -1,8 +1,9 @@
 //! Column roles from header names: the usual names of each role
 //! (AcX/ax/acc_x/accel_x/X, GyX/gx/gyro_x, Timer, millis, ISO timestamps,
 //! time of day, temperature) in any case or spacing, after
-//! [`normalize`], and the unit a header writes in brackets (`AcX (g)`,
-//! `Time (ms)`).
+//! [`normalize`]; a time column's unit written as a suffix (`t_s`,
+//! `time_ms`, `timestamp_us`, `elapsedSec`); and the unit a header writes
+//! in brackets (`AcX (g)`, `Time (ms)`).
 
 use crate::ingest::spec::{normalize, Role, TimeKind};
 
@@ -56,7 +57,7 @@ pub(super) fn role_from_name(name: &str) -> Option<Role> {
             return Some(Role::Time(TimeKind::Iso))
         }
         "time" | "clock" | "timeofday" | "hhmmss" => return Some(Role::Time(TimeKind::TimeOfDay)),
-        "t" | "times" | "seconds" | "sec" | "secs" | "elapsed" | "elapseds" => {
+        "t" | "ts" | "times" | "seconds" | "sec" | "secs" | "elapsed" | "elapseds" => {
             return Some(Role::Time(TimeKind::Seconds))
         }
         "tmp" | "temp" | "temperature" | "tempc" => return Some(Role::Temperature),
@@ -64,6 +65,9 @@ pub(super) fn role_from_name(name: &str) -> Option<Role> {
         "y" => return Some(Role::AccelY),
         "z" => return Some(Role::AccelZ),
         _ => {}
+    }
+    if let Some(kind) = time_with_unit_suffix(&n) {
+        return Some(Role::Time(kind));
     }
     let c = axis(&n)?;
     let stem = &n[..n.len() - 1];
@@ -99,6 +103,47 @@ pub(super) fn role_from_name(name: &str) -> Option<Role> {
     }
 }
 
+/// The clock kind of a time column whose name ends in its unit (`n`
+/// normalized: `t_s` → `ts`, `timestamp_ms` → `timestampms`): a stem
+/// people give a time column, then a unit of seconds, ms or µs.
+fn time_with_unit_suffix(n: &str) -> Option<TimeKind> {
+    const STEMS: &[&str] = &[
+        "t",
+        "time",
+        "timestamp",
+        "ts",
+        "stamp",
+        "tstamp",
+        "elapsed",
+        "elapsedtime",
+        "clock",
+        "uptime",
+        "logtime",
+        "sampletime",
+        "reltime",
+        "unixtime",
+        "epoch",
+        "epochtime",
+    ];
+    const UNITS: &[(&str, TimeKind)] = &[
+        ("millis", TimeKind::Millis),
+        ("msec", TimeKind::Millis),
+        ("ms", TimeKind::Millis),
+        ("micros", TimeKind::Micros),
+        ("usec", TimeKind::Micros),
+        ("us", TimeKind::Micros),
+        ("µs", TimeKind::Micros),
+        ("μs", TimeKind::Micros),
+        ("secs", TimeKind::Seconds),
+        ("sec", TimeKind::Seconds),
+        ("s", TimeKind::Seconds),
+    ];
+    UNITS.iter().find_map(|&(unit, kind)| {
+        let stem = n.strip_suffix(unit)?;
+        STEMS.contains(&stem).then_some(kind)
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -116,6 +161,24 @@ mod tests {
         assert_eq!(role_from_name("millis"), Some(Role::Time(TimeKind::Millis)));
         assert_eq!(role_from_name("Tmp"), Some(Role::Temperature));
         assert_eq!(role_from_name("motor_state"), None);
+        let time = |k| Some(Role::Time(k));
+        for (name, kind) in [
+            ("t_s", TimeKind::Seconds),
+            ("time_s", TimeKind::Seconds),
+            ("ts", TimeKind::Seconds),
+            ("timestamp_ms", TimeKind::Millis),
+            ("time_ms", TimeKind::Millis),
+            ("Time-ms", TimeKind::Millis),
+            ("timeMs", TimeKind::Millis),
+            ("t_us", TimeKind::Micros),
+            ("timestamp_µs", TimeKind::Micros),
+            ("elapsed_sec", TimeKind::Seconds),
+            ("epoch_ms", TimeKind::Millis),
+        ] {
+            assert_eq!(role_from_name(name), time(kind), "{name}");
+        }
+        assert_eq!(role_from_name("gyros"), None);
+        assert_eq!(role_from_name("status"), None);
         assert_eq!(unit_hint("AcX (m/s^2)").as_deref(), Some("m/s^2"));
     }
 }

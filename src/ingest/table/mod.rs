@@ -9,6 +9,7 @@ use std::collections::BTreeMap;
 use crate::ingest::spec::Format;
 
 mod cell;
+mod header;
 mod rows;
 mod shape;
 mod store;

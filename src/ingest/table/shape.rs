@@ -1,12 +1,15 @@
-//! The shape of a table: [`shape`] finds the header and the data block
-//! among rows described by [`RowInfos`], and records every skipped row
-//! with its reason (preamble, banner, repeated header, torn or truncated
-//! row, notes below the data, overlong row), and a header that changes in
-//! the middle of the data.
+//! The shape of a table: [`shape`] finds the header ([`super::header`])
+//! and the data block among rows described by [`RowInfos`], and records
+//! every skipped row with its reason (preamble, banner, repeated header,
+//! torn or truncated row, notes below the data, a row with too many
+//! fields, two lines run together, an overlong row), and a header that
+//! changes in the middle of the data. One bad line is one skipped row: a
+//! row wider than the data never widens the table.
 
 use std::collections::BTreeMap;
 
 use super::cell::Cell;
+use super::header::{cell_texts, find_header};
 use super::rows::{RowInfo, RowInfos, RowSet};
 use crate::error::{IngestError, Location};
 
@@ -42,6 +45,9 @@ impl ShortHeader {
 pub struct Shaped {
     /// The header row's location and cell texts, if there is one.
     pub header: Option<(Location, Vec<String>)>,
+    /// Where a line of units under the header's names is: its units are
+    /// in the names, as `AcX (g)`.
+    pub units_line: Option<Location>,
     /// Indices of the data rows.
     pub keep: RowSet,
     /// The widest data row.
@@ -71,6 +77,15 @@ impl Shaped {
             names,
             fields: self.common,
         })
+    }
+
+    /// What a line of units under the header's names gave, for the log.
+    pub fn units_note(&self) -> Option<String> {
+        let (loc, (names_at, names)) = (self.units_line.as_ref()?, self.header.as_ref()?);
+        Some(format!(
+            "two header lines: the names at {names_at}, their units at {loc}: {}",
+            names.join(", ")
+        ))
     }
 
     /// The error for a header that changes in the middle of the data.
@@ -123,6 +138,7 @@ pub fn shape(
         });
         return Shaped {
             header,
+            units_line: None,
             keep: RowSet::default(),
             width: 0,
             common: 0,
@@ -130,7 +146,9 @@ pub fn shape(
             changed_header: None,
         };
     };
-    let header = find_header(info, &row, label, first_data, data_width, &mut skipped);
+    let found = find_header(info, &row, label, first_data, data_width, &mut skipped);
+    let header = found.names;
+    let width = data_row_width(info, data_width, header.as_ref().map(|h| &h.1[..]));
     let header_norm: Option<Vec<String>> = header
         .as_ref()
         .map(|(_, h)| h.iter().map(|s| s.trim().to_ascii_lowercase()).collect());
@@ -142,13 +160,14 @@ pub fn shape(
         info,
         &row,
         first_data,
-        data_width,
+        (data_width, width),
         first_header.as_ref(),
         &mut skipped,
     );
     skipped.retain(|_, n| *n > 0);
     Shaped {
         header,
+        units_line: found.units_line,
         keep: kept.keep,
         width: kept.widest,
         common: data_width,
@@ -190,51 +209,31 @@ fn is_data(r: &RowInfo, data_width: usize) -> bool {
     r.data_like() && r.width() >= data_width
 }
 
-/// The header: `label`, else the last text-only row before `first_data` if
-/// it names at least half of the data columns. An unusable header line and
-/// the preamble go into `skipped`.
-fn find_header(
-    info: &RowInfos,
-    row: &impl Fn(usize) -> (Location, Vec<Cell>),
-    label: Option<(Location, Vec<String>)>,
-    first_data: usize,
-    data_width: usize,
-    skipped: &mut BTreeMap<String, usize>,
-) -> Option<(Location, Vec<String>)> {
-    let mut header = label;
-    let mut header_idx = None;
-    if header.is_none() {
-        let before = info.runs().rev().filter(|r| r.0.start < first_data);
-        let last_text = before
-            .filter(|r| r.1.text_like())
-            .map(|r| r.0.end.min(first_data) - 1)
-            .next();
-        if let Some(i) = last_text {
-            let (loc, cells) = row(i);
-            let named = cells.iter().filter(|c| !c.is_empty()).count();
-            // A usable header names at least half of the data columns.
-            if 2 * named >= data_width && info.get(i).width() <= data_width + 1 {
-                header = Some((loc, cell_texts(&cells)));
-            } else {
-                *skipped
-                    .entry(format!(
-                        "banner or unusable header line ({named} of {data_width} columns named)"
-                    ))
-                    .or_default() += 1;
-            }
-            header_idx = Some(i);
+/// The widest a data row is kept: the most common width `data_width`, the
+/// columns the `header` names, or a wider width that a tenth of the
+/// data-like rows hold (a column filled on some rows only). A row wider
+/// than that is one bad line (two lines run together, a stray field): kept,
+/// it would give every row its columns, filled in over every other row.
+fn data_row_width(info: &RowInfos, data_width: usize, header: Option<&[String]>) -> usize {
+    let named = header.map_or(0, |h| {
+        h.iter()
+            .rposition(|s| !s.trim().is_empty())
+            .map_or(0, |i| i + 1)
+    });
+    let mut wider: BTreeMap<usize, usize> = BTreeMap::new();
+    let mut rows = 0;
+    for (run, r) in info.runs().filter(|r| r.1.data_like()) {
+        rows += run.len();
+        if r.width() > data_width {
+            *wider.entry(r.width()).or_default() += run.len();
         }
     }
-    let preamble = match header_idx {
-        Some(i) => (0..first_data).filter(|&j| j != i).count(),
-        None => first_data,
-    };
-    if preamble > 0 {
-        *skipped
-            .entry("preamble before the data".into())
-            .or_default() += preamble;
-    }
-    header
+    let common = wider
+        .iter()
+        .rev()
+        .find(|&(_, &n)| 10 * n >= rows)
+        .map_or(0, |(&w, _)| w);
+    data_width.max(named).max(common)
 }
 
 /// The header's names, trimmed and in lower case, and what tells a
@@ -272,18 +271,14 @@ fn keep_data_rows(
     info: &RowInfos,
     row: &impl Fn(usize) -> (Location, Vec<Cell>),
     first_data: usize,
-    data_width: usize,
+    (data_width, width): (usize, usize),
     header: Option<&FirstHeader<'_>>,
     skipped: &mut BTreeMap<String, usize>,
 ) -> Kept {
     let n = info.len();
     // A data row, kept: data-like (never text-like as well) and from
-    // `data_width` to the overlong bound wide, in one comparison of its
-    // description. Cells past the data's width (a status word on one row)
-    // belong to columns that are mostly empty; the columns stage sorts
-    // them out.
-    let data_rows =
-        RowInfo::new(data_width, true, false).0..=RowInfo::new(2 * data_width + 8, true, false).0;
+    // `data_width` to `width` wide, in one comparison of its description.
+    let data_rows = RowInfo::new(data_width, true, false).0..=RowInfo::new(width, true, false).0;
     if let Some(widest) = widest_if_all_in(info, first_data, &data_rows) {
         // A clean log: every row from the first data row on is kept.
         let keep = RowSet::Span(first_data as u32..n as u32);
@@ -312,7 +307,14 @@ fn keep_data_rows(
             continue;
         }
         for i in rows {
-            let other = skip_row(i, r, (n, last_data, data_width), row, header, skipped);
+            let other = skip_row(
+                i,
+                r,
+                (n, last_data, data_width, width),
+                row,
+                header,
+                skipped,
+            );
             changed_header = changed_header.or(other);
         }
     }
@@ -329,7 +331,7 @@ fn keep_data_rows(
 fn skip_row(
     i: usize,
     r: RowInfo,
-    (n, last_data, data_width): (usize, usize, usize),
+    (n, last_data, data_width, width): (usize, usize, usize, usize),
     row: &impl Fn(usize) -> (Location, Vec<Cell>),
     header: Option<&FirstHeader<'_>>,
     skipped: &mut BTreeMap<String, usize>,
@@ -344,6 +346,10 @@ fn skip_row(
                 2 * data_width + 8
             ))
             .or_default() += 1;
+        return None;
+    }
+    if is_data(&r, data_width) && w > width {
+        *skipped.entry(too_wide(w, width)).or_default() += 1;
         return None;
     }
     let last_row = i == n - 1;
@@ -386,6 +392,19 @@ fn changed_header(norm: &[String], h: &FirstHeader<'_>, data_width: usize) -> Op
     (named.len() >= data_width && 2 * known > named.len()).then_some(false)
 }
 
+/// Why a data-like row `w` fields wide is skipped where the data has
+/// `width`: one field too many (a stray field), or two lines run together
+/// (a line end lost on the serial link, the first line whole or cut).
+fn too_wide(w: usize, width: usize) -> String {
+    if w == width + 1 {
+        format!("row with a field too many ({w} of {width} fields)")
+    } else {
+        format!(
+            "run-together line ({w} of {width} fields: two lines joined where a line end was lost)"
+        )
+    }
+}
+
 /// Why a non-data row `r` is skipped: below the data (`below`; a data-like
 /// `last_row` is a truncated line), a repeated header (`repeats_header`,
 /// asked only of text-only rows), a torn row, or noise.
@@ -412,17 +431,6 @@ fn skip_reason(
     } else {
         "banner or noise line".into()
     }
-}
-
-fn cell_texts(cells: &[Cell]) -> Vec<String> {
-    cells
-        .iter()
-        .map(|c| match c {
-            Cell::Text(s) => s.trim().to_string(),
-            Cell::Empty => String::new(),
-            other => other.describe(),
-        })
-        .collect()
 }
 
 #[cfg(test)]

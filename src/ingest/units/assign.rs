@@ -157,7 +157,19 @@ fn choose_accel_unit(
     } else if let Some(u) = header_unit(cols, accel_idx)
         .and_then(|h| Unit::parse_accel(&h, opts.accel_range_g.unwrap_or(2.0)))
     {
-        Some(UnitChoice::new(u, "from the header"))
+        // Counts without a range: the range from gravity, where it finds
+        // counts too.
+        let axes: Vec<&[f64]> = accel_idx.iter().map(|&i| data[i].as_slice()).collect();
+        match (u, opts.accel_range_g) {
+            (Unit::AccelCounts { .. }, None) => match detect_accel_unit(&axes, None) {
+                (found @ Unit::AccelCounts { .. }, why) => Some(UnitChoice::new(
+                    found,
+                    format!("counts from the header, their range detected: {why}"),
+                )),
+                _ => Some(UnitChoice::new(u, "from the header")),
+            },
+            _ => Some(UnitChoice::new(u, "from the header")),
+        }
     } else {
         let axes: Vec<&[f64]> = accel_idx.iter().map(|&i| data[i].as_slice()).collect();
         Some(UnitChoice::detected(detect_accel_unit(
