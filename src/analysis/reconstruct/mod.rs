@@ -296,6 +296,5 @@ pub fn reconstruct_readings(
         fwy: world.fwy,
         gyro: axes.rate.is_some(),
         fs,
-        origin_s: 0.0,
     })
 }
